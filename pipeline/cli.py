@@ -1,0 +1,115 @@
+"""Command-line interface: ``python -m pipeline <command>`` (or ``ipp-pipeline``).
+
+Commands
+--------
+plan     --scenario S.yaml --method M --out R.json   plan and write a verified route
+verify   --scenario S.yaml --route R.json           re-check a route, print a JSON report
+ingest   --input PATH [--variable V] [--date D] --out OUT.nc
+stage    NAME                                        run one DVC stage with params.yaml
+
+Every error from bad input is one line on stderr and a non-zero exit; no
+half-written output is left behind.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+__all__ = ["main"]
+
+#: Exit codes.
+EXIT_OK, EXIT_ERROR, EXIT_INFEASIBLE = 0, 1, 3
+
+
+def _threads_to_one() -> None:
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+
+
+def _cmd_plan(args) -> int:
+    from .config import load_params
+    from .planners import plan
+    from .routes import write_route
+    from .scenario import load_scenario
+
+    params = load_params(args.params)
+    scenario = load_scenario(args.scenario)
+    route = plan(scenario, args.method, params)
+    write_route(args.out, route)
+    summary = {k: route[k] for k in ("method", "objective", "length", "budget", "runtime_s", "feasible", "status")}
+    print(json.dumps(summary))
+    if not route["feasible"]:
+        print(f"route is infeasible: {', '.join(route['verification']['violations'])}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    return EXIT_OK
+
+
+def _cmd_verify(args) -> int:
+    from .evaluation import verify_route
+    from .routes import read_route
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    report = verify_route(scenario, read_route(args.route))
+    print(json.dumps(report, indent=2))
+    return EXIT_OK if report["ok"] else EXIT_INFEASIBLE
+
+
+def _cmd_ingest(args) -> int:
+    from .ingest import ingest_command
+
+    ingest_command(args.input, variable=args.variable, date=args.date, out=args.out)
+    return EXIT_OK
+
+
+def _cmd_stage(args) -> int:
+    from .config import load_params
+    from .stages import run_stage
+
+    run_stage(args.name, load_params(args.params))
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m pipeline", description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    q = sub.add_parser("plan", help="plan a route for a scenario")
+    q.add_argument("--scenario", required=True)
+    q.add_argument("--method", required=True, help="graph | hierarchical | direct_ipopt | cmaes")
+    q.add_argument("--out", required=True)
+    q.add_argument("--params", default=None, help="params.yaml (default: the project's)")
+    q.set_defaults(func=_cmd_plan)
+
+    q = sub.add_parser("verify", help="verify a route file against its scenario")
+    q.add_argument("--scenario", required=True)
+    q.add_argument("--route", required=True)
+    q.set_defaults(func=_cmd_verify)
+
+    q = sub.add_parser("ingest", help="normalise a sea-ice concentration file")
+    q.add_argument("--input", required=True, help="file or glob of files")
+    q.add_argument("--variable", default=None)
+    q.add_argument("--date", default=None, help="YYYY-MM-DD or YYYY-MM-DD:YYYY-MM-DD (mean)")
+    q.add_argument("--out", required=True)
+    q.set_defaults(func=_cmd_ingest)
+
+    q = sub.add_parser("stage", help="run one DVC stage")
+    q.add_argument("name")
+    q.add_argument("--params", default=None)
+    q.set_defaults(func=_cmd_stage)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the process exit code."""
+    _threads_to_one()
+    args = build_parser().parse_args(argv)
+    from .errors import USER_ERRORS
+
+    try:
+        return args.func(args)
+    except USER_ERRORS as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_ERROR

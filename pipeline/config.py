@@ -1,0 +1,95 @@
+"""Parameters (params.yaml) and the data directory.
+
+:func:`load_params` reads params.yaml and merges it over the defaults, so a
+user's file only needs the keys it changes; unknown top-level sections and
+wrong types are reported as a :class:`ParamsError` naming the key.
+"""
+from __future__ import annotations
+
+import copy
+import os
+from pathlib import Path
+
+import yaml
+
+__all__ = ["ParamsError", "DEFAULTS", "load_params", "merge_params", "data_dir", "PROJECT_ROOT"]
+
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
+
+
+class ParamsError(ValueError):
+    """Malformed params; the message names the key."""
+
+
+#: Default parameters of the planning methods. Stage sections (benchmark,
+#: arctic) keep their own defaults in their modules and are merged the same way.
+DEFAULTS: dict = {
+    "seed": 0,
+    "data_dir": None,
+    "graph": {"method": "bnb", "time_limit_s": 60.0, "snap_tol": 1e-6},
+    "allocation": {"eps": 0.1, "alpha": 10.0, "max_iter": 500},
+    "refinement": {
+        "degree": 3,
+        "n_control": 5,
+        "n_samples": 20,
+        "n_env": 30,
+        "n_obs": 40,
+        "n_length": 200,
+        "clearance": 1e-4,
+        "max_iter": 200,
+        "n_jobs": 1,
+        "prune": True,
+    },
+    "direct_ipopt": {"n_control": 14, "degree": 3, "max_iter": 1000},
+    "cmaes": {"n_control": 14, "degree": 3, "max_iter": 1000, "popsize": None, "sigma0": 0.3},
+}
+
+
+def merge_params(base: dict, override: dict, where: str = "") -> dict:
+    """Recursively merge ``override`` into a copy of ``base``.
+
+    A key whose default is a mapping must be given a mapping; a key whose
+    default is a number must be given a number.
+    """
+    out = copy.deepcopy(base)
+    for k, v in (override or {}).items():
+        key = f"{where}{k}"
+        if k in base and isinstance(base[k], dict):
+            if not isinstance(v, dict):
+                raise ParamsError(f"params key '{key}' must be a mapping, got {v!r}")
+            out[k] = merge_params(base[k], v, key + ".")
+        elif k in base and isinstance(base[k], (int, float)) and not isinstance(base[k], bool):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ParamsError(f"params key '{key}' must be a number, got {v!r}")
+            out[k] = v
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def load_params(path: str | Path | None = None) -> dict:
+    """Read params.yaml (default: the project's) merged over :data:`DEFAULTS`."""
+    if path is None:
+        path = PROJECT_ROOT / "params.yaml"
+    path = Path(path)
+    if not path.is_file():
+        raise ParamsError(f"params file not found: {path}")
+    try:
+        user = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ParamsError(f"params file {path} is not valid YAML: {exc}") from None
+    if not isinstance(user, dict):
+        raise ParamsError(f"params file {path} must hold a mapping")
+    return merge_params(DEFAULTS, user)
+
+
+def data_dir(params: dict | None = None) -> Path:
+    """The shared data directory: params ``data_dir``, else ``$PIPELINE_DATA_DIR``,
+    else ``../shared/data`` beside the project root."""
+    if params and params.get("data_dir"):
+        p = Path(params["data_dir"])
+        return p if p.is_absolute() else (PROJECT_ROOT / p)
+    env = os.environ.get("PIPELINE_DATA_DIR")
+    if env:
+        return Path(env)
+    return PROJECT_ROOT.parent / "shared" / "data"
