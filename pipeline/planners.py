@@ -15,7 +15,8 @@ from threadpoolctl import threadpool_limits
 from .routes import PlanResult, finish_route
 from .scenario import Scenario
 
-__all__ = ["METHODS", "PlanningError", "plan", "plan_graph", "graph_stage"]
+__all__ = ["METHODS", "PlanningError", "plan", "plan_result_to_route", "plan_graph", "graph_stage",
+           "graph_stage_details"]
 
 METHODS = {
     "graph": "pipeline.planners:plan_graph",
@@ -76,11 +77,15 @@ def plan_graph(scenario: Scenario, params: dict) -> PlanResult:
     return PlanResult(path=path, status=res.status, stages={"graph": graph_stage_details(res)})
 
 
-def plan(scenario: Scenario, method: str, params: dict) -> dict:
-    """Run ``method`` on ``scenario`` and return the evaluated, verified route."""
-    fn = _method(method)
+def plan_result_to_route(scenario: Scenario, method: str, fn, params: dict) -> dict:
+    """Time ``fn(scenario, params) -> PlanResult`` with one BLAS thread; evaluate and verify."""
     t0 = time.perf_counter()
     with threadpool_limits(1):
         result = fn(scenario, params)
     runtime = time.perf_counter() - t0
     return finish_route(scenario, method, result, runtime)
+
+
+def plan(scenario: Scenario, method: str, params: dict) -> dict:
+    """Run ``method`` on ``scenario`` and return the evaluated, verified route."""
+    return plan_result_to_route(scenario, method, _method(method), params)
