@@ -4,6 +4,7 @@ Commands
 --------
 plan     --scenario S.yaml --method M --out R.json   plan and write a verified route
 verify   --scenario S.yaml --route R.json           re-check a route, print a JSON report
+export   --scenario S.yaml --route R.json --out R.geojson   route in lon/lat
 ingest   --input PATH [--variable V] [--date D] --out OUT.nc
 stage    NAME                                        run one DVC stage with params.yaml
 
@@ -57,6 +58,15 @@ def _cmd_verify(args) -> int:
     return EXIT_OK if report["ok"] else EXIT_INFEASIBLE
 
 
+def _cmd_export(args) -> int:
+    from .io import write_json
+    from .routes import read_route, route_to_geojson
+    from .scenario import load_scenario
+
+    write_json(args.out, route_to_geojson(read_route(args.route), load_scenario(args.scenario)))
+    return EXIT_OK
+
+
 def _cmd_ingest(args) -> int:
     from .ingest import ingest_command
 
@@ -87,6 +97,12 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--scenario", required=True)
     q.add_argument("--route", required=True)
     q.set_defaults(func=_cmd_verify)
+
+    q = sub.add_parser("export", help="write a route as lon/lat GeoJSON")
+    q.add_argument("--scenario", required=True)
+    q.add_argument("--route", required=True)
+    q.add_argument("--out", required=True, help="OUT.geojson")
+    q.set_defaults(func=_cmd_export)
 
     q = sub.add_parser("ingest", help="normalise a sea-ice concentration file")
     q.add_argument("--input", required=True, help="file or glob of files")

@@ -18,7 +18,7 @@ from .evaluation import evaluate_path, polyline_length, verify_route
 from .io import read_json, write_json
 from .scenario import Scenario
 
-__all__ = ["PlanResult", "finish_route", "write_route", "read_route", "RouteError"]
+__all__ = ["PlanResult", "finish_route", "write_route", "read_route", "route_to_geojson", "RouteError"]
 
 
 class RouteError(ValueError):
@@ -95,3 +95,32 @@ def read_route(path: str | Path) -> dict:
     if not isinstance(route, dict):
         raise RouteError(f"route file {path} must hold a JSON object")
     return route
+
+
+def route_to_geojson(route: dict, scenario: Scenario) -> dict:
+    """A route as a GeoJSON FeatureCollection in lon/lat (EPSG:4326).
+
+    Planning coordinates are multiplied by ``scenario.scale`` and transformed
+    from ``scenario.crs`` to lon/lat with pyproj. The path is one LineString
+    feature; each measurement is a Point feature with its index. Raises
+    :class:`RouteError` when the scenario has no CRS (a synthetic map).
+    """
+    if not scenario.crs:
+        raise RouteError(f"scenario {scenario.name!r} has no 'crs': its routes have no geographic position")
+    from pyproj import Transformer
+
+    to_ll = Transformer.from_crs(scenario.crs, "EPSG:4326", always_xy=True)
+
+    def lonlat(pts):
+        p = np.asarray(pts, dtype=float) * scenario.scale
+        lon, lat = to_ll.transform(p[:, 0], p[:, 1])
+        return [[float(a), float(b)] for a, b in zip(lon, lat)]
+
+    props = {k: route[k] for k in ("scenario", "method", "length", "budget", "objective", "feasible", "status")}
+    props["length_km"] = float(route["length"]) * scenario.scale / 1000.0
+    feats = [{"type": "Feature", "properties": props,
+              "geometry": {"type": "LineString", "coordinates": lonlat(route["path"])}}]
+    for i, c in enumerate(lonlat(route["measurements"])):
+        feats.append({"type": "Feature", "properties": {"measurement": i},
+                      "geometry": {"type": "Point", "coordinates": c}})
+    return {"type": "FeatureCollection", "features": feats}

@@ -86,3 +86,21 @@ def test_touching_is_allowed(scenario):
     # run exactly along the square's left face x = 1.5
     route = _route(scenario, [scenario.start, [1.5, 1.0], [1.5, 3.0], [2.0, 3.5], scenario.goal])
     assert route["feasible"], route["verification"]
+
+
+def test_geojson_export_round_trips_projection(scenario):
+    import dataclasses
+
+    from pyproj import Transformer
+
+    from pipeline.routes import RouteError, route_to_geojson
+
+    route = _route(scenario, good_path(scenario))
+    with pytest.raises(RouteError, match="crs"):
+        route_to_geojson(route, scenario)
+    geo = dataclasses.replace(scenario, crs="EPSG:3413", scale=1e5)
+    fc = route_to_geojson(route, geo)
+    line = np.array(fc["features"][0]["geometry"]["coordinates"])
+    back = np.array(Transformer.from_crs("EPSG:4326", "EPSG:3413", always_xy=True).transform(*line.T)).T / 1e5
+    np.testing.assert_allclose(back, route["path"], atol=1e-9)
+    assert len(fc["features"]) == 1 + scenario.n_measurements
