@@ -1,0 +1,222 @@
+"""Benchmark of the hierarchical planner (stages ii + iii) and the spline baselines.
+
+Usage::
+
+    python benchmarks/bench_refinement.py [--seeds 5] [--baselines] [--n-jobs 1]
+
+Uses ``data/scenarios/synthetic_cluttered.yaml`` when present (with fresh
+test-point draws per seed), otherwise a synthetic-like map built here: a
+3.5 x 3.5 domain with 12 convex obstacles (6 polygons, 6 circles), an
+11-vertex / 22-edge graph, kernel l=0.35, s2=10, noise 0.1, budget 14,
+35 test points uniform in free space, 60 measurements. The graph path comes
+from :func:`pipeline.planners.graph_stage` if ``pipeline.graph`` exists,
+else from an exhaustive simple-path search scored by the common evaluator.
+Prints per-seed objectives and timings and the medians.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from pipeline.config import DEFAULTS, merge_params  # noqa: E402
+from pipeline.evaluation import evaluate_path, polyline_length  # noqa: E402
+from pipeline.gp import SEKernel  # noqa: E402
+from pipeline.routes import finish_route  # noqa: E402
+from pipeline.scenario import (  # noqa: E402
+    Circle, Domain, Graph, Polygon, Scenario, points_in_free_space, segments_collide,
+)
+
+#: Parameter overrides used by the benchmark (also what this module asks DEFAULTS to hold).
+PARAMS = {
+    "refinement": {
+        "samples": "proportional", "n_min_samples": 4, "n_samples": 20, "n_obs": 40,
+        "n_length": 200, "clearance": 1e-3, "lse_sharpness": 30.0, "length_rtol": 1e-7,
+        "min_slack": 1e-6, "polygon_form": "lse", "length_form": "energy", "hessian": "exact", "tol": 1e-6,
+        "max_iter": 200, "n_jobs": 1, "prune": True,
+    },
+    "direct_ipopt": {"n_samples": None, "n_obs": 200, "n_length": 600, "clearance": 1e-3,
+                     "lse_sharpness": 30.0, "hessian": "exact", "tol": 1e-6},
+    "cmaes": {"n_dense": 300, "penalty": 1e3},
+}
+
+
+def synthetic_like(seed: int = 0, n_test: int = 35) -> Scenario:
+    """A synthetic map like the paper's (see the module docstring); deterministic in ``seed``."""
+    rng = np.random.default_rng(seed)
+    dom = Domain(0.0, 3.5, 0.0, 3.5)
+    start, goal = np.array([0.2, 0.2]), np.array([3.3, 3.3])
+    obstacles: list = []
+    tries = 0
+    while len(obstacles) < 12 and tries < 10000:
+        tries += 1
+        c = rng.uniform(0.4, 3.1, 2)
+        r = rng.uniform(0.12, 0.25)
+        if min(np.linalg.norm(c - start), np.linalg.norm(c - goal)) < r + 0.3:
+            continue
+        if any(np.linalg.norm(c - _centre(o)) < r + _radius(o) + 0.12 for o in obstacles):
+            continue
+        if len(obstacles) % 2 == 0:
+            k = int(rng.integers(4, 7))
+            ang = np.sort(rng.uniform(0, 2 * np.pi, k))
+            ang = np.linspace(0, 2 * np.pi, k, endpoint=False) + rng.uniform(0, 2 * np.pi)
+            ang += rng.uniform(-0.25, 0.25, k)
+            obstacles.append(Polygon(c + r * np.stack([np.cos(ang), np.sin(ang)], axis=1)))
+        else:
+            obstacles.append(Circle(c, r))
+    obstacles = tuple(obstacles)
+    kernel = SEKernel(0.35, 10.0, 0.1)
+    base = dict(name=f"synthetic_like_{seed}", domain=dom, obstacles=obstacles, kernel=kernel,
+                start=start, goal=goal, budget=14.0, n_measurements=60)
+    tmp = Scenario(test_points=np.zeros((1, 2)), **base)
+    # graph: start, goal + 9 free vertices; 22 shortest collision-free edges, connected
+    verts = [start, goal]
+    while len(verts) < 11:
+        p = rng.uniform(0.15, 3.35, 2)
+        if points_in_free_space(tmp, p[None])[0] and all(o.signed_distance(p[None])[0] > 0.1 for o in obstacles) \
+                and min(np.linalg.norm(p - q) for q in verts) > 0.5:
+            verts.append(p)
+    verts = np.array(verts)
+    pairs = [(i, j) for i in range(11) for j in range(i + 1, 11)]
+    pairs.sort(key=lambda e: np.linalg.norm(verts[e[0]] - verts[e[1]]))
+    free = [e for e in pairs if not segments_collide(obstacles, verts[[e[0]]], verts[[e[1]]])[0]]
+    free = [e for e in free if np.linalg.norm(verts[e[0]] - verts[e[1]]) < 2.2]
+    edges = free[:22]
+    test = []
+    while len(test) < n_test:
+        p = rng.uniform(0.0, 3.5, 2)
+        if points_in_free_space(tmp, p[None])[0]:
+            test.append(p)
+    return Scenario(test_points=np.array(test), graph=Graph(verts, np.array(edges)), **base)
+
+
+def _centre(o):
+    return o.center if isinstance(o, Circle) else o.vertices.mean(axis=0)
+
+
+def _radius(o):
+    return o.radius if isinstance(o, Circle) else float(np.max(np.linalg.norm(o.vertices - _centre(o), axis=1)))
+
+
+def best_graph_path(scenario: Scenario, max_paths: int = 200000) -> list[int]:
+    """Exhaustive search over simple start->goal graph paths within budget (vertex 0 -> 1).
+
+    Scores each by the common evaluator on its polyline; a stand-in for the
+    graph stage when ``pipeline.graph`` is not available.
+    """
+    g = scenario.graph
+    n = len(g.vertices)
+    adj = {i: [] for i in range(n)}
+    for a, b in g.edges:
+        adj[int(a)].append(int(b))
+        adj[int(b)].append(int(a))
+    s = int(np.argmin(np.linalg.norm(g.vertices - scenario.start, axis=1)))
+    t = int(np.argmin(np.linalg.norm(g.vertices - scenario.goal, axis=1)))
+    best, best_j, count = None, np.inf, 0
+    stack = [(s, [s], 0.0)]
+    while stack and count < max_paths:
+        node, path, length = stack.pop()
+        if node == t:
+            count += 1
+            j, _ = evaluate_path(scenario, g.vertices[path])
+            if j < best_j:
+                best, best_j = path, j
+            continue
+        for w in adj[node]:
+            if w in path:
+                continue
+            lw = length + float(np.linalg.norm(g.vertices[node] - g.vertices[w]))
+            if lw <= scenario.budget:
+                stack.append((w, path + [w], lw))
+    return best
+
+
+def graph_path(scenario: Scenario, params: dict) -> list[int]:
+    try:
+        from pipeline.planners import graph_stage
+
+        return list(graph_stage(scenario, params).path)
+    except ImportError:
+        return best_graph_path(scenario)
+
+
+MAP = Path(__file__).resolve().parent.parent / "data" / "scenarios" / "synthetic_cluttered.yaml"
+
+
+def instance(seed: int) -> Scenario:
+    """Benchmark instance ``seed``: the lead's map if present, else :func:`synthetic_like`."""
+    if MAP.is_file():
+        from pipeline.benchmark import synthetic_instance
+        from pipeline.scenario import load_scenario
+
+        return synthetic_instance(load_scenario(MAP), seed, n_test_points=35, n_measurements=60)
+    return synthetic_like(seed)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--n-jobs", type=int, default=1)
+    ap.add_argument("--baselines", action="store_true")
+    ap.add_argument("--cmaes-iter", type=int, default=1000)
+    args = ap.parse_args(argv)
+
+    from threadpoolctl import threadpool_limits
+
+    from pipeline.refinement import refine_graph_path
+
+    params = merge_params(DEFAULTS, PARAMS)
+    params["refinement"]["n_jobs"] = args.n_jobs
+    params["cmaes"]["max_iter"] = args.cmaes_iter
+    rows = []
+    for seed in range(args.seeds):
+        sc = instance(seed)
+        t0 = time.perf_counter()
+        vp = graph_path(sc, params)
+        t_graph = time.perf_counter() - t0
+        gpath = sc.graph.vertices[vp].copy()
+        gpath[0], gpath[-1] = sc.start, sc.goal
+        j_graph, _ = evaluate_path(sc, gpath)
+        with threadpool_limits(1):
+            t0 = time.perf_counter()
+            res = refine_graph_path(sc, params, vp)
+            t_plan = time.perf_counter() - t0
+        route = finish_route(sc, "hierarchical", res, t_plan)
+        ref = res.stages["refinement"]
+        row = {
+            "seed": seed, "graph_J": j_graph, "hier_J": route["objective"],
+            "feasible": route["feasible"], "graph_len": polyline_length(gpath),
+            "hier_len": route["length"], "t_graph": t_graph, "t_ii_iii": t_plan,
+            "seg_solve_ms": 1e3 * np.median(ref["solve_time_s"]),
+            "build_s": sum(s["build_time_s"] for s in ref["segments"]),
+            "refined": f"{ref['n_refined']}/{ref['n_segments']}", "fallbacks": ref["fallbacks"],
+            "kept": ref["obstacles_kept"],
+        }
+        if args.baselines:
+            from pipeline.baselines import plan_cmaes, plan_direct_ipopt
+
+            for name, fn in (("direct", plan_direct_ipopt), ("cmaes", plan_cmaes)):
+                with threadpool_limits(1):
+                    t0 = time.perf_counter()
+                    r = fn(sc, params)
+                    dt = time.perf_counter() - t0
+                rr = finish_route(sc, name, r, dt)
+                row[f"{name}_J"] = rr["objective"]
+                row[f"{name}_feasible"] = rr["feasible"]
+                row[f"{name}_t"] = dt
+                row[f"{name}_status"] = rr["status"]
+        rows.append(row)
+        print({k: (round(v, 3) if isinstance(v, float) else v) for k, v in row.items()}, flush=True)
+    med = {k: float(np.median([r[k] for r in rows])) for k in rows[0]
+           if isinstance(rows[0][k], float) and k != "seed"}
+    print("median:", {k: round(v, 3) for k, v in med.items()})
+    print("feasible:", sum(r["feasible"] for r in rows), "/", len(rows))
+
+
+if __name__ == "__main__":
+    main()

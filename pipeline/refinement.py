@@ -1,0 +1,283 @@
+"""Stage (iii): per-segment B-spline refinement, and the ``hierarchical`` method.
+
+Pipeline of :func:`plan_hierarchical`: (i) the optimal graph path
+(:func:`pipeline.planners.graph_stage`), (ii) budgets ``L_e`` per edge
+(:func:`pipeline.allocation.allocate_budget`), (iii) every edge ``u -> v``
+replaced by a clamped B-spline solving the :class:`pipeline.splines.SplineNLP`
+with budget ``L_e``, against only the obstacles that meet the ellipse
+``E(u, v, L_e)`` (paper Lemma 2: a curve of length ``<= L_e`` from ``u`` to
+``v`` never leaves ``E``). Segments are independent and may run in a process
+pool.
+
+Per-segment objective and the common evaluator: the route is scored with
+``n_measurements`` points equally spaced by arc length over the *whole* route,
+so a segment of length ``~L_e`` carries about ``n_measurements * L_e / sum(L)``
+of them. Each segment therefore optimises the posterior trace at all test
+points given ``N_e = max(n_min, round(n_measurements * L_e / sum L))``
+samples of its own curve (``samples: "proportional"``; rounded up to an even
+count to limit the number of solver shapes), or a fixed ``n_samples``
+(``samples: "fixed"``). Other segments are not conditioned on.
+
+Safety: every refined segment is re-checked on its dense output polyline
+(polyline length <= ``L_e``, exact straight-piece collision test against *all*
+obstacles, domain). A segment whose solve fails or whose check fails falls
+back to its straight graph edge, which is always feasible; ``stages`` lists
+which segments fell back and why. Since ``sum L_e <= B`` holds exactly, the
+assembled route always verifies.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .allocation import allocate_budget
+from .routes import PlanResult
+from .scenario import CONTACT_TOL, Circle, Polygon, Scenario, segments_collide
+from .splines import SplineShape, get_spline_nlp, obstacle_shape
+
+__all__ = [
+    "SegmentResult",
+    "focal_sum_lower_bound",
+    "prune_obstacles",
+    "segment_sample_counts",
+    "refine_segment",
+    "refine_graph_path",
+    "plan_hierarchical",
+]
+
+
+@dataclass
+class SegmentResult:
+    """Outcome of one segment: its dense polyline (k, 2) from ``u`` to ``v``.
+
+    ``refined`` is False when the straight edge was used; ``reason`` then says
+    why (``no_slack``, ``solver:<IPOPT status>``, ``collision``,
+    ``over_length``, ``outside_domain``).
+    """
+
+    index: int
+    polyline: np.ndarray
+    budget: float
+    length: float
+    refined: bool
+    reason: str | None
+    status: str
+    iterations: int
+    solve_time_s: float
+    build_time_s: float
+    n_samples: int
+    n_obstacles_kept: int
+    n_obstacles_total: int
+    nlp_objective: float
+
+    def summary(self) -> dict:
+        d = asdict(self)
+        d.pop("polyline")
+        d["n_points"] = int(len(self.polyline))
+        return d
+
+
+# --------------------------------------------------------------------------- pruning
+
+def focal_sum_lower_bound(obstacle, u: np.ndarray, v: np.ndarray, n_boundary: int = 128) -> float:
+    """A lower bound of ``min_{x in obstacle} |x - u| + |x - v|`` (planning units).
+
+    ``f(x) = |x - u| + |x - v|`` is convex with minimum set the segment ``uv``;
+    if the obstacle meets ``uv`` the minimum is ``|u - v|``. Otherwise it is
+    attained on the boundary, which is sampled with spacing ``h``; since ``f`` is
+    2-Lipschitz every boundary point is within ``h / 2`` of a sample, so
+    ``min(samples) - h`` never exceeds the true minimum. The obstacle is
+    disjoint from ``E(u, v, L)`` whenever this bound exceeds ``L``.
+    """
+    u = np.asarray(u, float)
+    v = np.asarray(v, float)
+    duv = float(np.linalg.norm(v - u))
+    if isinstance(obstacle, Circle):
+        c, r = np.asarray(obstacle.center, float), float(obstacle.radius)
+        d = v - u
+        t = np.clip(np.dot(c - u, d) / max(np.dot(d, d), 1e-300), 0.0, 1.0)
+        if np.linalg.norm(u + t * d - c) <= r:
+            return duv
+        th = np.linspace(0.0, 2 * np.pi, n_boundary, endpoint=False)
+        pts = c + r * np.stack([np.cos(th), np.sin(th)], axis=1)
+        h = 2.0 * r * np.sin(np.pi / n_boundary)          # chord between samples
+        gap = np.pi * r / n_boundary                        # max arc distance to a sample
+        h = max(h, 2 * gap)
+    elif isinstance(obstacle, Polygon):
+        import shapely
+
+        poly = shapely.Polygon(obstacle.vertices)
+        if shapely.distance(poly, shapely.LineString([u, v])) <= 1e-12 or duv == 0 and poly.covers(shapely.Point(u)):
+            return duv
+        a = obstacle.vertices
+        b = np.roll(a, -1, axis=0)
+        w = np.linspace(0.0, 1.0, n_boundary)[None, :, None]
+        pts = (a[:, None] * (1 - w) + b[:, None] * w).reshape(-1, 2)
+        h = float(np.max(np.linalg.norm(b - a, axis=1))) / (n_boundary - 1)
+    else:
+        raise TypeError(f"unknown obstacle type {type(obstacle).__name__}")
+    f = np.linalg.norm(pts - u, axis=1) + np.linalg.norm(pts - v, axis=1)
+    return max(duv, float(f.min()) - h)
+
+
+def prune_obstacles(obstacles, u: np.ndarray, v: np.ndarray, budget: float) -> list:
+    """Obstacles that may meet the ellipse ``E(u, v, budget)`` (never drops one that does)."""
+    return [o for o in obstacles if focal_sum_lower_bound(o, u, v) <= budget * (1 + 1e-12)]
+
+
+# --------------------------------------------------------------------------- segments
+
+def segment_sample_counts(budgets: np.ndarray, n_measurements: int, cfg: dict) -> np.ndarray:
+    """Objective samples ``N_e`` (E,) per segment (see the module docstring)."""
+    budgets = np.asarray(budgets, float)
+    if cfg["samples"] == "fixed":
+        return np.full(len(budgets), int(cfg["n_samples"]))
+    if cfg["samples"] != "proportional":
+        raise ValueError(f"refinement.samples must be 'fixed' or 'proportional', got {cfg['samples']!r}")
+    share = n_measurements * budgets / budgets.sum()
+    n = np.maximum(int(cfg["n_min_samples"]), np.round(share).astype(int))
+    return n + (n % 2)
+
+
+def _straight(index, u, v, budget, reason, status="", n_kept=0, n_total=0, n_samples=0,
+              iterations=0, solve_time=0.0, build_time=0.0) -> SegmentResult:
+    poly = np.vstack([u, v])
+    return SegmentResult(index, poly, float(budget), float(np.linalg.norm(v - u)), False, reason,
+                         status, iterations, solve_time, build_time, n_samples, n_kept, n_total,
+                         float("nan"))
+
+
+def refine_segment(
+    index: int,
+    u: np.ndarray,
+    v: np.ndarray,
+    budget: float,
+    scenario: Scenario,
+    n_samples: int,
+    cfg: dict,
+) -> SegmentResult:
+    """Refine edge ``u -> v`` (2,) into a spline of dense-polyline length ``<= budget``.
+
+    ``cfg`` is ``params["refinement"]``. Pure apart from the per-process solver
+    cache; falls back to the straight edge on any failure (see the module
+    docstring).
+    """
+    u = np.asarray(u, float)
+    v = np.asarray(v, float)
+    obstacles = list(scenario.obstacles)
+    n_total = len(obstacles)
+    duv = float(np.linalg.norm(v - u))
+    if budget - duv <= float(cfg["min_slack"]) * max(1.0, duv):
+        return _straight(index, u, v, budget, "no_slack", n_total=n_total)
+    kept = prune_obstacles(obstacles, u, v, budget) if cfg["prune"] else obstacles
+    n_circ, polys = obstacle_shape(kept)
+    shape = SplineShape(
+        n_control=int(cfg["n_control"]), degree=int(cfg["degree"]), n_samples=int(n_samples),
+        n_obs=int(cfg["n_obs"]), n_length=int(cfg["n_length"]),
+        n_test=int(len(scenario.test_points)), n_circles=n_circ, polygons=polys,
+        polygon_form=str(cfg["polygon_form"]), hessian=str(cfg["hessian"]),
+        length_form=str(cfg["length_form"]),
+    )
+    t0 = time.perf_counter()
+    nlp = get_spline_nlp(shape, int(cfg["max_iter"]), float(cfg["tol"]))
+    build = time.perf_counter() - t0
+    beta = float(cfg["lse_sharpness"]) / scenario.kernel.lengthscale
+    sol = nlp.solve(u, v, budget, scenario.kernel, scenario.test_points, kept, scenario.domain,
+                    clearance=float(cfg["clearance"]), beta=beta,
+                    length_rtol=float(cfg["length_rtol"]))
+    common = dict(status=sol.status, n_kept=len(kept), n_total=n_total, n_samples=int(n_samples),
+                  iterations=sol.iterations, solve_time=sol.solve_time_s, build_time=build)
+    if not sol.success:
+        return _straight(index, u, v, budget, f"solver:{sol.status}", **common)
+    poly = nlp.dense_polyline(sol.control_points)
+    length = float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)))
+    if length > budget:
+        return _straight(index, u, v, budget, "over_length", **common)
+    if not np.all(scenario.domain.contains(poly)):
+        return _straight(index, u, v, budget, "outside_domain", **common)
+    if np.any(segments_collide(obstacles, poly[:-1], poly[1:], CONTACT_TOL)):
+        return _straight(index, u, v, budget, "collision", **common)
+    return SegmentResult(index, poly, float(budget), length, True, None, sol.status, sol.iterations,
+                         sol.solve_time_s, build, int(n_samples), len(kept), n_total, sol.objective)
+
+
+def _refine_worker(args):
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):
+        return refine_segment(*args)
+
+
+def _run_segments(tasks: list, n_jobs: int) -> list[SegmentResult]:
+    if n_jobs == 1 or len(tasks) <= 1:
+        return [refine_segment(*t) for t in tasks]
+    import os
+
+    from joblib import Parallel, delayed
+
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")   # inherited by freshly spawned workers
+    return Parallel(n_jobs=n_jobs, backend="loky")(delayed(_refine_worker)(t) for t in tasks)
+
+
+# --------------------------------------------------------------------------- method
+
+def refine_graph_path(scenario: Scenario, params: dict, vertex_path) -> PlanResult:
+    """Stages (ii) and (iii) for a graph path ``vertex_path`` (indices into the graph).
+
+    The first and last vertices are replaced by the scenario's exact start and
+    goal. Returns a :class:`PlanResult` whose ``stages`` hold ``allocation``
+    and ``refinement`` (per-segment summaries, fallbacks, timings).
+    """
+    acfg, rcfg = params["allocation"], params["refinement"]
+    verts = np.asarray(scenario.graph.vertices, float)[np.asarray(vertex_path, int)].copy()
+    verts[0], verts[-1] = scenario.start, scenario.goal
+    u, v = verts[:-1], verts[1:]
+    r_kernel = scenario.kernel.influence_radius(float(acfg["eps"]))
+
+    t0 = time.perf_counter()
+    alloc = allocate_budget(u, v, scenario.test_points, scenario.budget, r_kernel,
+                            alpha=float(acfg["alpha"]), max_iter=int(acfg["max_iter"]))
+    t_alloc = time.perf_counter() - t0
+
+    n_s = segment_sample_counts(alloc.lengths, scenario.n_measurements, rcfg)
+    tasks = [(i, u[i], v[i], float(alloc.lengths[i]), scenario, int(n_s[i]), rcfg) for i in range(len(u))]
+    t1 = time.perf_counter()
+    segs = _run_segments(tasks, int(rcfg["n_jobs"]))
+    t_ref = time.perf_counter() - t1
+
+    pieces = [segs[0].polyline] + [s.polyline[1:] for s in segs[1:]]
+    path = np.vstack(pieces)
+    path[0], path[-1] = scenario.start, scenario.goal
+    fallbacks = {str(s.index): s.reason for s in segs if not s.refined}
+    n_ref = sum(s.refined for s in segs)
+    status = "refined" if not fallbacks else f"refined_{n_ref}_of_{len(segs)}"
+    stages = {
+        "allocation": {**alloc.as_dict(), "r_kernel": r_kernel},
+        "refinement": {
+            "segments": [s.summary() for s in segs],
+            "fallbacks": fallbacks,
+            "n_refined": int(n_ref),
+            "n_segments": len(segs),
+            "obstacles_kept": [s.n_obstacles_kept for s in segs],
+            "runtime_s": t_ref,
+            "solve_time_s": [s.solve_time_s for s in segs],
+        },
+        "timings": {"allocation_s": t_alloc, "refinement_s": t_ref},
+    }
+    return PlanResult(path=path, status=status, stages=stages)
+
+
+def plan_hierarchical(scenario: Scenario, params: dict) -> PlanResult:
+    """The ``hierarchical`` method: graph path, budget allocation, spline refinement."""
+    from .planners import graph_stage, graph_stage_details
+
+    t0 = time.perf_counter()
+    res = graph_stage(scenario, params)
+    t_graph = time.perf_counter() - t0
+    out = refine_graph_path(scenario, params, res.path)
+    out.stages = {"graph": graph_stage_details(res), **out.stages}
+    out.stages["timings"]["graph_s"] = t_graph
+    return out

@@ -1,0 +1,379 @@
+"""Clamped uniform B-splines and the spline NLP shared by refinement and baselines.
+
+A clamped B-spline of degree ``d`` with ``n`` control points ``P`` (n, 2) is
+evaluated at fixed parameters ``s`` (q,) in ``[0, 1]`` as ``B(s) @ P`` with a
+constant basis matrix ``B`` (q, n) from :meth:`scipy.interpolate.BSpline.design_matrix`.
+The curve is linear in ``P``, so every sampled quantity in the NLP is a constant
+matrix times the decision variables and the CasADi graph stays small.
+
+:class:`SplineNLP` is one CasADi/IPOPT problem *shape* (control points, sample
+counts, obstacle counts): it is built once and re-solved with numeric
+parameters (endpoints, budget, kernel, test points, obstacles). It serves both
+the per-segment refinement (:mod:`pipeline.refinement`, endpoints ``u, v`` and
+budget ``L_e``) and the single-spline baseline (:mod:`pipeline.baselines`,
+endpoints start/goal and budget ``B``).
+
+The NLP (all lengths in planning units)::
+
+    minimise_P   Tr(K_TT - K_TX (K_XX + s_eps^2 I)^-1 K_XT)     X = B_obj @ P  (N samples)
+    subject to   sum_i sqrt(|(D @ P)_i|^2 + delta^2) <= L (1 - length_rtol)
+                 h_o(B_obs @ P) >= clearance     for every kept obstacle o
+                 domain box on the interior control points
+                 P_0 = u, P_{n-1} = v (fixed, not decision variables)
+
+* Objective samples are uniform in the spline parameter at the cell midpoints
+  ``s = (i + 1/2) / N`` (so two adjacent segments never both sample their shared
+  vertex).
+* Length is the length of the *dense output polyline* itself: the curve at
+  ``n_length + 1`` uniform parameters, the exact points the planner returns
+  (``delta`` > 0 smooths the square root and only over-estimates). So the
+  constraint bounds the very polyline the verifier measures, with no
+  quadrature error.
+* Domain: a B-spline lies in the convex hull of its control points, and the
+  domain is a box, so bounds on the control points keep the whole curve (and
+  its polyline) inside the domain exactly; no sampled domain constraint is
+  needed.
+* Obstacles, at ``n_obs`` interior samples ``s = (i + 1/2) / n_obs``:
+  circles ``|p - c| - r >= clearance`` (signed distance, smooth away from the
+  centre); convex polygons either ``"lse"``: ``LSE_beta(face distances) -
+  log(k) / beta >= clearance`` (a smooth *lower* bound of the exact
+  ``max_faces(n_i . p - o_i)``, so conservative; it also rounds corners, which
+  keeps the dense polyline's chords out of the corners) or ``"max"``: the exact
+  non-smooth ``max`` (IPOPT copes, but corner switching costs iterations).
+  Unused padded slots hold dummy obstacles that are always satisfied, so one
+  built solver serves any obstacle count up to its padded size.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import BSpline
+
+from .scenario import Circle, Polygon
+
+__all__ = [
+    "clamped_uniform_knots",
+    "basis_matrix",
+    "evaluate_spline",
+    "greville_abscissae",
+    "straight_control_points",
+    "SplineShape",
+    "SplineSolveResult",
+    "SplineNLP",
+    "get_spline_nlp",
+    "padded_count",
+    "obstacle_shape",
+    "pack_obstacles",
+]
+
+#: Smoothing of ``sqrt`` in the polyline length, relative to the segment scale.
+_LENGTH_DELTA = 1e-9
+
+
+def clamped_uniform_knots(n_control: int, degree: int) -> np.ndarray:
+    """Clamped uniform knot vector on ``[0, 1]``, shape (n_control + degree + 1,)."""
+    if n_control < degree + 1:
+        raise ValueError(f"need at least degree + 1 = {degree + 1} control points, got {n_control}")
+    inner = np.linspace(0.0, 1.0, n_control - degree + 1)
+    return np.concatenate([np.zeros(degree), inner, np.ones(degree)])
+
+
+def basis_matrix(n_control: int, degree: int, s: np.ndarray) -> np.ndarray:
+    """Dense basis matrix (q, n_control) at parameters ``s`` (q,) in ``[0, 1]``.
+
+    ``basis_matrix(...) @ P`` gives the curve points (q, 2); rows sum to one.
+    """
+    s = np.clip(np.asarray(s, dtype=float).reshape(-1), 0.0, 1.0)
+    t = clamped_uniform_knots(n_control, degree)
+    return BSpline.design_matrix(s, t, degree).toarray()
+
+
+def evaluate_spline(control_points: np.ndarray, degree: int, s: np.ndarray) -> np.ndarray:
+    """Curve points (q, 2) of the clamped spline with ``control_points`` (n, 2) at ``s`` (q,)."""
+    p = np.asarray(control_points, dtype=float).reshape(-1, 2)
+    return basis_matrix(len(p), degree, s) @ p
+
+
+def greville_abscissae(n_control: int, degree: int) -> np.ndarray:
+    """Greville abscissae (n_control,) of the clamped uniform knots, in ``[0, 1]``."""
+    t = clamped_uniform_knots(n_control, degree)
+    return np.array([t[i + 1:i + degree + 1].mean() for i in range(n_control)])
+
+
+def straight_control_points(u: np.ndarray, v: np.ndarray, n_control: int, degree: int = 3) -> np.ndarray:
+    """Control points (n_control, 2) on the segment ``u -> v`` at the Greville abscissae.
+
+    By the linear precision of B-splines the curve is then the segment traversed
+    at constant speed (parameter ``s`` maps to ``u + s (v - u)``).
+    """
+    w = greville_abscissae(n_control, degree)[:, None]
+    return (1.0 - w) * np.asarray(u, float)[None, :] + w * np.asarray(v, float)[None, :]
+
+
+def padded_count(n: int) -> int:
+    """Padded slot count for ``n`` obstacles: 0, or the next power of two."""
+    return 0 if n <= 0 else 1 << int(np.ceil(np.log2(n)))
+
+
+def obstacle_shape(obstacles) -> tuple[int, tuple[tuple[int, int], ...]]:
+    """Padded ``(n_circle_slots, ((n_vertices, n_slots), ...))`` for ``obstacles``."""
+    n_c = sum(isinstance(o, Circle) for o in obstacles)
+    by_k: dict[int, int] = {}
+    for o in obstacles:
+        if isinstance(o, Polygon):
+            by_k[len(o.vertices)] = by_k.get(len(o.vertices), 0) + 1
+    return padded_count(n_c), tuple(sorted((k, padded_count(c)) for k, c in by_k.items()))
+
+
+@dataclass(frozen=True)
+class SplineShape:
+    """Everything that fixes the structure (not the data) of one spline NLP.
+
+    n_control, degree : spline size.
+    n_samples : N objective samples; n_obs : obstacle samples; n_length : pieces
+        of the dense polyline; n_test : number of test points m.
+    n_circles : padded circle slots; polygons : ((n_vertices, slots), ...).
+    polygon_form : ``"lse"`` or ``"max"`` (see the module docstring).
+    hessian : ``"exact"`` or ``"limited-memory"``.
+    """
+
+    n_control: int
+    degree: int
+    n_samples: int
+    n_obs: int
+    n_length: int
+    n_test: int
+    n_circles: int
+    polygons: tuple
+    polygon_form: str = "lse"
+    hessian: str = "exact"
+    length_form: str = "polyline"
+
+
+@dataclass
+class SplineSolveResult:
+    """One IPOPT solve: full control points (n_control, 2), status and timings."""
+
+    control_points: np.ndarray
+    status: str
+    success: bool
+    iterations: int
+    objective: float
+    solve_time_s: float
+
+
+def _kernel_sym(ca, a, b, lengthscale, variance):
+    """Symbolic SE kernel matrix between ``a`` (p, 2) and ``b`` (q, 2)."""
+    p, q = a.shape[0], b.shape[0]
+    dx = ca.repmat(a[:, 0], 1, q) - ca.repmat(b[:, 0].T, p, 1)
+    dy = ca.repmat(a[:, 1], 1, q) - ca.repmat(b[:, 1].T, p, 1)
+    return variance * ca.exp(-(dx * dx + dy * dy) / (2.0 * lengthscale**2))
+
+
+class SplineNLP:
+    """A built CasADi ``nlpsol`` for one :class:`SplineShape`, re-solved with parameters.
+
+    Parameters of the NLP (not rebuilt between solves): endpoints ``u, v`` (2,),
+    kernel ``(l, s2, noise)``, LSE sharpness ``beta`` (1 / planning units), test
+    points (m, 2), circles (slots, 3) as ``(cx, cy, r)``, polygons per vertex
+    count (slots, k, 3) as ``(nx, ny, offset)`` per face.
+    """
+
+    def __init__(self, shape: SplineShape, max_iter: int, tol: float = 1e-6,
+                 ipopt_options: dict | None = None):
+        import casadi as ca
+
+        t0 = time.perf_counter()
+        self.shape = sh = shape
+        n, d = sh.n_control, sh.degree
+        n_free = n - 2
+        self._b_obj = basis_matrix(n, d, (np.arange(sh.n_samples) + 0.5) / sh.n_samples)
+        self._b_obs = basis_matrix(n, d, (np.arange(sh.n_obs) + 0.5) / sh.n_obs)
+        self._s_dense = np.linspace(0.0, 1.0, sh.n_length + 1)
+        b_len = basis_matrix(n, d, self._s_dense)
+        d_len = np.diff(b_len, axis=0)
+
+        z = ca.SX.sym("z", 2 * n_free)          # interior control points, row-major
+        u = ca.SX.sym("u", 2)
+        v = ca.SX.sym("v", 2)
+        kern = ca.SX.sym("kern", 3)             # l, s2, noise
+        beta = ca.SX.sym("beta")
+        tp = ca.SX.sym("T", sh.n_test, 2)
+        circ = ca.SX.sym("circ", sh.n_circles, 3) if sh.n_circles else None
+        polys = [ca.SX.sym(f"poly{k}", slots, 3 * k) for k, slots in sh.polygons]
+
+        ctrl = ca.vertcat(u.T, ca.reshape(z, 2, n_free).T, v.T)   # (n, 2)
+        x = ca.mtimes(ca.DM(self._b_obj), ctrl)                    # (N, 2)
+        kxx = _kernel_sym(ca, x, x, kern[0], kern[1]) + kern[2] * ca.DM.eye(sh.n_samples)
+        kxt = _kernel_sym(ca, x, tp, kern[0], kern[1])
+        reduction = ca.sum1(ca.sum2(kxt * ca.solve(kxx, kxt)))
+        f = sh.n_test * kern[1] - reduction
+
+        g = []
+        diffs = ca.mtimes(ca.DM(d_len), ctrl)
+        scale2 = ca.sumsqr(v - u) + 1.0
+        if sh.length_form == "polyline":
+            g.append(ca.sum1(ca.sqrt(ca.sum2(diffs * diffs) + _LENGTH_DELTA**2 * scale2)))
+        elif sh.length_form == "energy":
+            g.append(ca.sqrt(sh.n_length * ca.sumsqr(diffs) + _LENGTH_DELTA**2 * scale2))
+        else:
+            raise ValueError(f"unknown length_form {sh.length_form!r}")
+        xo = ca.mtimes(ca.DM(self._b_obs), ctrl)                    # (n_obs, 2)
+        for i in range(sh.n_circles):
+            dx = xo[:, 0] - circ[i, 0]
+            dy = xo[:, 1] - circ[i, 1]
+            g.append(ca.sqrt(dx * dx + dy * dy + 1e-12) - circ[i, 2])
+        for (k, slots), ps in zip(sh.polygons, polys):
+            for i in range(slots):
+                nx = ps[i, 0:k]
+                ny = ps[i, k:2 * k]
+                off = ps[i, 2 * k:3 * k]
+                fd = ca.mtimes(xo[:, 0], nx) + ca.mtimes(xo[:, 1], ny) - ca.repmat(off, sh.n_obs, 1)
+                rows = []
+                for j in range(sh.n_obs):
+                    row = fd[j, :]
+                    if sh.polygon_form == "lse":
+                        m = ca.mmax(row)
+                        rows.append(m + (ca.log(ca.sum2(ca.exp(beta * (row - m)))) - np.log(k)) / beta)
+                    elif sh.polygon_form == "max":
+                        rows.append(ca.mmax(row))
+                    else:
+                        raise ValueError(f"unknown polygon_form {sh.polygon_form!r}")
+                g.append(ca.vertcat(*rows))
+        params = [u, v, kern, beta, ca.vec(tp)]
+        if circ is not None:
+            params.append(ca.vec(circ))
+        params += [ca.vec(ps) for ps in polys]
+        self._n_g_obs = sum(int(gi.numel()) for gi in g[1:])
+        nlp = {"x": z, "p": ca.vertcat(*params), "f": f, "g": ca.vertcat(*g)}
+        opts = {
+            "print_time": False,
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "ipopt.max_iter": int(max_iter),
+            "ipopt.tol": float(tol),
+            "ipopt.constr_viol_tol": 1e-8,
+            "ipopt.hessian_approximation": sh.hessian,
+            "ipopt.linear_solver": "mumps",
+        }
+        opts.update({f"ipopt.{k}": v for k, v in (ipopt_options or {}).items()})
+        self._solver = ca.nlpsol("spline_ipp", "ipopt", nlp, opts)
+        self._ca = ca
+        self.build_time_s = time.perf_counter() - t0
+
+    @property
+    def dense_parameters(self) -> np.ndarray:
+        """Parameters (n_length + 1,) of the dense output polyline."""
+        return self._s_dense
+
+    def solve(
+        self,
+        u: np.ndarray,
+        v: np.ndarray,
+        budget: float,
+        kernel,
+        test_points: np.ndarray,
+        obstacles,
+        domain,
+        *,
+        clearance: float,
+        beta: float,
+        length_rtol: float,
+        init_control_points: np.ndarray | None = None,
+    ) -> SplineSolveResult:
+        """Solve for the spline from ``u`` to ``v`` with polyline length <= ``budget``.
+
+        ``obstacles`` must fit the padded slots of this shape; ``domain`` a
+        :class:`~pipeline.scenario.Domain`. ``init_control_points`` (n, 2)
+        defaults to the straight segment; only its interior rows are used.
+        """
+        sh = self.shape
+        n = sh.n_control
+        u = np.asarray(u, float)
+        v = np.asarray(v, float)
+        if init_control_points is None:
+            init_control_points = straight_control_points(u, v, n, sh.degree)
+        x0 = np.asarray(init_control_points, float).reshape(n, 2)[1:-1].reshape(-1)
+        circ, polys = pack_obstacles(obstacles, sh.n_circles, sh.polygons)
+        p = [u, v, [kernel.lengthscale, kernel.variance, kernel.noise_variance], [beta],
+             np.asarray(test_points, float).reshape(-1, 2).reshape(-1, order="F")]
+        if sh.n_circles:
+            p.append(circ.reshape(-1, order="F"))
+        p += [a.reshape(-1, order="F") for a in polys]
+        pvec = np.concatenate([np.ravel(a) for a in p])
+        lbx = np.tile([domain.xmin, domain.ymin], n - 2)
+        ubx = np.tile([domain.xmax, domain.ymax], n - 2)
+        x0 = np.clip(x0, lbx, ubx)
+        lbg = np.concatenate([[-np.inf], np.full(self._n_g_obs, clearance)])
+        ubg = np.concatenate([[budget * (1.0 - length_rtol)], np.full(self._n_g_obs, np.inf)])
+        t0 = time.perf_counter()
+        sol = self._solver(x0=x0, p=pvec, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        dt = time.perf_counter() - t0
+        stats = self._solver.stats()
+        z = np.clip(np.asarray(sol["x"]).reshape(-1), lbx, ubx)
+        ctrl = np.vstack([u, z.reshape(n - 2, 2), v])
+        return SplineSolveResult(
+            control_points=ctrl,
+            status=str(stats.get("return_status", "unknown")),
+            success=bool(stats.get("success", False)),
+            iterations=int(stats.get("iter_count", -1)),
+            objective=float(sol["f"]),
+            solve_time_s=dt,
+        )
+
+    def dense_polyline(self, control_points: np.ndarray) -> np.ndarray:
+        """The output polyline (n_length + 1, 2) of ``control_points``; ends exact."""
+        pts = evaluate_spline(control_points, self.shape.degree, self._s_dense)
+        pts[0], pts[-1] = control_points[0], control_points[-1]
+        return pts
+
+
+def pack_obstacles(obstacles, n_circle_slots: int, polygon_slots: tuple):
+    """Numeric obstacle parameters padded with always-satisfied dummies.
+
+    Returns ``circ`` (n_circle_slots, 3) rows ``(cx, cy, r)`` (dummy: radius -1e6)
+    and a list of (slots, 3k) arrays ``[nx_1..nx_k, ny_1..ny_k, o_1..o_k]`` per
+    vertex count (dummy: zero normals, offsets -1, i.e. face distance +1).
+    """
+    circles = [o for o in obstacles if isinstance(o, Circle)]
+    if len(circles) > n_circle_slots:
+        raise ValueError(f"{len(circles)} circles exceed {n_circle_slots} slots")
+    circ = np.zeros((n_circle_slots, 3))
+    circ[:, 2] = -1e6
+    for i, c in enumerate(circles):
+        circ[i] = [c.center[0], c.center[1], c.radius]
+    polys = []
+    for k, slots in polygon_slots:
+        pk = [o for o in obstacles if isinstance(o, Polygon) and len(o.vertices) == k]
+        if len(pk) > slots:
+            raise ValueError(f"{len(pk)} {k}-gons exceed {slots} slots")
+        a = np.zeros((slots, 3 * k))
+        a[:, 2 * k:] = -1.0
+        for i, o in enumerate(pk):
+            a[i] = np.concatenate([o.normals[:, 0], o.normals[:, 1], o.offsets])
+        polys.append(a)
+    n_poly = sum(isinstance(o, Polygon) for o in obstacles)
+    if len(circles) + n_poly != len(obstacles) or sum(
+        sum(isinstance(o, Polygon) and len(o.vertices) == k for o in obstacles) for k, _ in polygon_slots
+    ) != n_poly:
+        raise ValueError("obstacle set does not fit the solver shape")
+    return circ, polys
+
+
+_CACHE: dict = {}
+
+
+def get_spline_nlp(shape: SplineShape, max_iter: int, tol: float = 1e-6,
+                   ipopt_options: dict | None = None) -> SplineNLP:
+    """The cached :class:`SplineNLP` for ``(shape, max_iter, tol, ipopt_options)``.
+
+    Built on first use; the cache is per process, so each pool worker builds
+    its own solvers once.
+    """
+    key = (shape, int(max_iter), float(tol), tuple(sorted((ipopt_options or {}).items())))
+    nlp = _CACHE.get(key)
+    if nlp is None:
+        nlp = _CACHE[key] = SplineNLP(shape, max_iter, tol, ipopt_options)
+    return nlp
