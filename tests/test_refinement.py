@@ -1,0 +1,185 @@
+"""Stage (iii): ellipse lemma, pruning, refined-segment safety, fallbacks, the method."""
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pipeline.config import DEFAULTS, merge_params
+from pipeline.evaluation import evaluate_path, polyline_length
+from pipeline.gp import SEKernel
+from pipeline.refinement import (
+    focal_sum_lower_bound,
+    prune_obstacles,
+    refine_graph_path,
+    refine_segment,
+)
+from pipeline.routes import finish_route
+from pipeline.scenario import CONTACT_TOL, Circle, Domain, Graph, Polygon, Scenario, segments_collide
+from pipeline.splines import basis_matrix, evaluate_spline, straight_control_points
+
+PARAMS = {
+    "refinement": {
+        "samples": "proportional", "n_min_samples": 4, "n_samples": 20, "n_obs": 40,
+        "n_length": 200, "clearance": 1e-3, "lse_sharpness": 30.0, "length_rtol": 1e-7,
+        "min_slack": 1e-6, "polygon_form": "lse", "length_form": "energy", "hessian": "exact",
+        "tol": 1e-6, "max_iter": 200, "n_jobs": 1, "prune": True,
+    },
+}
+
+
+def _params(**refinement):
+    p = merge_params(DEFAULTS, PARAMS)
+    p["refinement"].update(refinement)
+    return p
+
+
+def _square(x0, y0, w):
+    return Polygon(np.array([[x0, y0], [x0 + w, y0], [x0 + w, y0 + w], [x0, y0 + w]]))
+
+
+def small_scenario(extra_budget=0.8, n_test=15, seed=0) -> Scenario:
+    """2 x 2 map, two obstacles near the path and one far away; a 4-vertex chain graph."""
+    obstacles = (Circle(np.array([1.0, 0.5]), 0.2), _square(1.45, 0.9, 0.3), Circle(np.array([0.3, 1.7]), 0.1))
+    verts = np.array([[0.2, 0.2], [1.0, 0.2], [1.8, 0.25], [1.8, 1.8]])
+    edges = np.array([[0, 1], [1, 2], [2, 3], [0, 3]])
+    rng = np.random.default_rng(seed)
+    tests = []
+    while len(tests) < n_test:
+        p = rng.uniform(0.0, 2.0, 2)
+        if all(o.signed_distance(p[None])[0] > 0 for o in obstacles):
+            tests.append(p)
+    length = float(np.sum(np.linalg.norm(np.diff(verts[:3], axis=0), axis=1))) + 1.55
+    return Scenario(
+        name="small", domain=Domain(0.0, 2.0, 0.0, 2.0), obstacles=obstacles,
+        kernel=SEKernel(0.35, 10.0, 0.1), test_points=np.array(tests), start=verts[0].copy(),
+        goal=verts[3].copy(), budget=length + extra_budget, n_measurements=30,
+        graph=Graph(verts, edges),
+    )
+
+
+# --------------------------------------------------------------------------- ellipse lemma
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(st.floats(-3, 3), min_size=4, max_size=4),
+    st.lists(st.floats(-3, 3), min_size=2, max_size=24),
+    st.floats(0.0, 1.0),
+)
+def test_curves_within_length_stay_in_ellipse(ends, inner, slack):
+    """Any polyline (and any spline's dense polyline) of length <= L lies in E(u, v, L)."""
+    u, v = np.array(ends[:2]), np.array(ends[2:])
+    pts = np.array(inner[: 2 * (len(inner) // 2)]).reshape(-1, 2)
+    poly = np.vstack([u, pts, v])
+    L = polyline_length(poly) + slack
+    f = np.linalg.norm(poly - u, axis=1) + np.linalg.norm(poly - v, axis=1)
+    assert np.all(f <= L * (1 + 1e-12) + 1e-12)
+    if len(pts) >= 2:
+        ctrl = np.vstack([u, pts, v])
+        curve = evaluate_spline(ctrl, 3 if len(ctrl) >= 4 else len(ctrl) - 1, np.linspace(0, 1, 400))
+        Lc = polyline_length(curve) + slack
+        fc = np.linalg.norm(curve - u, axis=1) + np.linalg.norm(curve - v, axis=1)
+        assert np.all(fc <= Lc * (1 + 1e-12) + 1e-12)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    st.floats(-2, 2), st.floats(-2, 2), st.floats(0.05, 1.0),
+    st.integers(3, 7), st.floats(0, 6.3), st.booleans(),
+)
+def test_focal_sum_bound_is_a_lower_bound(cx, cy, r, k, phase, circle):
+    """The pruning bound never exceeds the true minimum (dense interior sampling)."""
+    u, v = np.array([-0.5, 0.0]), np.array([0.7, 0.3])
+    c = np.array([cx, cy])
+    if circle:
+        ob = Circle(c, r)
+    else:
+        ang = phase + np.linspace(0, 2 * np.pi, k, endpoint=False)
+        ob = Polygon(c + r * np.stack([np.cos(ang), np.sin(ang)], axis=1))
+    g = np.linspace(-1, 1, 201)
+    grid = c + r * np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
+    inside = grid[ob.signed_distance(grid) <= 0]
+    if len(inside) == 0:
+        return
+    true_min_upper = float(np.min(np.linalg.norm(inside - u, axis=1) + np.linalg.norm(inside - v, axis=1)))
+    assert focal_sum_lower_bound(ob, u, v) <= true_min_upper + 1e-12
+    # so an obstacle meeting E(u, v, L) is never pruned
+    assert len(prune_obstacles([ob], u, v, true_min_upper)) == 1
+
+
+def test_pruning_drops_far_obstacles():
+    sc = small_scenario()
+    kept = prune_obstacles(sc.obstacles, np.array([0.2, 0.2]), np.array([1.0, 0.2]), 1.2)
+    ids = {id(o) for o in kept}
+    assert id(sc.obstacles[0]) in ids and id(sc.obstacles[2]) not in ids
+
+
+# --------------------------------------------------------------------------- segments
+
+def test_basis_rows_sum_to_one_and_straight_init_is_uniform():
+    b = basis_matrix(5, 3, np.linspace(0, 1, 11))
+    np.testing.assert_allclose(b.sum(axis=1), 1.0)
+    u, v = np.array([0.0, 0.0]), np.array([2.0, 1.0])
+    pts = evaluate_spline(straight_control_points(u, v, 5, 3), 3, np.linspace(0, 1, 11))
+    np.testing.assert_allclose(pts, u + np.linspace(0, 1, 11)[:, None] * (v - u), atol=1e-12)
+
+
+def test_refined_segment_meets_budget_and_clearance():
+    sc = small_scenario()
+    cfg = _params()["refinement"]
+    u, v = sc.graph.vertices[0], sc.graph.vertices[1]
+    budget = 1.4
+    seg = refine_segment(0, u, v, budget, sc, 8, cfg)
+    assert seg.refined, seg.reason
+    poly = seg.polyline
+    assert len(poly) >= 50
+    np.testing.assert_array_equal(poly[0], u)
+    np.testing.assert_array_equal(poly[-1], v)
+    assert polyline_length(poly) <= budget
+    assert not segments_collide(sc.obstacles, poly[:-1], poly[1:], CONTACT_TOL).any()
+    assert min(float(o.signed_distance(poly).min()) for o in sc.obstacles) >= 0.0
+    assert sc.domain.contains(poly).all()
+    # it bends towards information, i.e. it is no longer the straight edge
+    assert polyline_length(poly) > np.linalg.norm(v - u) + 0.1
+
+
+def test_pruning_does_not_change_the_optimum():
+    sc = small_scenario()
+    u, v = sc.graph.vertices[1], sc.graph.vertices[2]
+    for budget in (0.95, 1.3):
+        a = refine_segment(1, u, v, budget, sc, 8, _params(prune=True)["refinement"])
+        b = refine_segment(1, u, v, budget, sc, 8, _params(prune=False)["refinement"])
+        assert a.refined and b.refined
+        assert a.n_obstacles_kept < b.n_obstacles_kept == 3
+        assert a.nlp_objective == pytest.approx(b.nlp_objective, rel=1e-4)
+
+
+def test_forced_solver_failure_falls_back_and_verifies():
+    sc = small_scenario()
+    res = refine_graph_path(sc, _params(max_iter=1), [0, 1, 2, 3])
+    fb = res.stages["refinement"]["fallbacks"]
+    assert len(fb) == 3 and all(r.startswith("solver:") for r in fb.values())
+    route = finish_route(sc, "hierarchical", res, 0.0)
+    assert route["feasible"], route["verification"]
+    assert len(route["path"]) == 4
+
+
+def test_hierarchical_route_verifies_and_beats_straight_edges():
+    sc = small_scenario()
+    params = _params()
+    res = refine_graph_path(sc, params, [0, 1, 2, 3])
+    route = finish_route(sc, "hierarchical", res, 0.0)
+    assert route["feasible"], route["verification"]
+    assert res.stages["refinement"]["n_refined"] == 3
+    assert sum(res.stages["allocation"]["lengths"]) <= sc.budget
+    j_graph, _ = evaluate_path(sc, sc.graph.vertices[[0, 1, 2, 3]])
+    assert route["objective"] < j_graph
+
+
+def test_plan_hierarchical_through_registry():
+    from pipeline.planners import plan
+
+    sc = small_scenario()
+    route = plan(sc, "hierarchical", _params())
+    assert route["feasible"], route["verification"]
+    assert "graph" in route["stages"] and "refinement" in route["stages"]
+    assert route["path"][0] == list(sc.start) and route["path"][-1] == list(sc.goal)
