@@ -41,7 +41,9 @@ PARAMS = {
         "max_iter": 200, "n_jobs": 1, "prune": True,
     },
     "direct_ipopt": {"n_samples": None, "n_obs": 200, "n_length": 600, "clearance": 1e-3,
-                     "lse_sharpness": 30.0, "hessian": "exact", "tol": 1e-6},
+                     "lse_sharpness": 30.0, "hessian": "exact", "tol": 1e-6, "polygon_form": "lse",
+                     "length_form": "energy", "length_rtol": 1e-7,
+                     "backend": "mx"},
     "cmaes": {"n_dense": 300, "penalty": 1e3},
 }
 

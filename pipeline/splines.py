@@ -137,6 +137,10 @@ class SplineShape:
     n_circles : padded circle slots; polygons : ((n_vertices, slots), ...).
     polygon_form : ``"lse"`` or ``"max"`` (see the module docstring).
     hessian : ``"exact"`` or ``"limited-memory"``.
+    length_form : ``"polyline"`` or ``"energy"`` (see the module docstring).
+    backend : ``"sx"`` (scalar graph, fastest for small N) or ``"mx"`` (matrix
+        graph; the solve is one linear-solver node, which keeps building the
+        NLP cheap for large N such as the single-spline baseline's 60 samples).
     """
 
     n_control: int
@@ -150,6 +154,7 @@ class SplineShape:
     polygon_form: str = "lse"
     hessian: str = "exact"
     length_form: str = "polyline"
+    backend: str = "sx"
 
 
 @dataclass
@@ -203,13 +208,7 @@ class SplineNLP:
         tp = ca.SX.sym("T", sh.n_test, 2)
         circ = ca.SX.sym("circ", sh.n_circles, 3) if sh.n_circles else None
         polys = [ca.SX.sym(f"poly{k}", slots, 3 * k) for k, slots in sh.polygons]
-
         ctrl = ca.vertcat(u.T, ca.reshape(z, 2, n_free).T, v.T)   # (n, 2)
-        x = ca.mtimes(ca.DM(self._b_obj), ctrl)                    # (N, 2)
-        kxx = _kernel_sym(ca, x, x, kern[0], kern[1]) + kern[2] * ca.DM.eye(sh.n_samples)
-        kxt = _kernel_sym(ca, x, tp, kern[0], kern[1])
-        reduction = ca.sum1(ca.sum2(kxt * ca.solve(kxx, kxt)))
-        f = sh.n_test * kern[1] - reduction
 
         g = []
         diffs = ca.mtimes(ca.DM(d_len), ctrl)
@@ -247,7 +246,23 @@ class SplineNLP:
             params.append(ca.vec(circ))
         params += [ca.vec(ps) for ps in polys]
         self._n_g_obs = sum(int(gi.numel()) for gi in g[1:])
-        nlp = {"x": z, "p": ca.vertcat(*params), "f": f, "g": ca.vertcat(*g)}
+        p_all = ca.vertcat(*params)
+        g_all = ca.vertcat(*g)
+        if sh.backend == "sx":
+            f = self._objective(ca, z, u, v, kern, tp, None)
+            nlp = {"x": z, "p": p_all, "f": f, "g": g_all}
+        elif sh.backend == "mx":
+            # constraints stay a (fast) SX function; the objective is an MX graph
+            # whose solve is a single linear-solver node
+            g_fun = ca.Function("g", [z, p_all], [g_all])
+            zm = ca.MX.sym("z", z.shape[0])
+            pm = ca.MX.sym("p", p_all.shape[0])
+            m2 = 2 * sh.n_test
+            f = self._objective(ca, zm, pm[0:2], pm[2:4], pm[4:7],
+                                ca.reshape(pm[8:8 + m2], sh.n_test, 2), "ldl")
+            nlp = {"x": zm, "p": pm, "f": f, "g": g_fun(zm, pm)}
+        else:
+            raise ValueError(f"unknown backend {sh.backend!r}")
         opts = {
             "print_time": False,
             "ipopt.print_level": 0,
@@ -262,6 +277,17 @@ class SplineNLP:
         self._solver = ca.nlpsol("spline_ipp", "ipopt", nlp, opts)
         self._ca = ca
         self.build_time_s = time.perf_counter() - t0
+
+    def _objective(self, ca, z, u, v, kern, tp, linsol):
+        """Posterior trace at ``tp`` given the objective samples of the spline ``z``."""
+        sh = self.shape
+        n_free = sh.n_control - 2
+        ctrl = ca.vertcat(u.T, ca.reshape(z, 2, n_free).T, v.T)
+        x = ca.mtimes(ca.DM(self._b_obj), ctrl)                    # (N, 2)
+        kxx = _kernel_sym(ca, x, x, kern[0], kern[1]) + kern[2] * ca.DM.eye(sh.n_samples)
+        kxt = _kernel_sym(ca, x, tp, kern[0], kern[1])
+        sol = ca.solve(kxx, kxt) if linsol is None else ca.solve(kxx, kxt, linsol, {})
+        return sh.n_test * kern[1] - ca.sum1(ca.sum2(kxt * sol))
 
     @property
     def dense_parameters(self) -> np.ndarray:
