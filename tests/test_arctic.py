@@ -1,0 +1,130 @@
+"""Arctic stages end to end on the shared data (small GP subsample), frame round trips, errors."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from pipeline import arctic
+from pipeline.ingest import resolve_data_dir
+from pipeline.scenario import load_scenario, segments_collide
+
+DATA = resolve_data_dir()
+needs_data = pytest.mark.skipif(not (DATA / "seaice").is_dir() or not (DATA / "cartopy").is_dir(),
+                                reason="shared data dir not available")
+
+
+def _params(tmp_path, **over):
+    a = {"out_dir": str(tmp_path / "arctic"), "metrics_dir": str(tmp_path / "metrics"),
+         "gp": {"n_points": 80, "n_restarts": 0}}
+    for k, v in over.items():
+        a[k] = {**a.get(k, {}), **v} if isinstance(v, dict) else v
+    return {"arctic": a}
+
+
+@pytest.fixture(scope="module")
+def chain(tmp_path_factory):
+    if not (DATA / "seaice").is_dir():
+        pytest.skip("shared data dir not available")
+    tmp = tmp_path_factory.mktemp("arctic")
+    p = _params(tmp)
+    times = arctic.run_all(p)
+    return tmp, p, times
+
+
+def test_frame_round_trip():
+    f = arctic.build_frame(arctic.DEFAULT_PARAMS["frame"])
+    lon = np.array([-80.0, -124.0, -100.0]); lat = np.array([74.3, 70.8, 72.0])
+    x, y = f.to_plan(lon, lat)
+    lo, la = f.to_lonlat(x, y)
+    np.testing.assert_allclose(lo, lon, atol=1e-9); np.testing.assert_allclose(la, lat, atol=1e-9)
+    x0, y0, x1, y1 = f.rect
+    assert np.all((x > x0 + 1) & (x < x1 - 1) & (y > y0 + 1) & (y < y1 - 1))   # start/goal well inside
+    assert "stere" in f.proj4() and f.scale == 1e5
+    g = arctic.PlanningFrame.from_dict(json.loads(json.dumps(f.as_dict())))
+    assert g == f
+    f3411 = arctic.build_frame({**arctic.DEFAULT_PARAMS["frame"], "crs": "EPSG:3411"})
+    np.testing.assert_allclose(f3411.to_plan(lon, lat), (x, y), atol=0.01)   # ~1 km: same projection, other ellipsoid
+
+
+def test_params_validation():
+    with pytest.raises(arctic.ArcticError, match="unknown parameter arctic.roadmap.n_vertex"):
+        arctic.arctic_params({"arctic": {"roadmap": {"n_vertex": 3}}})
+    with pytest.raises(arctic.ArcticError, match="projected"):
+        arctic.build_frame({**arctic.DEFAULT_PARAMS["frame"], "crs": "EPSG:4326"})
+    with pytest.raises(arctic.ArcticError, match="preset"):
+        arctic._ingest_spec(arctic.arctic_params({"arctic": {"ingest": {"preset": "nope"}}}))
+
+
+@needs_data
+def test_chain_outputs(chain):
+    tmp, p, times = chain
+    sc = load_scenario(tmp / "arctic" / "scenario.yaml")            # validates graph collision-freeness
+    assert sc.scale == 1e5 and "stere" in sc.crs
+    assert 25 <= len(sc.graph.vertices) <= 45
+    v, e = sc.graph.vertices, sc.graph.edges
+    assert not segments_collide(sc.obstacles, v[e[:, 0]], v[e[:, 1]]).any()
+    np.testing.assert_allclose(sc.start, v[0]); np.testing.assert_allclose(sc.goal, v[1])
+    assert len(sc.test_points) == 30 and sc.n_measurements == 60
+    for pt in sc.test_points:
+        assert all(o.signed_distance(pt)[0] >= 0 for o in sc.obstacles)
+    obs = json.loads((tmp / "metrics" / "obstacles.json").read_text())
+    assert obs["piece_count"] == len(sc.obstacles) and 100 <= obs["piece_count"] <= 450
+    assert obs["union_rel_area_difference"] <= 1e-9 and obs["true_land_uncovered_area"] <= 1e-9 * obs["true_land_area"]
+    rmm = json.loads((tmp / "metrics" / "roadmap.json").read_text())
+    assert sc.budget == pytest.approx(1.5 * rmm["shortest_path_length"])
+    gp = json.loads((tmp / "metrics" / "gp.json").read_text())
+    assert gp["n_points"] == 80 and gp["paper"]["lengthscale"] == 1.8
+    assert sc.kernel.lengthscale == pytest.approx(gp["lengthscale"])
+    gj = json.loads((tmp / "arctic" / "obstacles.geojson").read_text())
+    assert len(gj["features"]) == len(sc.obstacles)
+    truth = xr.open_dataset(tmp / "arctic" / "truth.nc")
+    s = truth["sic"].values
+    assert np.all(np.isfinite(s[truth["water"].values == 1])) and np.nanmax(s) <= 1 and np.nanmin(s) >= 0
+    imp = xr.open_dataset(tmp / "arctic" / "importance.nc")
+    dens = imp["density"].values
+    assert np.nansum(dens) * (0.25 ** 2) == pytest.approx(1.0, rel=1e-5)
+    assert sc.meta["truth_field"].endswith("truth.nc") and sc.meta["piece_count"] == len(sc.obstacles)
+
+
+@needs_data
+def test_start_on_land_is_clear_error(chain):
+    tmp, p, _ = chain
+    bad = _params(tmp, roadmap={"start": [75.0, -100.0]})            # Bathurst Island
+    with pytest.raises(arctic.ArcticError, match="start .* lies on land"):
+        arctic.run_roadmap(bad)
+    bad = _params(tmp, roadmap={"goal": [72.0, -110.0]})             # Victoria Island
+    with pytest.raises(arctic.ArcticError, match="goal .* lies on land"):
+        arctic.run_roadmap(bad)
+
+
+@needs_data
+def test_all_masked_region_is_clear_error(chain):
+    tmp, p, _ = chain
+    ap = arctic.arctic_params(p)
+    frame, pieces = arctic._load_frame(ap), arctic._load_pieces(ap)
+    lat, lon = np.meshgrid(np.linspace(60, 85, 40), np.linspace(-140, -50, 50), indexing="ij")
+    field = xr.Dataset({"sic": (("y", "x"), np.full(lat.shape, np.nan, np.float32))},
+                       coords={"lat": (("y", "x"), lat), "lon": (("y", "x"), lon)})
+    with pytest.raises(arctic.ArcticError, match="all masked|no valid"):
+        arctic.build_gp_fit(field, frame, pieces, 50, 0, 0)
+    with pytest.raises(arctic.ArcticError, match="no valid"):
+        arctic.build_truth(field, frame, pieces)
+
+
+@needs_data
+def test_importance_raster_and_missing_inputs(chain, tmp_path):
+    tmp, p, _ = chain
+    lat, lon = np.linspace(65, 82, 30), np.linspace(-135, -55, 40)
+    val = np.exp(-((lon[None, :] + 100) ** 2) / 50.0) * np.ones((30, 1))
+    r = tmp_path / "imp.nc"
+    xr.Dataset({"I": (("lat", "lon"), val)}, coords={"lat": lat, "lon": lon}).to_netcdf(r)
+    q = _params(tmp, importance={"raster": str(r)})
+    arctic.run_importance(q)
+    pts = np.array(json.loads((tmp / "arctic" / "test_points.json").read_text())["latlon"])
+    assert np.median(np.abs(pts[:, 1] + 100)) < 8                   # drawn where the raster is large
+    arctic.run_importance(p)                                         # restore defaults for other tests
+    with pytest.raises(arctic.ArcticError, match="not found"):
+        arctic.run_roadmap(_params(tmp_path / "empty"))
