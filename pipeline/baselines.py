@@ -15,7 +15,8 @@ cubic, 14 control points) from the start to the goal.
   evaluator's objective (``n_measurements`` arc-length-equispaced samples of
   the dense polyline) plus ``penalty * (length excess + sum of penetration
   depths at the dense samples + sum of distances outside the domain)``,
-  evaluated for the whole population at once in numpy. The best candidate
+  evaluated for the whole population at once in numpy; penetration is
+  measured into the obstacles grown by ``clearance``. The best candidate
   ever seen is returned; its route may be infeasible.
 """
 from __future__ import annotations
@@ -89,12 +90,12 @@ def plan_direct_ipopt(scenario: Scenario, params: dict) -> PlanResult:
 
 # --------------------------------------------------------------------------- CMA-ES
 
-def penetration_depth(obstacles, p: np.ndarray) -> np.ndarray:
-    """Summed penetration depth (...,) of points ``p`` (..., 2) into ``obstacles``.
+def penetration_depth(obstacles, p: np.ndarray, margin: float = 0.0) -> np.ndarray:
+    """Summed penetration depth (...,) of points ``p`` (..., 2) into ``obstacles`` grown by ``margin``.
 
-    Circles: ``max(0, r - |p - c|)``; convex polygons: ``max(0, -max_faces(n.p - o))``
-    (the exact depth along the best face). Planning units. All polygon faces
-    are stacked into one matrix product.
+    Circles: ``max(0, r + margin - |p - c|)``; convex polygons:
+    ``max(0, margin - max_faces(n.p - o))`` (the exact depth along the best
+    face). Planning units. All polygon faces are stacked into one matrix product.
     """
     p = np.asarray(p, float)
     depth = np.zeros(p.shape[:-1])
@@ -106,13 +107,13 @@ def penetration_depth(obstacles, p: np.ndarray) -> np.ndarray:
         c = np.array([o.center for o in circles])
         r = np.array([o.radius for o in circles])
         d = np.sqrt(np.sum((p[..., None, :] - c) ** 2, axis=-1))
-        depth += np.maximum(0.0, r - d).sum(axis=-1)
+        depth += np.maximum(0.0, r + margin - d).sum(axis=-1)
     if polys:
         normals = np.vstack([o.normals for o in polys])
         offsets = np.concatenate([o.offsets for o in polys])
         starts = np.cumsum([0] + [len(o.offsets) for o in polys[:-1]])
         f = p @ normals.T - offsets
-        depth += np.maximum(0.0, -np.maximum.reduceat(f, starts, axis=-1)).sum(axis=-1)
+        depth += np.maximum(0.0, margin - np.maximum.reduceat(f, starts, axis=-1)).sum(axis=-1)
     return depth
 
 
@@ -143,10 +144,13 @@ def _arc_samples(dense: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-def cmaes_fitness(scenario: Scenario, basis: np.ndarray, z: np.ndarray, penalty: float) -> np.ndarray:
+def cmaes_fitness(scenario: Scenario, basis: np.ndarray, z: np.ndarray, penalty: float,
+                  clearance: float = 0.0) -> np.ndarray:
     """Penalised fitness (b,) of interior control points ``z`` (b, 2 (n_control - 2)).
 
-    ``basis`` (q, n_control) is the dense-polyline basis matrix.
+    ``basis`` (q, n_control) is the dense-polyline basis matrix; penetration is
+    measured into the obstacles grown by ``clearance`` (so that chords between
+    dense samples that touch an obstacle do not cut it).
     """
     z = np.atleast_2d(z)
     b = len(z)
@@ -160,7 +164,7 @@ def cmaes_fitness(scenario: Scenario, basis: np.ndarray, z: np.ndarray, penalty:
     outside = (np.maximum(0, dom.xmin - dense[..., 0]) + np.maximum(0, dense[..., 0] - dom.xmax)
                + np.maximum(0, dom.ymin - dense[..., 1]) + np.maximum(0, dense[..., 1] - dom.ymax))
     viol = (np.maximum(0.0, length - scenario.budget)
-            + penetration_depth(scenario.obstacles, dense).sum(axis=1) + outside.sum(axis=1))
+            + penetration_depth(scenario.obstacles, dense, clearance).sum(axis=1) + outside.sum(axis=1))
     meas = _arc_samples(dense, scenario.n_measurements)
     return _batched_trace(scenario.kernel, meas, np.asarray(scenario.test_points, float)) + penalty * viol
 
@@ -188,13 +192,13 @@ def plan_cmaes(scenario: Scenario, params: dict, seed_offset: int = 0) -> PlanRe
             "verbose": -9, "verb_log": 0, "verb_disp": 0}
     if cfg["popsize"]:
         opts["popsize"] = int(cfg["popsize"])
-    penalty = float(cfg["penalty"])
+    penalty, clearance = float(cfg["penalty"]), float(cfg["clearance"])
     t0 = time.perf_counter()
     es = cma.CMAEvolutionStrategy(x0, float(cfg["sigma0"]), opts)
     n_eval = 0
     while not es.stop():
         xs = es.ask()
-        f = cmaes_fitness(scenario, basis, np.asarray(xs), penalty)
+        f = cmaes_fitness(scenario, basis, np.asarray(xs), penalty, clearance)
         n_eval += len(xs)
         es.tell(xs, f.tolist())
     runtime = time.perf_counter() - t0
@@ -202,7 +206,7 @@ def plan_cmaes(scenario: Scenario, params: dict, seed_offset: int = 0) -> PlanRe
     ctrl = np.vstack([scenario.start, zbest.reshape(-1, 2), scenario.goal])
     path = basis @ ctrl
     path[0], path[-1] = scenario.start, scenario.goal
-    fbest = float(cmaes_fitness(scenario, basis, zbest[None], penalty)[0])
+    fbest = float(cmaes_fitness(scenario, basis, zbest[None], penalty, clearance)[0])
     fobj = float(cmaes_fitness(scenario, basis, zbest[None], 0.0)[0])
     stop = {str(k): (v if isinstance(v, (int, float, str)) else str(v)) for k, v in es.stop().items()}
     stages = {
@@ -212,5 +216,5 @@ def plan_cmaes(scenario: Scenario, params: dict, seed_offset: int = 0) -> PlanRe
             "penalty_part": fbest - fobj, "stop": stop, "runtime_s": runtime, "control_points": ctrl,
         }
     }
-    status = "penalty_free" if fbest - fobj <= 0 else "penalised"
+    status = ("penalty_free" if fbest - fobj <= 0 else "penalised") + "_" + "_".join(sorted(stop))
     return PlanResult(path=path, status=status, stages=stages)

@@ -20,7 +20,9 @@ count to limit the number of solver shapes), or a fixed ``n_samples``
 
 Safety: every refined segment is re-checked on its dense output polyline
 (polyline length <= ``L_e``, exact straight-piece collision test against *all*
-obstacles, domain). A segment whose solve fails or whose check fails falls
+obstacles, domain). A collision (the curve cut an obstacle between two
+obstacle samples) is retried ``collision_retries`` times with the clearance
+multiplied by ``retry_clearance_factor``. A segment whose solve fails or whose check fails falls
 back to its straight graph edge, which is always feasible; ``stages`` lists
 which segments fell back and why. Since ``sum L_e <= B`` holds exactly, the
 assembled route always verifies.
@@ -184,23 +186,30 @@ def refine_segment(
     nlp = get_spline_nlp(shape, int(cfg["max_iter"]), float(cfg["tol"]))
     build = time.perf_counter() - t0
     beta = float(cfg["lse_sharpness"]) / scenario.kernel.lengthscale
-    sol = nlp.solve(u, v, budget, scenario.kernel, scenario.test_points, kept, scenario.domain,
-                    clearance=float(cfg["clearance"]), beta=beta,
-                    length_rtol=float(cfg["length_rtol"]))
-    common = dict(status=sol.status, n_kept=len(kept), n_total=n_total, n_samples=int(n_samples),
-                  iterations=sol.iterations, solve_time=sol.solve_time_s, build_time=build)
-    if not sol.success:
-        return _straight(index, u, v, budget, f"solver:{sol.status}", **common)
-    poly = nlp.dense_polyline(sol.control_points)
-    length = float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)))
-    if length > budget:
-        return _straight(index, u, v, budget, "over_length", **common)
-    if not np.all(scenario.domain.contains(poly)):
-        return _straight(index, u, v, budget, "outside_domain", **common)
-    if np.any(segments_collide(obstacles, poly[:-1], poly[1:], CONTACT_TOL)):
-        return _straight(index, u, v, budget, "collision", **common)
-    return SegmentResult(index, poly, float(budget), length, True, None, sol.status, sol.iterations,
-                         sol.solve_time_s, build, int(n_samples), len(kept), n_total, sol.objective)
+    clearance = float(cfg["clearance"])
+    solve_time, iters, reason = 0.0, 0, None
+    for attempt in range(1 + int(cfg["collision_retries"])):
+        sol = nlp.solve(u, v, budget, scenario.kernel, scenario.test_points, kept, scenario.domain,
+                        clearance=clearance, beta=beta, length_rtol=float(cfg["length_rtol"]))
+        solve_time += sol.solve_time_s
+        iters += sol.iterations
+        common = dict(status=sol.status, n_kept=len(kept), n_total=n_total, n_samples=int(n_samples),
+                      iterations=iters, solve_time=solve_time, build_time=build)
+        if not sol.success:
+            return _straight(index, u, v, budget, f"solver:{sol.status}", **common)
+        poly = nlp.dense_polyline(sol.control_points)
+        length = float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)))
+        if length > budget:
+            return _straight(index, u, v, budget, "over_length", **common)
+        if not np.all(scenario.domain.contains(poly)):
+            return _straight(index, u, v, budget, "outside_domain", **common)
+        if not np.any(segments_collide(obstacles, poly[:-1], poly[1:], CONTACT_TOL)):
+            return SegmentResult(index, poly, float(budget), length, True, None, sol.status, iters,
+                                 solve_time, build, int(n_samples), len(kept), n_total, sol.objective)
+        # a chord between obstacle samples cut an obstacle: retry with more clearance
+        reason = "collision"
+        clearance *= float(cfg["retry_clearance_factor"])
+    return _straight(index, u, v, budget, reason, **common)
 
 
 def _refine_worker(args):
@@ -232,6 +241,9 @@ def refine_graph_path(scenario: Scenario, params: dict, vertex_path) -> PlanResu
     and ``refinement`` (per-segment summaries, fallbacks, timings).
     """
     acfg, rcfg = params["allocation"], params["refinement"]
+    if len(vertex_path) < 2:      # start and goal snapped to one vertex: nothing to refine
+        return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial",
+                          stages={"refinement": {"n_segments": 0, "fallbacks": {}}})
     verts = np.asarray(scenario.graph.vertices, float)[np.asarray(vertex_path, int)].copy()
     verts[0], verts[-1] = scenario.start, scenario.goal
     u, v = verts[:-1], verts[1:]

@@ -23,7 +23,7 @@ PARAMS = {
         "backend": "mx",
     },
     "cmaes": {"n_control": 14, "degree": 3, "max_iter": 30, "popsize": None, "sigma0": 0.3,
-              "n_dense": 300, "penalty": 1e3},
+              "n_dense": 300, "penalty": 1e3, "clearance": 1e-2},
 }
 
 
