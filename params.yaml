@@ -17,3 +17,49 @@ benchmark_synthetic:
   min_separation: 1.0
   methods: [hierarchical, graph, direct_ipopt, cmaes]
   n_jobs: 2
+
+arctic:
+  data_dir: null
+  out_dir: data/processed/arctic
+  metrics_dir: metrics
+  seed: 0
+  ingest: {source: preset, preset: nsidc0081_2024-08-20, input: null, variable: null, date: null, layout: null}
+  era5:
+    dataset: reanalysis-era5-single-levels
+    dates: ['2024-08-20', '2024-08-20']
+    times: ['12:00']
+    download_dir: data/raw/era5
+  frame: {lat_min: 67.0, lat_max: 80.0, lon_min: -130.0, lon_max: -60.0, crs: 'EPSG:3413', scale: 100000.0, grid_spacing: 0.25}
+  obstacles:
+    cartopy_dir: null
+    resolution: 50m
+    simplify_tol: 0.075
+    buffer_factors: [1.0, 1.25, 1.5, 2.0, 3.0]
+    small_islands: hull
+    small_island_area: 0.05
+  roadmap:
+    start: [74.3, -80.0]
+    goal: [70.8, -124.0]
+    scheme: geodesic
+    n_vertices: 30
+    spacing: 2.0
+    clearance: 0.1
+    candidate_spacing: 0.1
+    corridor_factor: 1.6
+    max_edge_length: 5.0
+    detour_factor: 1.3
+    max_extra_vertices: 15
+    prune_off_path: true
+  gp: {n_points: 1000, n_restarts: 2}
+  importance:
+    raster: null
+    variable: null
+    floor: 0.05
+    points:
+    - [Lancaster Sound, 74.2, -84.0, 150.0, 1.0]
+    - [Barrow Strait, 74.4, -95.0, 150.0, 1.0]
+    - [Viscount Melville Sound, 74.0, -106.0, 200.0, 0.8]
+    - [M'Clintock Channel, 71.8, -102.0, 150.0, 0.6]
+    - [Amundsen Gulf, 70.6, -122.0, 150.0, 0.8]
+    n_test_points: 30
+  scenario: {name: arctic_caa, budget_factor: 1.5, n_measurements: 60}

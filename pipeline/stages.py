@@ -154,6 +154,15 @@ def _control_polyline(ctrl: np.ndarray) -> np.ndarray:
 #: Stage name -> "module:function"; each function takes the params mapping.
 STAGES = {
     "benchmark_synthetic": "pipeline.stages:run_benchmark_synthetic",
+    "arctic_era5": "pipeline.arctic:run_era5",
+    "arctic_ingest": "pipeline.arctic:run_ingest",
+    "arctic_frame": "pipeline.arctic:run_frame",
+    "arctic_obstacles": "pipeline.arctic:run_obstacles",
+    "arctic_roadmap": "pipeline.arctic:run_roadmap",
+    "arctic_truth": "pipeline.arctic:run_truth",
+    "arctic_gp": "pipeline.arctic:run_gp",
+    "arctic_importance": "pipeline.arctic:run_importance",
+    "arctic_scenario": "pipeline.arctic:run_scenario",
 }
 
 
