@@ -71,3 +71,31 @@ stages:
     deps: [pipeline/scenario.py, data/processed/arctic/frame.json, data/processed/arctic/obstacles.json, data/processed/arctic/roadmap.json, data/processed/arctic/test_points.json, metrics/gp.json]
     params: [arctic.scenario]
     outs: [data/processed/arctic/scenario.yaml]
+  arctic_plan:
+    cmd: python -m pipeline stage arctic_plan
+    deps:
+      - data/processed/arctic/scenario.yaml
+      - data/processed/arctic/truth.nc
+      - pipeline/planners.py
+      - pipeline/graph.py
+      - pipeline/allocation.py
+      - pipeline/refinement.py
+      - pipeline/splines.py
+      - pipeline/baselines.py
+      - pipeline/evaluation.py
+      - pipeline/figures.py
+      - pipeline/stages.py
+    params:
+      - seed
+      - graph
+      - allocation
+      - refinement
+      - direct_ipopt
+      - cmaes
+      - arctic_plan
+    outs:
+      - data/processed/arctic/routes
+      - reports/arctic
+    metrics:
+      - metrics/arctic_plan.json:
+          cache: false

@@ -63,3 +63,8 @@ arctic:
     - [Amundsen Gulf, 70.6, -122.0, 150.0, 0.8]
     n_test_points: 30
   scenario: {name: arctic_caa, budget_factor: 1.5, n_measurements: 60}
+
+arctic_plan:
+  scenario: data/processed/arctic/scenario.yaml
+  methods: [hierarchical, graph, direct_ipopt, cmaes]
+  n_jobs: 2
