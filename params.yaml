@@ -7,6 +7,58 @@ graph:                    # stage (i): globally optimal graph path
   method: bnb             # bnb (exact branch-and-bound) | miqp (cvxpy + SCIP)
   time_limit_s: 60.0
   snap_tol: 1.0e-6
+  budget_fraction: 0.8    # graph stage plans within 0.8 B; allocation/refinement use all of B (paper: 1.0)
+
+# stage (ii) budget allocation, stage (iii) refinement, and the two spline baselines
+allocation:
+  eps_rel: 0.01
+  alpha: 10.0
+  max_iter: 500
+refinement:
+  degree: 3
+  n_control: 5
+  samples: proportional
+  n_samples: 20
+  n_min_samples: 4
+  n_obs: 40
+  n_length: 200
+  clearance: 0.001
+  collision_retries: 1
+  retry_clearance_factor: 10.0
+  lse_sharpness: 30.0
+  polygon_form: lse
+  length_form: energy
+  length_rtol: 1.0e-07
+  min_slack: 1.0e-06
+  hessian: exact
+  tol: 1.0e-06
+  max_iter: 200
+  n_jobs: 1
+  prune: true
+direct_ipopt:
+  n_control: 14
+  degree: 3
+  max_iter: 1000
+  n_samples: null
+  n_obs: 200
+  n_length: 600
+  clearance: 0.025
+  lse_sharpness: 30.0
+  polygon_form: lse
+  length_form: energy
+  length_rtol: 1.0e-07
+  hessian: limited-memory
+  backend: mx
+  tol: 1.0e-06
+cmaes:
+  n_control: 14
+  degree: 3
+  max_iter: 1000
+  popsize: null
+  sigma0: 0.3
+  n_dense: 400
+  penalty: 1000.0
+  clearance: 0.025
 
 benchmark_synthetic:
   map: data/scenarios/synthetic_cluttered.yaml

@@ -41,6 +41,7 @@ DEFAULT_PARAMS: dict = {
     "report_dir": "reports/synthetic",
     "metrics": "metrics/benchmark_synthetic.json",
     "figure_instance": 0,
+    "direct_candidates": 4,     # nearby initial-guess pairs tried for the two-panel figure
 }
 
 ROW_FIELDS = [

@@ -26,22 +26,46 @@ class ParamsError(ValueError):
 DEFAULTS: dict = {
     "seed": 0,
     "data_dir": None,
-    "graph": {"method": "bnb", "time_limit_s": 60.0, "snap_tol": 1e-6},
-    "allocation": {"eps": 0.1, "alpha": 10.0, "max_iter": 500},
+    # budget_fraction: the graph stage plans within budget_fraction * B (at least
+    # the shortest path), leaving the rest for the allocation and refinement
+    # stages; 1.0 is the paper's choice, 0.8 was best on held-out seeds
+    # (benchmarks/tune_hierarchical.py).
+    "graph": {"method": "bnb", "time_limit_s": 60.0, "snap_tol": 1e-6, "budget_fraction": 0.8},
+    # eps = eps_rel * s2 lies in (0, s2) for any eps_rel in (0, 1), so one value
+    # serves kernels of any variance (synthetic s2 = 10, Arctic s2 ~ 0.05).
+    "allocation": {"eps_rel": 0.01, "alpha": 10.0, "max_iter": 500},
     "refinement": {
         "degree": 3,
         "n_control": 5,
-        "n_samples": 20,
-        "n_env": 30,
+        "samples": "proportional",     # N_e = max(n_min_samples, round(n_measurements L_e / sum L))
+        "n_samples": 20,               # used when samples == "fixed"
+        "n_min_samples": 4,
         "n_obs": 40,
         "n_length": 200,
-        "clearance": 1e-4,
+        "clearance": 1e-3,
+        "collision_retries": 1,
+        "retry_clearance_factor": 10.0,
+        "lse_sharpness": 30.0,
+        "polygon_form": "lse",
+        "length_form": "energy",
+        "length_rtol": 1e-7,
+        "min_slack": 1e-6,
+        "hessian": "exact",
+        "tol": 1e-6,
         "max_iter": 200,
         "n_jobs": 1,
         "prune": True,
     },
-    "direct_ipopt": {"n_control": 14, "degree": 3, "max_iter": 1000},
-    "cmaes": {"n_control": 14, "degree": 3, "max_iter": 1000, "popsize": None, "sigma0": 0.3},
+    "direct_ipopt": {
+        "n_control": 14, "degree": 3, "max_iter": 1000, "n_samples": None, "n_obs": 200,
+        "n_length": 600, "clearance": 0.025, "lse_sharpness": 30.0, "polygon_form": "lse",
+        "length_form": "energy", "length_rtol": 1e-7, "hessian": "limited-memory", "backend": "mx",
+        "tol": 1e-6,
+    },
+    "cmaes": {
+        "n_control": 14, "degree": 3, "max_iter": 1000, "popsize": None, "sigma0": 0.3,
+        "n_dense": 400, "penalty": 1000.0, "clearance": 0.025,
+    },
 }
 
 

@@ -37,21 +37,42 @@ def _method(name: str):
     return getattr(importlib.import_module(mod), fn)
 
 
-def graph_stage(scenario: Scenario, params: dict):
-    """Stage (i): the globally optimal graph path. Returns a ``GraphPathResult``."""
+def graph_stage(scenario: Scenario, params: dict, budget_fraction: float = 1.0):
+    """Stage (i): the globally optimal graph path within ``budget_fraction * B``
+    (never below the shortest path). Returns a ``GraphPathResult``."""
     from .graph import GraphError, solve_graph_stage
 
     if scenario.graph is None:
         raise PlanningError(f"scenario {scenario.name!r} has no 'graph'; graph-based methods need one")
     g = params["graph"]
+    frac = float(budget_fraction)
+    if not 0.0 < frac <= 1.0:
+        raise PlanningError(f"params key 'graph.budget_fraction' must lie in (0, 1], got {frac}")
+    budget = scenario.budget
+    if frac < 1.0:
+        budget = max(frac * budget, _shortest_length(scenario, g) * (1 + 1e-12))
+        budget = min(budget, scenario.budget)
     try:
         return solve_graph_stage(
             scenario.graph, scenario.kernel, scenario.test_points, scenario.start, scenario.goal,
-            scenario.budget, method=g["method"], time_limit=float(g["time_limit_s"]),
+            budget, method=g["method"], time_limit=float(g["time_limit_s"]),
             snap_tol=float(g["snap_tol"]),
         )
     except GraphError as exc:
         raise PlanningError(str(exc)) from None
+
+
+def _shortest_length(scenario: Scenario, g: dict) -> float:
+    """Shortest start-goal distance on the scenario's graph (planning units)."""
+    from .graph import GraphError, shortest_path_lengths, snap_to_vertex
+
+    v = scenario.graph.vertices
+    try:
+        s = snap_to_vertex(v, scenario.start, float(g["snap_tol"]))
+        t = snap_to_vertex(v, scenario.goal, float(g["snap_tol"]))
+    except GraphError as exc:
+        raise PlanningError(str(exc)) from None
+    return float(shortest_path_lengths(scenario.graph, s)[t])
 
 
 def graph_stage_details(res) -> dict:
@@ -70,8 +91,8 @@ def graph_stage_details(res) -> dict:
 
 
 def plan_graph(scenario: Scenario, params: dict) -> PlanResult:
-    """Graph-only baseline: the polyline through the optimal path's vertices."""
-    res = graph_stage(scenario, params)
+    """Graph-only baseline: the polyline through the optimal path's vertices (full budget)."""
+    res = graph_stage(scenario, params, budget_fraction=1.0)
     path = scenario.graph.vertices[np.asarray(res.path)]
     path[0], path[-1] = scenario.start, scenario.goal
     return PlanResult(path=path, status=res.status, stages={"graph": graph_stage_details(res)})

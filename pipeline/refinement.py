@@ -247,7 +247,7 @@ def refine_graph_path(scenario: Scenario, params: dict, vertex_path) -> PlanResu
     verts = np.asarray(scenario.graph.vertices, float)[np.asarray(vertex_path, int)].copy()
     verts[0], verts[-1] = scenario.start, scenario.goal
     u, v = verts[:-1], verts[1:]
-    r_kernel = scenario.kernel.influence_radius(float(acfg["eps"]))
+    r_kernel = scenario.kernel.influence_radius(float(acfg["eps_rel"]) * scenario.kernel.variance)
 
     t0 = time.perf_counter()
     alloc = allocate_budget(u, v, scenario.test_points, scenario.budget, r_kernel,
@@ -283,11 +283,15 @@ def refine_graph_path(scenario: Scenario, params: dict, vertex_path) -> PlanResu
 
 
 def plan_hierarchical(scenario: Scenario, params: dict) -> PlanResult:
-    """The ``hierarchical`` method: graph path, budget allocation, spline refinement."""
+    """The ``hierarchical`` method: graph path, budget allocation, spline refinement.
+
+    The graph stage plans within ``graph.budget_fraction * B``; allocation and
+    refinement then share the whole budget ``B`` among the path's edges.
+    """
     from .planners import graph_stage, graph_stage_details
 
     t0 = time.perf_counter()
-    res = graph_stage(scenario, params)
+    res = graph_stage(scenario, params, budget_fraction=float(params["graph"]["budget_fraction"]))
     t_graph = time.perf_counter() - t0
     out = refine_graph_path(scenario, params, res.path)
     out.stages = {"graph": graph_stage_details(res), **out.stages}

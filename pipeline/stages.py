@@ -5,7 +5,6 @@ the library modules and writes its outputs atomically.
 """
 from __future__ import annotations
 
-import dataclasses
 import importlib
 import math
 from pathlib import Path
@@ -63,29 +62,38 @@ def _win_counts(rows: list[dict], ours: str, methods: list[str]) -> dict:
     return out
 
 
-def _direct_panels(scenario, planner: dict, n_candidates: int, seed: int):
-    """Two nearby initial guesses for the direct spline method, the one pair whose
-    results differ most: (good route, good init), (poor route, poor init)."""
-    from .baselines import direct_ipopt_from, straight_control_points
-    from .planners import plan_result_to_route
+def _direct_panels(scenario, planner: dict, n_candidates: int, seed: int, spread_m: float = 0.15):
+    """The paper's two-panel experiment: direct spline optimisation from two nearby
+    initial guesses, one ending well, one in a poor local minimum.
 
+    Candidate pairs are the straight start-goal guess with its interior control
+    points shifted by ``+d`` and ``-d`` (d ~ N(0, spread_m^2) per coordinate,
+    seeded); the pair whose verified objectives differ most is returned as
+    ``((good_route, good_init_curve), (poor_route, poor_init_curve))``.
+    """
+    from .baselines import direct_ipopt_from
+    from .planners import plan_result_to_route
+    from .splines import evaluate_spline, straight_control_points
+
+    cfg = planner["direct_ipopt"]
+    n_control, degree = int(cfg["n_control"]), int(cfg["degree"])
+    base = straight_control_points(scenario.start, scenario.goal, n_control, degree)
     rng = np.random.default_rng(seed)
-    base = straight_control_points(scenario, planner)
-    trials = []
+    s = np.linspace(0.0, 1.0, 200)
+    best, best_spread = None, -math.inf
     for _ in range(n_candidates):
-        bump = rng.normal(size=(base.shape[0] - 2, 2)) * 0.15
-        for sign in (+1.0, -1.0):
+        bump = rng.normal(scale=spread_m, size=(n_control - 2, 2))
+        pair = []
+        for sign in (1.0, -1.0):
             init = base.copy()
             init[1:-1] += sign * bump
-            route = plan_result_to_route(scenario, "direct_ipopt", lambda s, p, i=init: direct_ipopt_from(s, p, i), planner)
-            trials.append((route, init, sign))
-    pairs = [(trials[i], trials[i + 1]) for i in range(0, len(trials), 2)]
-    def spread(p):
-        a, b = p
-        if not (a[0]["feasible"] and b[0]["feasible"]):
-            return -math.inf
-        return abs(a[0]["objective"] - b[0]["objective"])
-    best = max(pairs, key=spread)
+            route = plan_result_to_route(
+                scenario, "direct_ipopt", lambda sc, p, i=init: direct_ipopt_from(sc, p, i), planner)
+            pair.append((route, evaluate_spline(init, degree, s)))
+        spread = (abs(pair[0][0]["objective"] - pair[1][0]["objective"])
+                  if pair[0][0]["feasible"] and pair[1][0]["feasible"] else -1.0)
+        if best is None or spread > best_spread:
+            best, best_spread = pair, spread
     good, poor = sorted(best, key=lambda t: t[0]["objective"])
     return good, poor
 
@@ -135,21 +143,17 @@ def run_benchmark_synthetic(params: dict) -> dict:
     shown = {r["method"]: read_route(r["route_file"]) for r in rows if r["instance"] == k and r["route_file"]}
     figures.routes_figure(instances[k], shown, rep_dir / "routes_instance")
     if "direct_ipopt" in methods:
-        good, poor = _direct_panels(instances[k], planner, int(bench.get("direct_candidates", 4)),
+        good, poor = _direct_panels(instances[k], planner, int(bench["direct_candidates"]),
                                     int(bench["seed"]))
         figures.two_panel_figure(
             instances[k],
-            [(good[0], _control_polyline(good[1]), "Direct spline: good initial guess"),
-             (poor[0], _control_polyline(poor[1]), "Nearby guess: poor local minimum")],
+            [(good[0], good[1], "Direct spline: good initial guess"),
+             (poor[0], poor[1], "Nearby initial guess: poor local minimum")],
             rep_dir / "direct_spline_local_minima")
         result["direct_spline_figure"] = {"good_objective": good[0]["objective"],
                                           "poor_objective": poor[0]["objective"]}
     write_json(_path(bench["metrics"]), result)
     return result
-
-
-def _control_polyline(ctrl: np.ndarray) -> np.ndarray:
-    return np.asarray(ctrl)
 
 
 #: Defaults of the ``arctic_plan`` params section.

@@ -1,0 +1,49 @@
+"""Tune the hierarchical planner's two free knobs on held-out instances.
+
+Grid over ``graph.budget_fraction`` (share of B the graph stage may use) and
+``allocation.eps_rel`` (kernel-radius tolerance) on synthetic instances whose
+seeds (default 100..109) are disjoint from the benchmark's (0..19). Prints a
+table of median objective and verified count per setting.
+
+    python benchmarks/tune_hierarchical.py [--seeds 10] [--first-seed 100]
+"""
+from __future__ import annotations
+
+import argparse
+import itertools
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from pipeline.benchmark import synthetic_instance  # noqa: E402
+from pipeline.config import PROJECT_ROOT, load_params, merge_params  # noqa: E402
+from pipeline.planners import plan  # noqa: E402
+from pipeline.scenario import load_scenario  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--first-seed", type=int, default=100)
+    ap.add_argument("--fractions", default="1.0,0.9,0.8,0.7,0.6")
+    ap.add_argument("--eps", default="0.1,0.01,0.001")
+    a = ap.parse_args()
+    base = load_scenario(PROJECT_ROOT / "data/scenarios/synthetic_cluttered.yaml")
+    params = load_params()
+    insts = [synthetic_instance(base, a.first_seed + k) for k in range(a.seeds)]
+    graph_obj = np.median([plan(s, "graph", params)["objective"] for s in insts])
+    print(f"graph-only median objective: {graph_obj:.2f}")
+    print("budget_fraction  eps_rel  median_J  mean_J  verified  median_runtime_s")
+    for frac, eps in itertools.product(map(float, a.fractions.split(",")), map(float, a.eps.split(","))):
+        p = merge_params(params, {"graph": {"budget_fraction": frac}, "allocation": {"eps_rel": eps}})
+        routes = [plan(s, "hierarchical", p) for s in insts]
+        j = np.array([r["objective"] for r in routes])
+        print(f"{frac:15.2f}  {eps:7.3g}  {np.median(j):8.2f}  {j.mean():6.2f}  "
+              f"{sum(r['feasible'] for r in routes):4d}/{len(routes)}  "
+              f"{np.median([r['runtime_s'] for r in routes]):8.2f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
