@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 import shapely
 
+from .errors import PipelineError
 from . import ingest as _ingest
 from . import obstacles as _obs
 from . import roadmap as _rm
@@ -68,7 +69,7 @@ __all__ = [
 ]
 
 
-class ArcticError(ValueError):
+class ArcticError(PipelineError, ValueError):
     """Bad Arctic-stage input (params, land start/goal, empty region); message names the cause."""
 
 

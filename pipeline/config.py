@@ -11,13 +11,14 @@ import os
 from pathlib import Path
 
 import yaml
+from .errors import PipelineError
 
 __all__ = ["ParamsError", "DEFAULTS", "load_params", "merge_params", "data_dir", "PROJECT_ROOT"]
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
 
-class ParamsError(ValueError):
+class ParamsError(PipelineError, ValueError):
     """Malformed params; the message names the key."""
 
 

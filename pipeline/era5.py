@@ -15,13 +15,14 @@ import datetime as dt
 import os
 from pathlib import Path
 from typing import Callable, Sequence
+from .errors import PipelineError
 
 __all__ = ["Era5Error", "ERA5Error", "DATASETS", "era5_area", "build_requests", "cds_config_present", "download"]
 
 DATASETS = ("reanalysis-era5-single-levels", "derived-era5-single-levels-daily-statistics")
 
 
-class Era5Error(RuntimeError):
+class Era5Error(PipelineError, RuntimeError):
     """ERA5 download impossible (no credentials, no cdsapi) or a bad request."""
 
 

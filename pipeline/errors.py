@@ -1,31 +1,17 @@
-"""The exception types that mean "bad input" (reported as one line, exit 1)."""
+"""The one base class of errors that mean "bad input or an unanswerable problem".
+
+Every module's own error (``ScenarioError``, ``IngestError``, ``GraphError``,
+...) derives from :class:`PipelineError`; the command line reports any of
+them as a single ``error: ...`` line with exit code 1.
+"""
 from __future__ import annotations
 
-import importlib
-
-__all__ = ["USER_ERRORS"]
+__all__ = ["PipelineError", "USER_ERRORS"]
 
 
-def _collect() -> tuple[type[BaseException], ...]:
-    found: list[type[BaseException]] = [FileNotFoundError]
-    for mod, name in [
-        ("pipeline.scenario", "ScenarioError"),
-        ("pipeline.config", "ParamsError"),
-        ("pipeline.routes", "RouteError"),
-        ("pipeline.planners", "PlanningError"),
-        ("pipeline.graph", "GraphError"),
-        ("pipeline.ingest", "IngestError"),
-        ("pipeline.obstacles", "ObstacleError"),
-        ("pipeline.roadmap", "RoadmapError"),
-        ("pipeline.arctic", "ArcticError"),
-        ("pipeline.era5", "ERA5Error"),
-        ("pipeline.stages", "StageError"),
-    ]:
-        try:
-            found.append(getattr(importlib.import_module(mod), name))
-        except (ImportError, AttributeError):
-            continue
-    return tuple(found)
+class PipelineError(Exception):
+    """Base of all user-facing pipeline errors."""
 
 
-USER_ERRORS = _collect()
+#: What the CLI turns into one line and exit code 1.
+USER_ERRORS = (PipelineError, FileNotFoundError)

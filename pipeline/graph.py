@@ -38,6 +38,7 @@ import scipy.sparse as sp
 from scipy.linalg import lapack
 from scipy.sparse.csgraph import dijkstra
 
+from .errors import PipelineError
 from .gp import posterior_trace
 from .scenario import Graph
 
@@ -62,7 +63,7 @@ BUDGET_RTOL = 1e-9
 PRUNE_RTOL = 1e-10
 
 
-class GraphError(ValueError):
+class GraphError(PipelineError, ValueError):
     """Invalid graph-stage input or an infeasible problem; the message says which."""
 
 

@@ -42,6 +42,7 @@ from typing import Any, Sequence
 
 import numpy as np
 import xarray as xr
+from .errors import PipelineError
 
 __all__ = [
     "IngestError",
@@ -97,7 +98,7 @@ PRESETS: dict[str, dict] = {
 DATA_DIR_ENV = "PIPELINE_DATA_DIR"
 
 
-class IngestError(ValueError):
+class IngestError(PipelineError, ValueError):
     """Bad sea-ice input: missing file, unknown variable or layout, absent date, all masked."""
 
 

@@ -27,6 +27,7 @@ from typing import Callable
 
 import numpy as np
 import shapely
+from .errors import PipelineError
 
 __all__ = [
     "ObstacleError",
@@ -45,7 +46,7 @@ __all__ = [
 Projector = Callable[[np.ndarray, np.ndarray], tuple]
 
 
-class ObstacleError(ValueError):
+class ObstacleError(PipelineError, ValueError):
     """Bad input or a failed invariant while building obstacles."""
 
 

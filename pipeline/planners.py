@@ -12,6 +12,7 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from .errors import PipelineError
 from .routes import PlanResult, finish_route
 from .scenario import Scenario
 
@@ -26,7 +27,7 @@ METHODS = {
 }
 
 
-class PlanningError(RuntimeError):
+class PlanningError(PipelineError, RuntimeError):
     """The problem has no answer a planner can give (e.g. budget too short)."""
 
 

@@ -40,6 +40,7 @@ from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
+from .errors import PipelineError
 from .scenario import segments_collide
 
 __all__ = [
@@ -56,7 +57,7 @@ __all__ = [
 ]
 
 
-class RoadmapError(ValueError):
+class RoadmapError(PipelineError, ValueError):
     """Bad roadmap input (start/goal outside the water) or an unconnectable graph."""
 
 

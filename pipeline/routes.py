@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import PipelineError
 from .evaluation import evaluate_path, polyline_length, verify_route
 from .io import read_json, write_json
 from .scenario import Scenario
@@ -21,7 +22,7 @@ from .scenario import Scenario
 __all__ = ["PlanResult", "finish_route", "write_route", "read_route", "route_to_geojson", "RouteError"]
 
 
-class RouteError(ValueError):
+class RouteError(PipelineError, ValueError):
     """A route file that cannot be read."""
 
 

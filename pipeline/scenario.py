@@ -20,6 +20,7 @@ from typing import Any, Union
 import numpy as np
 import yaml
 
+from .errors import PipelineError
 from .gp import SEKernel
 
 __all__ = [
@@ -42,7 +43,7 @@ __all__ = [
 CONTACT_TOL = 1e-7
 
 
-class ScenarioError(ValueError):
+class ScenarioError(PipelineError, ValueError):
     """Invalid scenario content; the message names the offending field."""
 
 

@@ -11,13 +11,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import PipelineError
 from .config import PROJECT_ROOT, merge_params
 
 __all__ = ["STAGES", "StageError", "run_stage", "run_benchmark_synthetic", "run_arctic_plan",
            "benchmark_params"]
 
 
-class StageError(RuntimeError):
+class StageError(PipelineError, RuntimeError):
     """A stage cannot run with the given inputs."""
 
 
