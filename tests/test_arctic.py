@@ -128,3 +128,31 @@ def test_importance_raster_and_missing_inputs(chain, tmp_path):
     arctic.run_importance(p)                                         # restore defaults for other tests
     with pytest.raises(arctic.ArcticError, match="not found"):
         arctic.run_roadmap(_params(tmp_path / "empty"))
+
+
+@needs_data
+def test_arctic_plan_stage_writes_verified_routes(chain):
+    from pipeline.config import DEFAULTS, merge_params
+    from pipeline.evaluation import verify_route
+    from pipeline.routes import read_route
+    from pipeline.stages import run_arctic_plan
+
+    tmp, p, _ = chain
+    params = merge_params(DEFAULTS, {**p, "data_dir": str(DATA), "arctic_plan": {
+        "scenario": str(tmp / "arctic" / "scenario.yaml"), "methods": ["graph", "hierarchical"],
+        "n_jobs": 1, "out_dir": str(tmp / "plan"), "report_dir": str(tmp / "rep"),
+        "metrics": str(tmp / "metrics" / "arctic_plan.json")}})
+    sc = load_scenario(tmp / "arctic" / "scenario.yaml")
+    result = run_arctic_plan(params)
+    for m in ("graph", "hierarchical"):
+        route = read_route(tmp / "plan" / "routes" / f"{sc.name}__{m}.json")
+        assert verify_route(sc, route)["ok"] and result["methods"][m]["feasible"]
+        gj = json.loads((tmp / "plan" / "routes" / f"{sc.name}__{m}.geojson").read_text())
+        lon, lat = np.array(gj["features"][0]["geometry"]["coordinates"])[[0, -1]].T
+        np.testing.assert_allclose(lat, [74.3, 70.8], atol=0.3)          # Lancaster Sound -> Amundsen Gulf
+        assert 0 <= result["methods"][m]["rmse_test_points"] < 1
+    assert result["methods"]["hierarchical"]["objective"] <= result["methods"]["graph"]["objective"] * 1.05
+    for ext in ("csv", "md", "tex"):
+        assert (tmp / "rep" / f"summary.{ext}").stat().st_size > 0
+    for ext in ("pdf", "png"):
+        assert (tmp / "rep" / f"routes_map.{ext}").stat().st_size > 10_000
