@@ -38,7 +38,8 @@ DEFAULTS: dict = {
     "refinement": {
         "degree": 3,
         "n_control": 5,
-        "samples": "proportional",     # N_e = max(n_min_samples, round(n_measurements L_e / sum L))
+        "samples": "proportional",     # N_e = max(n_min_samples, round(f n_measurements L_e / sum L))
+        "sample_fraction": 1.0,        # f above
         "n_samples": 20,               # used when samples == "fixed"
         "n_min_samples": 4,
         "n_obs": 40,

@@ -37,7 +37,7 @@ import numpy as np
 from .allocation import allocate_budget
 from .routes import PlanResult
 from .scenario import CONTACT_TOL, Circle, Polygon, Scenario, segments_collide
-from .splines import SplineShape, get_spline_nlp, obstacle_shape
+from .splines import SplineShape, get_spline_nlp, max_faces, obstacle_shape, sample_slots
 
 __all__ = [
     "SegmentResult",
@@ -138,7 +138,7 @@ def segment_sample_counts(budgets: np.ndarray, n_measurements: int, cfg: dict) -
         return np.full(len(budgets), int(cfg["n_samples"]))
     if cfg["samples"] != "proportional":
         raise ValueError(f"refinement.samples must be 'fixed' or 'proportional', got {cfg['samples']!r}")
-    share = n_measurements * budgets / budgets.sum()
+    share = float(cfg["sample_fraction"]) * n_measurements * budgets / budgets.sum()
     n = np.maximum(int(cfg["n_min_samples"]), np.round(share).astype(int))
     return n + (n % 2)
 
@@ -174,11 +174,11 @@ def refine_segment(
     if budget - duv <= float(cfg["min_slack"]) * max(1.0, duv):
         return _straight(index, u, v, budget, "no_slack", n_total=n_total)
     kept = prune_obstacles(obstacles, u, v, budget) if cfg["prune"] else obstacles
-    n_circ, polys = obstacle_shape(kept)
+    n_circ, n_poly, n_faces = obstacle_shape(kept, max_faces(obstacles))
     shape = SplineShape(
-        n_control=int(cfg["n_control"]), degree=int(cfg["degree"]), n_samples=int(n_samples),
+        n_control=int(cfg["n_control"]), degree=int(cfg["degree"]), n_samples=sample_slots(n_samples),
         n_obs=int(cfg["n_obs"]), n_length=int(cfg["n_length"]),
-        n_test=int(len(scenario.test_points)), n_circles=n_circ, polygons=polys,
+        n_test=int(len(scenario.test_points)), n_circles=n_circ, n_polygons=n_poly, n_faces=n_faces,
         polygon_form=str(cfg["polygon_form"]), hessian=str(cfg["hessian"]),
         length_form=str(cfg["length_form"]),
     )
@@ -190,7 +190,8 @@ def refine_segment(
     solve_time, iters, reason = 0.0, 0, None
     for attempt in range(1 + int(cfg["collision_retries"])):
         sol = nlp.solve(u, v, budget, scenario.kernel, scenario.test_points, kept, scenario.domain,
-                        clearance=clearance, beta=beta, length_rtol=float(cfg["length_rtol"]))
+                        clearance=clearance, beta=beta, length_rtol=float(cfg["length_rtol"]),
+                        n_active=int(n_samples))
         solve_time += sol.solve_time_s
         iters += sol.iterations
         common = dict(status=sol.status, n_kept=len(kept), n_total=n_total, n_samples=int(n_samples),

@@ -41,7 +41,9 @@ The NLP (all lengths in planning units)::
   keeps the dense polyline's chords out of the corners) or ``"max"``: the exact
   non-smooth ``max`` (IPOPT copes, but corner switching costs iterations).
   Unused padded slots hold dummy obstacles that are always satisfied, so one
-  built solver serves any obstacle count up to its padded size.
+  built solver serves any obstacle count up to its padded size; polygons are
+  padded to a common face count and objective samples to power-of-two slots
+  (masked exactly), so one scenario needs only a handful of solver builds.
 """
 from __future__ import annotations
 
@@ -65,6 +67,8 @@ __all__ = [
     "get_spline_nlp",
     "padded_count",
     "obstacle_shape",
+    "max_faces",
+    "sample_slots",
     "pack_obstacles",
 ]
 
@@ -117,14 +121,29 @@ def padded_count(n: int) -> int:
     return 0 if n <= 0 else 1 << int(np.ceil(np.log2(n)))
 
 
-def obstacle_shape(obstacles) -> tuple[int, tuple[tuple[int, int], ...]]:
-    """Padded ``(n_circle_slots, ((n_vertices, n_slots), ...))`` for ``obstacles``."""
+def max_faces(obstacles) -> int:
+    """Padded face count (a power of two, >= 3) covering every polygon in ``obstacles``."""
+    k = max((len(o.vertices) for o in obstacles if isinstance(o, Polygon)), default=3)
+    return max(4, padded_count(k))
+
+
+def obstacle_shape(obstacles, n_faces: int | None = None) -> tuple[int, int, int]:
+    """Padded ``(n_circle_slots, n_polygon_slots, n_faces)`` for ``obstacles``.
+
+    Slot counts are rounded up to powers of two and every polygon is padded to
+    ``n_faces`` faces (default: :func:`max_faces` of ``obstacles``; pass the
+    scenario's so all segments of one scenario share it). Few distinct shapes
+    means few solver builds.
+    """
     n_c = sum(isinstance(o, Circle) for o in obstacles)
-    by_k: dict[int, int] = {}
-    for o in obstacles:
-        if isinstance(o, Polygon):
-            by_k[len(o.vertices)] = by_k.get(len(o.vertices), 0) + 1
-    return padded_count(n_c), tuple(sorted((k, padded_count(c)) for k, c in by_k.items()))
+    n_p = sum(isinstance(o, Polygon) for o in obstacles)
+    k = max_faces(obstacles) if n_faces is None else int(n_faces)
+    return padded_count(n_c), padded_count(n_p), k
+
+
+def sample_slots(n: int) -> int:
+    """Objective-sample slots for ``n`` active samples: the next power of two (>= 4)."""
+    return max(4, padded_count(int(n)))
 
 
 @dataclass(frozen=True)
@@ -132,9 +151,11 @@ class SplineShape:
     """Everything that fixes the structure (not the data) of one spline NLP.
 
     n_control, degree : spline size.
-    n_samples : N objective samples; n_obs : obstacle samples; n_length : pieces
-        of the dense polyline; n_test : number of test points m.
-    n_circles : padded circle slots; polygons : ((n_vertices, slots), ...).
+    n_samples : objective-sample *slots*; a solve uses any ``n_active <= n_samples``
+        of them (the rest are masked out exactly, see :meth:`SplineNLP.solve`).
+    n_obs : obstacle samples; n_length : pieces of the dense polyline;
+    n_test : number of test points m.
+    n_circles, n_polygons : padded obstacle slots; n_faces : faces per polygon slot.
     polygon_form : ``"lse"`` or ``"max"`` (see the module docstring).
     hessian : ``"exact"`` or ``"limited-memory"``.
     length_form : ``"polyline"`` or ``"energy"`` (see the module docstring).
@@ -150,7 +171,8 @@ class SplineShape:
     n_length: int
     n_test: int
     n_circles: int
-    polygons: tuple
+    n_polygons: int
+    n_faces: int
     polygon_form: str = "lse"
     hessian: str = "exact"
     length_form: str = "polyline"
@@ -180,10 +202,15 @@ def _kernel_sym(ca, a, b, lengthscale, variance):
 class SplineNLP:
     """A built CasADi ``nlpsol`` for one :class:`SplineShape`, re-solved with parameters.
 
-    Parameters of the NLP (not rebuilt between solves): endpoints ``u, v`` (2,),
-    kernel ``(l, s2, noise)``, LSE sharpness ``beta`` (1 / planning units), test
-    points (m, 2), circles (slots, 3) as ``(cx, cy, r)``, polygons per vertex
-    count (slots, k, 3) as ``(nx, ny, offset)`` per face.
+    Parameters of the NLP (not rebuilt between solves), in this order: endpoints
+    ``u, v`` (2,), kernel ``(l, s2, noise)``, LSE sharpness ``beta`` (1 / planning
+    units), test points (m, 2), sample mask ``w`` (N,) and objective basis
+    ``B_obj`` (N, n_control), circles (slots, 3) as ``(cx, cy, r)``, polygons
+    (slots, 3 K) as ``(nx_1..K, ny_1..K, o_1..K)``.
+
+    Masked samples (``w_i = 0``) are removed exactly: the kernel matrix is
+    ``(w w^T) * K_XX + diag(w s_eps^2 + (1 - w))`` and ``K_XT`` has its row
+    zeroed, so a masked sample contributes nothing to the trace.
     """
 
     def __init__(self, shape: SplineShape, max_iter: int, tol: float = 1e-6,
@@ -194,7 +221,6 @@ class SplineNLP:
         self.shape = sh = shape
         n, d = sh.n_control, sh.degree
         n_free = n - 2
-        self._b_obj = basis_matrix(n, d, (np.arange(sh.n_samples) + 0.5) / sh.n_samples)
         self._b_obs = basis_matrix(n, d, (np.arange(sh.n_obs) + 0.5) / sh.n_obs)
         self._s_dense = np.linspace(0.0, 1.0, sh.n_length + 1)
         b_len = basis_matrix(n, d, self._s_dense)
@@ -206,8 +232,10 @@ class SplineNLP:
         kern = ca.SX.sym("kern", 3)             # l, s2, noise
         beta = ca.SX.sym("beta")
         tp = ca.SX.sym("T", sh.n_test, 2)
-        circ = ca.SX.sym("circ", sh.n_circles, 3) if sh.n_circles else None
-        polys = [ca.SX.sym(f"poly{k}", slots, 3 * k) for k, slots in sh.polygons]
+        w = ca.SX.sym("w", sh.n_samples)
+        bobj = ca.SX.sym("Bobj", sh.n_samples, n)
+        circ = ca.SX.sym("circ", sh.n_circles, 3)
+        poly = ca.SX.sym("poly", sh.n_polygons, 3 * sh.n_faces)
         ctrl = ca.vertcat(u.T, ca.reshape(z, 2, n_free).T, v.T)   # (n, 2)
 
         g = []
@@ -224,32 +252,28 @@ class SplineNLP:
             dx = xo[:, 0] - circ[i, 0]
             dy = xo[:, 1] - circ[i, 1]
             g.append(ca.sqrt(dx * dx + dy * dy + 1e-12) - circ[i, 2])
-        for (k, slots), ps in zip(sh.polygons, polys):
-            for i in range(slots):
-                nx = ps[i, 0:k]
-                ny = ps[i, k:2 * k]
-                off = ps[i, 2 * k:3 * k]
-                fd = ca.mtimes(xo[:, 0], nx) + ca.mtimes(xo[:, 1], ny) - ca.repmat(off, sh.n_obs, 1)
-                rows = []
-                for j in range(sh.n_obs):
-                    row = fd[j, :]
-                    if sh.polygon_form == "lse":
-                        m = ca.mmax(row)
-                        rows.append(m + (ca.log(ca.sum2(ca.exp(beta * (row - m)))) - np.log(k)) / beta)
-                    elif sh.polygon_form == "max":
-                        rows.append(ca.mmax(row))
-                    else:
-                        raise ValueError(f"unknown polygon_form {sh.polygon_form!r}")
-                g.append(ca.vertcat(*rows))
-        params = [u, v, kern, beta, ca.vec(tp)]
-        if circ is not None:
-            params.append(ca.vec(circ))
-        params += [ca.vec(ps) for ps in polys]
+        k = sh.n_faces
+        for i in range(sh.n_polygons):
+            nx, ny, off = poly[i, 0:k], poly[i, k:2 * k], poly[i, 2 * k:3 * k]
+            fd = ca.mtimes(xo[:, 0], nx) + ca.mtimes(xo[:, 1], ny) - ca.repmat(off, sh.n_obs, 1)
+            rows = []
+            for j in range(sh.n_obs):
+                row = fd[j, :]
+                if sh.polygon_form == "lse":
+                    m = ca.mmax(row)
+                    rows.append(m + (ca.log(ca.sum2(ca.exp(beta * (row - m)))) - np.log(k)) / beta)
+                elif sh.polygon_form == "max":
+                    rows.append(ca.mmax(row))
+                else:
+                    raise ValueError(f"unknown polygon_form {sh.polygon_form!r}")
+            g.append(ca.vertcat(*rows))
+        params = [u, v, kern, beta, ca.vec(tp), w, ca.vec(bobj), ca.vec(circ), ca.vec(poly)]
+        sizes = np.cumsum([0] + [int(p.numel()) for p in params])
         self._n_g_obs = sum(int(gi.numel()) for gi in g[1:])
         p_all = ca.vertcat(*params)
         g_all = ca.vertcat(*g)
         if sh.backend == "sx":
-            f = self._objective(ca, z, u, v, kern, tp, None)
+            f = self._objective(ca, z, u, v, kern, tp, w, bobj, None)
             nlp = {"x": z, "p": p_all, "f": f, "g": g_all}
         elif sh.backend == "mx":
             # constraints stay a (fast) SX function; the objective is an MX graph
@@ -257,9 +281,10 @@ class SplineNLP:
             g_fun = ca.Function("g", [z, p_all], [g_all])
             zm = ca.MX.sym("z", z.shape[0])
             pm = ca.MX.sym("p", p_all.shape[0])
-            m2 = 2 * sh.n_test
-            f = self._objective(ca, zm, pm[0:2], pm[2:4], pm[4:7],
-                                ca.reshape(pm[8:8 + m2], sh.n_test, 2), "ldl")
+            part = [pm[int(sizes[i]):int(sizes[i + 1])] for i in range(7)]
+            f = self._objective(ca, zm, part[0], part[1], part[2],
+                                ca.reshape(part[4], sh.n_test, 2), part[5],
+                                ca.reshape(part[6], sh.n_samples, n), "ldl")
             nlp = {"x": zm, "p": pm, "f": f, "g": g_fun(zm, pm)}
         else:
             raise ValueError(f"unknown backend {sh.backend!r}")
@@ -278,16 +303,29 @@ class SplineNLP:
         self._ca = ca
         self.build_time_s = time.perf_counter() - t0
 
-    def _objective(self, ca, z, u, v, kern, tp, linsol):
-        """Posterior trace at ``tp`` given the objective samples of the spline ``z``."""
+    def _objective(self, ca, z, u, v, kern, tp, w, bobj, linsol):
+        """Posterior trace at ``tp`` given the active objective samples of the spline ``z``."""
         sh = self.shape
         n_free = sh.n_control - 2
         ctrl = ca.vertcat(u.T, ca.reshape(z, 2, n_free).T, v.T)
-        x = ca.mtimes(ca.DM(self._b_obj), ctrl)                    # (N, 2)
-        kxx = _kernel_sym(ca, x, x, kern[0], kern[1]) + kern[2] * ca.DM.eye(sh.n_samples)
-        kxt = _kernel_sym(ca, x, tp, kern[0], kern[1])
+        x = ca.mtimes(bobj, ctrl)                                   # (N, 2)
+        ww = ca.mtimes(w, w.T)
+        kxx = ww * _kernel_sym(ca, x, x, kern[0], kern[1]) + ca.diag(w * kern[2] + (1 - w))
+        kxt = ca.repmat(w, 1, sh.n_test) * _kernel_sym(ca, x, tp, kern[0], kern[1])
         sol = ca.solve(kxx, kxt) if linsol is None else ca.solve(kxx, kxt, linsol, {})
         return sh.n_test * kern[1] - ca.sum1(ca.sum2(kxt * sol))
+
+    def objective_parameters(self, n_active: int) -> tuple[np.ndarray, np.ndarray]:
+        """Mask ``w`` (N,) and basis ``B_obj`` (N, n_control) for ``n_active`` samples
+        at the cell midpoints ``s = (i + 1/2) / n_active``."""
+        sh = self.shape
+        if not 1 <= n_active <= sh.n_samples:
+            raise ValueError(f"n_active must lie in [1, {sh.n_samples}], got {n_active}")
+        w = np.zeros(sh.n_samples)
+        w[:n_active] = 1.0
+        b = np.zeros((sh.n_samples, sh.n_control))
+        b[:n_active] = basis_matrix(sh.n_control, sh.degree, (np.arange(n_active) + 0.5) / n_active)
+        return w, b
 
     @property
     def dense_parameters(self) -> np.ndarray:
@@ -308,12 +346,14 @@ class SplineNLP:
         beta: float,
         length_rtol: float,
         init_control_points: np.ndarray | None = None,
+        n_active: int | None = None,
     ) -> SplineSolveResult:
         """Solve for the spline from ``u`` to ``v`` with polyline length <= ``budget``.
 
         ``obstacles`` must fit the padded slots of this shape; ``domain`` a
         :class:`~pipeline.scenario.Domain`. ``init_control_points`` (n, 2)
         defaults to the straight segment; only its interior rows are used.
+        ``n_active`` objective samples are used (default: all slots).
         """
         sh = self.shape
         n = sh.n_control
@@ -322,12 +362,11 @@ class SplineNLP:
         if init_control_points is None:
             init_control_points = straight_control_points(u, v, n, sh.degree)
         x0 = np.asarray(init_control_points, float).reshape(n, 2)[1:-1].reshape(-1)
-        circ, polys = pack_obstacles(obstacles, sh.n_circles, sh.polygons)
+        circ, polys = pack_obstacles(obstacles, sh.n_circles, sh.n_polygons, sh.n_faces)
+        w, bobj = self.objective_parameters(sh.n_samples if n_active is None else int(n_active))
         p = [u, v, [kernel.lengthscale, kernel.variance, kernel.noise_variance], [beta],
-             np.asarray(test_points, float).reshape(-1, 2).reshape(-1, order="F")]
-        if sh.n_circles:
-            p.append(circ.reshape(-1, order="F"))
-        p += [a.reshape(-1, order="F") for a in polys]
+             np.asarray(test_points, float).reshape(-1, 2).reshape(-1, order="F"), w,
+             bobj.reshape(-1, order="F"), circ.reshape(-1, order="F"), polys.reshape(-1, order="F")]
         pvec = np.concatenate([np.ravel(a) for a in p])
         lbx = np.tile([domain.xmin, domain.ymin], n - 2)
         ubx = np.tile([domain.xmax, domain.ymax], n - 2)
@@ -356,35 +395,36 @@ class SplineNLP:
         return pts
 
 
-def pack_obstacles(obstacles, n_circle_slots: int, polygon_slots: tuple):
+def pack_obstacles(obstacles, n_circle_slots: int, n_polygon_slots: int, n_faces: int):
     """Numeric obstacle parameters padded with always-satisfied dummies.
 
-    Returns ``circ`` (n_circle_slots, 3) rows ``(cx, cy, r)`` (dummy: radius -1e6)
-    and a list of (slots, 3k) arrays ``[nx_1..nx_k, ny_1..ny_k, o_1..o_k]`` per
-    vertex count (dummy: zero normals, offsets -1, i.e. face distance +1).
+    Returns ``circ`` (n_circle_slots, 3) rows ``(cx, cy, r)`` (dummy: radius
+    -1e6) and ``polys`` (n_polygon_slots, 3 n_faces) rows ``[nx.., ny.., o..]``.
+    A polygon with k < n_faces faces repeats its first face: the max is
+    unchanged, and ``LSE - log(n_faces) / beta`` still never exceeds it (at most
+    n_faces terms, each <= 1), so the smooth form stays conservative. A dummy
+    slot has zero normals and offsets -1 (face distance +1, always satisfied).
     """
     circles = [o for o in obstacles if isinstance(o, Circle)]
-    if len(circles) > n_circle_slots:
-        raise ValueError(f"{len(circles)} circles exceed {n_circle_slots} slots")
+    polygons = [o for o in obstacles if isinstance(o, Polygon)]
+    if len(circles) + len(polygons) != len(obstacles):
+        raise ValueError("obstacles must be Circle or Polygon")
+    if len(circles) > n_circle_slots or len(polygons) > n_polygon_slots:
+        raise ValueError(f"{len(circles)} circles / {len(polygons)} polygons exceed the solver's "
+                         f"{n_circle_slots} / {n_polygon_slots} slots")
     circ = np.zeros((n_circle_slots, 3))
     circ[:, 2] = -1e6
     for i, c in enumerate(circles):
         circ[i] = [c.center[0], c.center[1], c.radius]
-    polys = []
-    for k, slots in polygon_slots:
-        pk = [o for o in obstacles if isinstance(o, Polygon) and len(o.vertices) == k]
-        if len(pk) > slots:
-            raise ValueError(f"{len(pk)} {k}-gons exceed {slots} slots")
-        a = np.zeros((slots, 3 * k))
-        a[:, 2 * k:] = -1.0
-        for i, o in enumerate(pk):
-            a[i] = np.concatenate([o.normals[:, 0], o.normals[:, 1], o.offsets])
-        polys.append(a)
-    n_poly = sum(isinstance(o, Polygon) for o in obstacles)
-    if len(circles) + n_poly != len(obstacles) or sum(
-        sum(isinstance(o, Polygon) and len(o.vertices) == k for o in obstacles) for k, _ in polygon_slots
-    ) != n_poly:
-        raise ValueError("obstacle set does not fit the solver shape")
+    k = int(n_faces)
+    polys = np.zeros((n_polygon_slots, 3 * k))
+    polys[:, 2 * k:] = -1.0
+    for i, o in enumerate(polygons):
+        m = len(o.vertices)
+        if m > k:
+            raise ValueError(f"a {m}-gon exceeds the solver's {k} faces")
+        idx = np.concatenate([np.arange(m), np.zeros(k - m, dtype=int)])
+        polys[i] = np.concatenate([o.normals[idx, 0], o.normals[idx, 1], o.offsets[idx]])
     return circ, polys
 
 
