@@ -10,6 +10,7 @@ graph:                    # stage (i): globally optimal graph path
   budget_fraction: 0.8    # graph stage plans within 0.8 B; allocation/refinement use all of B (paper: 1.0)
 
 # stage (ii) budget allocation, stage (iii) refinement, and the two spline baselines
+# (meanings: pipeline/config.py)
 allocation:
   eps_rel: 0.01
   alpha: 10.0
@@ -18,8 +19,10 @@ refinement:
   degree: 3
   n_control: 5
   samples: proportional
+  sample_fraction: 1.0
   n_samples: 20
   n_min_samples: 4
+  n_max_samples: 16
   n_obs: 40
   n_length: 200
   clearance: 0.001

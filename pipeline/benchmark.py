@@ -83,8 +83,24 @@ def synthetic_instance(base: Scenario, seed: int, *, n_test_points: int = 35,
     )
 
 
+def _keep_solver_cache(limit_bytes: int = 16 * 2**30) -> None:
+    """Stop loky from recycling this worker when its memory grows.
+
+    The per-process CasADi solver cache (:func:`pipeline.splines.get_spline_nlp`)
+    grows by design; loky's leak check (300 MB) would restart the worker and
+    throw the built solvers away, so every plan would pay their construction
+    again. Best effort: a no-op outside a loky worker.
+    """
+    try:
+        from joblib.externals.loky import process_executor
+    except ImportError:  # pragma: no cover - joblib without loky
+        return
+    process_executor._MAX_MEMORY_LEAK_SIZE = max(process_executor._MAX_MEMORY_LEAK_SIZE, limit_bytes)
+
+
 def _plan_one(scenario_dict: dict, method: str, params: dict, route_path: str, instance: int) -> dict:
     """Worker: plan one (instance, method), write its route, return its CSV row."""
+    _keep_solver_cache()
     from .planners import plan
     from .routes import write_route
     from .scenario import scenario_from_dict

@@ -42,6 +42,7 @@ DEFAULTS: dict = {
         "sample_fraction": 1.0,        # f above
         "n_samples": 20,               # used when samples == "fixed"
         "n_min_samples": 4,
+        "n_max_samples": 16,
         "n_obs": 40,
         "n_length": 200,
         "clearance": 1e-3,

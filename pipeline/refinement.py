@@ -15,7 +15,9 @@ so a segment of length ``~L_e`` carries about ``n_measurements * L_e / sum(L)``
 of them. Each segment therefore optimises the posterior trace at all test
 points given ``N_e = max(n_min, round(n_measurements * L_e / sum L))``
 samples of its own curve (``samples: "proportional"``; rounded up to an even
-count to limit the number of solver shapes), or a fixed ``n_samples``
+count and capped at ``n_max_samples``, since the symbolic cost of the trace
+grows with N^3 and a 32-slot solver takes ~4 s to build against ~0.9 s for
+16), or a fixed ``n_samples``
 (``samples: "fixed"``). Other segments are not conditioned on.
 
 Safety: every refined segment is re-checked on its dense output polyline
@@ -140,7 +142,8 @@ def segment_sample_counts(budgets: np.ndarray, n_measurements: int, cfg: dict) -
         raise ValueError(f"refinement.samples must be 'fixed' or 'proportional', got {cfg['samples']!r}")
     share = float(cfg["sample_fraction"]) * n_measurements * budgets / budgets.sum()
     n = np.maximum(int(cfg["n_min_samples"]), np.round(share).astype(int))
-    return n + (n % 2)
+    n = n + (n % 2)
+    return np.minimum(n, int(cfg["n_max_samples"]))
 
 
 def _straight(index, u, v, budget, reason, status="", n_kept=0, n_total=0, n_samples=0,
