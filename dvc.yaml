@@ -30,9 +30,16 @@ stages:
     metrics:
       - metrics/benchmark_synthetic.json:
           cache: false
+  arctic_era5:
+    cmd: python -m pipeline stage arctic_era5
+    deps: [pipeline/era5.py]
+    params: [arctic.ingest.source, arctic.era5, arctic.frame]
+    outs:
+      - data/raw/era5:
+          persist: true
   arctic_ingest:
     cmd: python -m pipeline stage arctic_ingest
-    deps: [pipeline/ingest.py, ../shared/data/seaice]
+    deps: [pipeline/ingest.py, ../shared/data/seaice, data/raw/era5]
     params: [arctic.data_dir, arctic.ingest, arctic.era5]
     outs: [data/processed/arctic/seaice.nc]
   arctic_frame:

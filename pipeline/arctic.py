@@ -697,19 +697,29 @@ def _ingest_spec(ap: dict) -> dict:
 
 
 def run_era5(params: dict) -> None:
-    """Download ERA5 sea-ice cover for the frame's region (only when ``ingest.source`` is era5)."""
+    """Stage era5: the CDS requests for the frame's region, downloaded when selected.
+
+    Always writes ``<download_dir>/requests.json`` (the requests that ERA5 input
+    needs, and whether they were retrieved), so the stage has an output whatever
+    the source; downloads with cdsapi only when ``ingest.source`` is ``era5``
+    (a clear error without credentials).
+    """
     from . import era5
 
     ap = arctic_params(params)
-    if ap["ingest"]["source"] != "era5":
-        print("era5: arctic.ingest.source is not 'era5'; nothing to download")
-        return
     f = ap["frame"]
     ep = ap["era5"]
     reqs = era5.build_requests(ep["dates"], era5.era5_area(f["lat_min"], f["lat_max"], f["lon_min"], f["lon_max"]),
                                dataset=ep["dataset"], times=ep["times"])
-    paths = era5.download(reqs, _path(ep["download_dir"]))
-    print(f"era5: {len(paths)} file(s) in {_path(ep['download_dir'])}")
+    selected = ap["ingest"]["source"] == "era5"
+    paths = era5.download(reqs, _path(ep["download_dir"])) if selected else []
+    write_json(_path(ep["download_dir"]) / "requests.json", {
+        "selected": selected, "requests": [{"dataset": d, "request": r, "file": n} for d, r, n in reqs],
+        "downloaded": [p.name for p in paths]})
+    if selected:
+        print(f"era5: {len(paths)} file(s) in {_path(ep['download_dir'])}")
+    else:
+        print(f"era5: arctic.ingest.source is not 'era5'; wrote {len(reqs)} request(s), downloaded nothing")
 
 
 def run_ingest(params: dict) -> None:

@@ -122,23 +122,25 @@ def padded_count(n: int) -> int:
 
 
 def max_faces(obstacles) -> int:
-    """Padded face count (a power of two, >= 3) covering every polygon in ``obstacles``."""
-    k = max((len(o.vertices) for o in obstacles if isinstance(o, Polygon)), default=3)
-    return max(4, padded_count(k))
+    """The largest polygon face count in ``obstacles`` (3 when there is none)."""
+    return max((len(o.vertices) for o in obstacles if isinstance(o, Polygon)), default=3)
 
 
-def obstacle_shape(obstacles, n_faces: int | None = None) -> tuple[int, int, int]:
-    """Padded ``(n_circle_slots, n_polygon_slots, n_faces)`` for ``obstacles``.
+def obstacle_shape(obstacles, n_faces: int | None = None, pad: bool = True) -> tuple[int, int, int]:
+    """``(n_circle_slots, n_polygon_slots, n_faces)`` for ``obstacles``.
 
-    Slot counts are rounded up to powers of two and every polygon is padded to
-    ``n_faces`` faces (default: :func:`max_faces` of ``obstacles``; pass the
-    scenario's so all segments of one scenario share it). Few distinct shapes
-    means few solver builds.
+    With ``pad`` the slot counts are rounded up to powers of two, so the many
+    pruned obstacle subsets of one scenario share a few solver shapes; without
+    it (one solve over all obstacles, as the direct baseline) they are exact.
+    Every polygon is padded to ``n_faces`` faces (default: :func:`max_faces` of
+    ``obstacles``; pass the scenario's so all segments of a scenario share it).
     """
     n_c = sum(isinstance(o, Circle) for o in obstacles)
     n_p = sum(isinstance(o, Polygon) for o in obstacles)
     k = max_faces(obstacles) if n_faces is None else int(n_faces)
-    return padded_count(n_c), padded_count(n_p), k
+    if pad:
+        n_c, n_p = padded_count(n_c), padded_count(n_p)
+    return n_c, n_p, k
 
 
 def sample_slots(n: int) -> int:

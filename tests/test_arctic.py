@@ -156,3 +156,23 @@ def test_arctic_plan_stage_writes_verified_routes(chain):
         assert (tmp / "rep" / f"summary.{ext}").stat().st_size > 0
     for ext in ("pdf", "png"):
         assert (tmp / "rep" / f"routes_map.{ext}").stat().st_size > 10_000
+
+
+def test_era5_stage_manifest_and_missing_credentials(tmp_path, monkeypatch):
+    from pipeline.era5 import Era5Error
+
+    monkeypatch.delenv("CDSAPI_URL", raising=False)
+    monkeypatch.delenv("CDSAPI_KEY", raising=False)
+    monkeypatch.setenv("HOME", str(tmp_path))                       # no ~/.cdsapirc
+    p = _params(tmp_path, era5={"download_dir": str(tmp_path / "era5")})
+    arctic.run_era5(p)
+    man = json.loads((tmp_path / "era5" / "requests.json").read_text())
+    assert not man["selected"] and man["downloaded"] == []
+    req = man["requests"][0]["request"]
+    assert req["variable"] == ["sea_ice_cover"] and req["data_format"] == "netcdf"
+    n, w, s, e = req["area"]
+    assert n > s and w < e
+    sel = _params(tmp_path, era5={"download_dir": str(tmp_path / "era5b")}, ingest={"source": "era5"})
+    with pytest.raises(Era5Error, match="credentials"):
+        arctic.run_era5(sel)
+    assert not (tmp_path / "era5b" / "requests.json").exists()
