@@ -53,11 +53,11 @@ def direct_ipopt_from(scenario: Scenario, params: dict, init_control_points: np.
     init = np.array(init_control_points, dtype=float).reshape(n_control, 2)
     init[0], init[-1] = scenario.start, scenario.goal
     n_samples = int(cfg["n_samples"] or scenario.n_measurements)
-    n_circ, n_poly, n_faces = obstacle_shape(scenario.obstacles, pad=False)
+    n_circ, polys = obstacle_shape(scenario.obstacles, pad=False)
     shape = SplineShape(
         n_control=n_control, degree=degree, n_samples=n_samples, n_obs=int(cfg["n_obs"]),
         n_length=int(cfg["n_length"]), n_test=int(len(scenario.test_points)), n_circles=n_circ,
-        n_polygons=n_poly, n_faces=n_faces, polygon_form=str(cfg["polygon_form"]), hessian=str(cfg["hessian"]),
+        polygons=polys, polygon_form=str(cfg["polygon_form"]), hessian=str(cfg["hessian"]),
         length_form=str(cfg["length_form"]), backend=str(cfg["backend"]),
     )
     t0 = time.perf_counter()

@@ -92,7 +92,7 @@ def boxplots(rows: list[dict], methods: list[str], stem: str | Path) -> list[Pat
             patch.set_facecolor(_style(m)["color"])
             patch.set_alpha(0.55)
         ax.set_xticks(range(1, len(methods) + 1), labels, rotation=20, ha="right")
-        ax.set_title(title)
+        ax.set_title(title, pad=12)
         ax.grid(axis="y", alpha=0.3)
     axes[1].set_yscale("log")
     for i, (m, d) in enumerate(zip(methods, obj)):

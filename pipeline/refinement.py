@@ -39,7 +39,7 @@ import numpy as np
 from .allocation import allocate_budget
 from .routes import PlanResult
 from .scenario import CONTACT_TOL, Circle, Polygon, Scenario, segments_collide
-from .splines import SplineShape, get_spline_nlp, max_faces, obstacle_shape, sample_slots
+from .splines import SplineShape, get_spline_nlp, obstacle_shape, sample_slots
 
 __all__ = [
     "SegmentResult",
@@ -177,11 +177,11 @@ def refine_segment(
     if budget - duv <= float(cfg["min_slack"]) * max(1.0, duv):
         return _straight(index, u, v, budget, "no_slack", n_total=n_total)
     kept = prune_obstacles(obstacles, u, v, budget) if cfg["prune"] else obstacles
-    n_circ, n_poly, n_faces = obstacle_shape(kept, max_faces(obstacles))
+    n_circ, polys = obstacle_shape(kept)
     shape = SplineShape(
         n_control=int(cfg["n_control"]), degree=int(cfg["degree"]), n_samples=sample_slots(n_samples),
         n_obs=int(cfg["n_obs"]), n_length=int(cfg["n_length"]),
-        n_test=int(len(scenario.test_points)), n_circles=n_circ, n_polygons=n_poly, n_faces=n_faces,
+        n_test=int(len(scenario.test_points)), n_circles=n_circ, polygons=polys,
         polygon_form=str(cfg["polygon_form"]), hessian=str(cfg["hessian"]),
         length_form=str(cfg["length_form"]),
     )

@@ -67,7 +67,7 @@ __all__ = [
     "get_spline_nlp",
     "padded_count",
     "obstacle_shape",
-    "max_faces",
+    "face_bucket",
     "sample_slots",
     "pack_obstacles",
 ]
@@ -121,26 +121,32 @@ def padded_count(n: int) -> int:
     return 0 if n <= 0 else 1 << int(np.ceil(np.log2(n)))
 
 
-def max_faces(obstacles) -> int:
-    """The largest polygon face count in ``obstacles`` (3 when there is none)."""
-    return max((len(o.vertices) for o in obstacles if isinstance(o, Polygon)), default=3)
+def face_bucket(k: int, pad: bool = True) -> int:
+    """Face count of the solver slot a ``k``-gon goes in: ``k`` itself, or with
+    ``pad`` the next power of two (at least 4), so 3- and 4-gons share 4-face
+    slots, 5- to 8-gons 8-face slots, and so on."""
+    return max(4, padded_count(k)) if pad else int(k)
 
 
-def obstacle_shape(obstacles, n_faces: int | None = None, pad: bool = True) -> tuple[int, int, int]:
-    """``(n_circle_slots, n_polygon_slots, n_faces)`` for ``obstacles``.
+def obstacle_shape(obstacles, pad: bool = True) -> tuple[int, tuple[tuple[int, int], ...]]:
+    """``(n_circle_slots, ((n_faces, n_slots), ...))`` for ``obstacles``.
 
-    With ``pad`` the slot counts are rounded up to powers of two, so the many
-    pruned obstacle subsets of one scenario share a few solver shapes; without
-    it (one solve over all obstacles, as the direct baseline) they are exact.
-    Every polygon is padded to ``n_faces`` faces (default: :func:`max_faces` of
-    ``obstacles``; pass the scenario's so all segments of a scenario share it).
+    Polygons are grouped by :func:`face_bucket`. With ``pad`` the slot counts
+    are rounded up to powers of two and face counts bucketed, so the many pruned
+    obstacle subsets of one scenario share a few solver shapes; without it (one
+    solve over all obstacles, as the direct baseline) groups are exact, which
+    keeps a large NLP (hundreds of Arctic pieces) as small as it can be.
     """
     n_c = sum(isinstance(o, Circle) for o in obstacles)
-    n_p = sum(isinstance(o, Polygon) for o in obstacles)
-    k = max_faces(obstacles) if n_faces is None else int(n_faces)
+    groups: dict[int, int] = {}
+    for o in obstacles:
+        if isinstance(o, Polygon):
+            k = face_bucket(len(o.vertices), pad)
+            groups[k] = groups.get(k, 0) + 1
     if pad:
-        n_c, n_p = padded_count(n_c), padded_count(n_p)
-    return n_c, n_p, k
+        n_c = padded_count(n_c)
+        groups = {k: padded_count(c) for k, c in groups.items()}
+    return n_c, tuple(sorted(groups.items()))
 
 
 def sample_slots(n: int) -> int:
@@ -157,7 +163,7 @@ class SplineShape:
         of them (the rest are masked out exactly, see :meth:`SplineNLP.solve`).
     n_obs : obstacle samples; n_length : pieces of the dense polyline;
     n_test : number of test points m.
-    n_circles, n_polygons : padded obstacle slots; n_faces : faces per polygon slot.
+    n_circles : circle slots; polygons : ``((n_faces, n_slots), ...)`` polygon slots.
     polygon_form : ``"lse"`` or ``"max"`` (see the module docstring).
     hessian : ``"exact"`` or ``"limited-memory"``.
     length_form : ``"polyline"`` or ``"energy"`` (see the module docstring).
@@ -173,8 +179,7 @@ class SplineShape:
     n_length: int
     n_test: int
     n_circles: int
-    n_polygons: int
-    n_faces: int
+    polygons: tuple
     polygon_form: str = "lse"
     hessian: str = "exact"
     length_form: str = "polyline"
@@ -207,8 +212,8 @@ class SplineNLP:
     Parameters of the NLP (not rebuilt between solves), in this order: endpoints
     ``u, v`` (2,), kernel ``(l, s2, noise)``, LSE sharpness ``beta`` (1 / planning
     units), test points (m, 2), sample mask ``w`` (N,) and objective basis
-    ``B_obj`` (N, n_control), circles (slots, 3) as ``(cx, cy, r)``, polygons
-    (slots, 3 K) as ``(nx_1..K, ny_1..K, o_1..K)``.
+    ``B_obj`` (N, n_control), circles (slots, 3) as ``(cx, cy, r)``, then per
+    polygon group (slots, 3 K) as ``(nx_1..K, ny_1..K, o_1..K)``.
 
     Masked samples (``w_i = 0``) are removed exactly: the kernel matrix is
     ``(w w^T) * K_XX + diag(w s_eps^2 + (1 - w))`` and ``K_XT`` has its row
@@ -237,7 +242,7 @@ class SplineNLP:
         w = ca.SX.sym("w", sh.n_samples)
         bobj = ca.SX.sym("Bobj", sh.n_samples, n)
         circ = ca.SX.sym("circ", sh.n_circles, 3)
-        poly = ca.SX.sym("poly", sh.n_polygons, 3 * sh.n_faces)
+        polys = [ca.SX.sym(f"poly{k}", slots, 3 * k) for k, slots in sh.polygons]
         ctrl = ca.vertcat(u.T, ca.reshape(z, 2, n_free).T, v.T)   # (n, 2)
 
         g = []
@@ -254,22 +259,22 @@ class SplineNLP:
             dx = xo[:, 0] - circ[i, 0]
             dy = xo[:, 1] - circ[i, 1]
             g.append(ca.sqrt(dx * dx + dy * dy + 1e-12) - circ[i, 2])
-        k = sh.n_faces
-        for i in range(sh.n_polygons):
-            nx, ny, off = poly[i, 0:k], poly[i, k:2 * k], poly[i, 2 * k:3 * k]
-            fd = ca.mtimes(xo[:, 0], nx) + ca.mtimes(xo[:, 1], ny) - ca.repmat(off, sh.n_obs, 1)
-            rows = []
-            for j in range(sh.n_obs):
-                row = fd[j, :]
-                if sh.polygon_form == "lse":
-                    m = ca.mmax(row)
-                    rows.append(m + (ca.log(ca.sum2(ca.exp(beta * (row - m)))) - np.log(k)) / beta)
-                elif sh.polygon_form == "max":
-                    rows.append(ca.mmax(row))
-                else:
-                    raise ValueError(f"unknown polygon_form {sh.polygon_form!r}")
-            g.append(ca.vertcat(*rows))
-        params = [u, v, kern, beta, ca.vec(tp), w, ca.vec(bobj), ca.vec(circ), ca.vec(poly)]
+        for (k, slots), poly in zip(sh.polygons, polys):
+            for i in range(slots):
+                nx, ny, off = poly[i, 0:k], poly[i, k:2 * k], poly[i, 2 * k:3 * k]
+                fd = ca.mtimes(xo[:, 0], nx) + ca.mtimes(xo[:, 1], ny) - ca.repmat(off, sh.n_obs, 1)
+                rows = []
+                for j in range(sh.n_obs):
+                    row = fd[j, :]
+                    if sh.polygon_form == "lse":
+                        m = ca.mmax(row)
+                        rows.append(m + (ca.log(ca.sum2(ca.exp(beta * (row - m)))) - np.log(k)) / beta)
+                    elif sh.polygon_form == "max":
+                        rows.append(ca.mmax(row))
+                    else:
+                        raise ValueError(f"unknown polygon_form {sh.polygon_form!r}")
+                g.append(ca.vertcat(*rows))
+        params = [u, v, kern, beta, ca.vec(tp), w, ca.vec(bobj), ca.vec(circ)] + [ca.vec(p) for p in polys]
         sizes = np.cumsum([0] + [int(p.numel()) for p in params])
         self._n_g_obs = sum(int(gi.numel()) for gi in g[1:])
         p_all = ca.vertcat(*params)
@@ -364,11 +369,12 @@ class SplineNLP:
         if init_control_points is None:
             init_control_points = straight_control_points(u, v, n, sh.degree)
         x0 = np.asarray(init_control_points, float).reshape(n, 2)[1:-1].reshape(-1)
-        circ, polys = pack_obstacles(obstacles, sh.n_circles, sh.n_polygons, sh.n_faces)
+        circ, polys = pack_obstacles(obstacles, sh.n_circles, sh.polygons)
         w, bobj = self.objective_parameters(sh.n_samples if n_active is None else int(n_active))
         p = [u, v, [kernel.lengthscale, kernel.variance, kernel.noise_variance], [beta],
              np.asarray(test_points, float).reshape(-1, 2).reshape(-1, order="F"), w,
-             bobj.reshape(-1, order="F"), circ.reshape(-1, order="F"), polys.reshape(-1, order="F")]
+             bobj.reshape(-1, order="F"), circ.reshape(-1, order="F")]
+        p += [a.reshape(-1, order="F") for a in polys]
         pvec = np.concatenate([np.ravel(a) for a in p])
         lbx = np.tile([domain.xmin, domain.ymin], n - 2)
         ubx = np.tile([domain.xmax, domain.ymax], n - 2)
@@ -397,37 +403,43 @@ class SplineNLP:
         return pts
 
 
-def pack_obstacles(obstacles, n_circle_slots: int, n_polygon_slots: int, n_faces: int):
+def pack_obstacles(obstacles, n_circle_slots: int, polygon_slots: tuple):
     """Numeric obstacle parameters padded with always-satisfied dummies.
 
     Returns ``circ`` (n_circle_slots, 3) rows ``(cx, cy, r)`` (dummy: radius
-    -1e6) and ``polys`` (n_polygon_slots, 3 n_faces) rows ``[nx.., ny.., o..]``.
-    A polygon with k < n_faces faces repeats its first face: the max is
-    unchanged, and ``LSE - log(n_faces) / beta`` still never exceeds it (at most
-    n_faces terms, each <= 1), so the smooth form stays conservative. A dummy
-    slot has zero normals and offsets -1 (face distance +1, always satisfied).
+    -1e6) and, per ``(K, slots)`` of ``polygon_slots``, an array (slots, 3 K) of
+    rows ``[nx.., ny.., o..]``. A polygon goes in the group of the smallest K
+    that holds its k faces; with k < K it repeats its first face: the max is
+    unchanged, and ``LSE - log(K) / beta`` still never exceeds it (K terms, each
+    <= 1), so the smooth form stays conservative. A dummy slot has zero normals
+    and offsets -1 (face distance +1, always satisfied).
     """
     circles = [o for o in obstacles if isinstance(o, Circle)]
     polygons = [o for o in obstacles if isinstance(o, Polygon)]
     if len(circles) + len(polygons) != len(obstacles):
         raise ValueError("obstacles must be Circle or Polygon")
-    if len(circles) > n_circle_slots or len(polygons) > n_polygon_slots:
-        raise ValueError(f"{len(circles)} circles / {len(polygons)} polygons exceed the solver's "
-                         f"{n_circle_slots} / {n_polygon_slots} slots")
+    if len(circles) > n_circle_slots:
+        raise ValueError(f"{len(circles)} circles exceed the solver's {n_circle_slots} slots")
     circ = np.zeros((n_circle_slots, 3))
     circ[:, 2] = -1e6
     for i, c in enumerate(circles):
         circ[i] = [c.center[0], c.center[1], c.radius]
-    k = int(n_faces)
-    polys = np.zeros((n_polygon_slots, 3 * k))
-    polys[:, 2 * k:] = -1.0
-    for i, o in enumerate(polygons):
+    arrays, used = [], [0] * len(polygon_slots)
+    for k, slots in polygon_slots:
+        a = np.zeros((slots, 3 * k))
+        a[:, 2 * k:] = -1.0
+        arrays.append(a)
+    faces = [k for k, _ in polygon_slots]
+    for o in polygons:
         m = len(o.vertices)
-        if m > k:
-            raise ValueError(f"a {m}-gon exceeds the solver's {k} faces")
+        g = next((i for i, k in enumerate(faces) if k >= m and used[i] < polygon_slots[i][1]), None)
+        if g is None:
+            raise ValueError(f"a {m}-gon does not fit the solver's polygon slots {polygon_slots}")
+        k = faces[g]
         idx = np.concatenate([np.arange(m), np.zeros(k - m, dtype=int)])
-        polys[i] = np.concatenate([o.normals[idx, 0], o.normals[idx, 1], o.offsets[idx]])
-    return circ, polys
+        arrays[g][used[g]] = np.concatenate([o.normals[idx, 0], o.normals[idx, 1], o.offsets[idx]])
+        used[g] += 1
+    return circ, arrays
 
 
 _CACHE: dict = {}
