@@ -84,6 +84,7 @@ stages:
       - data/processed/arctic/scenario.yaml
       - data/processed/arctic/truth.nc
       - pipeline/planners.py
+      - pipeline/benchmark.py
       - pipeline/graph.py
       - pipeline/allocation.py
       - pipeline/refinement.py

@@ -36,7 +36,8 @@ DEFAULT_PARAMS: dict = {
     "min_separation": 1.0,
     "methods": ["hierarchical", "graph", "direct_ipopt", "cmaes"],
     "n_jobs": 2,
-    "backend": "loky",
+    "backend": "loky",          # or "dask" (needs the 'distributed' package)
+    "scheduler": None,          # dask scheduler address; None: a local cluster
     "out_dir": "data/processed/synthetic",
     "report_dir": "reports/synthetic",
     "metrics": "metrics/benchmark_synthetic.json",
@@ -45,9 +46,23 @@ DEFAULT_PARAMS: dict = {
 }
 
 ROW_FIELDS = [
-    "instance", "seed", "method", "objective", "runtime_s", "length", "budget",
+    "instance", "seed", "method", "objective", "runtime_s", "build_s", "length", "budget",
     "feasible", "status", "violations", "route_file",
 ]
+
+
+def solver_build_seconds(stages: dict) -> float:
+    """Seconds of a plan's runtime spent constructing CasADi solvers (0 if none).
+
+    Solvers are built once per problem shape and process and then reused, so
+    this is the part of ``runtime_s`` that later plans of the same shape skip.
+    """
+    total = 0.0
+    for seg in stages.get("refinement", {}).get("segments", []):
+        total += float(seg.get("build_time_s", 0.0) or 0.0)
+    total += float(stages.get("allocation", {}).get("build_time_s", 0.0) or 0.0)
+    total += float(stages.get("direct_ipopt", {}).get("build_time_s", 0.0) or 0.0)
+    return total
 
 
 def synthetic_instance(base: Scenario, seed: int, *, n_test_points: int = 35,
@@ -111,27 +126,40 @@ def _plan_one(scenario_dict: dict, method: str, params: dict, route_path: str, i
     try:
         route = plan(scenario, method, params)
     except Exception as exc:  # a crashed planner is a result to count, not a reason to stop
-        row.update(objective=float("nan"), runtime_s=float("nan"), length=float("nan"),
+        row.update(objective=float("nan"), runtime_s=float("nan"), build_s=float("nan"), length=float("nan"),
                    feasible=False, status=f"error: {type(exc).__name__}: {exc}",
                    violations="no route", route_file="")
         row["traceback"] = traceback.format_exc()
         return row
     write_route(route_path, route)
-    row.update(objective=route["objective"], runtime_s=route["runtime_s"], length=route["length"],
+    row.update(objective=route["objective"], runtime_s=route["runtime_s"],
+               build_s=solver_build_seconds(route["stages"]), length=route["length"],
                feasible=route["feasible"], status=route["status"],
                violations=";".join(route["verification"]["violations"]), route_file=route_path)
     return row
 
 
 def run_pairs(instances: list[Scenario], methods: list[str], params: dict, out_dir: Path,
-              *, n_jobs: int = 2, backend: str = "loky", desc: str = "benchmark") -> list[dict]:
+              *, n_jobs: int = 2, backend: str = "loky", scheduler: str | None = None,
+              desc: str = "benchmark") -> list[dict]:
     """Plan every (instance, method) pair in parallel; returns CSV rows in a fixed order.
 
     ``backend`` is any joblib backend: ``"loky"`` (processes, default) or
-    ``"dask"`` when a ``dask.distributed.Client`` is active.
+    ``"dask"``, which connects a ``dask.distributed.Client`` to ``scheduler``
+    (an address such as ``tcp://host:8786``; ``None`` starts a local cluster).
     """
     from joblib import Parallel, delayed, parallel_backend
     from tqdm.auto import tqdm
+
+    client = None
+    if backend == "dask":
+        try:
+            from dask.distributed import Client
+        except ImportError:
+            from .errors import PipelineError
+
+            raise PipelineError("backend 'dask' needs the 'distributed' package: pip install distributed") from None
+        client = Client(scheduler) if scheduler else Client(n_workers=n_jobs, threads_per_worker=1)
 
     jobs = [
         (k, m, scenario_to_dict(s), str(Path(out_dir) / "routes" / f"{s.name}__{m}.json"))
@@ -142,6 +170,8 @@ def run_pairs(instances: list[Scenario], methods: list[str], params: dict, out_d
             delayed(_plan_one)(sd, m, params, rp, k) for k, m, sd, rp in jobs
         )
         rows = list(tqdm(gen, total=len(jobs), desc=desc, unit="route"))
+    if client is not None:
+        client.close()
     return rows
 
 
@@ -161,7 +191,7 @@ def read_rows(path: Path) -> list[dict]:
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     for r in rows:
-        for k in ("objective", "runtime_s", "length", "budget"):
+        for k in ("objective", "runtime_s", "build_s", "length", "budget"):
             r[k] = float(r[k])
         r["instance"] = int(r["instance"])
         r["feasible"] = r["feasible"] == "True"

@@ -32,13 +32,15 @@ def summarise(rows: list[dict], methods: list[str], paper: dict | None = None) -
 
     Objective statistics are over the routes the verifier accepted (an
     infeasible route's objective is not comparable); runtime statistics over
-    every run. ``paper`` adds the paper's medians beside ours.
+    every run, with the median also given without one-time solver
+    construction (``build_s``). ``paper`` adds the paper's medians beside ours.
     """
     out = []
     for m in methods:
         rs = [r for r in rows if r["method"] == m]
         obj = np.array([r["objective"] for r in rs if r["feasible"]], dtype=float)
         rt = np.array([r["runtime_s"] for r in rs if np.isfinite(r["runtime_s"])], dtype=float)
+        solve = np.array([r["runtime_s"] - r.get("build_s", 0.0) for r in rs if np.isfinite(r["runtime_s"])])
         s_obj, s_rt = _stats(obj), _stats(rt)
         row = {
             "method": m,
@@ -48,6 +50,7 @@ def summarise(rows: list[dict], methods: list[str], paper: dict | None = None) -
             "objective_std": s_obj["std"],
             "runtime_median_s": s_rt["median"], "runtime_mean_s": s_rt["mean"],
             "runtime_std_s": s_rt["std"],
+            "runtime_excl_build_median_s": _stats(solve)["median"],
         }
         if paper is not None:
             row["paper_objective_median"] = paper.get(m, {}).get("objective", math.nan)

@@ -119,7 +119,7 @@ def run_benchmark_synthetic(params: dict) -> dict:
     for s in instances:
         save_scenario(s, out_dir / "scenarios" / f"{s.name}.yaml")
     rows = run_pairs(instances, methods, planner, out_dir, n_jobs=int(bench["n_jobs"]),
-                     backend=bench["backend"], desc="benchmark_synthetic")
+                     backend=bench["backend"], scheduler=bench["scheduler"], desc="benchmark_synthetic")
     write_rows(out_dir / "results.csv", rows)
     rows = read_rows(out_dir / "results.csv")
 
