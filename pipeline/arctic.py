@@ -161,6 +161,7 @@ def arctic_params(params: dict | None) -> dict:
 
     Accepts the whole params.yaml dict (with an ``arctic`` key) or ``None``.
     Unknown keys raise :class:`ArcticError` so typos do not pass silently.
+    ``arctic.data_dir`` falls back to the top-level ``data_dir``.
     """
     if params is None:
         params = {}
@@ -178,7 +179,10 @@ def arctic_params(params: dict | None) -> dict:
                 check(v, ref[k], f"{path}{k}.")
 
     check(block, DEFAULT_PARAMS, "")
-    return _merge(DEFAULT_PARAMS, block)
+    merged = _merge(DEFAULT_PARAMS, block)
+    if not merged["data_dir"] and params.get("data_dir"):
+        merged["data_dir"] = params["data_dir"]       # the project-wide data_dir
+    return merged
 
 
 def _root() -> Path:

@@ -7,7 +7,6 @@ wrong types are reported as a :class:`ParamsError` naming the key.
 from __future__ import annotations
 
 import copy
-import os
 from pathlib import Path
 
 import yaml
@@ -111,12 +110,11 @@ def load_params(path: str | Path | None = None) -> dict:
 
 
 def data_dir(params: dict | None = None) -> Path:
-    """The shared data directory: params ``data_dir``, else ``$PIPELINE_DATA_DIR``,
-    else ``../shared/data`` beside the project root."""
-    if params and params.get("data_dir"):
-        p = Path(params["data_dir"])
-        return p if p.is_absolute() else (PROJECT_ROOT / p)
-    env = os.environ.get("PIPELINE_DATA_DIR")
-    if env:
-        return Path(env)
-    return PROJECT_ROOT.parent / "shared" / "data"
+    """The shared data directory: params ``arctic.data_dir`` or ``data_dir``, else
+    ``$PIPELINE_DATA_DIR``, else ``../shared/data`` beside the project root
+    (one rule, :func:`pipeline.ingest.resolve_data_dir`)."""
+    from .ingest import resolve_data_dir
+
+    params = params or {}
+    explicit = (params.get("arctic") or {}).get("data_dir") or params.get("data_dir")
+    return resolve_data_dir(explicit)

@@ -176,3 +176,16 @@ def test_era5_stage_manifest_and_missing_credentials(tmp_path, monkeypatch):
     with pytest.raises(Era5Error, match="credentials"):
         arctic.run_era5(sel)
     assert not (tmp_path / "era5b" / "requests.json").exists()
+
+
+def test_data_dir_precedence(monkeypatch, tmp_path):
+    from pipeline.config import PROJECT_ROOT, data_dir
+
+    monkeypatch.delenv("PIPELINE_DATA_DIR", raising=False)
+    assert data_dir({}) == PROJECT_ROOT.parent / "shared" / "data"
+    monkeypatch.setenv("PIPELINE_DATA_DIR", str(tmp_path / "env"))
+    assert data_dir({}) == tmp_path / "env"
+    assert data_dir({"data_dir": str(tmp_path / "top")}) == tmp_path / "top"
+    assert arctic.arctic_params({"data_dir": str(tmp_path / "top")})["data_dir"] == str(tmp_path / "top")
+    both = {"data_dir": str(tmp_path / "top"), "arctic": {"data_dir": str(tmp_path / "arc")}}
+    assert data_dir(both) == tmp_path / "arc" and arctic.arctic_params(both)["data_dir"] == str(tmp_path / "arc")
