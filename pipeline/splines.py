@@ -206,6 +206,34 @@ def _kernel_sym(ca, a, b, lengthscale, variance):
     return variance * ca.exp(-(dx * dx + dy * dy) / (2.0 * lengthscale**2))
 
 
+def _cholesky_sym(ca, k):
+    """Lower Cholesky factor of a symbolic SPD matrix ``k`` (N, N), as rows of SX entries."""
+    n = k.shape[0]
+    low = [[None] * n for _ in range(n)]
+    for j in range(n):
+        s = k[j, j]
+        for p in range(j):
+            s = s - low[j][p] * low[j][p]
+        low[j][j] = ca.sqrt(s)
+        for i in range(j + 1, n):
+            s = k[i, j]
+            for p in range(j):
+                s = s - low[i][p] * low[j][p]
+            low[i][j] = s / low[j][j]
+    return low
+
+
+def _forward_substitute(ca, low, b):
+    """``L^-1 b`` for the factor ``low`` of :func:`_cholesky_sym` and ``b`` (N, m)."""
+    rows = []
+    for i in range(len(low)):
+        r = b[i, :]
+        for p in range(i):
+            r = r - low[i][p] * rows[p]
+        rows.append(r / low[i][i])
+    return ca.vertcat(*rows)
+
+
 class SplineNLP:
     """A built CasADi ``nlpsol`` for one :class:`SplineShape`, re-solved with parameters.
 
@@ -319,7 +347,12 @@ class SplineNLP:
         ww = ca.mtimes(w, w.T)
         kxx = ww * _kernel_sym(ca, x, x, kern[0], kern[1]) + ca.diag(w * kern[2] + (1 - w))
         kxt = ca.repmat(w, 1, sh.n_test) * _kernel_sym(ca, x, tp, kern[0], kern[1])
-        sol = ca.solve(kxx, kxt) if linsol is None else ca.solve(kxx, kxt, linsol, {})
+        if linsol is None:
+            # scalar graph: explicit Cholesky K = L L^T and Y = L^-1 K_XT, so the
+            # reduction is |Y|_F^2; ~2x smaller to build and to evaluate than a
+            # symbolic ca.solve, same values
+            return sh.n_test * kern[1] - ca.sumsqr(_forward_substitute(ca, _cholesky_sym(ca, kxx), kxt))
+        sol = ca.solve(kxx, kxt, linsol, {})
         return sh.n_test * kern[1] - ca.sum1(ca.sum2(kxt * sol))
 
     def objective_parameters(self, n_active: int) -> tuple[np.ndarray, np.ndarray]:

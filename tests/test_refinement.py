@@ -184,3 +184,23 @@ def test_plan_hierarchical_through_registry():
     assert route["feasible"], route["verification"]
     assert "graph" in route["stages"] and "refinement" in route["stages"]
     assert route["path"][0] == list(sc.start) and route["path"][-1] == list(sc.goal)
+
+
+def test_masked_cholesky_objective_equals_posterior_trace():
+    """The NLP's objective at its answer is the exact trace given the active samples."""
+    from pipeline.gp import SEKernel, posterior_trace
+    from pipeline.scenario import Circle, Domain
+    from pipeline.splines import SplineNLP, SplineShape, evaluate_spline
+
+    shape = SplineShape(n_control=5, degree=3, n_samples=8, n_obs=20, n_length=100, n_test=6,
+                        n_circles=1, polygons=(), length_form="energy")
+    nlp = SplineNLP(shape, max_iter=50)
+    rng = np.random.default_rng(3)
+    t = rng.uniform(0, 2, (6, 2))
+    k = SEKernel(0.4, 2.0, 0.1)
+    for n_active in (3, 5, 8):
+        sol = nlp.solve(np.array([0.1, 0.1]), np.array([1.9, 0.3]), 2.6, k, t,
+                        [Circle(np.array([1.0, 1.5]), 0.2)], Domain(0, 2, 0, 2),
+                        clearance=1e-3, beta=50.0, length_rtol=1e-7, n_active=n_active)
+        x = evaluate_spline(sol.control_points, 3, (np.arange(n_active) + 0.5) / n_active)
+        assert sol.objective == pytest.approx(posterior_trace(k, x, t), rel=1e-9)
