@@ -4,6 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -89,3 +90,25 @@ def test_module_entry_point(tmp_path):
                            "--method", "graph", "--out", str(out)], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["feasible"]
+
+
+def test_ingest_command_line(tmp_path, capsys):
+    from pipeline.ingest import resolve_data_dir
+
+    src = resolve_data_dir() / "seaice" / "NSIDC0081_SEAICE_PS_N25km_20240820_v2.0.nc"
+    if not src.is_file():
+        pytest.skip("shared data dir not available")
+    out = tmp_path / "sic.nc"
+    assert main(["ingest", "--input", str(src), "--out", str(out)]) == 0
+    import xarray as xr
+
+    with xr.open_dataset(out) as ds:
+        (name,) = list(ds.data_vars)[:1]
+        v = ds[name].values
+        assert set(ds.coords) >= {"lat", "lon"} and 0.0 <= float(np.nanmin(v)) <= float(np.nanmax(v)) <= 1.0
+    capsys.readouterr()
+    assert main(["ingest", "--input", str(tmp_path / "none.nc"), "--out", str(tmp_path / "x.nc")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and not (tmp_path / "x.nc").exists()
+    assert main(["ingest", "--input", str(src), "--variable", "nope", "--out", str(tmp_path / "y.nc")]) == 1
+    assert "nope" in capsys.readouterr().err and not (tmp_path / "y.nc").exists()
