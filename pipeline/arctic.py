@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 import shapely
 
+from .config import project_path as _path
 from .errors import PipelineError
 from . import ingest as _ingest
 from . import obstacles as _obs
@@ -185,13 +186,6 @@ def arctic_params(params: dict | None) -> dict:
     return merged
 
 
-def _root() -> Path:
-    return _ingest.PROJECT_ROOT
-
-
-def _path(p: str | Path) -> Path:
-    p = Path(p)
-    return p if p.is_absolute() else _root() / p
 
 
 def _out(ap: dict, name: str) -> Path:

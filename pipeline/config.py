@@ -12,9 +12,15 @@ from pathlib import Path
 import yaml
 from .errors import PipelineError
 
-__all__ = ["ParamsError", "DEFAULTS", "load_params", "merge_params", "data_dir", "PROJECT_ROOT"]
+__all__ = ["ParamsError", "DEFAULTS", "load_params", "merge_params", "data_dir", "project_path", "PROJECT_ROOT"]
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
+
+
+def project_path(p: str | Path) -> Path:
+    """``p`` as an absolute path; relative paths are taken from the project root."""
+    p = Path(p)
+    return p if p.is_absolute() else PROJECT_ROOT / p
 
 
 class ParamsError(PipelineError, ValueError):

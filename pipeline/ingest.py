@@ -42,6 +42,7 @@ from typing import Any, Sequence
 
 import numpy as np
 import xarray as xr
+from .config import PROJECT_ROOT
 from .errors import PipelineError
 
 __all__ = [
@@ -62,9 +63,6 @@ __all__ = [
     "ingest_file",
     "ingest_command",
 ]
-
-#: Repository root (the folder that holds the ``pipeline`` package).
-PROJECT_ROOT = Path(__file__).resolve().parents[1]
 
 #: ``mask`` codes of the normalised field, index = code.
 MASK_MEANINGS = ("valid", "land", "coast", "lake", "pole_hole", "missing")

@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import PipelineError
-from .config import PROJECT_ROOT, merge_params
+from .config import merge_params
+from .config import project_path as _path
 
 __all__ = ["STAGES", "StageError", "run_stage", "run_benchmark_synthetic", "run_arctic_plan",
            "benchmark_params"]
@@ -20,11 +21,6 @@ __all__ = ["STAGES", "StageError", "run_stage", "run_benchmark_synthetic", "run_
 
 class StageError(PipelineError, RuntimeError):
     """A stage cannot run with the given inputs."""
-
-
-def _path(p: str | Path) -> Path:
-    p = Path(p)
-    return p if p.is_absolute() else PROJECT_ROOT / p
 
 
 def benchmark_params(params: dict) -> tuple[dict, dict]:
