@@ -168,10 +168,9 @@ def arctic_figure(scenario: Scenario, routes: dict[str, dict], field, stem: str 
     mesh = ax.pcolormesh(field["x"].values * s, field["y"].values * s, field.values, transform=proj,
                          cmap="Blues_r", vmin=0.0, vmax=1.0, shading="auto")
     fig.colorbar(mesh, ax=ax, shrink=0.7, label="sea-ice concentration (fraction)")
-    for ob in scenario.obstacles:
-        poly = ob.vertices if not isinstance(ob, Circle) else None
-        if poly is not None:
-            ax.fill(poly[:, 0] * s, poly[:, 1] * s, transform=proj, facecolor="0.8", edgecolor="0.6", lw=0.2)
+    for ob in scenario.obstacles:                      # polygons and circles alike
+        ring = np.asarray(ob.to_shapely().exterior.coords) * s
+        ax.fill(ring[:, 0], ring[:, 1], transform=proj, facecolor="0.8", edgecolor="0.6", lw=0.2)
     if cartopy_dir is not None:
         ax.add_feature(cfeature.NaturalEarthFeature("physical", "coastline", "50m"),
                        edgecolor="black", facecolor="none", lw=0.4)
