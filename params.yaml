@@ -22,7 +22,7 @@ refinement:
   sample_fraction: 1.0
   n_samples: 20
   n_min_samples: 4
-  n_max_samples: 16
+  n_max_samples: 8
   n_obs: 40
   n_length: 200
   clearance: 0.001
@@ -30,10 +30,13 @@ refinement:
   retry_clearance_factor: 10.0
   lse_sharpness: 30.0
   polygon_form: lse
+  obstacle_form: softmin
+  softmin_sharpness: 300.0
+  backend: composed
   length_form: energy
   length_rtol: 1.0e-07
   min_slack: 1.0e-06
-  hessian: exact
+  hessian: limited-memory
   tol: 1.0e-06
   max_iter: 200
   n_jobs: 1

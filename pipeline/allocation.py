@@ -28,7 +28,8 @@ __all__ = ["AllocationResult", "focal_distances", "coverage", "project_allocatio
 class AllocationResult:
     """Per-edge budgets ``lengths`` (E,) in planning units and solver details.
 
-    ``covered`` is ``sum_j z_j`` at the answer (0..m); ``lower`` (E,) the edge
+    ``build_time_s`` is the part of ``runtime_s`` spent constructing the
+    (cached) solver. ``covered`` is ``sum_j z_j`` at the answer (0..m); ``lower`` (E,) the edge
     lengths ``|u_e - v_e|``.
     """
 
@@ -39,6 +40,7 @@ class AllocationResult:
     success: bool
     iterations: int
     runtime_s: float
+    build_time_s: float = 0.0
 
     def as_dict(self) -> dict:
         return {
@@ -50,6 +52,7 @@ class AllocationResult:
             "success": bool(self.success),
             "iterations": int(self.iterations),
             "runtime_s": float(self.runtime_s),
+            "build_time_s": float(self.build_time_s),
         }
 
 
@@ -141,20 +144,11 @@ def allocate_budget(
         return AllocationResult(lengths, lower, float(coverage(lengths, d, r_kernel, alpha).sum()),
                                 "no_slack", True, 0, time.perf_counter() - t0)
 
-    L = ca.SX.sym("L", n_e)
-    x = alpha * (ca.DM(d) - ca.repmat(L, 1, d.shape[1]) - 2.0 * r_kernel)
-    s = 0.5 * (1.0 - ca.tanh(0.5 * x))
-    miss = 1.0 - s
-    prod = miss[0, :]
-    for e in range(1, n_e):
-        prod = prod * miss[e, :]
-    f = -ca.sum2(1.0 - prod)
-    solver = ca.nlpsol(
-        "allocation", "ipopt", {"x": L, "f": f, "g": ca.sum1(L)},
-        {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
-         "ipopt.max_iter": int(max_iter), "ipopt.linear_solver": "mumps"},
-    )
-    sol = solver(x0=x0, lbx=lower, ubx=np.full(n_e, budget), lbg=-np.inf, ubg=budget)
+    t1 = time.perf_counter()
+    solver = _allocation_solver(n_e, d.shape[1], float(alpha), int(max_iter))
+    build = time.perf_counter() - t1
+    shifted = (d - 2.0 * r_kernel).reshape(-1, order="F")
+    sol = solver(x0=x0, p=shifted, lbx=lower, ubx=np.full(n_e, budget), lbg=-np.inf, ubg=budget)
     stats = solver.stats()
     lengths = project_allocation(np.asarray(sol["x"]).reshape(-1), lower, budget)
     return AllocationResult(
@@ -165,4 +159,34 @@ def allocate_budget(
         success=bool(stats.get("success", False)),
         iterations=int(stats.get("iter_count", -1)),
         runtime_s=time.perf_counter() - t0,
+        build_time_s=build,
     )
+
+
+_SOLVERS: dict = {}
+
+
+def _allocation_solver(n_edges: int, n_test: int, alpha: float, max_iter: int):
+    """The IPOPT solver of the allocation NLP for ``n_edges`` edges and ``n_test`` test points.
+
+    Its parameter is ``d_ej - 2 r_kernel`` (E, m), column-major, so one built
+    solver serves every path with the same edge count; cached per process.
+    """
+    key = (n_edges, n_test, alpha, max_iter)
+    if key not in _SOLVERS:
+        import casadi as ca
+
+        L = ca.SX.sym("L", n_edges)
+        shifted = ca.SX.sym("d", n_edges, n_test)
+        x = alpha * (shifted - ca.repmat(L, 1, n_test))
+        miss = 1.0 - 0.5 * (1.0 - ca.tanh(0.5 * x))
+        prod = miss[0, :]
+        for e in range(1, n_edges):
+            prod = prod * miss[e, :]
+        f = -ca.sum2(1.0 - prod)
+        _SOLVERS[key] = ca.nlpsol(
+            "allocation", "ipopt", {"x": L, "p": ca.vec(shifted), "f": f, "g": ca.sum1(L)},
+            {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
+             "ipopt.max_iter": max_iter, "ipopt.linear_solver": "mumps"},
+        )
+    return _SOLVERS[key]

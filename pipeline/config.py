@@ -47,7 +47,7 @@ DEFAULTS: dict = {
         "sample_fraction": 1.0,        # f above
         "n_samples": 20,               # used when samples == "fixed"
         "n_min_samples": 4,
-        "n_max_samples": 16,
+        "n_max_samples": 8,
         "n_obs": 40,
         "n_length": 200,
         "clearance": 1e-3,
@@ -55,10 +55,13 @@ DEFAULTS: dict = {
         "retry_clearance_factor": 10.0,
         "lse_sharpness": 30.0,
         "polygon_form": "lse",
+        "obstacle_form": "softmin",    # or "samples": one constraint per (sample, obstacle)
+        "softmin_sharpness": 300.0,    # gamma = softmin_sharpness / kernel lengthscale
+        "backend": "composed",         # composed | sx (see pipeline/splines.py)
         "length_form": "energy",
         "length_rtol": 1e-7,
         "min_slack": 1e-6,
-        "hessian": "exact",
+        "hessian": "limited-memory",
         "tol": 1e-6,
         "max_iter": 200,
         "n_jobs": 1,

@@ -15,17 +15,25 @@ so a segment of length ``~L_e`` carries about ``n_measurements * L_e / sum(L)``
 of them. Each segment therefore optimises the posterior trace at all test
 points given ``N_e = max(n_min, round(n_measurements * L_e / sum L))``
 samples of its own curve (``samples: "proportional"``; rounded up to an even
-count and capped at ``n_max_samples``, since the symbolic cost of the trace
-grows with N^3 and a 32-slot solver takes ~4 s to build against ~0.9 s for
-16), or a fixed ``n_samples``
-(``samples: "fixed"``). Other segments are not conditioned on.
+count and capped at ``n_max_samples``, default 8: the cost of the trace and
+its gradient grows with N^3, and on held-out synthetic seeds a cap of 8 scored
+as well as 16), or a fixed ``n_samples`` (``samples: "fixed"``). Other
+segments are not conditioned on.
+
+Speed (defaults): IPOPT with a limited-memory Hessian, one softmin
+constraint per kept obstacle rather than one per obstacle sample, and the
+``composed`` NLP of :mod:`pipeline.splines`, whose objective and per-obstacle
+pieces are differentiated once per process, so a new obstacle count costs
+milliseconds instead of a new symbolic build.
 
 Safety: every refined segment is re-checked on its dense output polyline
 (polyline length <= ``L_e``, exact straight-piece collision test against *all*
 obstacles, domain). A collision (the curve cut an obstacle between two
 obstacle samples) is retried ``collision_retries`` times with the clearance
 multiplied by ``retry_clearance_factor``. A segment whose solve fails or whose check fails falls
-back to its straight graph edge, which is always feasible; ``stages`` lists
+back to its straight graph edge, which is always feasible (an iterate
+stopped by ``max_iter`` is not a failure: it is checked like a converged
+one); ``stages`` lists
 which segments fell back and why. Since ``sum L_e <= B`` holds exactly, the
 assembled route always verifies.
 """
@@ -44,12 +52,19 @@ from .splines import SplineShape, get_spline_nlp, obstacle_shape, sample_slots
 __all__ = [
     "SegmentResult",
     "focal_sum_lower_bound",
+    "ellipse_bounds",
     "prune_obstacles",
     "segment_sample_counts",
     "refine_segment",
     "refine_graph_path",
     "plan_hierarchical",
 ]
+
+
+#: IPOPT statuses whose last iterate is still checked and used (the dense
+#: check below decides): the iterate is a curve like any other, only not a
+#: certified local optimum. Every other failure falls back to the straight edge.
+USABLE_ITERATE_STATUSES = frozenset({"Maximum_Iterations_Exceeded", "Solved_To_Acceptable_Level"})
 
 
 @dataclass
@@ -110,10 +125,8 @@ def focal_sum_lower_bound(obstacle, u: np.ndarray, v: np.ndarray, n_boundary: in
         gap = np.pi * r / n_boundary                        # max arc distance to a sample
         h = max(h, 2 * gap)
     elif isinstance(obstacle, Polygon):
-        import shapely
-
-        poly = shapely.Polygon(obstacle.vertices)
-        if shapely.distance(poly, shapely.LineString([u, v])) <= 1e-12 or duv == 0 and poly.covers(shapely.Point(u)):
+        # exact test: does the segment uv touch the polygon (depth > -1e-12)?
+        if obstacle.segments_penetrate(u[None], v[None], tol=-1e-12)[0]:
             return duv
         a = obstacle.vertices
         b = np.roll(a, -1, axis=0)
@@ -126,9 +139,40 @@ def focal_sum_lower_bound(obstacle, u: np.ndarray, v: np.ndarray, n_boundary: in
     return max(duv, float(f.min()) - h)
 
 
+def ellipse_bounds(u: np.ndarray, v: np.ndarray, budget: float) -> tuple[float, float, float, float]:
+    """Bounding box ``(xmin, ymin, xmax, ymax)`` of the ellipse ``E(u, v, budget)``.
+
+    Foci ``u, v`` (2,), major axis ``budget`` (planning units, ``>= |u - v|``).
+    """
+    u = np.asarray(u, float)
+    v = np.asarray(v, float)
+    c = 0.5 * (u + v)
+    a = 0.5 * float(budget)
+    d = v - u
+    duv = float(np.hypot(*d))
+    b = np.sqrt(max(a * a - 0.25 * duv * duv, 0.0))
+    cos, sin = (d / duv) if duv > 0 else (1.0, 0.0)
+    hx = np.sqrt((a * cos) ** 2 + (b * sin) ** 2)
+    hy = np.sqrt((a * sin) ** 2 + (b * cos) ** 2)
+    return c[0] - hx, c[1] - hy, c[0] + hx, c[1] + hy
+
+
 def prune_obstacles(obstacles, u: np.ndarray, v: np.ndarray, budget: float) -> list:
-    """Obstacles that may meet the ellipse ``E(u, v, budget)`` (never drops one that does)."""
-    return [o for o in obstacles if focal_sum_lower_bound(o, u, v) <= budget * (1 + 1e-12)]
+    """Obstacles that may meet the ellipse ``E(u, v, budget)`` (never drops one that does).
+
+    An obstacle whose bounding box misses the ellipse's (grown by a relative
+    1e-9) is dropped at once; the rest by :func:`focal_sum_lower_bound`.
+    """
+    x0, y0, x1, y1 = ellipse_bounds(u, v, budget)
+    pad = 1e-9 * max(1.0, float(budget))
+    kept = []
+    for o in obstacles:
+        ox0, oy0, ox1, oy1 = o.bounds()
+        if ox0 > x1 + pad or ox1 < x0 - pad or oy0 > y1 + pad or oy1 < y0 - pad:
+            continue
+        if focal_sum_lower_bound(o, u, v) <= budget * (1 + 1e-12):
+            kept.append(o)
+    return kept
 
 
 # --------------------------------------------------------------------------- segments
@@ -183,23 +227,25 @@ def refine_segment(
         n_obs=int(cfg["n_obs"]), n_length=int(cfg["n_length"]),
         n_test=int(len(scenario.test_points)), n_circles=n_circ, polygons=polys,
         polygon_form=str(cfg["polygon_form"]), hessian=str(cfg["hessian"]),
-        length_form=str(cfg["length_form"]),
+        length_form=str(cfg["length_form"]), obstacle_form=str(cfg["obstacle_form"]),
+        backend=str(cfg["backend"]),
     )
     t0 = time.perf_counter()
     nlp = get_spline_nlp(shape, int(cfg["max_iter"]), float(cfg["tol"]))
     build = time.perf_counter() - t0
     beta = float(cfg["lse_sharpness"]) / scenario.kernel.lengthscale
+    gamma = float(cfg["softmin_sharpness"]) / scenario.kernel.lengthscale
     clearance = float(cfg["clearance"])
     solve_time, iters, reason = 0.0, 0, None
     for attempt in range(1 + int(cfg["collision_retries"])):
         sol = nlp.solve(u, v, budget, scenario.kernel, scenario.test_points, kept, scenario.domain,
-                        clearance=clearance, beta=beta, length_rtol=float(cfg["length_rtol"]),
+                        clearance=clearance, beta=beta, gamma=gamma, length_rtol=float(cfg["length_rtol"]),
                         n_active=int(n_samples))
         solve_time += sol.solve_time_s
         iters += sol.iterations
         common = dict(status=sol.status, n_kept=len(kept), n_total=n_total, n_samples=int(n_samples),
                       iterations=iters, solve_time=solve_time, build_time=build)
-        if not sol.success:
+        if not (sol.success or sol.status in USABLE_ITERATE_STATUSES):
             return _straight(index, u, v, budget, f"solver:{sol.status}", **common)
         poly = nlp.dense_polyline(sol.control_points)
         length = float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)))

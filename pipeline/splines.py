@@ -28,7 +28,9 @@ The NLP (all lengths in planning units)::
   ``n_length + 1`` uniform parameters, the exact points the planner returns
   (``delta`` > 0 smooths the square root and only over-estimates). So the
   constraint bounds the very polyline the verifier measures, with no
-  quadrature error.
+  quadrature error. ``length_form="energy"`` bounds it instead by
+  ``sqrt(n_length * sum_i |Delta_i|^2) >= sum_i |Delta_i|`` (Cauchy-Schwarz;
+  equal at constant speed), a smooth quadratic form in ``P``.
 * Domain: a B-spline lies in the convex hull of its control points, and the
   domain is a box, so bounds on the control points keep the whole curve (and
   its polyline) inside the domain exactly; no sampled domain constraint is
@@ -40,6 +42,13 @@ The NLP (all lengths in planning units)::
   ``max_faces(n_i . p - o_i)``, so conservative; it also rounds corners, which
   keeps the dense polyline's chords out of the corners) or ``"max"``: the exact
   non-smooth ``max`` (IPOPT copes, but corner switching costs iterations).
+  With ``obstacle_form="samples"`` every (sample, obstacle) pair is one
+  constraint; with ``"softmin"`` each obstacle is one constraint on
+  ``softmin_gamma(h_1..h_nobs) = min h - log(sum exp(-gamma (h_j - min h))) / gamma``,
+  which never exceeds ``min_j h_j`` (so it is conservative, by at most
+  ``log(n_obs) / gamma``) and is smooth. IPOPT's cost per iteration grows with
+  the number of inequality rows, so for small NLPs with hundreds of sample
+  rows this is several times cheaper per iteration.
   Unused padded slots hold dummy obstacles that are always satisfied, so one
   built solver serves any obstacle count up to its padded size; polygons are
   padded to a common face count and objective samples to power-of-two slots
@@ -170,6 +179,9 @@ class SplineShape:
     backend : ``"sx"`` (scalar graph, fastest for small N) or ``"mx"`` (matrix
         graph; the solve is one linear-solver node, which keeps building the
         NLP cheap for large N such as the single-spline baseline's 60 samples).
+    obstacle_form : ``"samples"`` (one constraint per obstacle sample and
+        obstacle) or ``"softmin"`` (one constraint per obstacle: a smooth lower
+        bound of the minimum over its samples, see the module docstring).
     """
 
     n_control: int
@@ -184,6 +196,7 @@ class SplineShape:
     hessian: str = "exact"
     length_form: str = "polyline"
     backend: str = "sx"
+    obstacle_form: str = "samples"
 
 
 @dataclass
@@ -234,6 +247,114 @@ def _forward_substitute(ca, low, b):
     return ca.vertcat(*rows)
 
 
+def _objective_expr(ca, ctrl, kern, tp, w, bobj, linsol):
+    """Posterior trace at ``tp`` (m, 2) given the active objective samples ``B_obj @ ctrl``.
+
+    ``ctrl`` (n, 2), ``kern`` = (l, s2, noise), mask ``w`` (N,), ``bobj`` (N, n);
+    SX or MX. ``linsol`` None: explicit symbolic Cholesky (SX); else the name of
+    a CasADi linear solver (MX).
+    """
+    n_test = tp.shape[0]
+    x = ca.mtimes(bobj, ctrl)                                   # (N, 2)
+    ww = ca.mtimes(w, w.T)
+    kxx = ww * _kernel_sym(ca, x, x, kern[0], kern[1]) + ca.diag(w * kern[2] + (1 - w))
+    kxt = ca.repmat(w, 1, n_test) * _kernel_sym(ca, x, tp, kern[0], kern[1])
+    if linsol is None:
+        # scalar graph: explicit Cholesky K = L L^T and Y = L^-1 K_XT, so the
+        # reduction is |Y|_F^2; ~2x smaller to build and to evaluate than a
+        # symbolic ca.solve, same values
+        return n_test * kern[1] - ca.sumsqr(_forward_substitute(ca, _cholesky_sym(ca, kxx), kxt))
+    sol = ca.solve(kxx, kxt, linsol, {})
+    return n_test * kern[1] - ca.sum1(ca.sum2(kxt * sol))
+
+
+def _length_expr(ca, ctrl, u, v, d_len, form):
+    """Length bound of the dense polyline of ``ctrl`` (n, 2); ``d_len`` (n_length, n)."""
+    scale2 = ca.sumsqr(v - u) + 1.0
+    if form == "polyline":
+        diffs = ca.mtimes(ca.DM(d_len), ctrl)
+        return ca.sum1(ca.sqrt(ca.sum2(diffs * diffs) + _LENGTH_DELTA**2 * scale2))
+    # energy: sum_i |(D P)_i|^2 = sum over x, y of P^T (D^T D) P, a constant
+    # (n, n) form, so the graph does not grow with n_length
+    gram = ca.DM(d_len.T @ d_len)
+    return ca.sqrt(d_len.shape[0] * ca.sum1(ca.sum2(ctrl * ca.mtimes(gram, ctrl))) + _LENGTH_DELTA**2 * scale2)
+
+
+def _aggregate(ca, h, gamma, obstacle_form):
+    """Constraint rows of one obstacle from its sample clearances ``h`` (n_obs, 1)."""
+    if obstacle_form == "samples":
+        return h
+    m = ca.mmin(h)
+    return m - ca.log(ca.sum1(ca.exp(-gamma * (h - m)))) / gamma
+
+
+def _circle_rows(ca, xo, c, gamma, obstacle_form):
+    """Clearances of the samples ``xo`` (n_obs, 2) from the circle ``c`` = (cx, cy, r)."""
+    dx = xo[:, 0] - c[0]
+    dy = xo[:, 1] - c[1]
+    return _aggregate(ca, ca.sqrt(dx * dx + dy * dy + 1e-12) - c[2], gamma, obstacle_form)
+
+
+def _polygon_rows(ca, xo, row, k, beta, gamma, polygon_form, obstacle_form):
+    """Clearances of the samples ``xo`` (n_obs, 2) from a ``k``-face polygon ``row`` =
+    (nx_1..k, ny_1..k, o_1..k), by the LSE or exact max over its faces."""
+    n_obs = xo.shape[0]
+    nx, ny, off = row[0:k], row[k:2 * k], row[2 * k:3 * k]
+    nx, ny, off = (ca.reshape(a, 1, k) for a in (nx, ny, off))
+    fd = ca.mtimes(xo[:, 0], nx) + ca.mtimes(xo[:, 1], ny) - ca.repmat(off, n_obs, 1)
+    rows = []
+    for j in range(n_obs):
+        r = fd[j, :]
+        m = ca.mmax(r)
+        rows.append(m if polygon_form == "max" else m + (ca.log(ca.sum2(ca.exp(beta * (r - m)))) - np.log(k)) / beta)
+    return _aggregate(ca, ca.vertcat(*rows), gamma, obstacle_form)
+
+
+def _objective_function(ca, n_control, n_samples, n_test):
+    """SX function ``(ctrl (n, 2), kern (3,), T (m, 2), w (N,), B_obj (N, n)) -> trace``."""
+    ctrl = ca.SX.sym("ctrl", n_control, 2)
+    kern = ca.SX.sym("kern", 3)
+    tp = ca.SX.sym("T", n_test, 2)
+    w = ca.SX.sym("w", n_samples)
+    bobj = ca.SX.sym("Bobj", n_samples, n_control)
+    return ca.Function("trace", [ctrl, kern, tp, w, bobj], [_objective_expr(ca, ctrl, kern, tp, w, bobj, None)])
+
+
+def _length_function(ca, n_control, d_len, form):
+    """SX function ``(ctrl (n, 2), u (2,), v (2,)) -> length bound``."""
+    ctrl = ca.SX.sym("ctrl", n_control, 2)
+    u = ca.SX.sym("u", 2)
+    v = ca.SX.sym("v", 2)
+    return ca.Function("length", [ctrl, u, v], [_length_expr(ca, ctrl, u, v, d_len, form)])
+
+
+def _obstacle_function(ca, kind, b_obs, polygon_form, obstacle_form):
+    """SX function ``(ctrl (n, 2), obstacle (w,), (beta, gamma)) -> clearance rows`` for one
+    circle (``kind == "circle"``, w = 3) or one ``kind``-face polygon (w = 3 kind)."""
+    ctrl = ca.SX.sym("ctrl", b_obs.shape[1], 2)
+    width = 3 if kind == "circle" else 3 * int(kind)
+    ob = ca.SX.sym("ob", width)
+    sharp = ca.SX.sym("sharp", 2)
+    xo = ca.mtimes(ca.DM(b_obs), ctrl)
+    if kind == "circle":
+        rows = _circle_rows(ca, xo, ob, sharp[1], obstacle_form)
+    else:
+        rows = _polygon_rows(ca, xo, ob, int(kind), sharp[0], sharp[1], polygon_form, obstacle_form)
+    # jac_penalty 0: derivatives through the full (small, dense) Jacobian
+    return ca.Function(f"obs_{kind}", [ctrl, ob, sharp], [rows], {"jac_penalty": 0})
+
+
+_PIECES: dict = {}
+
+
+def _piece(key, build):
+    """Per-process cache of the SX pieces of composed NLPs: ``build()`` on first use of ``key``."""
+    fun = _PIECES.get(key)
+    if fun is None:
+        fun = _PIECES[key] = build()
+    return fun
+
+
 class SplineNLP:
     """A built CasADi ``nlpsol`` for one :class:`SplineShape`, re-solved with parameters.
 
@@ -265,7 +386,8 @@ class SplineNLP:
         u = ca.SX.sym("u", 2)
         v = ca.SX.sym("v", 2)
         kern = ca.SX.sym("kern", 3)             # l, s2, noise
-        beta = ca.SX.sym("beta")
+        beta_all = ca.SX.sym("beta", 2)         # LSE sharpness over faces, softmin over samples
+        beta, gamma = beta_all[0], beta_all[1]
         tp = ca.SX.sym("T", sh.n_test, 2)
         w = ca.SX.sym("w", sh.n_samples)
         bobj = ca.SX.sym("Bobj", sh.n_samples, n)
@@ -273,56 +395,42 @@ class SplineNLP:
         polys = [ca.SX.sym(f"poly{k}", slots, 3 * k) for k, slots in sh.polygons]
         ctrl = ca.vertcat(u.T, ca.reshape(z, 2, n_free).T, v.T)   # (n, 2)
 
-        g = []
-        diffs = ca.mtimes(ca.DM(d_len), ctrl)
-        scale2 = ca.sumsqr(v - u) + 1.0
-        if sh.length_form == "polyline":
-            g.append(ca.sum1(ca.sqrt(ca.sum2(diffs * diffs) + _LENGTH_DELTA**2 * scale2)))
-        elif sh.length_form == "energy":
-            g.append(ca.sqrt(sh.n_length * ca.sumsqr(diffs) + _LENGTH_DELTA**2 * scale2))
-        else:
-            raise ValueError(f"unknown length_form {sh.length_form!r}")
-        xo = ca.mtimes(ca.DM(self._b_obs), ctrl)                    # (n_obs, 2)
-        for i in range(sh.n_circles):
-            dx = xo[:, 0] - circ[i, 0]
-            dy = xo[:, 1] - circ[i, 1]
-            g.append(ca.sqrt(dx * dx + dy * dy + 1e-12) - circ[i, 2])
-        for (k, slots), poly in zip(sh.polygons, polys):
-            for i in range(slots):
-                nx, ny, off = poly[i, 0:k], poly[i, k:2 * k], poly[i, 2 * k:3 * k]
-                fd = ca.mtimes(xo[:, 0], nx) + ca.mtimes(xo[:, 1], ny) - ca.repmat(off, sh.n_obs, 1)
-                rows = []
-                for j in range(sh.n_obs):
-                    row = fd[j, :]
-                    if sh.polygon_form == "lse":
-                        m = ca.mmax(row)
-                        rows.append(m + (ca.log(ca.sum2(ca.exp(beta * (row - m)))) - np.log(k)) / beta)
-                    elif sh.polygon_form == "max":
-                        rows.append(ca.mmax(row))
-                    else:
-                        raise ValueError(f"unknown polygon_form {sh.polygon_form!r}")
-                g.append(ca.vertcat(*rows))
-        params = [u, v, kern, beta, ca.vec(tp), w, ca.vec(bobj), ca.vec(circ)] + [ca.vec(p) for p in polys]
+        for name, value, allowed in (("length_form", sh.length_form, ("polyline", "energy")),
+                                     ("polygon_form", sh.polygon_form, ("lse", "max")),
+                                     ("obstacle_form", sh.obstacle_form, ("samples", "softmin")),
+                                     ("backend", sh.backend, ("sx", "mx", "composed"))):
+            if value not in allowed:
+                raise ValueError(f"unknown {name} {value!r}; choose one of {allowed}")
+        params = [u, v, kern, beta_all, ca.vec(tp), w, ca.vec(bobj), ca.vec(circ)] + [ca.vec(p) for p in polys]
         sizes = np.cumsum([0] + [int(p.numel()) for p in params])
-        self._n_g_obs = sum(int(gi.numel()) for gi in g[1:])
-        p_all = ca.vertcat(*params)
-        g_all = ca.vertcat(*g)
-        if sh.backend == "sx":
-            f = self._objective(ca, z, u, v, kern, tp, w, bobj, None)
-            nlp = {"x": z, "p": p_all, "f": f, "g": g_all}
-        elif sh.backend == "mx":
-            # constraints stay a (fast) SX function; the objective is an MX graph
-            # whose solve is a single linear-solver node
-            g_fun = ca.Function("g", [z, p_all], [g_all])
-            zm = ca.MX.sym("z", z.shape[0])
-            pm = ca.MX.sym("p", p_all.shape[0])
-            part = [pm[int(sizes[i]):int(sizes[i + 1])] for i in range(7)]
-            f = self._objective(ca, zm, part[0], part[1], part[2],
-                                ca.reshape(part[4], sh.n_test, 2), part[5],
-                                ca.reshape(part[6], sh.n_samples, n), "ldl")
-            nlp = {"x": zm, "p": pm, "f": f, "g": g_fun(zm, pm)}
+        if sh.backend == "composed":
+            nlp = self._composed_nlp(ca, sizes, d_len)
         else:
-            raise ValueError(f"unknown backend {sh.backend!r}")
+            g = [_length_expr(ca, ctrl, u, v, d_len, sh.length_form)]
+            xo = ca.mtimes(ca.DM(self._b_obs), ctrl)                    # (n_obs, 2)
+            g += [_circle_rows(ca, xo, circ[i, :], gamma, sh.obstacle_form) for i in range(sh.n_circles)]
+            for (k, slots), poly in zip(sh.polygons, polys):
+                g += [_polygon_rows(ca, xo, poly[i, :], k, beta, gamma, sh.polygon_form, sh.obstacle_form)
+                      for i in range(slots)]
+            p_all = ca.vertcat(*params)
+            g_all = ca.vertcat(*g)
+            if sh.backend == "sx":
+                f = _objective_expr(ca, ctrl, kern, tp, w, bobj, None)
+                nlp = {"x": z, "p": p_all, "f": f, "g": g_all}
+            else:
+                # constraints stay a (fast) SX function; the objective is an MX graph
+                # whose solve is a single linear-solver node
+                g_fun = ca.Function("g", [z, p_all], [g_all])
+                zm = ca.MX.sym("z", z.shape[0])
+                pm = ca.MX.sym("p", p_all.shape[0])
+                part = [pm[int(sizes[i]):int(sizes[i + 1])] for i in range(7)]
+                ctrl_m = ca.vertcat(part[0].T, ca.reshape(zm, 2, n_free).T, part[1].T)
+                f = _objective_expr(ca, ctrl_m, part[2], ca.reshape(part[4], sh.n_test, 2), part[5],
+                                    ca.reshape(part[6], sh.n_samples, n), "ldl")
+                nlp = {"x": zm, "p": pm, "f": f, "g": g_fun(zm, pm)}
+        self._n_g_obs = sh.n_circles + sum(slots for _, slots in sh.polygons)
+        if sh.obstacle_form == "samples":
+            self._n_g_obs *= sh.n_obs
         opts = {
             "print_time": False,
             "ipopt.print_level": 0,
@@ -338,22 +446,40 @@ class SplineNLP:
         self._ca = ca
         self.build_time_s = time.perf_counter() - t0
 
-    def _objective(self, ca, z, u, v, kern, tp, w, bobj, linsol):
-        """Posterior trace at ``tp`` given the active objective samples of the spline ``z``."""
+    def _composed_nlp(self, ca, sizes, d_len) -> dict:
+        """The NLP as an MX graph of cached SX pieces (see :func:`_piece`).
+
+        The objective, the length and one obstacle of each kind are SX
+        functions shared by every shape with the same sizes, so their
+        derivatives are generated once per process; a new obstacle count only
+        costs a new MX wrapper and IPOPT set-up.
+        """
         sh = self.shape
-        n_free = sh.n_control - 2
-        ctrl = ca.vertcat(u.T, ca.reshape(z, 2, n_free).T, v.T)
-        x = ca.mtimes(bobj, ctrl)                                   # (N, 2)
-        ww = ca.mtimes(w, w.T)
-        kxx = ww * _kernel_sym(ca, x, x, kern[0], kern[1]) + ca.diag(w * kern[2] + (1 - w))
-        kxt = ca.repmat(w, 1, sh.n_test) * _kernel_sym(ca, x, tp, kern[0], kern[1])
-        if linsol is None:
-            # scalar graph: explicit Cholesky K = L L^T and Y = L^-1 K_XT, so the
-            # reduction is |Y|_F^2; ~2x smaller to build and to evaluate than a
-            # symbolic ca.solve, same values
-            return sh.n_test * kern[1] - ca.sumsqr(_forward_substitute(ca, _cholesky_sym(ca, kxx), kxt))
-        sol = ca.solve(kxx, kxt, linsol, {})
-        return sh.n_test * kern[1] - ca.sum1(ca.sum2(kxt * sol))
+        n, d, n_free = sh.n_control, sh.degree, sh.n_control - 2
+        zm = ca.MX.sym("z", 2 * n_free)
+        pm = ca.MX.sym("p", int(sizes[-1]))
+        part = [pm[int(sizes[i]):int(sizes[i + 1])] for i in range(len(sizes) - 1)]
+        u, v, kern, beta_all = part[0], part[1], part[2], part[3]
+        ctrl = ca.vertcat(u.T, ca.reshape(zm, 2, n_free).T, v.T)
+        f = _piece(("objective", n, sh.n_samples, sh.n_test), lambda: _objective_function(
+            ca, n, sh.n_samples, sh.n_test))(ctrl, kern, ca.reshape(part[4], sh.n_test, 2), part[5],
+                                             ca.reshape(part[6], sh.n_samples, n))
+        g = [_piece(("length", n, d, sh.n_length, sh.length_form), lambda: _length_function(
+            ca, n, d_len, sh.length_form))(ctrl, u, v)]
+        groups = [("circle", 3, sh.n_circles, part[7])]
+        groups += [(k, 3 * k, slots, part[8 + i]) for i, (k, slots) in enumerate(sh.polygons)]
+        for kind, width, slots, values in groups:
+            if slots == 0:
+                continue
+            key = ("obstacle", kind, n, d, sh.n_obs, sh.polygon_form, sh.obstacle_form)
+            fun = _piece(key, lambda: _obstacle_function(ca, kind, self._b_obs, sh.polygon_form,
+                                                         sh.obstacle_form))
+            # one call node per slot: its Jacobian is the piece's own cached
+            # Jacobian (a Function.map would be differentiated direction by
+            # direction, ~4x slower to evaluate here)
+            table = ca.reshape(values, slots, width).T                        # (width, slots)
+            g += [fun(ctrl, table[:, i], beta_all) for i in range(slots)]
+        return {"x": zm, "p": pm, "f": f, "g": ca.vertcat(*g)}
 
     def objective_parameters(self, n_active: int) -> tuple[np.ndarray, np.ndarray]:
         """Mask ``w`` (N,) and basis ``B_obj`` (N, n_control) for ``n_active`` samples
@@ -385,6 +511,7 @@ class SplineNLP:
         clearance: float,
         beta: float,
         length_rtol: float,
+        gamma: float | None = None,
         init_control_points: np.ndarray | None = None,
         n_active: int | None = None,
     ) -> SplineSolveResult:
@@ -393,7 +520,10 @@ class SplineNLP:
         ``obstacles`` must fit the padded slots of this shape; ``domain`` a
         :class:`~pipeline.scenario.Domain`. ``init_control_points`` (n, 2)
         defaults to the straight segment; only its interior rows are used.
-        ``n_active`` objective samples are used (default: all slots).
+        ``n_active`` objective samples are used (default: all slots). ``beta``
+        (1 / planning units) is the LSE sharpness over polygon faces; ``gamma``
+        (1 / planning units) the softmin sharpness over obstacle samples, needed
+        when the shape's ``obstacle_form`` is ``"softmin"``.
         """
         sh = self.shape
         n = sh.n_control
@@ -404,7 +534,10 @@ class SplineNLP:
         x0 = np.asarray(init_control_points, float).reshape(n, 2)[1:-1].reshape(-1)
         circ, polys = pack_obstacles(obstacles, sh.n_circles, sh.polygons)
         w, bobj = self.objective_parameters(sh.n_samples if n_active is None else int(n_active))
-        p = [u, v, [kernel.lengthscale, kernel.variance, kernel.noise_variance], [beta],
+        if sh.obstacle_form == "softmin" and not (gamma and gamma > 0):
+            raise ValueError("a softmin obstacle form needs a positive gamma")
+        p = [u, v, [kernel.lengthscale, kernel.variance, kernel.noise_variance],
+             [beta, gamma if gamma else 1.0],
              np.asarray(test_points, float).reshape(-1, 2).reshape(-1, order="F"), w,
              bobj.reshape(-1, order="F"), circ.reshape(-1, order="F")]
         p += [a.reshape(-1, order="F") for a in polys]

@@ -154,14 +154,36 @@ def test_pruning_does_not_change_the_optimum():
         assert a.nlp_objective == pytest.approx(b.nlp_objective, rel=1e-4)
 
 
-def test_forced_solver_failure_falls_back_and_verifies():
+def test_forced_solver_failure_falls_back_and_verifies(monkeypatch):
+    import dataclasses
+
+    from pipeline import splines
+
+    real = splines.SplineNLP.solve
+
+    def failing(self, *args, **kwargs):
+        return dataclasses.replace(real(self, *args, **kwargs), success=False, status="Restoration_Failed")
+
+    monkeypatch.setattr(splines.SplineNLP, "solve", failing)
     sc = small_scenario()
-    res = refine_graph_path(sc, _params(max_iter=1), [0, 1, 2, 3])
+    res = refine_graph_path(sc, _params(), [0, 1, 2, 3])
     fb = res.stages["refinement"]["fallbacks"]
-    assert len(fb) == 3 and all(r.startswith("solver:") for r in fb.values())
+    assert fb == {str(i): "solver:Restoration_Failed" for i in range(3)}
     route = finish_route(sc, "hierarchical", res, 0.0)
     assert route["feasible"], route["verification"]
     assert len(route["path"]) == 4
+
+
+def test_iteration_limit_iterate_is_checked_then_used():
+    sc = small_scenario()
+    res = refine_graph_path(sc, _params(max_iter=3), [0, 1, 2, 3])
+    segs = res.stages["refinement"]["segments"]
+    assert all(s["status"] == "Maximum_Iterations_Exceeded" for s in segs)
+    # every segment is either a checked iterate or a straight fallback with a check's reason
+    for s in segs:
+        assert s["refined"] or s["reason"] in ("collision", "over_length", "outside_domain")
+    route = finish_route(sc, "hierarchical", res, 0.0)
+    assert route["feasible"], route["verification"]
 
 
 def test_hierarchical_route_verifies_and_beats_straight_edges():
@@ -204,3 +226,81 @@ def test_masked_cholesky_objective_equals_posterior_trace():
                         clearance=1e-3, beta=50.0, length_rtol=1e-7, n_active=n_active)
         x = evaluate_spline(sol.control_points, 3, (np.arange(n_active) + 0.5) / n_active)
         assert sol.objective == pytest.approx(posterior_trace(k, x, t), rel=1e-9)
+
+
+def _random_nlp_point(nlp, rng):
+    """Random interior control points z and a parameter vector with real obstacles."""
+    from pipeline.splines import pack_obstacles
+
+    sh = nlp.shape
+    z = rng.uniform(0.2, 1.8, 2 * (sh.n_control - 2))
+    obstacles = [Circle(np.array([1.0, 1.5]), 0.2), _square(0.3, 0.9, 0.3),
+                 Polygon(np.array([[1.2, 0.2], [1.6, 0.25], [1.75, 0.6], [1.4, 0.8], [1.1, 0.5]]))]
+    circ, polys = pack_obstacles(obstacles, sh.n_circles, sh.polygons)
+    w, b = nlp.objective_parameters(sh.n_samples - 1)
+    p = [[0.1, 0.1], [1.9, 0.3], [0.4, 2.0, 0.1], [50.0, 400.0], rng.uniform(0, 2, (sh.n_test, 2)).reshape(-1, order="F"),
+         w, b.reshape(-1, order="F"), circ.reshape(-1, order="F")] + [a.reshape(-1, order="F") for a in polys]
+    return z, np.concatenate([np.ravel(a) for a in p])
+
+
+@pytest.mark.parametrize("obstacle_form", ["samples", "softmin"])
+def test_composed_backend_equals_scalar_graph(obstacle_form):
+    """The composed NLP (cached SX pieces in an MX graph) is the same function as the SX one."""
+    from pipeline.splines import SplineNLP, SplineShape
+
+    fs = {}
+    for backend in ("sx", "composed"):
+        shape = SplineShape(n_control=5, degree=3, n_samples=8, n_obs=20, n_length=100, n_test=6,
+                            n_circles=2, polygons=((4, 2), (8, 1)), length_form="energy",
+                            hessian="limited-memory", obstacle_form=obstacle_form, backend=backend)
+        nlp = SplineNLP(shape, max_iter=50)
+        fs[backend] = [nlp._solver.get_function(n) for n in ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g")]
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        z, p = _random_nlp_point(nlp, rng)
+        for a, b in zip(fs["sx"], fs["composed"]):
+            for x, y in zip(a(z, p) if a.n_out() > 1 else [a(z, p)], b(z, p) if b.n_out() > 1 else [b(z, p)]):
+                np.testing.assert_allclose(np.asarray(x.full()), np.asarray(y.full()), rtol=1e-10, atol=1e-12)
+
+
+def test_softmin_rows_bound_the_sample_minimum():
+    """Each softmin row lies in [min_j h_j - log(n_obs) / gamma, min_j h_j]: conservative, and tight."""
+    from pipeline.splines import SplineNLP, SplineShape
+
+    rows = {}
+    for form in ("samples", "softmin"):
+        shape = SplineShape(n_control=5, degree=3, n_samples=4, n_obs=20, n_length=100, n_test=6,
+                            n_circles=2, polygons=((4, 2), (8, 1)), hessian="limited-memory",
+                            obstacle_form=form)
+        nlp = SplineNLP(shape, max_iter=50)
+        rows[form] = nlp._solver.get_function("nlp_g")
+    rng = np.random.default_rng(1)
+    gamma = 400.0
+    for _ in range(5):
+        z, p = _random_nlp_point(nlp, rng)
+        h = np.asarray(rows["samples"](z, p).full()).ravel()[1:].reshape(-1, 20)   # (obstacle slots, n_obs)
+        soft = np.asarray(rows["softmin"](z, p).full()).ravel()[1:]
+        assert np.all(soft <= h.min(axis=1) + 1e-12)
+        assert np.all(soft >= h.min(axis=1) - np.log(20) / gamma - 1e-12)
+
+
+@given(st.floats(-2, 2), st.floats(-2, 2), st.floats(0, 2 * np.pi), st.floats(0, 3), st.floats(1.0, 3.0))
+@settings(max_examples=50, deadline=None)
+def test_ellipse_bounds_contain_and_touch_the_ellipse(cx, cy, phi, dist, ratio):
+    from pipeline.refinement import ellipse_bounds
+
+    u = np.array([cx, cy])
+    v = u + dist * np.array([np.cos(phi), np.sin(phi)])
+    budget = max(dist * ratio, 1e-3)
+    a = budget / 2
+    b = np.sqrt(max(a * a - dist * dist / 4, 0.0))
+    t = np.linspace(0, 2 * np.pi, 4001)
+    local = np.stack([a * np.cos(t), b * np.sin(t)], axis=1)
+    rot = np.array([[np.cos(phi), -np.sin(phi)], [np.sin(phi), np.cos(phi)]])
+    pts = (u + v) / 2 + local @ rot.T
+    x0, y0, x1, y1 = ellipse_bounds(u, v, budget)
+    tol = 1e-9 * max(1.0, budget)
+    assert pts[:, 0].min() >= x0 - tol and pts[:, 0].max() <= x1 + tol
+    assert pts[:, 1].min() >= y0 - tol and pts[:, 1].max() <= y1 + tol
+    # tight: sampled extremes reach the box to within the sampling resolution
+    assert max(x1 - pts[:, 0].max(), pts[:, 0].min() - x0, y1 - pts[:, 1].max(), pts[:, 1].min() - y0) <= 1e-5 * budget
