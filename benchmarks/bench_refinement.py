@@ -32,15 +32,8 @@ from pipeline.scenario import (  # noqa: E402
     Circle, Domain, Graph, Polygon, Scenario, points_in_free_space, segments_collide,
 )
 
-#: Parameter overrides used by the benchmark (also what this module asks DEFAULTS to hold).
+#: Parameter overrides used by the benchmark; the refinement runs with DEFAULTS.
 PARAMS = {
-    "refinement": {
-        "samples": "proportional", "n_min_samples": 4, "n_samples": 20, "n_obs": 40,
-        "n_length": 200, "clearance": 1e-3, "lse_sharpness": 30.0, "length_rtol": 1e-7,
-        "min_slack": 1e-6, "collision_retries": 1, "retry_clearance_factor": 10.0,
-        "polygon_form": "lse", "length_form": "energy", "hessian": "exact", "tol": 1e-6,
-        "max_iter": 200, "n_jobs": 1, "prune": True,
-    },
     "direct_ipopt": {"n_samples": None, "n_obs": 200, "n_length": 600, "clearance": 2.5e-2,
                      "lse_sharpness": 30.0, "hessian": "limited-memory", "tol": 1e-6,
                      "polygon_form": "lse", "length_form": "energy", "length_rtol": 1e-7,

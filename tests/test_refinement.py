@@ -22,7 +22,7 @@ PARAMS = {
         "samples": "proportional", "n_min_samples": 4, "n_samples": 20, "n_obs": 40,
         "n_length": 200, "clearance": 1e-3, "lse_sharpness": 30.0, "length_rtol": 1e-7,
         "min_slack": 1e-6, "collision_retries": 1, "retry_clearance_factor": 10.0,
-        "polygon_form": "lse", "length_form": "energy", "hessian": "exact",
+        "polygon_form": "lse", "length_form": "energy",
         "tol": 1e-6, "max_iter": 200, "n_jobs": 1, "prune": True,
     },
 }
