@@ -37,7 +37,8 @@ refinement:
   length_rtol: 1.0e-07
   min_slack: 1.0e-06
   hessian: limited-memory
-  tol: 1.0e-06
+  lbfgs_history: 4
+  tol: 1.0e-04
   max_iter: 200
   n_jobs: 1
   prune: true

@@ -62,7 +62,8 @@ DEFAULTS: dict = {
         "length_rtol": 1e-7,
         "min_slack": 1e-6,
         "hessian": "limited-memory",
-        "tol": 1e-6,
+        "lbfgs_history": 4,            # IPOPT limited_memory_max_history (IPOPT's default: 6)
+        "tol": 1e-4,
         "max_iter": 200,
         "n_jobs": 1,
         "prune": True,

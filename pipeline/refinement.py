@@ -231,7 +231,8 @@ def refine_segment(
         backend=str(cfg["backend"]),
     )
     t0 = time.perf_counter()
-    nlp = get_spline_nlp(shape, int(cfg["max_iter"]), float(cfg["tol"]))
+    ipopt = {"limited_memory_max_history": int(cfg["lbfgs_history"])} if shape.hessian == "limited-memory" else {}
+    nlp = get_spline_nlp(shape, int(cfg["max_iter"]), float(cfg["tol"]), ipopt)
     build = time.perf_counter() - t0
     beta = float(cfg["lse_sharpness"]) / scenario.kernel.lengthscale
     gamma = float(cfg["softmin_sharpness"]) / scenario.kernel.lengthscale

@@ -176,9 +176,14 @@ class SplineShape:
     polygon_form : ``"lse"`` or ``"max"`` (see the module docstring).
     hessian : ``"exact"`` or ``"limited-memory"``.
     length_form : ``"polyline"`` or ``"energy"`` (see the module docstring).
-    backend : ``"sx"`` (scalar graph, fastest for small N) or ``"mx"`` (matrix
-        graph; the solve is one linear-solver node, which keeps building the
-        NLP cheap for large N such as the single-spline baseline's 60 samples).
+    backend : ``"sx"`` (one scalar graph, inlined), ``"mx"`` (constraints as
+        one SX function, objective a matrix graph whose solve is one
+        linear-solver node, which keeps building the NLP cheap for large N such
+        as the single-spline baseline's 60 samples) or ``"composed"`` (an MX
+        graph calling cached SX pieces: the objective, the length and one
+        function per obstacle kind, each called once per slot; the pieces and
+        their derivatives are built once per process, so a new obstacle count
+        builds in milliseconds and evaluates as fast as ``"sx"``).
     obstacle_form : ``"samples"`` (one constraint per obstacle sample and
         obstacle) or ``"softmin"`` (one constraint per obstacle: a smooth lower
         bound of the minimum over its samples, see the module docstring).
