@@ -76,6 +76,7 @@ benchmark_synthetic:
   min_separation: 1.0
   methods: [hierarchical, graph, direct_ipopt, cmaes]
   n_jobs: 2
+  speedup_targets: {direct_ipopt: 10.0, cmaes: 20.0}
 
 arctic:
   data_dir: null

@@ -43,6 +43,8 @@ DEFAULT_PARAMS: dict = {
     "metrics": "metrics/benchmark_synthetic.json",
     "figure_instance": 0,
     "direct_candidates": 4,     # nearby initial-guess pairs tried for the two-panel figure
+    # the goal: hierarchical at least this many times faster (median runtime)
+    "speedup_targets": {"direct_ipopt": 10.0, "cmaes": 20.0},
 }
 
 ROW_FIELDS = [

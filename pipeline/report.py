@@ -10,7 +10,7 @@ import numpy as np
 
 from .io import atomic_write_text
 
-__all__ = ["PAPER_SYNTHETIC", "summarise", "ratios", "write_table", "format_table"]
+__all__ = ["PAPER_SYNTHETIC", "summarise", "ratios", "check_targets", "write_table", "format_table"]
 
 #: The paper's medians on its cluttered synthetic map (objective; runtime in s).
 PAPER_SYNTHETIC = {
@@ -71,12 +71,31 @@ def ratios(summary: list[dict], ours: str = "hierarchical", paper: dict | None =
             "baseline": m,
             "objective_ratio": base["objective_median"] / r["objective_median"],
             "runtime_ratio": base["runtime_median_s"] / r["runtime_median_s"],
+            "speedup": r["runtime_median_s"] / base["runtime_median_s"],
         }
         if paper is not None and m in paper and ours in paper:
             row["paper_objective_ratio"] = paper[ours]["objective"] / paper[m]["objective"]
             row["paper_runtime_ratio"] = paper[ours]["runtime_s"] / paper[m]["runtime_s"]
+            row["paper_speedup"] = paper[m]["runtime_s"] / paper[ours]["runtime_s"]
         out.append(row)
     return out
+
+
+def check_targets(summary: list[dict], ratio_rows: list[dict], speedups: dict[str, float],
+                  ours: str = "hierarchical") -> dict:
+    """Did ``ours`` reach the benchmark's goals? JSON-ready.
+
+    Goals: the lowest median objective of all methods, and a median-runtime
+    speed-up of at least ``speedups[m]`` over each baseline ``m``.
+    """
+    med = {r["method"]: r["objective_median"] for r in summary}
+    finite = {m: v for m, v in med.items() if np.isfinite(v)}
+    lowest = bool(finite) and min(finite, key=finite.get) == ours
+    by = {r["baseline"]: r for r in ratio_rows}
+    speed = {m: {"required": float(x), "measured": float(by[m]["speedup"]),
+                 "met": bool(by[m]["speedup"] >= x)} for m, x in speedups.items() if m in by}
+    return {"lowest_median_objective": lowest, "speedups": speed,
+            "all_met": bool(lowest and all(v["met"] for v in speed.values()))}
 
 
 def _fmt(v) -> str:

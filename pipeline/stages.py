@@ -95,6 +95,16 @@ def _direct_panels(scenario, planner: dict, n_candidates: int, seed: int, spread
     return good, poor
 
 
+def _print_targets(t: dict) -> None:
+    """One line per goal of the benchmark on stderr (the metrics file has them too)."""
+    import sys
+
+    lines = [f"lowest median objective: {'yes' if t['lowest_median_objective'] else 'NO'}"]
+    lines += [f"speed-up over {m}: {v['measured']:.1f}x (goal {v['required']:g}x: {'met' if v['met'] else 'NOT met'})"
+              for m, v in t["speedups"].items()]
+    print("benchmark_synthetic goals:\n  " + "\n  ".join(lines), file=sys.stderr)
+
+
 def run_benchmark_synthetic(params: dict) -> dict:
     """Stage ``benchmark_synthetic``: every method on every instance; tables, figures, metrics."""
     from . import figures, report
@@ -133,6 +143,9 @@ def run_benchmark_synthetic(params: dict) -> dict:
         result["wins"] = _win_counts(rows, "hierarchical", methods)
         wins = [{"baseline": m, **w} for m, w in result["wins"].items()]
         report.write_table(wins, rep_dir / "wins", caption="Per-instance wins of hierarchical.")
+        targets = {m: float(x) for m, x in (bench["speedup_targets"] or {}).items()}
+        result["targets"] = report.check_targets(summary, rat, targets)
+        _print_targets(result["targets"])
 
     figures.boxplots(rows, methods, rep_dir / "boxplots")
     k = int(bench["figure_instance"]) % len(instances)

@@ -8,7 +8,7 @@ import pytest
 from pipeline.benchmark import synthetic_instance
 from pipeline.config import DEFAULTS, merge_params
 from pipeline.evaluation import verify_route
-from pipeline.report import format_table, ratios, summarise
+from pipeline.report import check_targets, format_table, ratios, summarise
 from pipeline.routes import read_route
 from pipeline.scenario import load_scenario, points_in_free_space, scenario_from_dict, scenario_to_dict
 from pipeline.stages import run_benchmark_synthetic
@@ -52,6 +52,14 @@ def test_tables_render():
     assert summ[1]["feasible"] == 1 and summ[1]["objective_median"] == 2.0   # infeasible excluded
     rat = ratios(summ)
     assert rat[0]["objective_ratio"] == 0.5 and rat[0]["runtime_ratio"] == 5.0
+    assert rat[0]["speedup"] == pytest.approx(0.2)
+    # graph is 5x faster than hierarchical here: a 0.1x goal is met, a 1x goal is not
+    assert check_targets(summ, rat, {"graph": 0.1})["all_met"]
+    missed = check_targets(summ, rat, {"graph": 1.0})
+    assert missed["lowest_median_objective"] and not missed["speedups"]["graph"]["met"]
+    assert not missed["all_met"]
+    worse = summarise(rows[:1] + [{**rows[1], "objective": 0.5}], ["hierarchical", "graph"])
+    assert not check_targets(worse, ratios(worse), {})["lowest_median_objective"]
     md, tex = format_table(summ, "md"), format_table(summ, "tex", "cap_tion")
     assert md.count("\n") == 4 and r"\begin{tabular}" in tex and r"cap\_tion" in tex
     assert list(csv.DictReader(format_table(summ, "csv").splitlines()))[0]["method"] == "hierarchical"
@@ -89,3 +97,9 @@ def test_small_preset_outputs_complete_and_consistent(tmp_path):
             assert (tmp_path / "rep" / f"{stem}.{ext}").stat().st_size > 1000
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics == json.loads(json.dumps(result)) and set(metrics["methods"]) == set(methods)
+    goals = metrics["targets"]
+    assert set(goals["speedups"]) == {"direct_ipopt", "cmaes"}
+    for m, g in goals["speedups"].items():
+        assert g["measured"] == pytest.approx(metrics["ratios"][m]["speedup"])
+        assert g["met"] == (g["measured"] >= g["required"])
+    assert goals["all_met"] == (goals["lowest_median_objective"] and all(g["met"] for g in goals["speedups"].values()))
