@@ -6,6 +6,10 @@ seeds (default 100..109) are disjoint from the benchmark's (0..19). Prints a
 table of median objective and verified count per setting.
 
     python benchmarks/tune_hierarchical.py [--seeds 10] [--first-seed 100]
+        [--fractions 1.0,0.8] [--eps 0.01] [--override '{refinement: {hessian: exact}}']
+
+``--override`` is a YAML mapping merged over params.yaml, e.g. to compare
+refinement settings on the same held-out seeds.
 """
 from __future__ import annotations
 
@@ -16,6 +20,7 @@ import os
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+import yaml  # noqa: E402
 
 from pipeline.benchmark import synthetic_instance  # noqa: E402
 from pipeline.config import PROJECT_ROOT, load_params, merge_params  # noqa: E402
@@ -29,9 +34,10 @@ def main() -> None:
     ap.add_argument("--first-seed", type=int, default=100)
     ap.add_argument("--fractions", default="1.0,0.9,0.8,0.7,0.6")
     ap.add_argument("--eps", default="0.1,0.01,0.001")
+    ap.add_argument("--override", default="{}", help="YAML mapping merged over params.yaml")
     a = ap.parse_args()
     base = load_scenario(PROJECT_ROOT / "data/scenarios/synthetic_cluttered.yaml")
-    params = load_params()
+    params = merge_params(load_params(), yaml.safe_load(a.override) or {})
     insts = [synthetic_instance(base, a.first_seed + k) for k in range(a.seeds)]
     graph_obj = np.median([plan(s, "graph", params)["objective"] for s in insts])
     print(f"graph-only median objective: {graph_obj:.2f}")
