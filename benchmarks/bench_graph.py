@@ -15,22 +15,10 @@ import argparse
 import time
 
 import numpy as np
-from scipy.spatial import Delaunay
 
 from pipeline.gp import SEKernel
-from pipeline.graph import branch_and_bound, shortest_path_lengths, solve_miqp
+from pipeline.graph import branch_and_bound, delaunay_graph, shortest_path_lengths, solve_miqp
 from pipeline.scenario import Graph
-
-
-def delaunay_graph(n: int, rng: np.random.Generator) -> Graph:
-    """Delaunay graph on ``n`` uniform points in [0, 1]^2 (planar, ~3n edges)."""
-    v = rng.random((n, 2))
-    edges = set()
-    for tri in Delaunay(v).simplices:
-        for a in range(3):
-            i, j = sorted((int(tri[a]), int(tri[(a + 1) % 3])))
-            edges.add((i, j))
-    return Graph(v, np.array(sorted(edges), dtype=int))
 
 
 def far_pair(graph: Graph) -> tuple[int, int]:
@@ -64,7 +52,7 @@ def main() -> None:
     for n in args.sizes:
         for seed in range(args.seeds):
             rng = np.random.default_rng(1000 * n + seed)
-            graph = delaunay_graph(n, rng)
+            graph = delaunay_graph(rng.random((n, 2)))
             s, g = far_pair(graph)
             sp_len = float(shortest_path_lengths(graph, s)[g])
             for f in args.factors:

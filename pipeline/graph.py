@@ -48,6 +48,7 @@ __all__ = [
     "snap_to_vertex",
     "shortest_path_lengths",
     "shortest_path",
+    "delaunay_graph",
     "branch_and_bound",
     "solve_miqp",
     "brute_force",
@@ -245,6 +246,22 @@ def shortest_path(graph: Graph, s: int, t: int) -> list[int]:
     while path[-1] != s:
         path.append(int(pred[path[-1]]))
     return path[::-1]
+
+
+def delaunay_graph(vertices: np.ndarray) -> Graph:
+    """Graph of the Delaunay triangulation of ``vertices`` (n, 2): planar, ~3n edges.
+
+    Edges are the triangles' sides, each once as ``(i, j)`` with ``i < j``, sorted.
+    """
+    from scipy.spatial import Delaunay
+
+    v = np.asarray(vertices, dtype=float).reshape(-1, 2)
+    edges = set()
+    for tri in Delaunay(v).simplices:
+        for a in range(3):
+            i, j = sorted((int(tri[a]), int(tri[(a + 1) % 3])))
+            edges.add((i, j))
+    return Graph(v, np.array(sorted(edges), dtype=int))
 
 
 def _path_length(adj: sp.csr_array, path: list[int]) -> float:

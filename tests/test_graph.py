@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.spatial import Delaunay
 
 from pipeline.gp import SEKernel, posterior_trace
 from pipeline.graph import (
@@ -16,6 +15,7 @@ from pipeline.graph import (
     GraphPathResult,
     branch_and_bound,
     brute_force,
+    delaunay_graph,
     shortest_path,
     shortest_path_lengths,
     snap_to_vertex,
@@ -39,16 +39,6 @@ def random_geometric_graph(n: int, rng: np.random.Generator, radius: float = 0.5
     edges = {(i, j) for i in range(n) for j in range(i + 1, n) if d[i, j] <= radius}
     mst = minimum_spanning_tree(d).tocoo()
     edges |= {(min(i, j), max(i, j)) for i, j in zip(mst.row.tolist(), mst.col.tolist())}
-    return Graph(v, np.array(sorted(edges), dtype=int))
-
-
-def delaunay_graph(n: int, rng: np.random.Generator) -> Graph:
-    v = rng.random((n, 2))
-    edges = set()
-    for tri in Delaunay(v).simplices:
-        for a in range(3):
-            i, j = sorted((int(tri[a]), int(tri[(a + 1) % 3])))
-            edges.add((i, j))
     return Graph(v, np.array(sorted(edges), dtype=int))
 
 
@@ -239,7 +229,7 @@ def test_shortest_path_helpers():
 
 def _bigger_instance():
     rng = np.random.default_rng(7)
-    graph = delaunay_graph(30, rng)
+    graph = delaunay_graph(rng.random((30, 2)))
     v = graph.vertices
     s = int(np.argmin(np.linalg.norm(v - [0.0, 0.0], axis=1)))
     g = int(np.argmin(np.linalg.norm(v - [1.0, 1.0], axis=1)))
