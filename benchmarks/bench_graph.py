@@ -16,9 +16,10 @@ import time
 
 import numpy as np
 
-from pipeline.gp import SEKernel
-from pipeline.graph import branch_and_bound, delaunay_graph, shortest_path_lengths, solve_miqp
-from pipeline.scenario import Graph
+from pipeline.core.gp import SEKernel
+from pipeline.planning.graph_search import branch_and_bound, solve_miqp
+from pipeline.core.graph import delaunay_graph, shortest_path_lengths
+from pipeline.core.graph import Graph
 
 
 def far_pair(graph: Graph) -> tuple[int, int]:

@@ -24,13 +24,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from pipeline.config import DEFAULTS, merge_params  # noqa: E402
-from pipeline.evaluation import evaluate_path, polyline_length  # noqa: E402
-from pipeline.gp import SEKernel  # noqa: E402
-from pipeline.routes import finish_route  # noqa: E402
-from pipeline.scenario import (  # noqa: E402
-    Circle, Domain, Graph, Polygon, Scenario, points_in_free_space, segments_collide,
-)
+from pipeline.stages.params import DEFAULTS, merge_params  # noqa: E402
+from pipeline.core.evaluation import evaluate_path, polyline_length  # noqa: E402
+from pipeline.core.gp import SEKernel  # noqa: E402
+from pipeline.core.routes import finish_route  # noqa: E402
+from pipeline.core.geometry import Circle, Domain, Polygon, segments_collide  # noqa: E402
+from pipeline.core.graph import Graph  # noqa: E402
+from pipeline.core.scenario import Scenario, points_in_free_space  # noqa: E402
 
 #: Parameter overrides used by the benchmark; the refinement runs with DEFAULTS.
 PARAMS = {
@@ -134,7 +134,7 @@ def best_graph_path(scenario: Scenario, max_paths: int = 200000) -> list[int]:
 
 def graph_path(scenario: Scenario, params: dict) -> list[int]:
     try:
-        from pipeline.planners import graph_stage
+        from pipeline.planning.graph_stage import graph_stage
 
         return list(graph_stage(scenario, params).path)
     except ImportError:
@@ -147,8 +147,8 @@ MAP = Path(__file__).resolve().parent.parent / "data" / "scenarios" / "synthetic
 def instance(seed: int) -> Scenario:
     """Benchmark instance ``seed``: the lead's map if present, else :func:`synthetic_like`."""
     if MAP.is_file():
-        from pipeline.benchmark import synthetic_instance
-        from pipeline.scenario import load_scenario
+        from pipeline.experiments.synthetic import synthetic_instance
+        from pipeline.core.scenario import load_scenario
 
         return synthetic_instance(load_scenario(MAP), seed, n_test_points=35, n_measurements=60)
     return synthetic_like(seed)
@@ -164,7 +164,7 @@ def main(argv=None) -> None:
 
     from threadpoolctl import threadpool_limits
 
-    from pipeline.refinement import refine_graph_path
+    from pipeline.planning.refinement import refine_graph_path
 
     params = merge_params(DEFAULTS, PARAMS)
     params["refinement"]["n_jobs"] = args.n_jobs
@@ -194,7 +194,7 @@ def main(argv=None) -> None:
             "kept": ref["obstacles_kept"],
         }
         if args.baselines:
-            from pipeline.baselines import plan_cmaes, plan_direct_ipopt
+            from pipeline.planning.baselines import plan_cmaes, plan_direct_ipopt
 
             for name, fn in (("direct", plan_direct_ipopt), ("cmaes", plan_cmaes)):
                 with threadpool_limits(1):

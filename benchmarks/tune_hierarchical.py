@@ -22,10 +22,11 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
-from pipeline.benchmark import synthetic_instance  # noqa: E402
-from pipeline.config import PROJECT_ROOT, load_params, merge_params  # noqa: E402
-from pipeline.planners import plan  # noqa: E402
-from pipeline.scenario import load_scenario  # noqa: E402
+from pipeline.experiments.synthetic import synthetic_instance  # noqa: E402
+from pipeline.core.paths import PROJECT_ROOT  # noqa: E402
+from pipeline.stages.params import load_params, merge_params  # noqa: E402
+from pipeline.planning.registry import plan  # noqa: E402
+from pipeline.core.scenario import load_scenario  # noqa: E402
 
 
 def main() -> None:

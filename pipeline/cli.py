@@ -30,10 +30,10 @@ def _threads_to_one() -> None:
 
 
 def _cmd_plan(args) -> int:
-    from .config import load_params
-    from .planners import plan
-    from .routes import write_route
-    from .scenario import load_scenario
+    from .stages.params import load_params
+    from .planning.registry import plan
+    from .core.routes import write_route
+    from .core.scenario import load_scenario
 
     params = load_params(args.params)
     scenario = load_scenario(args.scenario)
@@ -48,9 +48,9 @@ def _cmd_plan(args) -> int:
 
 
 def _cmd_verify(args) -> int:
-    from .evaluation import verify_route
-    from .routes import read_route
-    from .scenario import load_scenario
+    from .core.evaluation import verify_route
+    from .core.routes import read_route
+    from .core.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     report = verify_route(scenario, read_route(args.route))
@@ -59,23 +59,24 @@ def _cmd_verify(args) -> int:
 
 
 def _cmd_export(args) -> int:
-    from .io import write_json
-    from .routes import read_route, route_to_geojson
-    from .scenario import load_scenario
+    from .core.io import write_json
+    from .core.routes import read_route
+    from .reporting.export import route_to_geojson
+    from .core.scenario import load_scenario
 
     write_json(args.out, route_to_geojson(read_route(args.route), load_scenario(args.scenario)))
     return EXIT_OK
 
 
 def _cmd_ingest(args) -> int:
-    from .ingest import ingest_command
+    from .arctic.ingest import ingest_command
 
     ingest_command(args.input, variable=args.variable, date=args.date, out=args.out)
     return EXIT_OK
 
 
 def _cmd_stage(args) -> int:
-    from .config import load_params
+    from .stages.params import load_params
     from .stages import run_stage
 
     run_stage(args.name, load_params(args.params))
@@ -122,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the process exit code."""
     _threads_to_one()
     args = build_parser().parse_args(argv)
-    from .errors import USER_ERRORS
+    from .core.errors import USER_ERRORS
 
     try:
         return args.func(args)

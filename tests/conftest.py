@@ -6,7 +6,7 @@ import copy
 import numpy as np
 import pytest
 
-from pipeline.scenario import scenario_from_dict
+from pipeline.core.scenario import scenario_from_dict
 
 BASE = {
     "name": "tiny",

@@ -93,7 +93,7 @@ def test_module_entry_point(tmp_path):
 
 
 def test_ingest_command_line(tmp_path, capsys):
-    from pipeline.ingest import resolve_data_dir
+    from pipeline.core.paths import resolve_data_dir
 
     src = resolve_data_dir() / "seaice" / "NSIDC0081_SEAICE_PS_N25km_20240820_v2.0.nc"
     if not src.is_file():

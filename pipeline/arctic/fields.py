@@ -1,0 +1,185 @@
+"""Fields on the Arctic planning grid (pure): the truth sea-ice field, the GP fit by
+marginal likelihood, the importance field and the test points drawn from it."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import shapely
+
+from .frame import PlanningFrame
+from .params import ArcticError
+from .roadmap import land_union
+
+__all__ = ["build_truth", "build_gp_fit", "build_importance", "draw_test_points", "source_points"]
+
+
+def source_points(field, frame: PlanningFrame):
+    """Valid source cells as planning-unit points (n, 2) and values (n,)."""
+    sic = np.asarray(field["sic"].values, float)
+    lat = np.asarray(field["lat"].values, float)
+    lon = np.asarray(field["lon"].values, float)
+    ok = np.isfinite(sic) & np.isfinite(lat) & np.isfinite(lon)
+    x, y = frame.to_plan(lon[ok], lat[ok])
+    return np.column_stack([x, y]), sic[ok]
+
+
+def build_truth(field, frame: PlanningFrame, pieces: list[np.ndarray], reachable=None) -> dict:
+    """Regrid the normalised field onto the planning grid (pure).
+
+    Linear interpolation (Delaunay) of the valid source cells, then
+    nearest-valid fill for water cells the interpolation leaves empty (coast
+    and land cells of the source grid). Land (inside the pieces) is NaN.
+    Returns a dict of arrays: ``xs`` (nx,), ``ys`` (ny,), ``sic`` (ny, nx),
+    ``water`` / ``reachable`` (ny, nx) bool and ``info``.
+    """
+    from scipy.interpolate import LinearNDInterpolator
+    from scipy.spatial import cKDTree
+
+    pts, vals = source_points(field, frame)
+    x0, y0, x1, y1 = frame.rect
+    pad = 2.0
+    near = (pts[:, 0] > x0 - pad) & (pts[:, 0] < x1 + pad) & (pts[:, 1] > y0 - pad) & (pts[:, 1] < y1 + pad)
+    pts, vals = pts[near], vals[near]
+    land = land_union(pieces)
+    inside = shapely.contains_xy(shapely.box(*frame.rect), pts[:, 0], pts[:, 1])
+    if not np.any(inside & ~shapely.contains_xy(land, pts[:, 0], pts[:, 1])):
+        raise ArcticError("no valid (unmasked) sea-ice cell lies in the water of the planning domain")
+    xs, ys = frame.grid()
+    gx, gy = np.meshgrid(xs, ys)
+    water = ~shapely.contains_xy(land, gx, gy)
+    reach = shapely.contains_xy(reachable, gx, gy) if reachable is not None else water.copy()
+    sic = np.full(gx.shape, np.nan)
+    if len(pts) >= 3:
+        sic[water] = LinearNDInterpolator(pts, vals)(gx[water], gy[water])
+    empty = water & ~np.isfinite(sic)
+    if empty.any():
+        _, j = cKDTree(pts).query(np.column_stack([gx[empty], gy[empty]]))
+        sic[empty] = vals[j]
+    sic = np.clip(sic, 0.0, 1.0)
+    info = {"n_source_cells": int(len(pts)), "n_water_cells": int(water.sum()),
+            "n_nearest_filled": int(empty.sum()), "mean": float(np.nanmean(sic[water]))}
+    return {"xs": xs, "ys": ys, "sic": sic, "water": water, "reachable": reach, "info": info}
+
+
+def build_gp_fit(field, frame: PlanningFrame, pieces: list[np.ndarray], n_points: int, n_restarts: int,
+                 seed: int) -> dict:
+    """Fit the SE kernel by marginal likelihood on a seeded subsample of ocean cells.
+
+    Ocean cells: valid source cells inside the lat/lon region and outside the
+    land pieces, in planning units. Returns a JSON-ready dict.
+    """
+    from ..core.gp import fit_hyperparameters
+
+    pts, vals = source_points(field, frame)
+    region = shapely.intersection(frame.region_polygon(), shapely.box(*frame.rect))
+    ok = shapely.contains_xy(region, pts[:, 0], pts[:, 1]) & ~shapely.contains_xy(land_union(pieces), pts[:, 0], pts[:, 1])
+    pts, vals = pts[ok], vals[ok]
+    if len(pts) < 10:
+        raise ArcticError(f"only {len(pts)} valid ocean cells in the region; cannot fit the GP (all masked?)")
+    if n_points < 10:
+        raise ArcticError(f"arctic.gp.n_points must be >= 10, got {n_points}")
+    rng = np.random.default_rng(seed)
+    idx = np.sort(rng.choice(len(pts), size=min(n_points, len(pts)), replace=False))
+    t0 = time.perf_counter()
+    kernel, info = fit_hyperparameters(pts[idx], vals[idx], n_restarts=n_restarts, seed=seed)
+    secs = time.perf_counter() - t0
+    return {
+        "lengthscale": kernel.lengthscale,
+        "variance": kernel.variance,
+        "noise_variance": kernel.noise_variance,
+        "lengthscale_km": kernel.lengthscale * frame.scale / 1000.0,
+        "log_marginal_likelihood": info["log_marginal_likelihood"],
+        "field_mean": info["mean"],
+        "n_points": info["n_points"],
+        "n_ocean_cells": int(len(pts)),
+        "n_restarts": int(n_restarts),
+        "seed": int(seed),
+        "fit_seconds": round(secs, 2),
+        "paper": {"lengthscale": 1.8, "variance": 0.1, "noise_variance": 0.01},
+    }
+
+
+def _gaussian_bumps(frame: PlanningFrame, gx, gy, points: list, floor: float) -> np.ndarray:
+    """``floor + sum_k w_k exp(-d_k^2 / (2 r_k^2))`` on the grid; ``d``, ``r`` in km."""
+    out = np.full(gx.shape, float(floor))
+    for i, p in enumerate(points):
+        try:
+            _name, lat, lon, r_km, w = p
+            lat, lon, r_km, w = float(lat), float(lon), float(r_km), float(w)
+        except (TypeError, ValueError):
+            raise ArcticError(f"arctic.importance.points[{i}] must be [name, lat, lon, radius_km, weight], got {p!r}") from None
+        if r_km <= 0 or w < 0:
+            raise ArcticError(f"arctic.importance.points[{i}] needs radius_km > 0 and weight >= 0")
+        cx, cy = frame.to_plan([lon], [lat])
+        d_km = np.hypot(gx - cx[0], gy - cy[0]) * frame.scale / 1000.0
+        out += w * np.exp(-0.5 * (d_km / r_km) ** 2)
+    return out
+
+
+def build_importance(frame: PlanningFrame, free: np.ndarray, ip: dict, raster=None) -> dict:
+    """Importance field I on the planning grid and its density over ``free`` (ny, nx) cells.
+
+    ``raster`` (optional xarray Dataset with lat/lon coordinates) is
+    interpolated linearly (0 outside); else Gaussian bumps from
+    ``ip["points"]`` plus ``ip["floor"]``. The density integrates to 1 over
+    free space (units: 1 / planning unit^2). Returns ``importance``,
+    ``density`` (NaN outside free space), ``xs``, ``ys``.
+    """
+    xs, ys = frame.grid()
+    gx, gy = np.meshgrid(xs, ys)
+    if raster is not None:
+        from scipy.interpolate import LinearNDInterpolator
+
+        var = ip.get("variable") or next(iter(raster.data_vars))
+        if var not in raster.data_vars:
+            raise ArcticError(f"importance raster has no variable {var!r}")
+        latn = next((n for n in ("lat", "latitude") if n in raster.variables), None)
+        lonn = next((n for n in ("lon", "longitude") if n in raster.variables), None)
+        if latn is None or lonn is None:
+            raise ArcticError("importance raster needs lat/lon (or latitude/longitude) coordinates")
+        val = np.asarray(raster[var].values, float)
+        lat, lon = np.asarray(raster[latn].values, float), np.asarray(raster[lonn].values, float)
+        if lat.ndim == 1 and lon.ndim == 1 and val.shape == (lat.size, lon.size):
+            lon, lat = np.meshgrid(lon, lat)
+        if lat.shape != val.shape:
+            raise ArcticError(f"importance raster {var!r} shape {val.shape} does not match its lat/lon {lat.shape}")
+        ok = np.isfinite(val) & np.isfinite(lat) & np.isfinite(lon)
+        px, py = frame.to_plan(lon[ok], lat[ok])
+        imp = LinearNDInterpolator(np.column_stack([px, py]), val[ok], fill_value=0.0)(gx, gy)
+        source = "raster"
+    else:
+        imp = _gaussian_bumps(frame, gx, gy, ip["points"], float(ip["floor"]))
+        source = "bumps"
+    imp = np.where(np.isfinite(imp), np.maximum(imp, 0.0), 0.0)
+    cell = frame.grid_spacing ** 2
+    total = float(imp[free].sum() * cell)
+    if not total > 0:
+        raise ArcticError("the importance field is zero over all free space")
+    density = np.where(free, imp / total, np.nan)
+    return {"xs": xs, "ys": ys, "importance": imp, "density": density, "source": source}
+
+
+def draw_test_points(density: np.ndarray, xs: np.ndarray, ys: np.ndarray, h: float, free_geom,
+                     m: int, seed: int) -> np.ndarray:
+    """``m`` seeded points (m, 2) with probability proportional to ``density``, inside ``free_geom``.
+
+    A cell is drawn from the density, a point uniformly within it; points
+    outside ``free_geom`` (coastal partial cells) are redrawn.
+    """
+    rng = np.random.default_rng(seed)
+    w = np.nan_to_num(density, nan=0.0).ravel()
+    if w.sum() <= 0:
+        raise ArcticError("test-point density is zero everywhere")
+    p = w / w.sum()
+    gx, gy = np.meshgrid(xs, ys)
+    cx, cy = gx.ravel(), gy.ravel()
+    out = []
+    for _ in range(1000):
+        k = rng.choice(len(p), size=m, p=p)
+        cand = np.column_stack([cx[k], cy[k]]) + rng.uniform(-0.5, 0.5, (m, 2)) * h
+        cand = cand[shapely.contains_xy(free_geom, cand[:, 0], cand[:, 1])]
+        out.extend(cand.tolist())
+        if len(out) >= m:
+            return np.array(out[:m])
+    raise ArcticError("could not draw test points in free space")

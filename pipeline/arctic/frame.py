@@ -1,0 +1,122 @@
+"""The Arctic planning frame: a projected CRS, a scale (metres per planning unit), the
+domain rectangle and the planning grid; converts lon/lat <-> planning units (pure)."""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from .params import ArcticError
+
+__all__ = ["PlanningFrame", "build_frame"]
+
+
+@dataclass(frozen=True)
+class PlanningFrame:
+    """Planning coordinates: ``crs`` (pyproj input string), ``scale`` m/unit, domain rectangle.
+
+    ``rect`` is (xmin, ymin, xmax, ymax) in planning units, snapped outward to
+    multiples of ``grid_spacing``; ``bbox`` is the lat/lon region
+    (lat_min, lat_max, lon_min, lon_max) the rectangle covers.
+    """
+
+    crs: str
+    scale: float
+    rect: tuple
+    grid_spacing: float
+    bbox: tuple
+
+    def _tf(self, inverse: bool):
+        import pyproj
+
+        if inverse:
+            return pyproj.Transformer.from_crs(self.crs, "EPSG:4326", always_xy=True)
+        return pyproj.Transformer.from_crs("EPSG:4326", self.crs, always_xy=True)
+
+    def to_plan(self, lon, lat) -> tuple[np.ndarray, np.ndarray]:
+        """Degrees (n,) -> planning units (n,)."""
+        x, y = self._tf(False).transform(np.asarray(lon, float), np.asarray(lat, float))
+        return np.asarray(x) / self.scale, np.asarray(y) / self.scale
+
+    def to_lonlat(self, x, y) -> tuple[np.ndarray, np.ndarray]:
+        """Planning units (n,) -> (lon, lat) degrees (n,)."""
+        lon, lat = self._tf(True).transform(np.asarray(x, float) * self.scale, np.asarray(y, float) * self.scale)
+        return np.asarray(lon), np.asarray(lat)
+
+    def proj4(self) -> str:
+        """The planning CRS as a proj string (what the scenario stores)."""
+        import pyproj
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            return pyproj.CRS.from_user_input(self.crs).to_proj4()
+
+    def grid(self) -> tuple[np.ndarray, np.ndarray]:
+        """Cell-centre coordinates ``(xs (nx,), ys (ny,))`` of the planning grid."""
+        h = self.grid_spacing
+        x0, y0, x1, y1 = self.rect
+        nx, ny = int(round((x1 - x0) / h)), int(round((y1 - y0) / h))
+        return x0 + h * (np.arange(nx) + 0.5), y0 + h * (np.arange(ny) + 0.5)
+
+    def region_polygon(self, n: int = 200) -> shapely.Polygon:
+        """The lat/lon region boundary, densified with ``n`` points a side, in planning units."""
+        s, nn, w, e = self.bbox
+        lon = np.concatenate([np.linspace(w, e, n), np.full(n, e), np.linspace(e, w, n), np.full(n, w)])
+        lat = np.concatenate([np.full(n, s), np.linspace(s, nn, n), np.full(n, nn), np.linspace(nn, s, n)])
+        x, y = self.to_plan(lon, lat)
+        return shapely.make_valid(shapely.Polygon(np.column_stack([x, y])))
+
+    def lonlat_window(self, margin: float = 1.0) -> tuple[float, float, float, float]:
+        """(W, S, E, N) degrees covering the rectangle, with ``margin`` degrees."""
+        x0, y0, x1, y1 = self.rect
+        gx, gy = np.meshgrid(np.linspace(x0, x1, 60), np.linspace(y0, y1, 60))
+        lon, lat = self.to_lonlat(gx.ravel(), gy.ravel())
+        if np.ptp(lon) > 300:
+            raise ArcticError("the planning rectangle straddles the antimeridian or the pole; not supported")
+        return (float(lon.min() - margin), float(max(lat.min() - margin, -89.9)),
+                float(lon.max() + margin), float(min(lat.max() + margin, 89.9)))
+
+    def as_dict(self) -> dict:
+        return {"crs": self.crs, "proj4": self.proj4(), "scale": float(self.scale),
+                "rect": [float(v) for v in self.rect], "grid_spacing": float(self.grid_spacing),
+                "bbox": {"lat_min": self.bbox[0], "lat_max": self.bbox[1],
+                         "lon_min": self.bbox[2], "lon_max": self.bbox[3]}}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "PlanningFrame":
+        b = d["bbox"]
+        return cls(d["crs"], float(d["scale"]), tuple(d["rect"]), float(d["grid_spacing"]),
+                   (b["lat_min"], b["lat_max"], b["lon_min"], b["lon_max"]))
+
+
+def build_frame(frame_params: dict) -> PlanningFrame:
+    """Planning frame from ``arctic.frame`` params (validated).
+
+    The rectangle is the bounding box, in the planning CRS, of the densified
+    lat/lon region boundary, snapped outward to the grid spacing.
+    """
+    import pyproj
+
+    fp = frame_params
+    try:
+        s, n, w, e = (float(fp[k]) for k in ("lat_min", "lat_max", "lon_min", "lon_max"))
+        scale, h = float(fp["scale"]), float(fp["grid_spacing"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ArcticError(f"arctic.frame needs numeric lat_min, lat_max, lon_min, lon_max, scale, grid_spacing: {exc}") from None
+    if not (-90 < s < n <= 90 and -180 <= w < e <= 180):
+        raise ArcticError(f"arctic.frame region must satisfy lat_min < lat_max, lon_min < lon_max (got {s}, {n}, {w}, {e})")
+    if scale <= 0 or h <= 0:
+        raise ArcticError("arctic.frame scale and grid_spacing must be > 0")
+    try:
+        crs = pyproj.CRS.from_user_input(fp["crs"])
+    except pyproj.exceptions.CRSError as exc:
+        raise ArcticError(f"arctic.frame.crs {fp['crs']!r} is not a CRS: {exc}") from None
+    if not crs.is_projected:
+        raise ArcticError(f"arctic.frame.crs {fp['crs']!r} must be a projected (metric) CRS")
+    tmp = PlanningFrame(str(fp["crs"]), scale, (0, 0, 1, 1), h, (s, n, w, e))
+    poly = tmp.region_polygon()
+    x0, y0, x1, y1 = poly.bounds
+    rect = (np.floor(x0 / h) * h, np.floor(y0 / h) * h, np.ceil(x1 / h) * h, np.ceil(y1 / h) * h)
+    return PlanningFrame(str(fp["crs"]), scale, tuple(float(v) for v in rect), h, (s, n, w, e))

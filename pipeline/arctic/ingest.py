@@ -1,0 +1,615 @@
+"""Gridded sea-ice concentration reader: ERA5, NSIDC polar stereographic, CMIP6.
+
+One reader for three grid families, decoded from each file's own CF
+attributes (``_FillValue``, ``missing_value``, ``flag_values`` /
+``flag_meanings``, ``valid_range``, ``scale_factor`` / ``add_offset``,
+``_Unsigned``, ``units``):
+
+``era5``
+    regular ``latitude`` / ``longitude`` (latitude descending, longitude in
+    0..360 or -180..180), time as ``time`` or ``valid_time``, optional
+    ``expver`` / ``number`` coordinates, fraction with NaN on land.
+``nsidc``
+    polar stereographic (EPSG:3411) ``x`` / ``y`` or ``xgrid`` / ``ygrid`` in
+    metres, packed uint8 with flags 251-255 (G02202 ``cdr_seaice_conc``,
+    NSIDC-0081 ``F1x_ICECON``).
+``cmip6``
+    curvilinear 2-D ``latitude`` / ``longitude`` (e.g. ORCA1), percent, NaN
+    on land.
+
+The output of :func:`read_sea_ice` is always a normalised
+:class:`xarray.Dataset` on dims ``(y, x)`` with
+
+* ``sic`` - sea-ice concentration as a fraction in [0, 1], NaN where masked;
+* ``mask`` - int8 reason code (:data:`MASK_MEANINGS`; 0 = valid);
+* 2-D ``lat`` / ``lon`` coordinates (degrees, lon in [-180, 180));
+* 1-D ``x`` / ``y`` (metres, in the file's CRS) for projected grids;
+* attributes ``layout``, ``variable``, ``source``, ``date``, ``n_times``,
+  ``time_reduction`` and ``crs``.
+
+Multi-file inputs (a glob of daily files) are opened lazily with dask and
+only the selected dates are read; a date range is reduced by its mean.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import glob as _glob
+import os
+import re
+import warnings
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import xarray as xr
+from ..core.paths import resolve_data_dir
+from ..core.errors import PipelineError
+
+__all__ = [
+    "IngestError",
+    "MASK_MEANINGS",
+    "PRESETS",
+    "resolve_data_dir",
+    "resolve_inputs",
+    "open_inputs",
+    "detect_layout",
+    "select_variable",
+    "decode_concentration",
+    "parse_date_spec",
+    "read_sea_ice",
+    "write_field",
+    "open_field",
+    "ingest_file",
+    "ingest_command",
+]
+
+#: ``mask`` codes of the normalised field, index = code.
+MASK_MEANINGS = ("valid", "land", "coast", "lake", "pole_hole", "missing")
+
+#: Known sea-ice concentration variable names, in order of preference.
+KNOWN_VARIABLES = (
+    "siconc", "sea_ice_cover", "ci", "cdr_seaice_conc", "F18_ICECON", "F17_ICECON",
+    "F16_ICECON", "F13_ICECON", "nsidc_nt_seaice_conc", "nsidc_bt_seaice_conc",
+    "sic", "ice_conc", "seaice_conc", "sea_ice_area_fraction",
+)
+
+#: Input presets; paths are relative to the data directory.
+PRESETS: dict[str, dict] = {
+    "nsidc0081_2024-08-20": {
+        "input": "seaice/NSIDC0081_SEAICE_PS_N25km_20240820_v2.0.nc",
+        "variable": "F18_ICECON",
+        "date": "2024-08-20",
+    },
+    "g02202_2021-12-31": {
+        "input": "seaice/seaice_conc_daily_nh_20211231_f17_v04r00.nc",
+        "variable": "cdr_seaice_conc",
+        "date": "2021-12-31",
+    },
+    "cmip6_2020-04": {
+        "input": "seaice/sic_SImon_CCCma-CanESM5_ssp245_r13i1p2f1_2020.nc",
+        "variable": "siconc",
+        "date": "2020-04",
+    },
+}
+
+
+
+class IngestError(PipelineError, ValueError):
+    """Bad sea-ice input: missing file, unknown variable or layout, absent date, all masked."""
+
+
+def resolve_inputs(spec: str | os.PathLike | Sequence, data_dir: str | os.PathLike | None = None) -> list[Path]:
+    """Expand an input spec (path, glob or list of them) to existing files, sorted.
+
+    Relative paths are tried against the working directory first, then
+    against ``data_dir``. Raises :class:`IngestError` naming what was tried
+    when nothing matches.
+    """
+    specs = [spec] if isinstance(spec, (str, os.PathLike)) else list(spec)
+    if not specs:
+        raise IngestError("no input file given")
+    found: list[Path] = []
+    for s in specs:
+        s = str(s)
+        bases = [Path(s)] if Path(s).is_absolute() else [Path.cwd() / s] + (
+            [Path(data_dir) / s] if data_dir is not None else []
+        )
+        hits: list[str] = []
+        for b in bases:
+            hits = sorted(_glob.glob(str(b))) if _glob.has_magic(s) else ([str(b)] if b.is_file() else [])
+            if hits:
+                break
+        if not hits:
+            tried = ", ".join(str(b) for b in bases)
+            raise IngestError(f"input file not found: {s} (tried {tried})")
+        found.extend(Path(h) for h in hits)
+    return found
+
+
+# --------------------------------------------------------------------------- opening
+
+def _time_dim(ds: xr.Dataset) -> str | None:
+    """Name of the dimension that carries time in ``ds`` (or None)."""
+    for name in ("valid_time", "time"):
+        if name in ds.variables and ds[name].ndim == 1:
+            return ds[name].dims[0]
+    for name, v in ds.variables.items():
+        if v.ndim == 1 and (v.attrs.get("standard_name") == "time" or v.attrs.get("axis") == "T"):
+            return v.dims[0]
+    return None
+
+
+def open_inputs(paths: Sequence[Path], chunks: dict | None = None) -> xr.Dataset:
+    """Open one or more files raw (no masking or scaling), lazily.
+
+    Several files are concatenated along their time dimension with
+    ``xarray.open_mfdataset`` (dask, one chunk per file by default), so a
+    season of daily files is not loaded until the selected dates are
+    computed. Times are decoded (cftime for non-standard calendars).
+    """
+    kw = dict(mask_and_scale=False, decode_times=True)
+    try:
+        if len(paths) == 1:
+            return xr.open_dataset(paths[0], **kw)
+        with xr.open_dataset(paths[0], **kw) as first:
+            tdim = _time_dim(first)
+        if tdim is None:
+            raise IngestError(f"cannot combine {len(paths)} files: {paths[0]} has no time coordinate")
+        if tdim not in xr.open_dataset(paths[0], **kw).dims:
+            raise IngestError(f"cannot combine files along {tdim!r}: not a dimension")
+        return xr.open_mfdataset(
+            [str(p) for p in paths], combine="nested", concat_dim=tdim, chunks=chunks or {},
+            data_vars="minimal", coords="minimal", compat="override", join="override",
+            parallel=False, **kw,
+        )
+    except IngestError:
+        raise
+    except (OSError, ValueError) as exc:
+        raise IngestError(f"cannot read {paths[0]}{' and others' if len(paths) > 1 else ''}: {exc}") from None
+
+
+def _coord_name(ds: xr.Dataset, names: Sequence[str], standard_name: str) -> str | None:
+    for n in names:
+        if n in ds.variables:
+            return n
+    for n, v in ds.variables.items():
+        if v.attrs.get("standard_name") == standard_name:
+            return n
+    return None
+
+
+def _lat_lon_names(ds: xr.Dataset) -> tuple[str | None, str | None]:
+    lat = _coord_name(ds, ("latitude", "lat", "nav_lat"), "latitude")
+    lon = _coord_name(ds, ("longitude", "lon", "nav_lon"), "longitude")
+    return lat, lon
+
+
+def _xy_names(ds: xr.Dataset) -> tuple[str | None, str | None]:
+    x = _coord_name(ds, ("x", "xgrid", "xc"), "projection_x_coordinate")
+    y = _coord_name(ds, ("y", "ygrid", "yc"), "projection_y_coordinate")
+    if x is not None and (ds[x].ndim != 1 or not np.issubdtype(ds[x].dtype, np.number)):
+        x = None
+    if y is not None and (ds[y].ndim != 1 or not np.issubdtype(ds[y].dtype, np.number)):
+        y = None
+    return x, y
+
+
+def detect_layout(ds: xr.Dataset) -> str:
+    """Grid family of ``ds``: ``"cmip6"`` (2-D lat/lon), ``"nsidc"`` (projected x/y) or ``"era5"``."""
+    lat, lon = _lat_lon_names(ds)
+    if lat is not None and lon is not None and ds[lat].ndim == 2 and ds[lon].ndim == 2:
+        return "cmip6"
+    x, y = _xy_names(ds)
+    if x is not None and y is not None:
+        return "nsidc"
+    if lat is not None and lon is not None and ds[lat].ndim == 1 and ds[lon].ndim == 1:
+        return "era5"
+    raise IngestError(
+        "cannot detect the grid layout: expected 1-D latitude/longitude (ERA5), "
+        "projected x/y or xgrid/ygrid (NSIDC) or 2-D latitude/longitude (CMIP6); "
+        f"variables are {sorted(ds.variables)}"
+    )
+
+
+def select_variable(ds: xr.Dataset, variable: str | None = None) -> str:
+    """The concentration variable: ``variable`` if given (must exist), else the first known name."""
+    candidates = [v for v in ds.data_vars if ds[v].ndim >= 2]
+    if variable is not None:
+        if variable not in ds.data_vars:
+            known = [v for v in candidates if v in KNOWN_VARIABLES or "ICECON" in v]
+            raise IngestError(
+                f"unknown variable {variable!r}; sea-ice variables in the file: {known or 'none'}; "
+                f"all gridded variables: {candidates}"
+            )
+        return variable
+    for name in KNOWN_VARIABLES:
+        if name in ds.data_vars:
+            return name
+    for name in candidates:
+        if ds[name].attrs.get("standard_name") == "sea_ice_area_fraction":
+            return name
+    raise IngestError(f"no sea-ice concentration variable found; gridded variables: {candidates}")
+
+
+# --------------------------------------------------------------------------- decoding
+
+def _attr_values(attrs: dict, key: str) -> np.ndarray:
+    v = attrs.get(key)
+    return np.atleast_1d(np.asarray(v)) if v is not None else np.array([])
+
+
+def _flag_code(meaning: str) -> int:
+    m = meaning.lower()
+    if "pole" in m:
+        return MASK_MEANINGS.index("pole_hole")
+    if "coast" in m:
+        return MASK_MEANINGS.index("coast")
+    if "lake" in m:
+        return MASK_MEANINGS.index("lake")
+    if "land" in m:
+        return MASK_MEANINGS.index("land")
+    return MASK_MEANINGS.index("missing")
+
+
+def _units_factor(units: str | None, name: str) -> float:
+    """Multiplier that turns decoded values into a fraction, from the CF ``units``."""
+    if units is None:
+        raise IngestError(f"variable {name!r} has no 'units' attribute; cannot tell fraction from percent")
+    u = str(units).strip().lower()
+    if u in ("%", "percent", "percentage", "pct") or u.startswith("percent") or u == "0-100":
+        return 0.01
+    if u in ("1", "", "fraction", "(0 - 1)", "0-1", "dimensionless", "-") or "fraction" in u:
+        return 1.0
+    raise IngestError(f"variable {name!r} has unsupported units {units!r} (expected a fraction or percent)")
+
+
+def decode_concentration(raw: xr.DataArray, nan_code: int = 1, fill_code: int = 5) -> tuple[xr.DataArray, xr.DataArray]:
+    """Decode a raw (undecoded) concentration variable to fraction and mask code.
+
+    Applies, from ``raw.attrs``: ``_Unsigned``, ``_FillValue`` and
+    ``missing_value`` (code ``fill_code``, "missing" by default), ``flag_values`` with
+    ``flag_meanings`` (land / coast / lake / pole hole / missing),
+    ``valid_range`` / ``valid_min`` / ``valid_max`` (outside: missing), then
+    ``scale_factor`` / ``add_offset`` and the ``units`` (percent -> /100).
+    Float NaN cells get ``nan_code``. ERA5 and CMIP6 mark land as NaN (or the
+    fill value when packed), so their reader passes the land code for both.
+    Returns ``(fraction float32 in [0, 1] with NaN, code int8)``, same dims.
+    Values more than 1 % outside [0, 1] are masked as missing; the rest are clipped.
+    """
+    attrs = dict(raw.attrs)
+    attrs.update({k: v for k, v in raw.encoding.items() if k in ("_FillValue", "missing_value", "scale_factor", "add_offset")})
+    data = raw
+    if str(attrs.get("_Unsigned", "false")).lower() == "true" and data.dtype.kind == "i":
+        data = data.copy(data=data.data.view(f"u{data.dtype.itemsize}"))
+    code = xr.zeros_like(data, dtype=np.int8)
+    missing = MASK_MEANINGS.index("missing")
+    if data.dtype.kind == "f":
+        code = xr.where(np.isnan(data), np.int8(nan_code), code)
+    for key in ("_FillValue", "missing_value"):
+        for fv in _attr_values(attrs, key):
+            if np.issubdtype(np.asarray(fv).dtype, np.number) and not np.isnan(fv):
+                code = xr.where((data == fv) & (code == 0), np.int8(fill_code), code)
+    flags = _attr_values(attrs, "flag_values")
+    meanings = str(attrs.get("flag_meanings", "")).split()
+    if flags.size and len(meanings) == flags.size:
+        for fv, m in zip(flags, meanings):
+            code = xr.where((data == fv) & (code == 0), np.int8(_flag_code(m)), code)
+    vr = _attr_values(attrs, "valid_range")
+    vmin = vr[0] if vr.size == 2 else (attrs.get("valid_min"))
+    vmax = vr[1] if vr.size == 2 else (attrs.get("valid_max"))
+    if vmin is not None:
+        code = xr.where((data < vmin) & (code == 0), np.int8(missing), code)
+    if vmax is not None:
+        code = xr.where((data > vmax) & (code == 0), np.int8(missing), code)
+    scale = float(np.asarray(attrs.get("scale_factor", 1.0)).ravel()[0])
+    offset = float(np.asarray(attrs.get("add_offset", 0.0)).ravel()[0])
+    value = data.astype(np.float64) * scale + offset
+    value = value * _units_factor(attrs.get("units"), str(raw.name))
+    out_of_range = (value < -0.01) | (value > 1.01)
+    code = xr.where(out_of_range & (code == 0), np.int8(missing), code).astype(np.int8)
+    frac = xr.where(code == 0, value.clip(0.0, 1.0), np.nan).astype(np.float32)
+    return frac, code
+
+
+# --------------------------------------------------------------------------- dates
+
+_DAY = re.compile(r"^(\d{4})-(\d{2})-(\d{2})$")
+_MONTH = re.compile(r"^(\d{4})-(\d{2})$")
+
+
+def _day_key(text: str) -> int:
+    m = _DAY.match(text.strip())
+    if not m:
+        raise IngestError(f"date {text!r} is not YYYY-MM-DD")
+    y, mo, d = map(int, m.groups())
+    if not (1 <= mo <= 12 and 1 <= d <= 31):   # model calendars (360/365-day) differ; no stricter check
+        raise IngestError(f"date {text!r} is not a valid date")
+    return y * 10000 + mo * 100 + d
+
+
+def parse_date_spec(spec: Any) -> tuple[int, int, str] | None:
+    """Parse a date selection into an inclusive ``(lo, hi, label)`` of YYYYMMDD keys.
+
+    Accepts ``None`` (no selection), ``"YYYY-MM-DD"``, ``"YYYY-MM"`` (that
+    month), ``"START/END"`` or a two-element list ``[START, END]`` of days.
+    """
+    if spec is None:
+        return None
+    if isinstance(spec, (_dt.date, _dt.datetime)):
+        spec = spec.strftime("%Y-%m-%d")
+    if isinstance(spec, (list, tuple)):
+        if len(spec) != 2:
+            raise IngestError(f"a date range must be [START, END], got {spec!r}")
+        a, b = (s.strftime("%Y-%m-%d") if isinstance(s, _dt.date) else str(s) for s in spec)
+        spec = f"{a}/{b}"
+    if not isinstance(spec, str):
+        raise IngestError(f"date must be YYYY-MM-DD, YYYY-MM or START/END, got {spec!r}")
+    s = spec.strip()
+    if "/" in s:
+        a, b = s.split("/", 1)
+        lo, hi = _day_key(a), _day_key(b)
+        if lo > hi:
+            raise IngestError(f"date range {spec!r} ends before it starts")
+        return lo, hi, s
+    m = _MONTH.match(s)
+    if m:
+        y, mo = map(int, m.groups())
+        if not 1 <= mo <= 12:
+            raise IngestError(f"date {spec!r} has an invalid month")
+        return y * 10000 + mo * 100 + 1, y * 10000 + mo * 100 + 31, s
+    k = _day_key(s)
+    return k, k, s
+
+
+def _time_keys(values: np.ndarray) -> np.ndarray:
+    """YYYYMMDD integer keys (n,) of datetime64 or cftime values."""
+    values = np.asarray(values).ravel()
+    if values.dtype.kind == "M":
+        d = values.astype("datetime64[D]")
+        y = d.astype("datetime64[Y]").astype(int) + 1970
+        mo = d.astype("datetime64[M]").astype(int) % 12 + 1
+        day = (d - d.astype("datetime64[M]")).astype(int) + 1
+        return (y * 10000 + mo * 100 + day).astype(np.int64)
+    return np.array([t.year * 10000 + t.month * 100 + t.day for t in values], dtype=np.int64)
+
+
+def _fmt_key(k: int) -> str:
+    return f"{k // 10000:04d}-{k // 100 % 100:02d}-{k % 100:02d}"
+
+
+def _select_times(ds: xr.Dataset, tdim: str | None, spec, source: str) -> tuple[np.ndarray | None, str]:
+    """Indices along ``tdim`` selected by ``spec`` and a label; None means no time axis."""
+    if tdim is None:
+        if spec is not None:
+            raise IngestError(f"date {spec!r} requested but {source} has no time coordinate")
+        return None, ""
+    tname = next((n for n in ("valid_time", "time") if n in ds.variables and ds[n].dims == (tdim,)), tdim)
+    keys = _time_keys(ds[tname].values)
+    parsed = parse_date_spec(spec)
+    if parsed is None:
+        return np.arange(len(keys)), f"{_fmt_key(keys.min())}..{_fmt_key(keys.max())}" if len(keys) > 1 else _fmt_key(keys[0])
+    lo, hi, label = parsed
+    idx = np.flatnonzero((keys >= lo) & (keys <= hi))
+    if idx.size == 0 and lo == hi:
+        bname = ds[tname].attrs.get("bounds")
+        if bname and bname in ds.variables:
+            b = ds[bname].values
+            blo, bhi = _time_keys(b[:, 0]), _time_keys(b[:, 1])
+            idx = np.flatnonzero((blo <= lo) & (lo < bhi))
+    if idx.size == 0:
+        avail = f"{_fmt_key(keys.min())} .. {_fmt_key(keys.max())}, {len(keys)} time(s)"
+        raise IngestError(f"date {label} is not in {source} (available: {avail})")
+    return idx, label
+
+
+# --------------------------------------------------------------------------- reading
+
+def _grid_crs(ds: xr.Dataset, var: str):
+    """pyproj CRS of a projected variable from its ``grid_mapping`` (default EPSG:3411)."""
+    import pyproj
+
+    gm = ds[var].attrs.get("grid_mapping")
+    a = ds[gm].attrs if gm and gm in ds.variables else {}
+    for key in ("proj4text", "crs_wkt", "spatial_ref"):
+        if a.get(key):
+            try:
+                return pyproj.CRS.from_user_input(a[key])
+            except pyproj.exceptions.CRSError:
+                pass
+    srid = str(a.get("srid", ""))
+    m = re.search(r"EPSG::?(\d+)", srid)
+    if m:
+        return pyproj.CRS.from_epsg(int(m.group(1)))
+    return pyproj.CRS.from_epsg(3411)
+
+
+def _metres(v: xr.DataArray) -> np.ndarray:
+    units = str(v.attrs.get("units", "m")).lower()
+    f = 1000.0 if units in ("km", "kilometers", "kilometres") else 1.0
+    return np.asarray(v.values, dtype=float) * f
+
+
+def _drop_extra_dims(frac: xr.DataArray, code: xr.DataArray, keep: set) -> tuple[xr.DataArray, xr.DataArray]:
+    """Collapse ERA5 ``expver`` (first valid value wins) and size-1 ``number``-like dims."""
+    for dim in [d for d in frac.dims if d not in keep]:
+        n = frac.sizes[dim]
+        if dim == "expver" and n > 1:
+            f0, c0 = frac.isel({dim: 0}), code.isel({dim: 0})
+            for i in range(1, n):
+                fi, ci = frac.isel({dim: i}), code.isel({dim: i})
+                take = f0.isnull() & fi.notnull()
+                f0, c0 = xr.where(take, fi, f0), xr.where(take, ci, c0)
+            frac, code = f0, c0
+        elif n == 1:
+            frac, code = frac.isel({dim: 0}, drop=True), code.isel({dim: 0}, drop=True)
+        else:
+            raise IngestError(f"dimension {dim!r} has {n} entries; select one (e.g. one ensemble member) first")
+    return frac, code
+
+
+def read_sea_ice(
+    input: str | os.PathLike | Sequence,
+    variable: str | None = None,
+    date: Any = None,
+    *,
+    layout: str | None = None,
+    data_dir: str | os.PathLike | None = None,
+    chunks: dict | None = None,
+) -> xr.Dataset:
+    """Read and normalise a sea-ice concentration field (see the module docstring).
+
+    ``input`` is a path, glob or list; ``variable`` and ``layout`` are
+    auto-detected when None; ``date`` is a day, a month or a range (mean).
+    A file with several times and no ``date`` is averaged over all of them
+    (recorded in ``time_reduction``). Raises :class:`IngestError`.
+    """
+    paths = resolve_inputs(input, data_dir)
+    source = paths[0].name if len(paths) == 1 else f"{len(paths)} files ({paths[0].name} ..)"
+    ds = open_inputs(paths, chunks)
+    try:
+        lay = layout or detect_layout(ds)
+        if lay not in ("era5", "nsidc", "cmip6"):
+            raise IngestError(f"layout must be 'era5', 'nsidc' or 'cmip6', got {lay!r}")
+        var = select_variable(ds, variable)
+        raw = ds[var]
+        tdim = _time_dim(ds) if _time_dim(ds) in raw.dims else None
+        idx, label = _select_times(ds, tdim, date, source)
+        if idx is not None:
+            raw = raw.isel({tdim: idx})
+        land_code = MASK_MEANINGS.index("land")
+        fill_code = land_code if lay in ("era5", "cmip6") else MASK_MEANINGS.index("missing")
+        frac, code = decode_concentration(raw, nan_code=land_code, fill_code=fill_code)
+        out_coords: dict = {}
+        attrs: dict = {}
+        if lay == "nsidc":
+            xn, yn = _xy_names(ds)
+            ydim, xdim = ds[yn].dims[0], ds[xn].dims[0]
+            crs = _grid_crs(ds, var)
+            import pyproj
+
+            x, y = _metres(ds[xn]), _metres(ds[yn])
+            inv = pyproj.Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
+            xx, yy = np.meshgrid(x, y)
+            lon, lat = inv.transform(xx, yy)
+            out_coords = {"x": ("x", x, {"units": "m", "standard_name": "projection_x_coordinate"}),
+                          "y": ("y", y, {"units": "m", "standard_name": "projection_y_coordinate"})}
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)
+                attrs["crs"] = crs.to_proj4()
+            valid_ll = np.ones(lat.shape, bool)
+        else:
+            latn, lonn = _lat_lon_names(ds)
+            if lay == "era5":
+                if ds[latn].ndim != 1 or ds[lonn].ndim != 1:
+                    raise IngestError("layout 'era5' needs 1-D latitude and longitude")
+                ydim, xdim = ds[latn].dims[0], ds[lonn].dims[0]
+                lon, lat = np.meshgrid(np.asarray(ds[lonn].values, float), np.asarray(ds[latn].values, float))
+            else:
+                if ds[latn].ndim != 2:
+                    raise IngestError("layout 'cmip6' needs 2-D latitude and longitude")
+                ydim, xdim = ds[latn].dims
+                lat = np.asarray(ds[latn].values, float)
+                lon = np.asarray(ds[lonn].values, float)
+            valid_ll = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90) & (np.abs(lon) <= 720)
+            lat = np.where(valid_ll, lat, np.nan)
+            lon = np.where(valid_ll, lon, np.nan)
+            attrs["crs"] = "EPSG:4326"
+        lon = (np.asarray(lon) + 180.0) % 360.0 - 180.0
+        frac, code = _drop_extra_dims(frac, code, {ydim, xdim} | ({tdim} if idx is not None else set()))
+        if idx is not None and len(idx) > 1:
+            mean = frac.mean(tdim, skipna=True)
+            code = xr.where(mean.notnull(), np.int8(0), code.max(tdim)).astype(np.int8)
+            frac = mean.astype(np.float32)
+            reduction = f"mean over {len(idx)} times"
+        else:
+            if idx is not None:
+                frac, code = frac.isel({tdim: 0}, drop=True), code.isel({tdim: 0}, drop=True)
+            reduction = "single time" if idx is not None else "no time axis"
+        if date is None and idx is not None and len(idx) > 1:
+            reduction += " (no date given: all times in the input)"
+        frac = frac.transpose(ydim, xdim)
+        code = code.transpose(ydim, xdim)
+        import dask
+
+        with dask.config.set(scheduler="threads", num_workers=2):
+            fv, cv = dask.compute(frac.data, code.data) if hasattr(frac.data, "dask") else (frac.values, code.values)
+        fv, cv = np.asarray(fv, np.float32), np.asarray(cv, np.int8)
+        cv = np.where(valid_ll, cv, np.int8(MASK_MEANINGS.index("missing")))
+        fv = np.where(cv == 0, fv, np.nan).astype(np.float32)
+        if not np.any(cv == 0):
+            raise IngestError(f"every cell of {var!r} in {source} is masked for date {label or 'n/a'}")
+        n_times = int(len(idx)) if idx is not None else 0
+    finally:
+        ds.close()
+    out = xr.Dataset(
+        {
+            "sic": (("y", "x"), fv, {"units": "1", "long_name": "sea-ice concentration",
+                                     "standard_name": "sea_ice_area_fraction"}),
+            "mask": (("y", "x"), cv, {"long_name": "reason a cell is masked",
+                                      "flag_values": np.arange(len(MASK_MEANINGS), dtype=np.int8),
+                                      "flag_meanings": " ".join(MASK_MEANINGS)}),
+        },
+        coords={
+            "lat": (("y", "x"), np.asarray(lat, float), {"units": "degrees_north", "standard_name": "latitude"}),
+            "lon": (("y", "x"), np.asarray(lon, float), {"units": "degrees_east", "standard_name": "longitude"}),
+            **out_coords,
+        },
+        attrs={
+            "layout": lay, "variable": var, "source": ", ".join(p.name for p in paths),
+            "date": label, "n_times": n_times, "time_reduction": reduction, **attrs,
+        },
+    )
+    return out
+
+
+# --------------------------------------------------------------------------- writing
+
+def write_field(ds: xr.Dataset, out: str | os.PathLike) -> None:
+    """Write a normalised field to netCDF atomically (compressed, float32 NaN fill)."""
+    from ..core.io import atomic_path
+
+    enc = {"sic": {"zlib": True, "_FillValue": np.float32(np.nan)}, "mask": {"zlib": True}}
+    with atomic_path(out) as tmp:
+        ds.to_netcdf(tmp, encoding=enc, engine="netcdf4")
+
+
+def open_field(path: str | os.PathLike) -> xr.Dataset:
+    """Load a normalised field written by :func:`write_field` into memory."""
+    p = Path(path)
+    if not p.is_file():
+        raise IngestError(f"normalised field not found: {p}")
+    with xr.open_dataset(p) as ds:
+        return ds.load()
+
+
+def ingest_file(
+    input: str | os.PathLike | Sequence,
+    variable: str | None = None,
+    date: Any = None,
+    out: str | os.PathLike | None = None,
+    *,
+    layout: str | None = None,
+    data_dir: str | os.PathLike | None = None,
+) -> xr.Dataset:
+    """Read ``input`` with :func:`read_sea_ice` and, when ``out`` is given, write it."""
+    ds = read_sea_ice(input, variable, date, layout=layout,
+                      data_dir=resolve_data_dir(data_dir))
+    if out is not None:
+        write_field(ds, out)
+    return ds
+
+
+def ingest_command(input, variable=None, date=None, out=None) -> None:
+    """CLI entry: ``python -m pipeline ingest --input PATH [--variable V] [--date D] --out OUT.nc``.
+
+    Prints a one-line summary; raises :class:`IngestError` on bad input.
+    """
+    if out is None:
+        raise IngestError("--out is required")
+    ds = ingest_file(input, variable, date, out)
+    valid = int((ds["mask"].values == 0).sum())
+    print(
+        f"ingest: {ds.attrs['source']} [{ds.attrs['layout']}:{ds.attrs['variable']}] date {ds.attrs['date']} "
+        f"({ds.attrs['time_reduction']}) -> {out}: {ds.sizes['y']}x{ds.sizes['x']} cells, {valid} valid, "
+        f"mean {float(np.nanmean(ds['sic'].values)):.3f}"
+    )

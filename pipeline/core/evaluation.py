@@ -1,0 +1,170 @@
+"""The one evaluator and the route verifier.
+
+Measurement model: a ship at constant speed sampling at a constant rate, so the
+``n`` measurements lie equally spaced by arc length along the whole route,
+the first at the start and the last at the goal. :func:`evaluate_path` scores
+every method with it; :func:`verify_route` re-derives everything a route file
+claims from the scenario alone.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .gp import posterior_trace
+from .geometry import CONTACT_TOL, segments_collide
+from .scenario import Scenario
+
+__all__ = [
+    "polyline_length",
+    "arc_length_samples",
+    "evaluate_path",
+    "verify_route",
+    "reconstruction_errors",
+    "LENGTH_RTOL",
+    "OBJECTIVE_RTOL",
+]
+
+#: Relative tolerance on ``length <= budget``.
+LENGTH_RTOL = 1e-9
+#: Relative tolerance between the reported and the recomputed objective.
+OBJECTIVE_RTOL = 1e-6
+
+
+def polyline_length(path: np.ndarray) -> float:
+    """Total length of a polyline ``path`` (k, 2), in planning units."""
+    path = np.asarray(path, dtype=float).reshape(-1, 2)
+    return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+
+
+def arc_length_samples(path: np.ndarray, n: int) -> np.ndarray:
+    """``n`` points (n, 2) equally spaced by arc length along ``path`` (k, 2).
+
+    The first is ``path[0]``, the last ``path[-1]``. Zero-length pieces are
+    ignored; a path of zero length gives ``n`` copies of its start.
+    """
+    path = np.asarray(path, dtype=float).reshape(-1, 2)
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    total = cum[-1]
+    if total <= 0:
+        return np.repeat(path[:1], n, axis=0)
+    s = np.linspace(0.0, total, n)
+    x = np.interp(s, cum, path[:, 0])
+    y = np.interp(s, cum, path[:, 1])
+    out = np.stack([x, y], axis=1)
+    out[0], out[-1] = path[0], path[-1]
+    return out
+
+
+def evaluate_path(scenario: Scenario, path: np.ndarray) -> tuple[float, np.ndarray]:
+    """Score a route: returns ``(J, measurements)``.
+
+    ``measurements`` (n_measurements, 2) are arc-length-equispaced along
+    ``path``; ``J`` is the posterior-covariance trace at the scenario's test
+    points given them.
+    """
+    meas = arc_length_samples(path, scenario.n_measurements)
+    return posterior_trace(scenario.kernel, meas, scenario.test_points), meas
+
+
+def verify_route(scenario: Scenario, route: dict, *, tol: float = CONTACT_TOL) -> dict:
+    """Check a route mapping (the route-file content) against ``scenario``.
+
+    Independent of any planner. Checks: polyline length <= budget (relative
+    ``LENGTH_RTOL``), the reported length matches, every polyline point inside
+    the domain, no segment between consecutive polyline points penetrating an
+    obstacle deeper than ``tol`` (touching allowed), endpoints equal start and
+    goal, measurement count and equal arc-length spacing, and J recomputed
+    from the measurements equal to the reported objective (``OBJECTIVE_RTOL``).
+
+    Returns ``{"ok": bool, "checks": {name: {"ok": bool, ...}}, "violations": [names]}``.
+    """
+    checks: dict[str, dict] = {}
+    try:
+        path = np.asarray(route["path"], dtype=float)
+        meas = np.asarray(route["measurements"], dtype=float)
+        if path.ndim != 2 or path.shape[1] != 2 or len(path) < 2 or not np.all(np.isfinite(path)):
+            raise ValueError("path must be a list of >= 2 finite [x, y] points")
+        if meas.ndim != 2 or meas.shape[1] != 2 or not np.all(np.isfinite(meas)):
+            raise ValueError("measurements must be a list of finite [x, y] points")
+        reported_obj = float(route["objective"])
+        reported_len = float(route["length"])
+    except (KeyError, TypeError, ValueError) as exc:
+        checks["format"] = {"ok": False, "error": str(exc)}
+        return {"ok": False, "checks": checks, "violations": ["format"]}
+
+    scale = max(1.0, float(np.max(np.abs(path))))
+    length = polyline_length(path)
+    checks["budget"] = {
+        "ok": bool(length <= scenario.budget * (1 + LENGTH_RTOL)),
+        "length": length,
+        "budget": scenario.budget,
+    }
+    checks["reported_length"] = {
+        "ok": bool(abs(length - reported_len) <= 1e-9 * max(1.0, length)),
+        "reported": reported_len,
+        "recomputed": length,
+    }
+    inside = scenario.domain.contains(path, tol)
+    checks["domain"] = {"ok": bool(inside.all()), "n_outside": int((~inside).sum())}
+    hits = segments_collide(scenario.obstacles, path[:-1], path[1:], tol)
+    checks["obstacles"] = {
+        "ok": bool(not hits.any()),
+        "n_colliding_segments": int(hits.sum()),
+        "first_colliding_segment": int(np.flatnonzero(hits)[0]) if hits.any() else None,
+    }
+    end_tol = 1e-9 * scale
+    checks["endpoints"] = {
+        "ok": bool(
+            np.linalg.norm(path[0] - scenario.start) <= end_tol
+            and np.linalg.norm(path[-1] - scenario.goal) <= end_tol
+        ),
+        "start_error": float(np.linalg.norm(path[0] - scenario.start)),
+        "goal_error": float(np.linalg.norm(path[-1] - scenario.goal)),
+    }
+    expected = arc_length_samples(path, scenario.n_measurements)
+    count_ok = meas.shape[0] == scenario.n_measurements
+    spacing_err = float(np.max(np.linalg.norm(meas - expected, axis=1))) if count_ok else float("inf")
+    checks["measurements"] = {
+        "ok": bool(count_ok and spacing_err <= 1e-7 * max(1.0, length)),
+        "count": int(meas.shape[0]),
+        "expected_count": int(scenario.n_measurements),
+        "max_spacing_error": spacing_err,
+    }
+    j = posterior_trace(scenario.kernel, meas, scenario.test_points) if len(meas) else float("nan")
+    checks["objective"] = {
+        "ok": bool(np.isfinite(reported_obj) and abs(j - reported_obj) <= OBJECTIVE_RTOL * max(abs(j), 1e-12)),
+        "reported": reported_obj,
+        "recomputed": float(j),
+    }
+    violations = [k for k, v in checks.items() if not v["ok"]]
+    return {"ok": not violations, "checks": checks, "violations": violations}
+
+
+def reconstruction_errors(scenario: Scenario, measurements: np.ndarray, field_xy: np.ndarray,
+                          field_values: np.ndarray, prior_mean: float) -> dict:
+    """How well a route's measurements reconstruct a gridded truth field.
+
+    The truth at each measurement is the value of the nearest water cell of
+    the field (cell centres ``field_xy`` (g, 2), values (g,), planning units);
+    the GP posterior mean (constant ``prior_mean``) is then compared with the
+    truth at the test points and over all water cells.
+
+    Returns RMSE and mean posterior standard deviation at the test points and
+    over the grid, in field units (fraction of sea-ice cover).
+    """
+    from scipy.spatial import cKDTree
+
+    from .gp import posterior_mean_var
+
+    ok = np.isfinite(field_values)
+    xy, val = np.asarray(field_xy)[ok], np.asarray(field_values)[ok]
+    tree = cKDTree(xy)
+    y = val[tree.query(measurements)[1]]
+    out = {}
+    for name, pts in (("test_points", scenario.test_points), ("grid", xy)):
+        truth = val[tree.query(pts)[1]]
+        mean, var = posterior_mean_var(scenario.kernel, measurements, y, pts, prior_mean=prior_mean)
+        out[f"rmse_{name}"] = float(np.sqrt(np.mean((mean - truth) ** 2)))
+        out[f"mean_std_{name}"] = float(np.mean(np.sqrt(var)))
+    return out

@@ -1,0 +1,351 @@
+"""Stage (iii): per-segment B-spline refinement, and the ``hierarchical`` method.
+
+Pipeline of :func:`plan_hierarchical`: (i) the optimal graph path
+(:func:`pipeline.planning.graph_stage.graph_stage`), (ii) budgets ``L_e`` per edge
+(:func:`pipeline.allocation.allocate_budget`), (iii) every edge ``u -> v``
+replaced by a clamped B-spline solving the :class:`pipeline.splines.SplineNLP`
+with budget ``L_e``, against only the obstacles that meet the ellipse
+``E(u, v, L_e)`` (paper Lemma 2: a curve of length ``<= L_e`` from ``u`` to
+``v`` never leaves ``E``). Segments are independent and may run in a process
+pool.
+
+Per-segment objective and the common evaluator: the route is scored with
+``n_measurements`` points equally spaced by arc length over the *whole* route,
+so a segment of length ``~L_e`` carries about ``n_measurements * L_e / sum(L)``
+of them. Each segment therefore optimises the posterior trace at all test
+points given ``N_e = max(n_min, round(n_measurements * L_e / sum L))``
+samples of its own curve (``samples: "proportional"``; rounded up to an even
+count and capped at ``n_max_samples``, default 8: the cost of the trace and
+its gradient grows with N^3, and on held-out synthetic seeds a cap of 8 scored
+as well as 16), or a fixed ``n_samples`` (``samples: "fixed"``). Other
+segments are not conditioned on.
+
+Speed (defaults): IPOPT with a limited-memory Hessian, one softmin
+constraint per kept obstacle rather than one per obstacle sample, and the
+``composed`` NLP of :mod:`pipeline.splines`, whose objective and per-obstacle
+pieces are differentiated once per process, so a new obstacle count costs
+milliseconds instead of a new symbolic build.
+
+Safety: every refined segment is re-checked on its dense output polyline
+(polyline length <= ``L_e``, exact straight-piece collision test against *all*
+obstacles, domain). A collision (the curve cut an obstacle between two
+obstacle samples) is retried ``collision_retries`` times with the clearance
+multiplied by ``retry_clearance_factor``. A segment whose solve fails or whose check fails falls
+back to its straight graph edge, which is always feasible (an iterate
+stopped by ``max_iter`` is not a failure: it is checked like a converged
+one); ``stages`` lists
+which segments fell back and why. Since ``sum L_e <= B`` holds exactly, the
+assembled route always verifies.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .allocation import allocate_budget
+from .graph_stage import graph_stage, graph_stage_details
+from ..core.routes import PlanResult
+from ..core.geometry import CONTACT_TOL, Circle, Polygon, segments_collide
+from ..core.scenario import Scenario
+from .splines import SplineShape, get_spline_nlp, obstacle_shape, sample_slots
+
+__all__ = [
+    "SegmentResult",
+    "focal_sum_lower_bound",
+    "ellipse_bounds",
+    "prune_obstacles",
+    "segment_sample_counts",
+    "refine_segment",
+    "refine_graph_path",
+    "plan_hierarchical",
+]
+
+
+#: IPOPT statuses whose last iterate is still checked and used (the dense
+#: check below decides): the iterate is a curve like any other, only not a
+#: certified local optimum. Every other failure falls back to the straight edge.
+USABLE_ITERATE_STATUSES = frozenset({"Maximum_Iterations_Exceeded", "Solved_To_Acceptable_Level"})
+
+
+@dataclass
+class SegmentResult:
+    """Outcome of one segment: its dense polyline (k, 2) from ``u`` to ``v``.
+
+    ``refined`` is False when the straight edge was used; ``reason`` then says
+    why (``no_slack``, ``solver:<IPOPT status>``, ``collision``,
+    ``over_length``, ``outside_domain``).
+    """
+
+    index: int
+    polyline: np.ndarray
+    budget: float
+    length: float
+    refined: bool
+    reason: str | None
+    status: str
+    iterations: int
+    solve_time_s: float
+    build_time_s: float
+    n_samples: int
+    n_obstacles_kept: int
+    n_obstacles_total: int
+    nlp_objective: float
+
+    def summary(self) -> dict:
+        d = asdict(self)
+        d.pop("polyline")
+        d["n_points"] = int(len(self.polyline))
+        return d
+
+
+# --------------------------------------------------------------------------- pruning
+
+def focal_sum_lower_bound(obstacle, u: np.ndarray, v: np.ndarray, n_boundary: int = 128) -> float:
+    """A lower bound of ``min_{x in obstacle} |x - u| + |x - v|`` (planning units).
+
+    ``f(x) = |x - u| + |x - v|`` is convex with minimum set the segment ``uv``;
+    if the obstacle meets ``uv`` the minimum is ``|u - v|``. Otherwise it is
+    attained on the boundary, which is sampled with spacing ``h``; since ``f`` is
+    2-Lipschitz every boundary point is within ``h / 2`` of a sample, so
+    ``min(samples) - h`` never exceeds the true minimum. The obstacle is
+    disjoint from ``E(u, v, L)`` whenever this bound exceeds ``L``.
+    """
+    u = np.asarray(u, float)
+    v = np.asarray(v, float)
+    duv = float(np.linalg.norm(v - u))
+    if isinstance(obstacle, Circle):
+        c, r = np.asarray(obstacle.center, float), float(obstacle.radius)
+        d = v - u
+        t = np.clip(np.dot(c - u, d) / max(np.dot(d, d), 1e-300), 0.0, 1.0)
+        if np.linalg.norm(u + t * d - c) <= r:
+            return duv
+        th = np.linspace(0.0, 2 * np.pi, n_boundary, endpoint=False)
+        pts = c + r * np.stack([np.cos(th), np.sin(th)], axis=1)
+        h = 2.0 * r * np.sin(np.pi / n_boundary)          # chord between samples
+        gap = np.pi * r / n_boundary                        # max arc distance to a sample
+        h = max(h, 2 * gap)
+    elif isinstance(obstacle, Polygon):
+        # exact test: does the segment uv touch the polygon (depth > -1e-12)?
+        if obstacle.segments_penetrate(u[None], v[None], tol=-1e-12)[0]:
+            return duv
+        a = obstacle.vertices
+        b = np.roll(a, -1, axis=0)
+        w = np.linspace(0.0, 1.0, n_boundary)[None, :, None]
+        pts = (a[:, None] * (1 - w) + b[:, None] * w).reshape(-1, 2)
+        h = float(np.max(np.linalg.norm(b - a, axis=1))) / (n_boundary - 1)
+    else:
+        raise TypeError(f"unknown obstacle type {type(obstacle).__name__}")
+    f = np.linalg.norm(pts - u, axis=1) + np.linalg.norm(pts - v, axis=1)
+    return max(duv, float(f.min()) - h)
+
+
+def ellipse_bounds(u: np.ndarray, v: np.ndarray, budget: float) -> tuple[float, float, float, float]:
+    """Bounding box ``(xmin, ymin, xmax, ymax)`` of the ellipse ``E(u, v, budget)``.
+
+    Foci ``u, v`` (2,), major axis ``budget`` (planning units, ``>= |u - v|``).
+    """
+    u = np.asarray(u, float)
+    v = np.asarray(v, float)
+    c = 0.5 * (u + v)
+    a = 0.5 * float(budget)
+    d = v - u
+    duv = float(np.hypot(*d))
+    b = np.sqrt(max(a * a - 0.25 * duv * duv, 0.0))
+    cos, sin = (d / duv) if duv > 0 else (1.0, 0.0)
+    hx = np.sqrt((a * cos) ** 2 + (b * sin) ** 2)
+    hy = np.sqrt((a * sin) ** 2 + (b * cos) ** 2)
+    return c[0] - hx, c[1] - hy, c[0] + hx, c[1] + hy
+
+
+def prune_obstacles(obstacles, u: np.ndarray, v: np.ndarray, budget: float) -> list:
+    """Obstacles that may meet the ellipse ``E(u, v, budget)`` (never drops one that does).
+
+    An obstacle whose bounding box misses the ellipse's (grown by a relative
+    1e-9) is dropped at once; the rest by :func:`focal_sum_lower_bound`.
+    """
+    x0, y0, x1, y1 = ellipse_bounds(u, v, budget)
+    pad = 1e-9 * max(1.0, float(budget))
+    kept = []
+    for o in obstacles:
+        ox0, oy0, ox1, oy1 = o.bounds()
+        if ox0 > x1 + pad or ox1 < x0 - pad or oy0 > y1 + pad or oy1 < y0 - pad:
+            continue
+        if focal_sum_lower_bound(o, u, v) <= budget * (1 + 1e-12):
+            kept.append(o)
+    return kept
+
+
+# --------------------------------------------------------------------------- segments
+
+def segment_sample_counts(budgets: np.ndarray, n_measurements: int, cfg: dict) -> np.ndarray:
+    """Objective samples ``N_e`` (E,) per segment (see the module docstring)."""
+    budgets = np.asarray(budgets, float)
+    if cfg["samples"] == "fixed":
+        return np.full(len(budgets), int(cfg["n_samples"]))
+    if cfg["samples"] != "proportional":
+        raise ValueError(f"refinement.samples must be 'fixed' or 'proportional', got {cfg['samples']!r}")
+    share = float(cfg["sample_fraction"]) * n_measurements * budgets / budgets.sum()
+    n = np.maximum(int(cfg["n_min_samples"]), np.round(share).astype(int))
+    n = n + (n % 2)
+    return np.minimum(n, int(cfg["n_max_samples"]))
+
+
+def _straight(index, u, v, budget, reason, status="", n_kept=0, n_total=0, n_samples=0,
+              iterations=0, solve_time=0.0, build_time=0.0) -> SegmentResult:
+    poly = np.vstack([u, v])
+    return SegmentResult(index, poly, float(budget), float(np.linalg.norm(v - u)), False, reason,
+                         status, iterations, solve_time, build_time, n_samples, n_kept, n_total,
+                         float("nan"))
+
+
+def refine_segment(
+    index: int,
+    u: np.ndarray,
+    v: np.ndarray,
+    budget: float,
+    scenario: Scenario,
+    n_samples: int,
+    cfg: dict,
+) -> SegmentResult:
+    """Refine edge ``u -> v`` (2,) into a spline of dense-polyline length ``<= budget``.
+
+    ``cfg`` is ``params["refinement"]``. Pure apart from the per-process solver
+    cache; falls back to the straight edge on any failure (see the module
+    docstring).
+    """
+    u = np.asarray(u, float)
+    v = np.asarray(v, float)
+    obstacles = list(scenario.obstacles)
+    n_total = len(obstacles)
+    duv = float(np.linalg.norm(v - u))
+    if budget - duv <= float(cfg["min_slack"]) * max(1.0, duv):
+        return _straight(index, u, v, budget, "no_slack", n_total=n_total)
+    kept = prune_obstacles(obstacles, u, v, budget) if cfg["prune"] else obstacles
+    n_circ, polys = obstacle_shape(kept)
+    shape = SplineShape(
+        n_control=int(cfg["n_control"]), degree=int(cfg["degree"]), n_samples=sample_slots(n_samples),
+        n_obs=int(cfg["n_obs"]), n_length=int(cfg["n_length"]),
+        n_test=int(len(scenario.test_points)), n_circles=n_circ, polygons=polys,
+        polygon_form=str(cfg["polygon_form"]), hessian=str(cfg["hessian"]),
+        length_form=str(cfg["length_form"]), obstacle_form=str(cfg["obstacle_form"]),
+        backend=str(cfg["backend"]),
+    )
+    t0 = time.perf_counter()
+    ipopt = {"limited_memory_max_history": int(cfg["lbfgs_history"])} if shape.hessian == "limited-memory" else {}
+    nlp = get_spline_nlp(shape, int(cfg["max_iter"]), float(cfg["tol"]), ipopt)
+    build = time.perf_counter() - t0
+    beta = float(cfg["lse_sharpness"]) / scenario.kernel.lengthscale
+    gamma = float(cfg["softmin_sharpness"]) / scenario.kernel.lengthscale
+    clearance = float(cfg["clearance"])
+    solve_time, iters, reason = 0.0, 0, None
+    for attempt in range(1 + int(cfg["collision_retries"])):
+        sol = nlp.solve(u, v, budget, scenario.kernel, scenario.test_points, kept, scenario.domain,
+                        clearance=clearance, beta=beta, gamma=gamma, length_rtol=float(cfg["length_rtol"]),
+                        n_active=int(n_samples))
+        solve_time += sol.solve_time_s
+        iters += sol.iterations
+        common = dict(status=sol.status, n_kept=len(kept), n_total=n_total, n_samples=int(n_samples),
+                      iterations=iters, solve_time=solve_time, build_time=build)
+        if not (sol.success or sol.status in USABLE_ITERATE_STATUSES):
+            return _straight(index, u, v, budget, f"solver:{sol.status}", **common)
+        poly = nlp.dense_polyline(sol.control_points)
+        length = float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)))
+        if length > budget:
+            return _straight(index, u, v, budget, "over_length", **common)
+        if not np.all(scenario.domain.contains(poly)):
+            return _straight(index, u, v, budget, "outside_domain", **common)
+        if not np.any(segments_collide(obstacles, poly[:-1], poly[1:], CONTACT_TOL)):
+            return SegmentResult(index, poly, float(budget), length, True, None, sol.status, iters,
+                                 solve_time, build, int(n_samples), len(kept), n_total, sol.objective)
+        # a chord between obstacle samples cut an obstacle: retry with more clearance
+        reason = "collision"
+        clearance *= float(cfg["retry_clearance_factor"])
+    return _straight(index, u, v, budget, reason, **common)
+
+
+def _refine_worker(args):
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):
+        return refine_segment(*args)
+
+
+def _run_segments(tasks: list, n_jobs: int) -> list[SegmentResult]:
+    if n_jobs == 1 or len(tasks) <= 1:
+        return [refine_segment(*t) for t in tasks]
+    import os
+
+    from joblib import Parallel, delayed
+
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")   # inherited by freshly spawned workers
+    return Parallel(n_jobs=n_jobs, backend="loky")(delayed(_refine_worker)(t) for t in tasks)
+
+
+# --------------------------------------------------------------------------- method
+
+def refine_graph_path(scenario: Scenario, params: dict, vertex_path) -> PlanResult:
+    """Stages (ii) and (iii) for a graph path ``vertex_path`` (indices into the graph).
+
+    The first and last vertices are replaced by the scenario's exact start and
+    goal. Returns a :class:`PlanResult` whose ``stages`` hold ``allocation``
+    and ``refinement`` (per-segment summaries, fallbacks, timings).
+    """
+    acfg, rcfg = params["allocation"], params["refinement"]
+    if len(vertex_path) < 2:      # start and goal snapped to one vertex: nothing to refine
+        return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial",
+                          stages={"refinement": {"n_segments": 0, "fallbacks": {}}})
+    verts = np.asarray(scenario.graph.vertices, float)[np.asarray(vertex_path, int)].copy()
+    verts[0], verts[-1] = scenario.start, scenario.goal
+    u, v = verts[:-1], verts[1:]
+    r_kernel = scenario.kernel.influence_radius(float(acfg["eps_rel"]) * scenario.kernel.variance)
+
+    t0 = time.perf_counter()
+    alloc = allocate_budget(u, v, scenario.test_points, scenario.budget, r_kernel,
+                            alpha=float(acfg["alpha"]), max_iter=int(acfg["max_iter"]))
+    t_alloc = time.perf_counter() - t0
+
+    n_s = segment_sample_counts(alloc.lengths, scenario.n_measurements, rcfg)
+    tasks = [(i, u[i], v[i], float(alloc.lengths[i]), scenario, int(n_s[i]), rcfg) for i in range(len(u))]
+    t1 = time.perf_counter()
+    segs = _run_segments(tasks, int(rcfg["n_jobs"]))
+    t_ref = time.perf_counter() - t1
+
+    pieces = [segs[0].polyline] + [s.polyline[1:] for s in segs[1:]]
+    path = np.vstack(pieces)
+    path[0], path[-1] = scenario.start, scenario.goal
+    fallbacks = {str(s.index): s.reason for s in segs if not s.refined}
+    n_ref = sum(s.refined for s in segs)
+    status = "refined" if not fallbacks else f"refined_{n_ref}_of_{len(segs)}"
+    stages = {
+        "allocation": {**alloc.as_dict(), "r_kernel": r_kernel},
+        "refinement": {
+            "segments": [s.summary() for s in segs],
+            "fallbacks": fallbacks,
+            "n_refined": int(n_ref),
+            "n_segments": len(segs),
+            "obstacles_kept": [s.n_obstacles_kept for s in segs],
+            "runtime_s": t_ref,
+            "solve_time_s": [s.solve_time_s for s in segs],
+        },
+        "timings": {"allocation_s": t_alloc, "refinement_s": t_ref},
+    }
+    return PlanResult(path=path, status=status, stages=stages)
+
+
+def plan_hierarchical(scenario: Scenario, params: dict) -> PlanResult:
+    """The ``hierarchical`` method: graph path, budget allocation, spline refinement.
+
+    The graph stage plans within ``graph.budget_fraction * B``; allocation and
+    refinement then share the whole budget ``B`` among the path's edges.
+    """
+
+    t0 = time.perf_counter()
+    res = graph_stage(scenario, params, budget_fraction=float(params["graph"]["budget_fraction"]))
+    t_graph = time.perf_counter() - t0
+    out = refine_graph_path(scenario, params, res.path)
+    out.stages = {"graph": graph_stage_details(res), **out.stages}
+    out.stages["timings"]["graph_s"] = t_graph
+    return out

@@ -1,0 +1,630 @@
+"""Clamped uniform B-splines and the spline NLP shared by refinement and baselines.
+
+A clamped B-spline of degree ``d`` with ``n`` control points ``P`` (n, 2) is
+evaluated at fixed parameters ``s`` (q,) in ``[0, 1]`` as ``B(s) @ P`` with a
+constant basis matrix ``B`` (q, n) from :meth:`scipy.interpolate.BSpline.design_matrix`.
+The curve is linear in ``P``, so every sampled quantity in the NLP is a constant
+matrix times the decision variables and the CasADi graph stays small.
+
+:class:`SplineNLP` is one CasADi/IPOPT problem *shape* (control points, sample
+counts, obstacle counts): it is built once and re-solved with numeric
+parameters (endpoints, budget, kernel, test points, obstacles). It serves both
+the per-segment refinement (:mod:`pipeline.refinement`, endpoints ``u, v`` and
+budget ``L_e``) and the single-spline baseline (:mod:`pipeline.baselines`,
+endpoints start/goal and budget ``B``).
+
+The NLP (all lengths in planning units)::
+
+    minimise_P   Tr(K_TT - K_TX (K_XX + s_eps^2 I)^-1 K_XT)     X = B_obj @ P  (N samples)
+    subject to   sum_i sqrt(|(D @ P)_i|^2 + delta^2) <= L (1 - length_rtol)
+                 h_o(B_obs @ P) >= clearance     for every kept obstacle o
+                 domain box on the interior control points
+                 P_0 = u, P_{n-1} = v (fixed, not decision variables)
+
+* Objective samples are uniform in the spline parameter at the cell midpoints
+  ``s = (i + 1/2) / N`` (so two adjacent segments never both sample their shared
+  vertex).
+* Length is the length of the *dense output polyline* itself: the curve at
+  ``n_length + 1`` uniform parameters, the exact points the planner returns
+  (``delta`` > 0 smooths the square root and only over-estimates). So the
+  constraint bounds the very polyline the verifier measures, with no
+  quadrature error. ``length_form="energy"`` bounds it instead by
+  ``sqrt(n_length * sum_i |Delta_i|^2) >= sum_i |Delta_i|`` (Cauchy-Schwarz;
+  equal at constant speed), a smooth quadratic form in ``P``.
+* Domain: a B-spline lies in the convex hull of its control points, and the
+  domain is a box, so bounds on the control points keep the whole curve (and
+  its polyline) inside the domain exactly; no sampled domain constraint is
+  needed.
+* Obstacles, at ``n_obs`` interior samples ``s = (i + 1/2) / n_obs``:
+  circles ``|p - c| - r >= clearance`` (signed distance, smooth away from the
+  centre); convex polygons either ``"lse"``: ``LSE_beta(face distances) -
+  log(k) / beta >= clearance`` (a smooth *lower* bound of the exact
+  ``max_faces(n_i . p - o_i)``, so conservative; it also rounds corners, which
+  keeps the dense polyline's chords out of the corners) or ``"max"``: the exact
+  non-smooth ``max`` (IPOPT copes, but corner switching costs iterations).
+  With ``obstacle_form="samples"`` every (sample, obstacle) pair is one
+  constraint; with ``"softmin"`` each obstacle is one constraint on
+  ``softmin_gamma(h_1..h_nobs) = min h - log(sum exp(-gamma (h_j - min h))) / gamma``,
+  which never exceeds ``min_j h_j`` (so it is conservative, by at most
+  ``log(n_obs) / gamma``) and is smooth. IPOPT's cost per iteration grows with
+  the number of inequality rows, so for small NLPs with hundreds of sample
+  rows this is several times cheaper per iteration.
+  Unused padded slots hold dummy obstacles that are always satisfied, so one
+  built solver serves any obstacle count up to its padded size; polygons are
+  padded to a common face count and objective samples to power-of-two slots
+  (masked exactly), so one scenario needs only a handful of solver builds.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import BSpline
+
+from ..core.geometry import Circle, Polygon
+
+__all__ = [
+    "clamped_uniform_knots",
+    "basis_matrix",
+    "evaluate_spline",
+    "greville_abscissae",
+    "straight_control_points",
+    "SplineShape",
+    "SplineSolveResult",
+    "SplineNLP",
+    "get_spline_nlp",
+    "padded_count",
+    "obstacle_shape",
+    "face_bucket",
+    "sample_slots",
+    "pack_obstacles",
+]
+
+#: Smoothing of ``sqrt`` in the polyline length, relative to the segment scale.
+_LENGTH_DELTA = 1e-9
+
+
+def clamped_uniform_knots(n_control: int, degree: int) -> np.ndarray:
+    """Clamped uniform knot vector on ``[0, 1]``, shape (n_control + degree + 1,)."""
+    if n_control < degree + 1:
+        raise ValueError(f"need at least degree + 1 = {degree + 1} control points, got {n_control}")
+    inner = np.linspace(0.0, 1.0, n_control - degree + 1)
+    return np.concatenate([np.zeros(degree), inner, np.ones(degree)])
+
+
+def basis_matrix(n_control: int, degree: int, s: np.ndarray) -> np.ndarray:
+    """Dense basis matrix (q, n_control) at parameters ``s`` (q,) in ``[0, 1]``.
+
+    ``basis_matrix(...) @ P`` gives the curve points (q, 2); rows sum to one.
+    """
+    s = np.clip(np.asarray(s, dtype=float).reshape(-1), 0.0, 1.0)
+    t = clamped_uniform_knots(n_control, degree)
+    return BSpline.design_matrix(s, t, degree).toarray()
+
+
+def evaluate_spline(control_points: np.ndarray, degree: int, s: np.ndarray) -> np.ndarray:
+    """Curve points (q, 2) of the clamped spline with ``control_points`` (n, 2) at ``s`` (q,)."""
+    p = np.asarray(control_points, dtype=float).reshape(-1, 2)
+    return basis_matrix(len(p), degree, s) @ p
+
+
+def greville_abscissae(n_control: int, degree: int) -> np.ndarray:
+    """Greville abscissae (n_control,) of the clamped uniform knots, in ``[0, 1]``."""
+    t = clamped_uniform_knots(n_control, degree)
+    return np.array([t[i + 1:i + degree + 1].mean() for i in range(n_control)])
+
+
+def straight_control_points(u: np.ndarray, v: np.ndarray, n_control: int, degree: int = 3) -> np.ndarray:
+    """Control points (n_control, 2) on the segment ``u -> v`` at the Greville abscissae.
+
+    By the linear precision of B-splines the curve is then the segment traversed
+    at constant speed (parameter ``s`` maps to ``u + s (v - u)``).
+    """
+    w = greville_abscissae(n_control, degree)[:, None]
+    return (1.0 - w) * np.asarray(u, float)[None, :] + w * np.asarray(v, float)[None, :]
+
+
+def padded_count(n: int) -> int:
+    """Padded slot count for ``n`` obstacles: 0, or the next power of two."""
+    return 0 if n <= 0 else 1 << int(np.ceil(np.log2(n)))
+
+
+def face_bucket(k: int, pad: bool = True) -> int:
+    """Face count of the solver slot a ``k``-gon goes in: ``k`` itself, or with
+    ``pad`` the next power of two (at least 4), so 3- and 4-gons share 4-face
+    slots, 5- to 8-gons 8-face slots, and so on."""
+    return max(4, padded_count(k)) if pad else int(k)
+
+
+def obstacle_shape(obstacles, pad: bool = True) -> tuple[int, tuple[tuple[int, int], ...]]:
+    """``(n_circle_slots, ((n_faces, n_slots), ...))`` for ``obstacles``.
+
+    Polygons are grouped by :func:`face_bucket`. With ``pad`` the slot counts
+    are rounded up to powers of two and face counts bucketed, so the many pruned
+    obstacle subsets of one scenario share a few solver shapes; without it (one
+    solve over all obstacles, as the direct baseline) groups are exact, which
+    keeps a large NLP (hundreds of Arctic pieces) as small as it can be.
+    """
+    n_c = sum(isinstance(o, Circle) for o in obstacles)
+    groups: dict[int, int] = {}
+    for o in obstacles:
+        if isinstance(o, Polygon):
+            k = face_bucket(len(o.vertices), pad)
+            groups[k] = groups.get(k, 0) + 1
+    if pad:
+        n_c = padded_count(n_c)
+        groups = {k: padded_count(c) for k, c in groups.items()}
+    return n_c, tuple(sorted(groups.items()))
+
+
+def sample_slots(n: int) -> int:
+    """Objective-sample slots for ``n`` active samples: the next power of two (>= 4)."""
+    return max(4, padded_count(int(n)))
+
+
+@dataclass(frozen=True)
+class SplineShape:
+    """Everything that fixes the structure (not the data) of one spline NLP.
+
+    n_control, degree : spline size.
+    n_samples : objective-sample *slots*; a solve uses any ``n_active <= n_samples``
+        of them (the rest are masked out exactly, see :meth:`SplineNLP.solve`).
+    n_obs : obstacle samples; n_length : pieces of the dense polyline;
+    n_test : number of test points m.
+    n_circles : circle slots; polygons : ``((n_faces, n_slots), ...)`` polygon slots.
+    polygon_form : ``"lse"`` or ``"max"`` (see the module docstring).
+    hessian : ``"exact"`` or ``"limited-memory"``.
+    length_form : ``"polyline"`` or ``"energy"`` (see the module docstring).
+    backend : ``"sx"`` (one scalar graph, inlined), ``"mx"`` (constraints as
+        one SX function, objective a matrix graph whose solve is one
+        linear-solver node, which keeps building the NLP cheap for large N such
+        as the single-spline baseline's 60 samples) or ``"composed"`` (an MX
+        graph calling cached SX pieces: the objective, the length and one
+        function per obstacle kind, each called once per slot; the pieces and
+        their derivatives are built once per process, so a new obstacle count
+        builds in milliseconds and evaluates as fast as ``"sx"``).
+    obstacle_form : ``"samples"`` (one constraint per obstacle sample and
+        obstacle) or ``"softmin"`` (one constraint per obstacle: a smooth lower
+        bound of the minimum over its samples, see the module docstring).
+    """
+
+    n_control: int
+    degree: int
+    n_samples: int
+    n_obs: int
+    n_length: int
+    n_test: int
+    n_circles: int
+    polygons: tuple
+    polygon_form: str = "lse"
+    hessian: str = "exact"
+    length_form: str = "polyline"
+    backend: str = "sx"
+    obstacle_form: str = "samples"
+
+
+@dataclass
+class SplineSolveResult:
+    """One IPOPT solve: full control points (n_control, 2), status and timings."""
+
+    control_points: np.ndarray
+    status: str
+    success: bool
+    iterations: int
+    objective: float
+    solve_time_s: float
+
+
+def _kernel_sym(ca, a, b, lengthscale, variance):
+    """Symbolic SE kernel matrix between ``a`` (p, 2) and ``b`` (q, 2)."""
+    p, q = a.shape[0], b.shape[0]
+    dx = ca.repmat(a[:, 0], 1, q) - ca.repmat(b[:, 0].T, p, 1)
+    dy = ca.repmat(a[:, 1], 1, q) - ca.repmat(b[:, 1].T, p, 1)
+    return variance * ca.exp(-(dx * dx + dy * dy) / (2.0 * lengthscale**2))
+
+
+def _cholesky_sym(ca, k):
+    """Lower Cholesky factor of a symbolic SPD matrix ``k`` (N, N), as rows of SX entries."""
+    n = k.shape[0]
+    low = [[None] * n for _ in range(n)]
+    for j in range(n):
+        s = k[j, j]
+        for p in range(j):
+            s = s - low[j][p] * low[j][p]
+        low[j][j] = ca.sqrt(s)
+        for i in range(j + 1, n):
+            s = k[i, j]
+            for p in range(j):
+                s = s - low[i][p] * low[j][p]
+            low[i][j] = s / low[j][j]
+    return low
+
+
+def _forward_substitute(ca, low, b):
+    """``L^-1 b`` for the factor ``low`` of :func:`_cholesky_sym` and ``b`` (N, m)."""
+    rows = []
+    for i in range(len(low)):
+        r = b[i, :]
+        for p in range(i):
+            r = r - low[i][p] * rows[p]
+        rows.append(r / low[i][i])
+    return ca.vertcat(*rows)
+
+
+def _objective_expr(ca, ctrl, kern, tp, w, bobj, linsol):
+    """Posterior trace at ``tp`` (m, 2) given the active objective samples ``B_obj @ ctrl``.
+
+    ``ctrl`` (n, 2), ``kern`` = (l, s2, noise), mask ``w`` (N,), ``bobj`` (N, n);
+    SX or MX. ``linsol`` None: explicit symbolic Cholesky (SX); else the name of
+    a CasADi linear solver (MX).
+    """
+    n_test = tp.shape[0]
+    x = ca.mtimes(bobj, ctrl)                                   # (N, 2)
+    ww = ca.mtimes(w, w.T)
+    kxx = ww * _kernel_sym(ca, x, x, kern[0], kern[1]) + ca.diag(w * kern[2] + (1 - w))
+    kxt = ca.repmat(w, 1, n_test) * _kernel_sym(ca, x, tp, kern[0], kern[1])
+    if linsol is None:
+        # scalar graph: explicit Cholesky K = L L^T and Y = L^-1 K_XT, so the
+        # reduction is |Y|_F^2; ~2x smaller to build and to evaluate than a
+        # symbolic ca.solve, same values
+        return n_test * kern[1] - ca.sumsqr(_forward_substitute(ca, _cholesky_sym(ca, kxx), kxt))
+    sol = ca.solve(kxx, kxt, linsol, {})
+    return n_test * kern[1] - ca.sum1(ca.sum2(kxt * sol))
+
+
+def _length_expr(ca, ctrl, u, v, d_len, form):
+    """Length bound of the dense polyline of ``ctrl`` (n, 2); ``d_len`` (n_length, n)."""
+    scale2 = ca.sumsqr(v - u) + 1.0
+    if form == "polyline":
+        diffs = ca.mtimes(ca.DM(d_len), ctrl)
+        return ca.sum1(ca.sqrt(ca.sum2(diffs * diffs) + _LENGTH_DELTA**2 * scale2))
+    # energy: sum_i |(D P)_i|^2 = sum over x, y of P^T (D^T D) P, a constant
+    # (n, n) form, so the graph does not grow with n_length
+    gram = ca.DM(d_len.T @ d_len)
+    return ca.sqrt(d_len.shape[0] * ca.sum1(ca.sum2(ctrl * ca.mtimes(gram, ctrl))) + _LENGTH_DELTA**2 * scale2)
+
+
+def _aggregate(ca, h, gamma, obstacle_form):
+    """Constraint rows of one obstacle from its sample clearances ``h`` (n_obs, 1)."""
+    if obstacle_form == "samples":
+        return h
+    m = ca.mmin(h)
+    return m - ca.log(ca.sum1(ca.exp(-gamma * (h - m)))) / gamma
+
+
+def _circle_rows(ca, xo, c, gamma, obstacle_form):
+    """Clearances of the samples ``xo`` (n_obs, 2) from the circle ``c`` = (cx, cy, r)."""
+    dx = xo[:, 0] - c[0]
+    dy = xo[:, 1] - c[1]
+    return _aggregate(ca, ca.sqrt(dx * dx + dy * dy + 1e-12) - c[2], gamma, obstacle_form)
+
+
+def _polygon_rows(ca, xo, row, k, beta, gamma, polygon_form, obstacle_form):
+    """Clearances of the samples ``xo`` (n_obs, 2) from a ``k``-face polygon ``row`` =
+    (nx_1..k, ny_1..k, o_1..k), by the LSE or exact max over its faces."""
+    n_obs = xo.shape[0]
+    nx, ny, off = row[0:k], row[k:2 * k], row[2 * k:3 * k]
+    nx, ny, off = (ca.reshape(a, 1, k) for a in (nx, ny, off))
+    fd = ca.mtimes(xo[:, 0], nx) + ca.mtimes(xo[:, 1], ny) - ca.repmat(off, n_obs, 1)
+    rows = []
+    for j in range(n_obs):
+        r = fd[j, :]
+        m = ca.mmax(r)
+        rows.append(m if polygon_form == "max" else m + (ca.log(ca.sum2(ca.exp(beta * (r - m)))) - np.log(k)) / beta)
+    return _aggregate(ca, ca.vertcat(*rows), gamma, obstacle_form)
+
+
+def _objective_function(ca, n_control, n_samples, n_test):
+    """SX function ``(ctrl (n, 2), kern (3,), T (m, 2), w (N,), B_obj (N, n)) -> trace``."""
+    ctrl = ca.SX.sym("ctrl", n_control, 2)
+    kern = ca.SX.sym("kern", 3)
+    tp = ca.SX.sym("T", n_test, 2)
+    w = ca.SX.sym("w", n_samples)
+    bobj = ca.SX.sym("Bobj", n_samples, n_control)
+    return ca.Function("trace", [ctrl, kern, tp, w, bobj], [_objective_expr(ca, ctrl, kern, tp, w, bobj, None)])
+
+
+def _length_function(ca, n_control, d_len, form):
+    """SX function ``(ctrl (n, 2), u (2,), v (2,)) -> length bound``."""
+    ctrl = ca.SX.sym("ctrl", n_control, 2)
+    u = ca.SX.sym("u", 2)
+    v = ca.SX.sym("v", 2)
+    return ca.Function("length", [ctrl, u, v], [_length_expr(ca, ctrl, u, v, d_len, form)])
+
+
+def _obstacle_function(ca, kind, b_obs, polygon_form, obstacle_form):
+    """SX function ``(ctrl (n, 2), obstacle (w,), (beta, gamma)) -> clearance rows`` for one
+    circle (``kind == "circle"``, w = 3) or one ``kind``-face polygon (w = 3 kind)."""
+    ctrl = ca.SX.sym("ctrl", b_obs.shape[1], 2)
+    width = 3 if kind == "circle" else 3 * int(kind)
+    ob = ca.SX.sym("ob", width)
+    sharp = ca.SX.sym("sharp", 2)
+    xo = ca.mtimes(ca.DM(b_obs), ctrl)
+    if kind == "circle":
+        rows = _circle_rows(ca, xo, ob, sharp[1], obstacle_form)
+    else:
+        rows = _polygon_rows(ca, xo, ob, int(kind), sharp[0], sharp[1], polygon_form, obstacle_form)
+    # jac_penalty 0: derivatives through the full (small, dense) Jacobian
+    return ca.Function(f"obs_{kind}", [ctrl, ob, sharp], [rows], {"jac_penalty": 0})
+
+
+_PIECES: dict = {}
+
+
+def _piece(key, build):
+    """Per-process cache of the SX pieces of composed NLPs: ``build()`` on first use of ``key``."""
+    fun = _PIECES.get(key)
+    if fun is None:
+        fun = _PIECES[key] = build()
+    return fun
+
+
+class SplineNLP:
+    """A built CasADi ``nlpsol`` for one :class:`SplineShape`, re-solved with parameters.
+
+    Parameters of the NLP (not rebuilt between solves), in this order: endpoints
+    ``u, v`` (2,), kernel ``(l, s2, noise)``, LSE sharpness ``beta`` (1 / planning
+    units), test points (m, 2), sample mask ``w`` (N,) and objective basis
+    ``B_obj`` (N, n_control), circles (slots, 3) as ``(cx, cy, r)``, then per
+    polygon group (slots, 3 K) as ``(nx_1..K, ny_1..K, o_1..K)``.
+
+    Masked samples (``w_i = 0``) are removed exactly: the kernel matrix is
+    ``(w w^T) * K_XX + diag(w s_eps^2 + (1 - w))`` and ``K_XT`` has its row
+    zeroed, so a masked sample contributes nothing to the trace.
+    """
+
+    def __init__(self, shape: SplineShape, max_iter: int, tol: float = 1e-6,
+                 ipopt_options: dict | None = None):
+        import casadi as ca
+
+        t0 = time.perf_counter()
+        self.shape = sh = shape
+        n, d = sh.n_control, sh.degree
+        n_free = n - 2
+        self._b_obs = basis_matrix(n, d, (np.arange(sh.n_obs) + 0.5) / sh.n_obs)
+        self._s_dense = np.linspace(0.0, 1.0, sh.n_length + 1)
+        b_len = basis_matrix(n, d, self._s_dense)
+        d_len = np.diff(b_len, axis=0)
+
+        z = ca.SX.sym("z", 2 * n_free)          # interior control points, row-major
+        u = ca.SX.sym("u", 2)
+        v = ca.SX.sym("v", 2)
+        kern = ca.SX.sym("kern", 3)             # l, s2, noise
+        beta_all = ca.SX.sym("beta", 2)         # LSE sharpness over faces, softmin over samples
+        beta, gamma = beta_all[0], beta_all[1]
+        tp = ca.SX.sym("T", sh.n_test, 2)
+        w = ca.SX.sym("w", sh.n_samples)
+        bobj = ca.SX.sym("Bobj", sh.n_samples, n)
+        circ = ca.SX.sym("circ", sh.n_circles, 3)
+        polys = [ca.SX.sym(f"poly{k}", slots, 3 * k) for k, slots in sh.polygons]
+        ctrl = ca.vertcat(u.T, ca.reshape(z, 2, n_free).T, v.T)   # (n, 2)
+
+        for name, value, allowed in (("length_form", sh.length_form, ("polyline", "energy")),
+                                     ("polygon_form", sh.polygon_form, ("lse", "max")),
+                                     ("obstacle_form", sh.obstacle_form, ("samples", "softmin")),
+                                     ("backend", sh.backend, ("sx", "mx", "composed"))):
+            if value not in allowed:
+                raise ValueError(f"unknown {name} {value!r}; choose one of {allowed}")
+        params = [u, v, kern, beta_all, ca.vec(tp), w, ca.vec(bobj), ca.vec(circ)] + [ca.vec(p) for p in polys]
+        sizes = np.cumsum([0] + [int(p.numel()) for p in params])
+        if sh.backend == "composed":
+            nlp = self._composed_nlp(ca, sizes, d_len)
+        else:
+            g = [_length_expr(ca, ctrl, u, v, d_len, sh.length_form)]
+            xo = ca.mtimes(ca.DM(self._b_obs), ctrl)                    # (n_obs, 2)
+            g += [_circle_rows(ca, xo, circ[i, :], gamma, sh.obstacle_form) for i in range(sh.n_circles)]
+            for (k, slots), poly in zip(sh.polygons, polys):
+                g += [_polygon_rows(ca, xo, poly[i, :], k, beta, gamma, sh.polygon_form, sh.obstacle_form)
+                      for i in range(slots)]
+            p_all = ca.vertcat(*params)
+            g_all = ca.vertcat(*g)
+            if sh.backend == "sx":
+                f = _objective_expr(ca, ctrl, kern, tp, w, bobj, None)
+                nlp = {"x": z, "p": p_all, "f": f, "g": g_all}
+            else:
+                # constraints stay a (fast) SX function; the objective is an MX graph
+                # whose solve is a single linear-solver node
+                g_fun = ca.Function("g", [z, p_all], [g_all])
+                zm = ca.MX.sym("z", z.shape[0])
+                pm = ca.MX.sym("p", p_all.shape[0])
+                part = [pm[int(sizes[i]):int(sizes[i + 1])] for i in range(7)]
+                ctrl_m = ca.vertcat(part[0].T, ca.reshape(zm, 2, n_free).T, part[1].T)
+                f = _objective_expr(ca, ctrl_m, part[2], ca.reshape(part[4], sh.n_test, 2), part[5],
+                                    ca.reshape(part[6], sh.n_samples, n), "ldl")
+                nlp = {"x": zm, "p": pm, "f": f, "g": g_fun(zm, pm)}
+        self._n_g_obs = sh.n_circles + sum(slots for _, slots in sh.polygons)
+        if sh.obstacle_form == "samples":
+            self._n_g_obs *= sh.n_obs
+        opts = {
+            "print_time": False,
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "ipopt.max_iter": int(max_iter),
+            "ipopt.tol": float(tol),
+            "ipopt.constr_viol_tol": 1e-8,
+            "ipopt.hessian_approximation": sh.hessian,
+            "ipopt.linear_solver": "mumps",
+        }
+        opts.update({f"ipopt.{k}": v for k, v in (ipopt_options or {}).items()})
+        self._solver = ca.nlpsol("spline_ipp", "ipopt", nlp, opts)
+        self._ca = ca
+        self.build_time_s = time.perf_counter() - t0
+
+    def _composed_nlp(self, ca, sizes, d_len) -> dict:
+        """The NLP as an MX graph of cached SX pieces (see :func:`_piece`).
+
+        The objective, the length and one obstacle of each kind are SX
+        functions shared by every shape with the same sizes, so their
+        derivatives are generated once per process; a new obstacle count only
+        costs a new MX wrapper and IPOPT set-up.
+        """
+        sh = self.shape
+        n, d, n_free = sh.n_control, sh.degree, sh.n_control - 2
+        zm = ca.MX.sym("z", 2 * n_free)
+        pm = ca.MX.sym("p", int(sizes[-1]))
+        part = [pm[int(sizes[i]):int(sizes[i + 1])] for i in range(len(sizes) - 1)]
+        u, v, kern, beta_all = part[0], part[1], part[2], part[3]
+        ctrl = ca.vertcat(u.T, ca.reshape(zm, 2, n_free).T, v.T)
+        f = _piece(("objective", n, sh.n_samples, sh.n_test), lambda: _objective_function(
+            ca, n, sh.n_samples, sh.n_test))(ctrl, kern, ca.reshape(part[4], sh.n_test, 2), part[5],
+                                             ca.reshape(part[6], sh.n_samples, n))
+        g = [_piece(("length", n, d, sh.n_length, sh.length_form), lambda: _length_function(
+            ca, n, d_len, sh.length_form))(ctrl, u, v)]
+        groups = [("circle", 3, sh.n_circles, part[7])]
+        groups += [(k, 3 * k, slots, part[8 + i]) for i, (k, slots) in enumerate(sh.polygons)]
+        for kind, width, slots, values in groups:
+            if slots == 0:
+                continue
+            key = ("obstacle", kind, n, d, sh.n_obs, sh.polygon_form, sh.obstacle_form)
+            fun = _piece(key, lambda: _obstacle_function(ca, kind, self._b_obs, sh.polygon_form,
+                                                         sh.obstacle_form))
+            # one call node per slot: its Jacobian is the piece's own cached
+            # Jacobian (a Function.map would be differentiated direction by
+            # direction, ~4x slower to evaluate here)
+            table = ca.reshape(values, slots, width).T                        # (width, slots)
+            g += [fun(ctrl, table[:, i], beta_all) for i in range(slots)]
+        return {"x": zm, "p": pm, "f": f, "g": ca.vertcat(*g)}
+
+    def objective_parameters(self, n_active: int) -> tuple[np.ndarray, np.ndarray]:
+        """Mask ``w`` (N,) and basis ``B_obj`` (N, n_control) for ``n_active`` samples
+        at the cell midpoints ``s = (i + 1/2) / n_active``."""
+        sh = self.shape
+        if not 1 <= n_active <= sh.n_samples:
+            raise ValueError(f"n_active must lie in [1, {sh.n_samples}], got {n_active}")
+        w = np.zeros(sh.n_samples)
+        w[:n_active] = 1.0
+        b = np.zeros((sh.n_samples, sh.n_control))
+        b[:n_active] = basis_matrix(sh.n_control, sh.degree, (np.arange(n_active) + 0.5) / n_active)
+        return w, b
+
+    @property
+    def dense_parameters(self) -> np.ndarray:
+        """Parameters (n_length + 1,) of the dense output polyline."""
+        return self._s_dense
+
+    def solve(
+        self,
+        u: np.ndarray,
+        v: np.ndarray,
+        budget: float,
+        kernel,
+        test_points: np.ndarray,
+        obstacles,
+        domain,
+        *,
+        clearance: float,
+        beta: float,
+        length_rtol: float,
+        gamma: float | None = None,
+        init_control_points: np.ndarray | None = None,
+        n_active: int | None = None,
+    ) -> SplineSolveResult:
+        """Solve for the spline from ``u`` to ``v`` with polyline length <= ``budget``.
+
+        ``obstacles`` must fit the padded slots of this shape; ``domain`` a
+        :class:`~pipeline.scenario.Domain`. ``init_control_points`` (n, 2)
+        defaults to the straight segment; only its interior rows are used.
+        ``n_active`` objective samples are used (default: all slots). ``beta``
+        (1 / planning units) is the LSE sharpness over polygon faces; ``gamma``
+        (1 / planning units) the softmin sharpness over obstacle samples, needed
+        when the shape's ``obstacle_form`` is ``"softmin"``.
+        """
+        sh = self.shape
+        n = sh.n_control
+        u = np.asarray(u, float)
+        v = np.asarray(v, float)
+        if init_control_points is None:
+            init_control_points = straight_control_points(u, v, n, sh.degree)
+        x0 = np.asarray(init_control_points, float).reshape(n, 2)[1:-1].reshape(-1)
+        circ, polys = pack_obstacles(obstacles, sh.n_circles, sh.polygons)
+        w, bobj = self.objective_parameters(sh.n_samples if n_active is None else int(n_active))
+        if sh.obstacle_form == "softmin" and not (gamma and gamma > 0):
+            raise ValueError("a softmin obstacle form needs a positive gamma")
+        p = [u, v, [kernel.lengthscale, kernel.variance, kernel.noise_variance],
+             [beta, gamma if gamma else 1.0],
+             np.asarray(test_points, float).reshape(-1, 2).reshape(-1, order="F"), w,
+             bobj.reshape(-1, order="F"), circ.reshape(-1, order="F")]
+        p += [a.reshape(-1, order="F") for a in polys]
+        pvec = np.concatenate([np.ravel(a) for a in p])
+        lbx = np.tile([domain.xmin, domain.ymin], n - 2)
+        ubx = np.tile([domain.xmax, domain.ymax], n - 2)
+        x0 = np.clip(x0, lbx, ubx)
+        lbg = np.concatenate([[-np.inf], np.full(self._n_g_obs, clearance)])
+        ubg = np.concatenate([[budget * (1.0 - length_rtol)], np.full(self._n_g_obs, np.inf)])
+        t0 = time.perf_counter()
+        sol = self._solver(x0=x0, p=pvec, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        dt = time.perf_counter() - t0
+        stats = self._solver.stats()
+        z = np.clip(np.asarray(sol["x"]).reshape(-1), lbx, ubx)
+        ctrl = np.vstack([u, z.reshape(n - 2, 2), v])
+        return SplineSolveResult(
+            control_points=ctrl,
+            status=str(stats.get("return_status", "unknown")),
+            success=bool(stats.get("success", False)),
+            iterations=int(stats.get("iter_count", -1)),
+            objective=float(sol["f"]),
+            solve_time_s=dt,
+        )
+
+    def dense_polyline(self, control_points: np.ndarray) -> np.ndarray:
+        """The output polyline (n_length + 1, 2) of ``control_points``; ends exact."""
+        pts = evaluate_spline(control_points, self.shape.degree, self._s_dense)
+        pts[0], pts[-1] = control_points[0], control_points[-1]
+        return pts
+
+
+def pack_obstacles(obstacles, n_circle_slots: int, polygon_slots: tuple):
+    """Numeric obstacle parameters padded with always-satisfied dummies.
+
+    Returns ``circ`` (n_circle_slots, 3) rows ``(cx, cy, r)`` (dummy: radius
+    -1e6) and, per ``(K, slots)`` of ``polygon_slots``, an array (slots, 3 K) of
+    rows ``[nx.., ny.., o..]``. A polygon goes in the group of the smallest K
+    that holds its k faces; with k < K it repeats its first face: the max is
+    unchanged, and ``LSE - log(K) / beta`` still never exceeds it (K terms, each
+    <= 1), so the smooth form stays conservative. A dummy slot has zero normals
+    and offsets -1 (face distance +1, always satisfied).
+    """
+    circles = [o for o in obstacles if isinstance(o, Circle)]
+    polygons = [o for o in obstacles if isinstance(o, Polygon)]
+    if len(circles) + len(polygons) != len(obstacles):
+        raise ValueError("obstacles must be Circle or Polygon")
+    if len(circles) > n_circle_slots:
+        raise ValueError(f"{len(circles)} circles exceed the solver's {n_circle_slots} slots")
+    circ = np.zeros((n_circle_slots, 3))
+    circ[:, 2] = -1e6
+    for i, c in enumerate(circles):
+        circ[i] = [c.center[0], c.center[1], c.radius]
+    arrays, used = [], [0] * len(polygon_slots)
+    for k, slots in polygon_slots:
+        a = np.zeros((slots, 3 * k))
+        a[:, 2 * k:] = -1.0
+        arrays.append(a)
+    faces = [k for k, _ in polygon_slots]
+    for o in polygons:
+        m = len(o.vertices)
+        g = next((i for i, k in enumerate(faces) if k >= m and used[i] < polygon_slots[i][1]), None)
+        if g is None:
+            raise ValueError(f"a {m}-gon does not fit the solver's polygon slots {polygon_slots}")
+        k = faces[g]
+        idx = np.concatenate([np.arange(m), np.zeros(k - m, dtype=int)])
+        arrays[g][used[g]] = np.concatenate([o.normals[idx, 0], o.normals[idx, 1], o.offsets[idx]])
+        used[g] += 1
+    return circ, arrays
+
+
+_CACHE: dict = {}
+
+
+def get_spline_nlp(shape: SplineShape, max_iter: int, tol: float = 1e-6,
+                   ipopt_options: dict | None = None) -> SplineNLP:
+    """The cached :class:`SplineNLP` for ``(shape, max_iter, tol, ipopt_options)``.
+
+    Built on first use; the cache is per process, so each pool worker builds
+    its own solvers once.
+    """
+    key = (shape, int(max_iter), float(tol), tuple(sorted((ipopt_options or {}).items())))
+    nlp = _CACHE.get(key)
+    if nlp is None:
+        nlp = _CACHE[key] = SplineNLP(shape, max_iter, tol, ipopt_options)
+    return nlp

@@ -1,0 +1,144 @@
+"""Tables: per-method summaries of benchmark rows, written as CSV, Markdown and LaTeX."""
+from __future__ import annotations
+
+import csv
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..core.io import atomic_write_text
+
+__all__ = ["PAPER_SYNTHETIC", "summarise", "ratios", "check_targets", "write_table", "format_table"]
+
+#: The paper's medians on its cluttered synthetic map (objective; runtime in s).
+PAPER_SYNTHETIC = {
+    "hierarchical": {"objective": 17.8, "runtime_s": 10.2},
+    "cmaes": {"objective": 25.1, "runtime_s": 204.2},
+    "direct_ipopt": {"objective": 25.8, "runtime_s": 92.0},
+    "graph": {"objective": 27.4, "runtime_s": 0.27},
+}
+
+
+def _stats(x: np.ndarray) -> dict:
+    if x.size == 0:
+        return {"median": math.nan, "mean": math.nan, "std": math.nan}
+    return {"median": float(np.median(x)), "mean": float(np.mean(x)), "std": float(np.std(x))}
+
+
+def summarise(rows: list[dict], methods: list[str], paper: dict | None = None) -> list[dict]:
+    """One summary row per method.
+
+    Objective statistics are over the routes the verifier accepted (an
+    infeasible route's objective is not comparable); runtime statistics over
+    every run, with the median also given without one-time solver
+    construction (``build_s``). ``paper`` adds the paper's medians beside ours.
+    """
+    out = []
+    for m in methods:
+        rs = [r for r in rows if r["method"] == m]
+        obj = np.array([r["objective"] for r in rs if r["feasible"]], dtype=float)
+        rt = np.array([r["runtime_s"] for r in rs if np.isfinite(r["runtime_s"])], dtype=float)
+        solve = np.array([r["runtime_s"] - r.get("build_s", 0.0) for r in rs if np.isfinite(r["runtime_s"])])
+        s_obj, s_rt = _stats(obj), _stats(rt)
+        row = {
+            "method": m,
+            "runs": len(rs),
+            "feasible": int(sum(r["feasible"] for r in rs)),
+            "objective_median": s_obj["median"], "objective_mean": s_obj["mean"],
+            "objective_std": s_obj["std"],
+            "runtime_median_s": s_rt["median"], "runtime_mean_s": s_rt["mean"],
+            "runtime_std_s": s_rt["std"],
+            "runtime_excl_build_median_s": _stats(solve)["median"],
+        }
+        if paper is not None:
+            row["paper_objective_median"] = paper.get(m, {}).get("objective", math.nan)
+            row["paper_runtime_median_s"] = paper.get(m, {}).get("runtime_s", math.nan)
+        out.append(row)
+    return out
+
+
+def ratios(summary: list[dict], ours: str = "hierarchical", paper: dict | None = None) -> list[dict]:
+    """Ratios of ``ours`` to each other method: medians of objective and runtime."""
+    by = {r["method"]: r for r in summary}
+    base = by[ours]
+    out = []
+    for m, r in by.items():
+        if m == ours:
+            continue
+        row = {
+            "baseline": m,
+            "objective_ratio": base["objective_median"] / r["objective_median"],
+            "runtime_ratio": base["runtime_median_s"] / r["runtime_median_s"],
+            "speedup": r["runtime_median_s"] / base["runtime_median_s"],
+        }
+        if paper is not None and m in paper and ours in paper:
+            row["paper_objective_ratio"] = paper[ours]["objective"] / paper[m]["objective"]
+            row["paper_runtime_ratio"] = paper[ours]["runtime_s"] / paper[m]["runtime_s"]
+            row["paper_speedup"] = paper[m]["runtime_s"] / paper[ours]["runtime_s"]
+        out.append(row)
+    return out
+
+
+def check_targets(summary: list[dict], ratio_rows: list[dict], speedups: dict[str, float],
+                  ours: str = "hierarchical") -> dict:
+    """Did ``ours`` reach the benchmark's goals? JSON-ready.
+
+    Goals: the lowest median objective of all methods, and a median-runtime
+    speed-up of at least ``speedups[m]`` over each baseline ``m``.
+    """
+    med = {r["method"]: r["objective_median"] for r in summary}
+    finite = {m: v for m, v in med.items() if np.isfinite(v)}
+    lowest = bool(finite) and min(finite, key=finite.get) == ours
+    by = {r["baseline"]: r for r in ratio_rows}
+    speed = {m: {"required": float(x), "measured": float(by[m]["speedup"]),
+                 "met": bool(by[m]["speedup"] >= x)} for m, x in speedups.items() if m in by}
+    return {"lowest_median_objective": lowest, "speedups": speed,
+            "all_met": bool(lowest and all(v["met"] for v in speed.values()))}
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "--"
+        return f"{v:.3g}" if abs(v) < 1e-2 or abs(v) >= 1e4 else f"{v:.3f}".rstrip("0").rstrip(".")
+    return str(v)
+
+
+def format_table(rows: list[dict], kind: str, caption: str = "") -> str:
+    """Render rows (same keys) as ``"csv"``, ``"md"`` or ``"tex"`` text."""
+    cols = list(rows[0].keys())
+    if kind == "csv":
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=cols)
+        w.writeheader()
+        w.writerows(rows)
+        return buf.getvalue()
+    cells = [[_fmt(r[c]) for c in cols] for r in rows]
+    if kind == "md":
+        lines = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
+        lines += ["| " + " | ".join(c) + " |" for c in cells]
+        return (f"{caption}\n\n" if caption else "") + "\n".join(lines) + "\n"
+    if kind == "tex":
+        esc = lambda s: s.replace("_", r"\_")  # noqa: E731
+        lines = [r"\begin{table}[t]", r"\centering"]
+        if caption:
+            lines.append(r"\caption{" + esc(caption) + "}")
+        lines += [r"\begin{tabular}{l" + "r" * (len(cols) - 1) + "}", r"\toprule",
+                  " & ".join(esc(c) for c in cols) + r" \\", r"\midrule"]
+        lines += [" & ".join(esc(c) for c in row) + r" \\" for row in cells]
+        lines += [r"\bottomrule", r"\end{tabular}", r"\end{table}"]
+        return "\n".join(lines) + "\n"
+    raise ValueError(f"unknown table kind {kind!r}")
+
+
+def write_table(rows: list[dict], stem: str | Path, caption: str = "") -> list[Path]:
+    """Write ``stem.csv``, ``stem.md`` and ``stem.tex``; returns the paths."""
+    stem = Path(stem)
+    paths = []
+    for kind, ext in (("csv", ".csv"), ("md", ".md"), ("tex", ".tex")):
+        p = stem.with_suffix(ext)
+        atomic_write_text(p, format_table(rows, kind, caption))
+        paths.append(p)
+    return paths

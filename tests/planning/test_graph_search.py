@@ -1,0 +1,247 @@
+"""Tests for the graph stage (pipeline.graph): exactness against enumeration,
+the SCIP MIQP model, infeasibility, snapping and time limits."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pipeline.core.gp import SEKernel, posterior_trace
+from pipeline.core.graph import GraphError, delaunay_graph, shortest_path_lengths, snap_to_vertex
+from pipeline.planning.graph_search import GraphPathResult, branch_and_bound, brute_force, shortest_path, solve_graph_stage, solve_miqp
+from pipeline.core.graph import Graph
+
+
+# --------------------------------------------------------------------------- instance generators
+
+def random_geometric_graph(n: int, rng: np.random.Generator, radius: float = 0.55) -> Graph:
+    """Connected random geometric graph: uniform points in [0, 1]^2, edges within ``radius``.
+
+    Connectivity is ensured by adding the edges of a Euclidean minimum spanning tree.
+    """
+    from scipy.sparse.csgraph import minimum_spanning_tree
+
+    v = rng.random((n, 2))
+    d = np.linalg.norm(v[:, None] - v[None], axis=2)
+    edges = {(i, j) for i in range(n) for j in range(i + 1, n) if d[i, j] <= radius}
+    mst = minimum_spanning_tree(d).tocoo()
+    edges |= {(min(i, j), max(i, j)) for i, j in zip(mst.row.tolist(), mst.col.tolist())}
+    return Graph(v, np.array(sorted(edges), dtype=int))
+
+
+def simple_path_lengths(graph: Graph, s: int, t: int) -> list[float]:
+    """Lengths of all simple s-t paths (small graphs only)."""
+    n = len(graph.vertices)
+    adj = [[] for _ in range(n)]
+    for (i, j), d in zip(graph.edges.tolist(), graph.lengths.tolist()):
+        adj[i].append((j, d))
+        adj[j].append((i, d))
+    out = []
+
+    def rec(cur, on, used):
+        if cur == t:
+            out.append(used)
+            return
+        for w, d in adj[cur]:
+            if w not in on:
+                on.add(w)
+                rec(w, on, used + d)
+                on.discard(w)
+
+    rec(s, {s}, 0.0)
+    return out
+
+
+def random_instance(seed: int):
+    """Random small instance with a binding budget; returns (graph, kernel, T, s, g, B)."""
+    rng = np.random.default_rng(seed)
+    while True:
+        n = int(rng.integers(6, 10))
+        graph = random_geometric_graph(n, rng)
+        s, g = (int(i) for i in rng.choice(n, size=2, replace=False))
+        lengths = simple_path_lengths(graph, s, g)
+        lo, hi = min(lengths), max(lengths)
+        if hi > lo * 1.05:
+            break
+    budget = lo + rng.uniform(0.15, 0.85) * (hi - lo)
+    kernel = SEKernel(
+        lengthscale=float(rng.uniform(0.1, 0.5)),
+        variance=float(rng.uniform(0.5, 2.0)),
+        noise_variance=float(rng.uniform(0.01, 0.3)),
+    )
+    t = rng.random((int(rng.integers(4, 16)), 2))
+    return graph, kernel, t, s, g, float(budget)
+
+
+def assert_valid_path(graph: Graph, res: GraphPathResult, s: int, g: int, budget: float, kernel, t):
+    p = res.path
+    assert p[0] == s and p[-1] == g
+    assert len(set(p)) == len(p), "path must be simple"
+    edges = {tuple(sorted(e)) for e in graph.edges.tolist()}
+    lengths = dict(zip(map(lambda e: tuple(sorted(e)), graph.edges.tolist()), graph.lengths))
+    assert all(tuple(sorted((a, b))) in edges for a, b in zip(p[:-1], p[1:]))
+    length = sum(lengths[tuple(sorted((a, b)))] for a, b in zip(p[:-1], p[1:]))
+    assert res.length == pytest.approx(length, rel=1e-12, abs=1e-12)
+    assert res.length <= budget * (1 + 1e-9)
+    assert res.objective == pytest.approx(posterior_trace(kernel, graph.vertices[p], t), rel=1e-12)
+    json.dumps(res.stats)   # the certificate must be JSON-ready
+
+
+# --------------------------------------------------------------------------- exactness
+
+BNB_SEEDS = list(range(36))
+
+
+@pytest.mark.parametrize("seed", BNB_SEEDS)
+def test_branch_and_bound_matches_brute_force(seed):
+    graph, kernel, t, s, g, budget = random_instance(seed)
+    assert shortest_path_lengths(graph, s)[g] < budget     # the budget binds from below ...
+    bf = brute_force(graph, kernel, t, s, g, budget)
+    assert bf.stats["n_paths"] < len(simple_path_lengths(graph, s, g))   # ... and from above
+    bb = branch_and_bound(graph, kernel, t, s, g, budget, time_limit=30.0)
+    assert bb.optimal and bb.gap == 0.0 and bb.status == "optimal" and bb.solver == "bnb"
+    assert bb.objective == pytest.approx(bf.objective, rel=1e-9)
+    assert_valid_path(graph, bb, s, g, budget, kernel, t)
+    assert bb.path in bf.stats["optimal_paths"]
+    if len(bf.stats["optimal_paths"]) == 1:
+        assert bb.path == bf.path
+    st_ = bb.stats
+    assert st_["explored"] >= 0 and st_["lower_bound"] == pytest.approx(bb.objective, rel=1e-9)
+    assert st_["root_bound"] <= bb.objective * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("seed", [0, 3, 7, 11, 19])
+def test_miqp_matches_brute_force(seed):
+    graph, kernel, t, s, g, budget = random_instance(seed)
+    bf = brute_force(graph, kernel, t, s, g, budget)
+    mq = solve_miqp(graph, kernel, t, s, g, budget, time_limit=60.0)
+    assert mq.solver == "miqp-scip"
+    assert mq.status == "optimal" and mq.optimal and mq.gap == 0.0
+    assert mq.objective == pytest.approx(bf.objective, rel=1e-5)
+    assert_valid_path(graph, mq, s, g, budget, kernel, t)
+    # SCIP's bounds (plus the constant sum_j v_j) bracket the true optimum
+    assert mq.stats["scip_dual_bound"] <= bf.objective * (1 + 1e-5)
+    assert mq.stats["scip_primal_bound"] == pytest.approx(bf.objective, rel=1e-5)
+
+
+def test_start_equals_goal_is_the_single_vertex_path():
+    graph, kernel, t, s, _, budget = random_instance(1)
+    for solver in (branch_and_bound, brute_force, solve_miqp):
+        res = solver(graph, kernel, t, s, s, budget)
+        assert res.path == [s] and res.length == 0.0 and res.optimal
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(1000, 10**6), frac=st.floats(0.0, 1.0))
+def test_branch_and_bound_returns_valid_paths(seed, frac):
+    graph, kernel, t, s, g, _ = random_instance(seed)
+    lengths = simple_path_lengths(graph, s, g)
+    budget = min(lengths) + frac * (max(lengths) - min(lengths))
+    bb = branch_and_bound(graph, kernel, t, s, g, budget)
+    assert_valid_path(graph, bb, s, g, budget, kernel, t)
+    assert bb.optimal
+    # never worse than the shortest path, which is always feasible
+    sp = shortest_path(graph, s, g)
+    assert bb.objective <= posterior_trace(kernel, graph.vertices[sp], t) * (1 + 1e-9)
+
+
+# --------------------------------------------------------------------------- infeasibility and input errors
+
+def test_infeasible_budget_raises_graph_error_naming_budget_and_distance():
+    graph, kernel, t, s, g, _ = random_instance(2)
+    d = float(shortest_path_lengths(graph, s)[g])
+    budget = 0.5 * d
+    for solver in (branch_and_bound, solve_miqp, brute_force):
+        with pytest.raises(GraphError, match="shortest start-goal distance") as exc:
+            solver(graph, kernel, t, s, g, budget)
+        assert f"budget {budget:.6g}" in str(exc.value) and f"{d:.6g}" in str(exc.value)
+    assert issubclass(GraphError, ValueError)
+
+
+def test_disconnected_goal_raises():
+    v = np.array([[0.0, 0.0], [1.0, 0.0], [5.0, 5.0], [6.0, 5.0]])
+    graph = Graph(v, np.array([[0, 1], [2, 3]]))
+    kernel = SEKernel(1.0, 1.0, 0.1)
+    with pytest.raises(GraphError, match="not reachable"):
+        branch_and_bound(graph, kernel, v, 0, 3, 100.0)
+
+
+def test_bad_inputs_raise_graph_error():
+    graph, kernel, t, s, g, budget = random_instance(4)
+    n = len(graph.vertices)
+    with pytest.raises(GraphError, match="out of range"):
+        branch_and_bound(graph, kernel, t, n, g, budget)
+    with pytest.raises(GraphError, match="budget"):
+        branch_and_bound(graph, kernel, t, s, g, float("nan"))
+    with pytest.raises(GraphError, match="test_points"):
+        branch_and_bound(graph, kernel, np.zeros((0, 2)), s, g, budget)
+    with pytest.raises(GraphError, match="unknown graph method"):
+        solve_graph_stage(graph, kernel, t, graph.vertices[s], graph.vertices[g], budget, method="lp")
+
+
+# --------------------------------------------------------------------------- snapping
+
+def test_snap_to_vertex():
+    v = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    assert snap_to_vertex(v, np.array([1.0, 1e-9]), 1e-6) == 1
+    assert snap_to_vertex(v, np.array([0.0, 1.0]), 0.0) == 2
+    with pytest.raises(GraphError, match=r"nearest graph vertex 1 .*snap tolerance"):
+        snap_to_vertex(v, np.array([1.1, 0.0]), 1e-6)
+    with pytest.raises(GraphError):
+        snap_to_vertex(v, np.array([np.nan, 0.0]), 1e-6)
+    with pytest.raises(GraphError):
+        snap_to_vertex(v, np.array([0.0, 0.0]), -1.0)
+
+
+def test_solve_graph_stage_snaps_and_reports_which_point_failed():
+    graph, kernel, t, s, g, budget = random_instance(5)
+    res = solve_graph_stage(graph, kernel, t, graph.vertices[s] + 1e-8, graph.vertices[g], budget)
+    ref = branch_and_bound(graph, kernel, t, s, g, budget)
+    assert res.path == ref.path and res.objective == ref.objective
+    far = graph.vertices[g] + np.array([10.0, 0.0])
+    with pytest.raises(GraphError, match="^goal: "):
+        solve_graph_stage(graph, kernel, t, graph.vertices[s], far, budget)
+    with pytest.raises(GraphError, match="^start: "):
+        solve_graph_stage(graph, kernel, t, far, graph.vertices[g], budget, method="miqp")
+
+
+def test_shortest_path_helpers():
+    v = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [1.0, 1.0]])
+    graph = Graph(v, np.array([[0, 1], [1, 2], [0, 3], [3, 2]]))
+    assert shortest_path(graph, 0, 2) == [0, 1, 2]
+    np.testing.assert_allclose(shortest_path_lengths(graph, 0), [0, 1, 2, np.sqrt(2)])
+
+
+# --------------------------------------------------------------------------- time limits
+
+def _bigger_instance():
+    rng = np.random.default_rng(7)
+    graph = delaunay_graph(rng.random((30, 2)))
+    v = graph.vertices
+    s = int(np.argmin(np.linalg.norm(v - [0.0, 0.0], axis=1)))
+    g = int(np.argmin(np.linalg.norm(v - [1.0, 1.0], axis=1)))
+    g1 = (np.arange(6) + 0.5) / 6
+    t = np.stack(np.meshgrid(g1, g1), axis=-1).reshape(-1, 2)
+    kernel = SEKernel(0.12, 1.0, 0.05)
+    budget = 2.0 * float(shortest_path_lengths(graph, s)[g])
+    return graph, kernel, t, s, g, budget
+
+
+def test_branch_and_bound_time_limit_returns_flagged_incumbent():
+    graph, kernel, t, s, g, budget = _bigger_instance()
+    res = branch_and_bound(graph, kernel, t, s, g, budget, time_limit=1e-4)
+    assert not res.optimal and res.status == "time_limit"
+    assert res.gap > 0 and np.isfinite(res.gap)
+    assert res.stats["lower_bound"] <= res.objective
+    assert res.stats["open_nodes"] >= 1
+    assert_valid_path(graph, res, s, g, budget, kernel, t)
+
+
+def test_miqp_time_limit_returns_flagged_path():
+    graph, kernel, t, s, g, budget = _bigger_instance()
+    res = solve_miqp(graph, kernel, t, s, g, budget, time_limit=0.5)
+    assert not res.optimal and res.gap >= 0 and np.isfinite(res.gap)
+    assert_valid_path(graph, res, s, g, budget, kernel, t)

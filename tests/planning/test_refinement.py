@@ -1,0 +1,303 @@
+"""Stage (iii): ellipse lemma, pruning, refined-segment safety, fallbacks, the method."""
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pipeline.stages.params import DEFAULTS, merge_params
+from pipeline.core.evaluation import evaluate_path, polyline_length
+from pipeline.core.gp import SEKernel
+from pipeline.planning.refinement import focal_sum_lower_bound, prune_obstacles, refine_graph_path, refine_segment
+from pipeline.core.routes import finish_route
+from pipeline.core.geometry import CONTACT_TOL, Circle, Domain, Polygon, segments_collide
+from pipeline.core.graph import Graph
+from pipeline.core.scenario import Scenario
+from pipeline.planning.splines import basis_matrix, evaluate_spline, straight_control_points
+
+PARAMS = {
+    "refinement": {
+        "samples": "proportional", "n_min_samples": 4, "n_samples": 20, "n_obs": 40,
+        "n_length": 200, "clearance": 1e-3, "lse_sharpness": 30.0, "length_rtol": 1e-7,
+        "min_slack": 1e-6, "collision_retries": 1, "retry_clearance_factor": 10.0,
+        "polygon_form": "lse", "length_form": "energy",
+        "tol": 1e-6, "max_iter": 200, "n_jobs": 1, "prune": True,
+    },
+}
+
+
+def _params(**refinement):
+    p = merge_params(DEFAULTS, PARAMS)
+    p["refinement"].update(refinement)
+    return p
+
+
+def _square(x0, y0, w):
+    return Polygon(np.array([[x0, y0], [x0 + w, y0], [x0 + w, y0 + w], [x0, y0 + w]]))
+
+
+def small_scenario(extra_budget=0.8, n_test=15, seed=0) -> Scenario:
+    """2 x 2 map, two obstacles near the path and one far away; a 4-vertex chain graph."""
+    obstacles = (Circle(np.array([1.0, 0.5]), 0.2), _square(1.45, 0.9, 0.3), Circle(np.array([0.3, 1.7]), 0.1))
+    verts = np.array([[0.2, 0.2], [1.0, 0.2], [1.8, 0.25], [1.8, 1.8]])
+    edges = np.array([[0, 1], [1, 2], [2, 3], [0, 3]])
+    rng = np.random.default_rng(seed)
+    tests = []
+    while len(tests) < n_test:
+        p = rng.uniform(0.0, 2.0, 2)
+        if all(o.signed_distance(p[None])[0] > 0 for o in obstacles):
+            tests.append(p)
+    length = float(np.sum(np.linalg.norm(np.diff(verts[:3], axis=0), axis=1))) + 1.55
+    return Scenario(
+        name="small", domain=Domain(0.0, 2.0, 0.0, 2.0), obstacles=obstacles,
+        kernel=SEKernel(0.35, 10.0, 0.1), test_points=np.array(tests), start=verts[0].copy(),
+        goal=verts[3].copy(), budget=length + extra_budget, n_measurements=30,
+        graph=Graph(verts, edges),
+    )
+
+
+# --------------------------------------------------------------------------- ellipse lemma
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(st.floats(-3, 3), min_size=4, max_size=4),
+    st.lists(st.floats(-3, 3), min_size=2, max_size=24),
+    st.floats(0.0, 1.0),
+)
+def test_curves_within_length_stay_in_ellipse(ends, inner, slack):
+    """Any polyline (and any spline's dense polyline) of length <= L lies in E(u, v, L)."""
+    u, v = np.array(ends[:2]), np.array(ends[2:])
+    pts = np.array(inner[: 2 * (len(inner) // 2)]).reshape(-1, 2)
+    poly = np.vstack([u, pts, v])
+    L = polyline_length(poly) + slack
+    f = np.linalg.norm(poly - u, axis=1) + np.linalg.norm(poly - v, axis=1)
+    assert np.all(f <= L * (1 + 1e-12) + 1e-12)
+    if len(pts) >= 2:
+        ctrl = np.vstack([u, pts, v])
+        curve = evaluate_spline(ctrl, 3 if len(ctrl) >= 4 else len(ctrl) - 1, np.linspace(0, 1, 400))
+        Lc = polyline_length(curve) + slack
+        fc = np.linalg.norm(curve - u, axis=1) + np.linalg.norm(curve - v, axis=1)
+        assert np.all(fc <= Lc * (1 + 1e-12) + 1e-12)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    st.floats(-2, 2), st.floats(-2, 2), st.floats(0.05, 1.0),
+    st.integers(3, 7), st.floats(0, 6.3), st.booleans(),
+)
+def test_focal_sum_bound_is_a_lower_bound(cx, cy, r, k, phase, circle):
+    """The pruning bound never exceeds the true minimum (dense interior sampling)."""
+    u, v = np.array([-0.5, 0.0]), np.array([0.7, 0.3])
+    c = np.array([cx, cy])
+    if circle:
+        ob = Circle(c, r)
+    else:
+        ang = phase + np.linspace(0, 2 * np.pi, k, endpoint=False)
+        ob = Polygon(c + r * np.stack([np.cos(ang), np.sin(ang)], axis=1))
+    g = np.linspace(-1, 1, 201)
+    grid = c + r * np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
+    inside = grid[ob.signed_distance(grid) <= 0]
+    if len(inside) == 0:
+        return
+    true_min_upper = float(np.min(np.linalg.norm(inside - u, axis=1) + np.linalg.norm(inside - v, axis=1)))
+    assert focal_sum_lower_bound(ob, u, v) <= true_min_upper + 1e-12
+    # so an obstacle meeting E(u, v, L) is never pruned
+    assert len(prune_obstacles([ob], u, v, true_min_upper)) == 1
+
+
+def test_pruning_drops_far_obstacles():
+    sc = small_scenario()
+    kept = prune_obstacles(sc.obstacles, np.array([0.2, 0.2]), np.array([1.0, 0.2]), 1.2)
+    ids = {id(o) for o in kept}
+    assert id(sc.obstacles[0]) in ids and id(sc.obstacles[2]) not in ids
+
+
+# --------------------------------------------------------------------------- segments
+
+def test_basis_rows_sum_to_one_and_straight_init_is_uniform():
+    b = basis_matrix(5, 3, np.linspace(0, 1, 11))
+    np.testing.assert_allclose(b.sum(axis=1), 1.0)
+    u, v = np.array([0.0, 0.0]), np.array([2.0, 1.0])
+    pts = evaluate_spline(straight_control_points(u, v, 5, 3), 3, np.linspace(0, 1, 11))
+    np.testing.assert_allclose(pts, u + np.linspace(0, 1, 11)[:, None] * (v - u), atol=1e-12)
+
+
+def test_refined_segment_meets_budget_and_clearance():
+    sc = small_scenario()
+    cfg = _params()["refinement"]
+    u, v = sc.graph.vertices[0], sc.graph.vertices[1]
+    budget = 1.4
+    seg = refine_segment(0, u, v, budget, sc, 8, cfg)
+    assert seg.refined, seg.reason
+    poly = seg.polyline
+    assert len(poly) >= 50
+    np.testing.assert_array_equal(poly[0], u)
+    np.testing.assert_array_equal(poly[-1], v)
+    assert polyline_length(poly) <= budget
+    assert not segments_collide(sc.obstacles, poly[:-1], poly[1:], CONTACT_TOL).any()
+    assert min(float(o.signed_distance(poly).min()) for o in sc.obstacles) >= 0.0
+    assert sc.domain.contains(poly).all()
+    # it bends towards information, i.e. it is no longer the straight edge
+    assert polyline_length(poly) > np.linalg.norm(v - u) + 0.1
+
+
+def test_pruning_does_not_change_the_optimum():
+    sc = small_scenario()
+    u, v = sc.graph.vertices[1], sc.graph.vertices[2]
+    for budget in (0.95, 1.3):
+        a = refine_segment(1, u, v, budget, sc, 8, _params(prune=True)["refinement"])
+        b = refine_segment(1, u, v, budget, sc, 8, _params(prune=False)["refinement"])
+        assert a.refined and b.refined
+        assert a.n_obstacles_kept < b.n_obstacles_kept == 3
+        assert a.nlp_objective == pytest.approx(b.nlp_objective, rel=1e-4)
+
+
+def test_forced_solver_failure_falls_back_and_verifies(monkeypatch):
+    import dataclasses
+
+    from pipeline.planning import splines
+
+    real = splines.SplineNLP.solve
+
+    def failing(self, *args, **kwargs):
+        return dataclasses.replace(real(self, *args, **kwargs), success=False, status="Restoration_Failed")
+
+    monkeypatch.setattr(splines.SplineNLP, "solve", failing)
+    sc = small_scenario()
+    res = refine_graph_path(sc, _params(), [0, 1, 2, 3])
+    fb = res.stages["refinement"]["fallbacks"]
+    assert fb == {str(i): "solver:Restoration_Failed" for i in range(3)}
+    route = finish_route(sc, "hierarchical", res, 0.0)
+    assert route["feasible"], route["verification"]
+    assert len(route["path"]) == 4
+
+
+def test_iteration_limit_iterate_is_checked_then_used():
+    sc = small_scenario()
+    res = refine_graph_path(sc, _params(max_iter=3), [0, 1, 2, 3])
+    segs = res.stages["refinement"]["segments"]
+    assert all(s["status"] == "Maximum_Iterations_Exceeded" for s in segs)
+    # every segment is either a checked iterate or a straight fallback with a check's reason
+    for s in segs:
+        assert s["refined"] or s["reason"] in ("collision", "over_length", "outside_domain")
+    route = finish_route(sc, "hierarchical", res, 0.0)
+    assert route["feasible"], route["verification"]
+
+
+def test_hierarchical_route_verifies_and_beats_straight_edges():
+    sc = small_scenario()
+    params = _params()
+    res = refine_graph_path(sc, params, [0, 1, 2, 3])
+    route = finish_route(sc, "hierarchical", res, 0.0)
+    assert route["feasible"], route["verification"]
+    assert res.stages["refinement"]["n_refined"] == 3
+    assert sum(res.stages["allocation"]["lengths"]) <= sc.budget
+    j_graph, _ = evaluate_path(sc, sc.graph.vertices[[0, 1, 2, 3]])
+    assert route["objective"] < j_graph
+
+
+def test_plan_hierarchical_through_registry():
+    from pipeline.planning.registry import plan
+
+    sc = small_scenario()
+    route = plan(sc, "hierarchical", _params())
+    assert route["feasible"], route["verification"]
+    assert "graph" in route["stages"] and "refinement" in route["stages"]
+    assert route["path"][0] == list(sc.start) and route["path"][-1] == list(sc.goal)
+
+
+def test_masked_cholesky_objective_equals_posterior_trace():
+    """The NLP's objective at its answer is the exact trace given the active samples."""
+    from pipeline.core.gp import SEKernel, posterior_trace
+    from pipeline.core.geometry import Circle, Domain
+    from pipeline.planning.splines import SplineNLP, SplineShape, evaluate_spline
+
+    shape = SplineShape(n_control=5, degree=3, n_samples=8, n_obs=20, n_length=100, n_test=6,
+                        n_circles=1, polygons=(), length_form="energy")
+    nlp = SplineNLP(shape, max_iter=50)
+    rng = np.random.default_rng(3)
+    t = rng.uniform(0, 2, (6, 2))
+    k = SEKernel(0.4, 2.0, 0.1)
+    for n_active in (3, 5, 8):
+        sol = nlp.solve(np.array([0.1, 0.1]), np.array([1.9, 0.3]), 2.6, k, t,
+                        [Circle(np.array([1.0, 1.5]), 0.2)], Domain(0, 2, 0, 2),
+                        clearance=1e-3, beta=50.0, length_rtol=1e-7, n_active=n_active)
+        x = evaluate_spline(sol.control_points, 3, (np.arange(n_active) + 0.5) / n_active)
+        assert sol.objective == pytest.approx(posterior_trace(k, x, t), rel=1e-9)
+
+
+def _random_nlp_point(nlp, rng):
+    """Random interior control points z and a parameter vector with real obstacles."""
+    from pipeline.planning.splines import pack_obstacles
+
+    sh = nlp.shape
+    z = rng.uniform(0.2, 1.8, 2 * (sh.n_control - 2))
+    obstacles = [Circle(np.array([1.0, 1.5]), 0.2), _square(0.3, 0.9, 0.3),
+                 Polygon(np.array([[1.2, 0.2], [1.6, 0.25], [1.75, 0.6], [1.4, 0.8], [1.1, 0.5]]))]
+    circ, polys = pack_obstacles(obstacles, sh.n_circles, sh.polygons)
+    w, b = nlp.objective_parameters(sh.n_samples - 1)
+    p = [[0.1, 0.1], [1.9, 0.3], [0.4, 2.0, 0.1], [50.0, 400.0], rng.uniform(0, 2, (sh.n_test, 2)).reshape(-1, order="F"),
+         w, b.reshape(-1, order="F"), circ.reshape(-1, order="F")] + [a.reshape(-1, order="F") for a in polys]
+    return z, np.concatenate([np.ravel(a) for a in p])
+
+
+@pytest.mark.parametrize("obstacle_form", ["samples", "softmin"])
+def test_composed_backend_equals_scalar_graph(obstacle_form):
+    """The composed NLP (cached SX pieces in an MX graph) is the same function as the SX one."""
+    from pipeline.planning.splines import SplineNLP, SplineShape
+
+    fs = {}
+    for backend in ("sx", "composed"):
+        shape = SplineShape(n_control=5, degree=3, n_samples=8, n_obs=20, n_length=100, n_test=6,
+                            n_circles=2, polygons=((4, 2), (8, 1)), length_form="energy",
+                            hessian="limited-memory", obstacle_form=obstacle_form, backend=backend)
+        nlp = SplineNLP(shape, max_iter=50)
+        fs[backend] = [nlp._solver.get_function(n) for n in ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g")]
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        z, p = _random_nlp_point(nlp, rng)
+        for a, b in zip(fs["sx"], fs["composed"]):
+            for x, y in zip(a(z, p) if a.n_out() > 1 else [a(z, p)], b(z, p) if b.n_out() > 1 else [b(z, p)]):
+                np.testing.assert_allclose(np.asarray(x.full()), np.asarray(y.full()), rtol=1e-10, atol=1e-12)
+
+
+def test_softmin_rows_bound_the_sample_minimum():
+    """Each softmin row lies in [min_j h_j - log(n_obs) / gamma, min_j h_j]: conservative, and tight."""
+    from pipeline.planning.splines import SplineNLP, SplineShape
+
+    rows = {}
+    for form in ("samples", "softmin"):
+        shape = SplineShape(n_control=5, degree=3, n_samples=4, n_obs=20, n_length=100, n_test=6,
+                            n_circles=2, polygons=((4, 2), (8, 1)), hessian="limited-memory",
+                            obstacle_form=form)
+        nlp = SplineNLP(shape, max_iter=50)
+        rows[form] = nlp._solver.get_function("nlp_g")
+    rng = np.random.default_rng(1)
+    gamma = 400.0
+    for _ in range(5):
+        z, p = _random_nlp_point(nlp, rng)
+        h = np.asarray(rows["samples"](z, p).full()).ravel()[1:].reshape(-1, 20)   # (obstacle slots, n_obs)
+        soft = np.asarray(rows["softmin"](z, p).full()).ravel()[1:]
+        assert np.all(soft <= h.min(axis=1) + 1e-12)
+        assert np.all(soft >= h.min(axis=1) - np.log(20) / gamma - 1e-12)
+
+
+@given(st.floats(-2, 2), st.floats(-2, 2), st.floats(0, 2 * np.pi), st.floats(0, 3), st.floats(1.0, 3.0))
+@settings(max_examples=50, deadline=None)
+def test_ellipse_bounds_contain_and_touch_the_ellipse(cx, cy, phi, dist, ratio):
+    from pipeline.planning.refinement import ellipse_bounds
+
+    u = np.array([cx, cy])
+    v = u + dist * np.array([np.cos(phi), np.sin(phi)])
+    budget = max(dist * ratio, 1e-3)
+    a = budget / 2
+    b = np.sqrt(max(a * a - dist * dist / 4, 0.0))
+    t = np.linspace(0, 2 * np.pi, 4001)
+    local = np.stack([a * np.cos(t), b * np.sin(t)], axis=1)
+    rot = np.array([[np.cos(phi), -np.sin(phi)], [np.sin(phi), np.cos(phi)]])
+    pts = (u + v) / 2 + local @ rot.T
+    x0, y0, x1, y1 = ellipse_bounds(u, v, budget)
+    tol = 1e-9 * max(1.0, budget)
+    assert pts[:, 0].min() >= x0 - tol and pts[:, 0].max() <= x1 + tol
+    assert pts[:, 1].min() >= y0 - tol and pts[:, 1].max() <= y1 + tol
+    # tight: sampled extremes reach the box to within the sampling resolution
+    assert max(x1 - pts[:, 0].max(), pts[:, 0].min() - x0, y1 - pts[:, 1].max(), pts[:, 1].min() - y0) <= 1e-5 * budget

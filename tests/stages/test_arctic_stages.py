@@ -1,0 +1,194 @@
+"""Arctic stages end to end on the shared data (small GP subsample), frame round trips, errors."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from pipeline.arctic import fields, frame as frame_mod, params as arctic_params_mod
+from pipeline.stages import arctic as arctic_stages
+from pipeline.core.paths import resolve_data_dir
+from pipeline.core.scenario import load_scenario
+from pipeline.core.geometry import segments_collide
+
+DATA = resolve_data_dir()
+needs_data = pytest.mark.skipif(not (DATA / "seaice").is_dir() or not (DATA / "cartopy").is_dir(),
+                                reason="shared data dir not available")
+
+
+def _params(tmp_path, **over):
+    a = {"out_dir": str(tmp_path / "arctic"), "metrics_dir": str(tmp_path / "metrics"),
+         "gp": {"n_points": 80, "n_restarts": 0}}
+    for k, v in over.items():
+        a[k] = {**a.get(k, {}), **v} if isinstance(v, dict) else v
+    return {"arctic": a}
+
+
+@pytest.fixture(scope="module")
+def chain(tmp_path_factory):
+    if not (DATA / "seaice").is_dir():
+        pytest.skip("shared data dir not available")
+    tmp = tmp_path_factory.mktemp("arctic")
+    p = _params(tmp)
+    times = arctic_stages.run_all(p)
+    return tmp, p, times
+
+
+def test_frame_round_trip():
+    f = frame_mod.build_frame(arctic_params_mod.DEFAULT_PARAMS["frame"])
+    lon = np.array([-80.0, -124.0, -100.0]); lat = np.array([74.3, 70.8, 72.0])
+    x, y = f.to_plan(lon, lat)
+    lo, la = f.to_lonlat(x, y)
+    np.testing.assert_allclose(lo, lon, atol=1e-9); np.testing.assert_allclose(la, lat, atol=1e-9)
+    x0, y0, x1, y1 = f.rect
+    assert np.all((x > x0 + 1) & (x < x1 - 1) & (y > y0 + 1) & (y < y1 - 1))   # start/goal well inside
+    assert "stere" in f.proj4() and f.scale == 1e5
+    g = frame_mod.PlanningFrame.from_dict(json.loads(json.dumps(f.as_dict())))
+    assert g == f
+    f3411 = frame_mod.build_frame({**arctic_params_mod.DEFAULT_PARAMS["frame"], "crs": "EPSG:3411"})
+    np.testing.assert_allclose(f3411.to_plan(lon, lat), (x, y), atol=0.01)   # ~1 km: same projection, other ellipsoid
+
+
+def test_params_validation():
+    with pytest.raises(arctic_params_mod.ArcticError, match="unknown parameter arctic.roadmap.n_vertex"):
+        arctic_params_mod.arctic_params({"arctic": {"roadmap": {"n_vertex": 3}}})
+    with pytest.raises(arctic_params_mod.ArcticError, match="projected"):
+        frame_mod.build_frame({**arctic_params_mod.DEFAULT_PARAMS["frame"], "crs": "EPSG:4326"})
+    with pytest.raises(arctic_params_mod.ArcticError, match="preset"):
+        arctic_stages._ingest_spec(arctic_params_mod.arctic_params({"arctic": {"ingest": {"preset": "nope"}}}))
+
+
+@needs_data
+def test_chain_outputs(chain):
+    tmp, p, times = chain
+    sc = load_scenario(tmp / "arctic" / "scenario.yaml")            # validates graph collision-freeness
+    assert sc.scale == 1e5 and "stere" in sc.crs
+    assert 25 <= len(sc.graph.vertices) <= 45
+    v, e = sc.graph.vertices, sc.graph.edges
+    assert not segments_collide(sc.obstacles, v[e[:, 0]], v[e[:, 1]]).any()
+    np.testing.assert_allclose(sc.start, v[0]); np.testing.assert_allclose(sc.goal, v[1])
+    assert len(sc.test_points) == 30 and sc.n_measurements == 60
+    for pt in sc.test_points:
+        assert all(o.signed_distance(pt)[0] >= 0 for o in sc.obstacles)
+    obs = json.loads((tmp / "metrics" / "obstacles.json").read_text())
+    assert obs["piece_count"] == len(sc.obstacles) and 100 <= obs["piece_count"] <= 450
+    assert obs["union_rel_area_difference"] <= 1e-9 and obs["true_land_uncovered_area"] <= 1e-9 * obs["true_land_area"]
+    rmm = json.loads((tmp / "metrics" / "roadmap.json").read_text())
+    assert sc.budget == pytest.approx(1.5 * rmm["shortest_path_length"])
+    gp = json.loads((tmp / "metrics" / "gp.json").read_text())
+    assert gp["n_points"] == 80 and gp["paper"]["lengthscale"] == 1.8
+    assert sc.kernel.lengthscale == pytest.approx(gp["lengthscale"])
+    gj = json.loads((tmp / "arctic" / "obstacles.geojson").read_text())
+    assert len(gj["features"]) == len(sc.obstacles)
+    truth = xr.open_dataset(tmp / "arctic" / "truth.nc")
+    s = truth["sic"].values
+    assert np.all(np.isfinite(s[truth["water"].values == 1])) and np.nanmax(s) <= 1 and np.nanmin(s) >= 0
+    imp = xr.open_dataset(tmp / "arctic" / "importance.nc")
+    dens = imp["density"].values
+    assert np.nansum(dens) * (0.25 ** 2) == pytest.approx(1.0, rel=1e-5)
+    assert sc.meta["truth_field"].endswith("truth.nc") and sc.meta["piece_count"] == len(sc.obstacles)
+
+
+@needs_data
+def test_start_on_land_is_clear_error(chain):
+    tmp, p, _ = chain
+    bad = _params(tmp, roadmap={"start": [75.0, -100.0]})            # Bathurst Island
+    with pytest.raises(arctic_params_mod.ArcticError, match="start .* lies on land"):
+        arctic_stages.run_roadmap(bad)
+    bad = _params(tmp, roadmap={"goal": [72.0, -110.0]})             # Victoria Island
+    with pytest.raises(arctic_params_mod.ArcticError, match="goal .* lies on land"):
+        arctic_stages.run_roadmap(bad)
+
+
+@needs_data
+def test_all_masked_region_is_clear_error(chain):
+    tmp, p, _ = chain
+    ap = arctic_params_mod.arctic_params(p)
+    frame, pieces = arctic_stages._load_frame(ap), arctic_stages._load_pieces(ap)
+    lat, lon = np.meshgrid(np.linspace(60, 85, 40), np.linspace(-140, -50, 50), indexing="ij")
+    field = xr.Dataset({"sic": (("y", "x"), np.full(lat.shape, np.nan, np.float32))},
+                       coords={"lat": (("y", "x"), lat), "lon": (("y", "x"), lon)})
+    with pytest.raises(arctic_params_mod.ArcticError, match="all masked|no valid"):
+        fields.build_gp_fit(field, frame, pieces, 50, 0, 0)
+    with pytest.raises(arctic_params_mod.ArcticError, match="no valid"):
+        fields.build_truth(field, frame, pieces)
+
+
+@needs_data
+def test_importance_raster_and_missing_inputs(chain, tmp_path):
+    tmp, p, _ = chain
+    lat, lon = np.linspace(65, 82, 30), np.linspace(-135, -55, 40)
+    val = np.exp(-((lon[None, :] + 100) ** 2) / 50.0) * np.ones((30, 1))
+    r = tmp_path / "imp.nc"
+    xr.Dataset({"I": (("lat", "lon"), val)}, coords={"lat": lat, "lon": lon}).to_netcdf(r)
+    q = _params(tmp, importance={"raster": str(r)})
+    arctic_stages.run_importance(q)
+    pts = np.array(json.loads((tmp / "arctic" / "test_points.json").read_text())["latlon"])
+    assert np.median(np.abs(pts[:, 1] + 100)) < 8                   # drawn where the raster is large
+    arctic_stages.run_importance(p)                                         # restore defaults for other tests
+    with pytest.raises(arctic_params_mod.ArcticError, match="not found"):
+        arctic_stages.run_roadmap(_params(tmp_path / "empty"))
+
+
+@needs_data
+def test_arctic_plan_stage_writes_verified_routes(chain):
+    from pipeline.stages.params import DEFAULTS, merge_params
+    from pipeline.core.evaluation import verify_route
+    from pipeline.core.routes import read_route
+    from pipeline.stages.arctic_plan import run_arctic_plan
+
+    tmp, p, _ = chain
+    params = merge_params(DEFAULTS, {**p, "data_dir": str(DATA), "arctic_plan": {
+        "scenario": str(tmp / "arctic" / "scenario.yaml"), "methods": ["graph", "hierarchical"],
+        "n_jobs": 1, "out_dir": str(tmp / "plan"), "report_dir": str(tmp / "rep"),
+        "metrics": str(tmp / "metrics" / "arctic_plan.json")}})
+    sc = load_scenario(tmp / "arctic" / "scenario.yaml")
+    result = run_arctic_plan(params)
+    for m in ("graph", "hierarchical"):
+        route = read_route(tmp / "plan" / "routes" / f"{sc.name}__{m}.json")
+        assert verify_route(sc, route)["ok"] and result["methods"][m]["feasible"]
+        gj = json.loads((tmp / "plan" / "routes" / f"{sc.name}__{m}.geojson").read_text())
+        lon, lat = np.array(gj["features"][0]["geometry"]["coordinates"])[[0, -1]].T
+        np.testing.assert_allclose(lat, [74.3, 70.8], atol=0.3)          # Lancaster Sound -> Amundsen Gulf
+        assert 0 <= result["methods"][m]["rmse_test_points"] < 1
+    assert result["methods"]["hierarchical"]["objective"] <= result["methods"]["graph"]["objective"] * 1.05
+    for ext in ("csv", "md", "tex"):
+        assert (tmp / "rep" / f"summary.{ext}").stat().st_size > 0
+    for ext in ("pdf", "png"):
+        assert (tmp / "rep" / f"routes_map.{ext}").stat().st_size > 10_000
+
+
+def test_era5_stage_manifest_and_missing_credentials(tmp_path, monkeypatch):
+    from pipeline.arctic.era5 import Era5Error
+
+    monkeypatch.delenv("CDSAPI_URL", raising=False)
+    monkeypatch.delenv("CDSAPI_KEY", raising=False)
+    monkeypatch.setenv("HOME", str(tmp_path))                       # no ~/.cdsapirc
+    p = _params(tmp_path, era5={"download_dir": str(tmp_path / "era5")})
+    arctic_stages.run_era5(p)
+    man = json.loads((tmp_path / "era5" / "requests.json").read_text())
+    assert not man["selected"] and man["downloaded"] == []
+    req = man["requests"][0]["request"]
+    assert req["variable"] == ["sea_ice_cover"] and req["data_format"] == "netcdf"
+    n, w, s, e = req["area"]
+    assert n > s and w < e
+    sel = _params(tmp_path, era5={"download_dir": str(tmp_path / "era5b")}, ingest={"source": "era5"})
+    with pytest.raises(Era5Error, match="credentials"):
+        arctic_stages.run_era5(sel)
+    assert not (tmp_path / "era5b" / "requests.json").exists()
+
+
+def test_data_dir_precedence(monkeypatch, tmp_path):
+    from pipeline.core.paths import PROJECT_ROOT
+    from pipeline.stages.params import data_dir
+
+    monkeypatch.delenv("PIPELINE_DATA_DIR", raising=False)
+    assert data_dir({}) == PROJECT_ROOT.parent / "shared" / "data"
+    monkeypatch.setenv("PIPELINE_DATA_DIR", str(tmp_path / "env"))
+    assert data_dir({}) == tmp_path / "env"
+    assert data_dir({"data_dir": str(tmp_path / "top")}) == tmp_path / "top"
+    assert arctic_params_mod.arctic_params({"data_dir": str(tmp_path / "top")})["data_dir"] == str(tmp_path / "top")
+    both = {"data_dir": str(tmp_path / "top"), "arctic": {"data_dir": str(tmp_path / "arc")}}
+    assert data_dir(both) == tmp_path / "arc" and arctic_params_mod.arctic_params(both)["data_dir"] == str(tmp_path / "arc")
