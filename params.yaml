@@ -1,5 +1,9 @@
-# Parameters of every stage. Keys left out fall back to the defaults in
-# pipeline/config.py (planners) and each stage's module.
+# Parameters of every stage, validated at load time (unknown keys, wrong types,
+# out-of-range values and unknown choices are errors). The typed models with
+# the meaning of every key are the source of the defaults:
+#   planners: pipeline/planning/params.py   arctic: pipeline/arctic/params.py
+#   stage sections: pipeline/stages/params.py
+# This file repeats every default (a test checks that they agree).
 seed: 0
 data_dir: null            # null: $PIPELINE_DATA_DIR, else ../shared/data
 
@@ -76,7 +80,15 @@ benchmark_synthetic:
   min_separation: 1.0
   methods: [hierarchical, graph, direct_ipopt, cmaes]
   n_jobs: 2
+  backend: loky            # loky (joblib processes) | dask (needs 'distributed')
+  scheduler: null          # dask scheduler address; null: a local cluster
+  out_dir: data/processed/synthetic
+  report_dir: reports/synthetic
+  metrics: metrics/benchmark_synthetic.json
+  figure_instance: 0
+  direct_candidates: 4
   speedup_targets: {direct_ipopt: 10.0, cmaes: 20.0}
+  overrides: {}            # planner params for this stage only
 
 arctic:
   data_dir: null
@@ -128,3 +140,8 @@ arctic_plan:
   scenario: data/processed/arctic/scenario.yaml
   methods: [hierarchical, graph, direct_ipopt, cmaes]
   n_jobs: 2
+  backend: loky
+  out_dir: data/processed/arctic/routes
+  report_dir: reports/arctic
+  metrics: metrics/arctic_plan.json
+  overrides: {}

@@ -24,7 +24,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from pipeline.stages.params import DEFAULTS, merge_params  # noqa: E402
+from pipeline.planning.params import PlannerParams  # noqa: E402
 from pipeline.core.evaluation import evaluate_path, polyline_length  # noqa: E402
 from pipeline.core.gp import SEKernel  # noqa: E402
 from pipeline.core.routes import finish_route  # noqa: E402
@@ -32,7 +32,7 @@ from pipeline.core.geometry import Circle, Domain, Polygon, segments_collide  # 
 from pipeline.core.graph import Graph  # noqa: E402
 from pipeline.core.scenario import Scenario, points_in_free_space  # noqa: E402
 
-#: Parameter overrides used by the benchmark; the refinement runs with DEFAULTS.
+#: Parameter overrides used by the benchmark; the refinement runs with the PlannerParams defaults.
 PARAMS = {
     "direct_ipopt": {"n_samples": None, "n_obs": 200, "n_length": 600, "clearance": 2.5e-2,
                      "lse_sharpness": 30.0, "hessian": "limited-memory", "tol": 1e-6,
@@ -166,9 +166,8 @@ def main(argv=None) -> None:
 
     from pipeline.planning.refinement import refine_graph_path
 
-    params = merge_params(DEFAULTS, PARAMS)
-    params["refinement"]["n_jobs"] = args.n_jobs
-    params["cmaes"]["max_iter"] = args.cmaes_iter
+    params = PlannerParams().with_overrides(PARAMS).with_overrides(
+        {"refinement": {"n_jobs": args.n_jobs}, "cmaes": {"max_iter": args.cmaes_iter}})
     rows = []
     for seed in range(args.seeds):
         sc = instance(seed)

@@ -24,7 +24,7 @@ import yaml  # noqa: E402
 
 from pipeline.experiments.synthetic import synthetic_instance  # noqa: E402
 from pipeline.core.paths import PROJECT_ROOT  # noqa: E402
-from pipeline.stages.params import load_params, merge_params  # noqa: E402
+from pipeline.stages.params import load_params  # noqa: E402
 from pipeline.planning.registry import plan  # noqa: E402
 from pipeline.core.scenario import load_scenario  # noqa: E402
 
@@ -38,13 +38,13 @@ def main() -> None:
     ap.add_argument("--override", default="{}", help="YAML mapping merged over params.yaml")
     a = ap.parse_args()
     base = load_scenario(PROJECT_ROOT / "data/scenarios/synthetic_cluttered.yaml")
-    params = merge_params(load_params(), yaml.safe_load(a.override) or {})
+    params = load_params().planner().with_overrides(yaml.safe_load(a.override) or {})
     insts = [synthetic_instance(base, a.first_seed + k) for k in range(a.seeds)]
     graph_obj = np.median([plan(s, "graph", params)["objective"] for s in insts])
     print(f"graph-only median objective: {graph_obj:.2f}")
     print("budget_fraction  eps_rel  median_J  mean_J  verified  median_runtime_s")
     for frac, eps in itertools.product(map(float, a.fractions.split(",")), map(float, a.eps.split(","))):
-        p = merge_params(params, {"graph": {"budget_fraction": frac}, "allocation": {"eps_rel": eps}})
+        p = params.with_overrides({"graph": {"budget_fraction": frac}, "allocation": {"eps_rel": eps}})
         routes = [plan(s, "hierarchical", p) for s in insts]
         j = np.array([r["objective"] for r in routes])
         print(f"{frac:15.2f}  {eps:7.3g}  {np.median(j):8.2f}  {j.mean():6.2f}  "

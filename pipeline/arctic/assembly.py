@@ -5,13 +5,13 @@ import numpy as np
 
 from ..core.graph import Graph, adjacency, path_length, shortest_path
 from .frame import PlanningFrame
-from .params import ArcticError
+from .params import ArcticError, ScenarioAssemblyParams
 
 __all__ = ["build_scenario"]
 
 
 def build_scenario(frame: PlanningFrame, pieces, roadmap: dict, gp: dict, test_points: np.ndarray,
-                   sp: dict, meta: dict):
+                   sp: ScenarioAssemblyParams, meta: dict):
     """Assemble and validate the Arctic :class:`~pipeline.scenario.Scenario`.
 
     ``roadmap`` is the roadmap.json mapping (vertices, edges; start 0, goal
@@ -23,12 +23,12 @@ def build_scenario(frame: PlanningFrame, pieces, roadmap: dict, gp: dict, test_p
     e = np.asarray(roadmap["edges"], int)
     graph = Graph(v, e)
     length = path_length(adjacency(graph), shortest_path(graph, 0, 1))
-    factor = float(sp["budget_factor"])
+    factor = sp.budget_factor
     if factor < 1.0:
         raise ArcticError(f"arctic.scenario.budget_factor must be >= 1, got {factor}")
     x0, y0, x1, y1 = frame.rect
     d = {
-        "name": str(sp["name"]),
+        "name": sp.name,
         "domain": {"xmin": x0, "xmax": x1, "ymin": y0, "ymax": y1},
         "obstacles": [{"type": "polygon", "vertices": np.asarray(p, float).tolist()} for p in pieces],
         "graph": {"vertices": v.tolist(), "edges": e.tolist()},
@@ -38,7 +38,7 @@ def build_scenario(frame: PlanningFrame, pieces, roadmap: dict, gp: dict, test_p
         "start": v[0].tolist(),
         "goal": v[1].tolist(),
         "budget": float(factor * length),
-        "n_measurements": int(sp["n_measurements"]),
+        "n_measurements": sp.n_measurements,
         "crs": frame.proj4(),
         "scale": float(frame.scale),
         "meta": {**meta, "shortest_path_length": length, "budget_factor": factor,

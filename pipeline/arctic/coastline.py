@@ -29,6 +29,7 @@ from typing import Callable
 import numpy as np
 import shapely
 from ..core.errors import PipelineError
+from .params import ObstacleParams
 
 __all__ = [
     "ObstacleError",
@@ -348,7 +349,7 @@ def pieces_to_geojson(pieces: list[np.ndarray], unproject: Projector, densify: f
 
 # --------------------------------------------------------------------------- Arctic land pieces
 
-def build_obstacles(frame, land_lonlat: list, op: dict) -> tuple[list[np.ndarray], dict, dict]:
+def build_obstacles(frame, land_lonlat: list, op: ObstacleParams) -> tuple[list[np.ndarray], dict, dict]:
     """Convex land pieces for ``frame`` from Natural Earth polygons (lon/lat).
 
     Returns ``(pieces, report, geojson)``: CCW (k, 2) arrays in planning
@@ -358,10 +359,10 @@ def build_obstacles(frame, land_lonlat: list, op: dict) -> tuple[list[np.ndarray
     t0 = time.perf_counter()
     true_land = project_land(land_lonlat, frame.to_plan, frame.rect, frame.lonlat_window())
     land, n_small = treat_small_islands(
-        true_land, float(op["small_island_area"]), op["small_islands"], 0.0
+        true_land, op.small_island_area, op.small_islands, 0.0
     )
     simplified, sinfo = simplify_conservative(
-        land, float(op["simplify_tol"]), frame.rect, tuple(float(f) for f in op["buffer_factors"])
+        land, op.simplify_tol, frame.rect, tuple(float(f) for f in op.buffer_factors)
     )
     pieces = convex_decomposition(simplified)
     check = check_decomposition(pieces, simplified, true_land)
@@ -369,11 +370,11 @@ def build_obstacles(frame, land_lonlat: list, op: dict) -> tuple[list[np.ndarray
     report = {
         **check,
         "paper_piece_count": 90,
-        "resolution": op["resolution"],
-        "simplify_tol": float(op["simplify_tol"]),
+        "resolution": op.resolution,
+        "simplify_tol": op.simplify_tol,
         **sinfo,
-        "small_islands": op["small_islands"],
-        "small_island_area": float(op["small_island_area"]),
+        "small_islands": op.small_islands,
+        "small_island_area": op.small_island_area,
         "n_small_islands": int(n_small),
         "n_land_polygons": int(len(shapely.get_parts(true_land))),
         "n_simplified_polygons": int(len(shapely.get_parts(simplified))),

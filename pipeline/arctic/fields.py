@@ -8,7 +8,7 @@ import numpy as np
 import shapely
 
 from .frame import PlanningFrame
-from .params import ArcticError
+from .params import ArcticError, ImportanceParams
 from .roadmap import land_union
 
 __all__ = ["build_truth", "build_gp_fit", "build_importance", "draw_test_points", "source_points"]
@@ -117,12 +117,12 @@ def _gaussian_bumps(frame: PlanningFrame, gx, gy, points: list, floor: float) ->
     return out
 
 
-def build_importance(frame: PlanningFrame, free: np.ndarray, ip: dict, raster=None) -> dict:
+def build_importance(frame: PlanningFrame, free: np.ndarray, ip: ImportanceParams, raster=None) -> dict:
     """Importance field I on the planning grid and its density over ``free`` (ny, nx) cells.
 
     ``raster`` (optional xarray Dataset with lat/lon coordinates) is
     interpolated linearly (0 outside); else Gaussian bumps from
-    ``ip["points"]`` plus ``ip["floor"]``. The density integrates to 1 over
+    ``ip.points`` plus ``ip.floor``. The density integrates to 1 over
     free space (units: 1 / planning unit^2). Returns ``importance``,
     ``density`` (NaN outside free space), ``xs``, ``ys``.
     """
@@ -131,7 +131,7 @@ def build_importance(frame: PlanningFrame, free: np.ndarray, ip: dict, raster=No
     if raster is not None:
         from scipy.interpolate import LinearNDInterpolator
 
-        var = ip.get("variable") or next(iter(raster.data_vars))
+        var = ip.variable or next(iter(raster.data_vars))
         if var not in raster.data_vars:
             raise ArcticError(f"importance raster has no variable {var!r}")
         latn = next((n for n in ("lat", "latitude") if n in raster.variables), None)
@@ -149,7 +149,7 @@ def build_importance(frame: PlanningFrame, free: np.ndarray, ip: dict, raster=No
         imp = LinearNDInterpolator(np.column_stack([px, py]), val[ok], fill_value=0.0)(gx, gy)
         source = "raster"
     else:
-        imp = _gaussian_bumps(frame, gx, gy, ip["points"], float(ip["floor"]))
+        imp = _gaussian_bumps(frame, gx, gy, ip.points, ip.floor)
         source = "bumps"
     imp = np.where(np.isfinite(imp), np.maximum(imp, 0.0), 0.0)
     cell = frame.grid_spacing ** 2

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from .params import ArcticError
+from .params import ArcticError, FrameParams
 
 __all__ = ["PlanningFrame", "build_frame"]
 
@@ -91,7 +91,7 @@ class PlanningFrame:
                    (b["lat_min"], b["lat_max"], b["lon_min"], b["lon_max"]))
 
 
-def build_frame(frame_params: dict) -> PlanningFrame:
+def build_frame(fp: FrameParams) -> PlanningFrame:
     """Planning frame from ``arctic.frame`` params (validated).
 
     The rectangle is the bounding box, in the planning CRS, of the densified
@@ -99,24 +99,16 @@ def build_frame(frame_params: dict) -> PlanningFrame:
     """
     import pyproj
 
-    fp = frame_params
+    s, n, w, e = fp.lat_min, fp.lat_max, fp.lon_min, fp.lon_max
+    scale, h = fp.scale, fp.grid_spacing
     try:
-        s, n, w, e = (float(fp[k]) for k in ("lat_min", "lat_max", "lon_min", "lon_max"))
-        scale, h = float(fp["scale"]), float(fp["grid_spacing"])
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ArcticError(f"arctic.frame needs numeric lat_min, lat_max, lon_min, lon_max, scale, grid_spacing: {exc}") from None
-    if not (-90 < s < n <= 90 and -180 <= w < e <= 180):
-        raise ArcticError(f"arctic.frame region must satisfy lat_min < lat_max, lon_min < lon_max (got {s}, {n}, {w}, {e})")
-    if scale <= 0 or h <= 0:
-        raise ArcticError("arctic.frame scale and grid_spacing must be > 0")
-    try:
-        crs = pyproj.CRS.from_user_input(fp["crs"])
+        crs = pyproj.CRS.from_user_input(fp.crs)
     except pyproj.exceptions.CRSError as exc:
-        raise ArcticError(f"arctic.frame.crs {fp['crs']!r} is not a CRS: {exc}") from None
+        raise ArcticError(f"arctic.frame.crs {fp.crs!r} is not a CRS: {exc}") from None
     if not crs.is_projected:
-        raise ArcticError(f"arctic.frame.crs {fp['crs']!r} must be a projected (metric) CRS")
-    tmp = PlanningFrame(str(fp["crs"]), scale, (0, 0, 1, 1), h, (s, n, w, e))
+        raise ArcticError(f"arctic.frame.crs {fp.crs!r} must be a projected (metric) CRS")
+    tmp = PlanningFrame(fp.crs, scale, (0, 0, 1, 1), h, (s, n, w, e))
     poly = tmp.region_polygon()
     x0, y0, x1, y1 = poly.bounds
     rect = (np.floor(x0 / h) * h, np.floor(y0 / h) * h, np.ceil(x1 / h) * h, np.ceil(y1 / h) * h)
-    return PlanningFrame(str(fp["crs"]), scale, tuple(float(v) for v in rect), h, (s, n, w, e))
+    return PlanningFrame(fp.crs, scale, tuple(float(v) for v in rect), h, (s, n, w, e))

@@ -1,124 +1,169 @@
-"""The ``arctic:`` block of params.yaml: defaults and the one merge of a user's block over them."""
+"""Typed parameters of the Arctic chain (the ``arctic:`` section of params.yaml).
+
+:class:`ArcticParams` holds one model per stage of the chain; its defaults are
+the one source of truth (params.yaml repeats them, checked by a test).
+Positions are ``[lat, lon]`` in degrees; lengths in planning units unless a
+name says ``_km``.
+"""
 from __future__ import annotations
 
-import copy
+from typing import Literal, Optional, Union
 
+from pydantic import Field, field_validator, model_validator
+
+from ..core.config import Float, Int, StrictModel
 from ..core.errors import PipelineError
 
-__all__ = ["ArcticError", "DEFAULT_PARAMS", "arctic_params"]
+__all__ = ["ArcticError", "ArcticParams", "IngestParams", "Era5Params", "FrameParams", "ObstacleParams",
+           "RoadmapParams", "GpFitParams", "ImportanceParams", "ScenarioAssemblyParams"]
 
 
 class ArcticError(PipelineError, ValueError):
-    """Bad Arctic-stage input (params, land start/goal, empty region); message names the cause."""
+    """Bad Arctic-stage input (land start/goal, empty region, missing file); the message names the cause."""
 
 
-#: Defaults for the ``arctic:`` block of params.yaml (same nesting).
-DEFAULT_PARAMS: dict = {
-    "data_dir": None,            # null -> $PIPELINE_DATA_DIR -> <project>/../shared/data
-    "out_dir": "data/processed/arctic",
-    "metrics_dir": "metrics",
-    "seed": 0,
-    "ingest": {
-        "source": "preset",      # preset | file | era5
-        "preset": "nsidc0081_2024-08-20",   # or g02202_2021-12-31, cmip6_2020-04
-        "input": None,           # source=file: path or glob (relative to data_dir or cwd)
-        "variable": None,        # null: preset's / auto-detected
-        "date": None,            # YYYY-MM-DD, YYYY-MM or [START, END] (mean); null: preset's
-        "layout": None,          # null: auto (era5 | nsidc | cmip6)
-    },
-    "era5": {
-        "dataset": "reanalysis-era5-single-levels",  # or derived-era5-single-levels-daily-statistics
-        "dates": ["2024-08-20", "2024-08-20"],
-        "times": ["12:00"],
-        "download_dir": "data/raw/era5",
-    },
-    "frame": {
-        "lat_min": 67.0, "lat_max": 80.0, "lon_min": -130.0, "lon_max": -60.0,
-        "crs": "EPSG:3413",      # or EPSG:3411
-        "scale": 1.0e5,          # projected metres per planning unit
-        "grid_spacing": 0.25,    # planning grid cell size (planning units)
-    },
-    "obstacles": {
-        "cartopy_dir": None,     # null -> <data_dir>/cartopy
-        "resolution": "50m",
-        "simplify_tol": 0.075,   # planning units (7.5 km)
-        "buffer_factors": [1.0, 1.25, 1.5, 2.0, 3.0],
-        "small_islands": "hull", # hull (convex no-go cap) | keep
-        "small_island_area": 0.05,   # planning units^2 (1 unit^2 = 10^4 km^2)
-    },
-    "roadmap": {
-        "start": [74.3, -80.0],  # lat, lon (Lancaster Sound)
-        "goal": [70.8, -124.0],  # lat, lon (Amundsen Gulf)
-        "scheme": "geodesic",    # geodesic (farthest-point in water distance) | lattice
-        "n_vertices": 30,        # scheme geodesic: target vertex count after pruning (start, goal included)
-        "spacing": 2.0,          # scheme lattice (planning units)
-        "clearance": 0.1,        # vertices' distance from land (planning units)
-        "candidate_spacing": 0.1,
-        "corridor_factor": 1.6,  # keep points with d(s,p)+d(p,g) <= factor * d(s,g)
-        "max_edge_length": 5.0,  # planning units
-        "detour_factor": 1.3,    # bridge Voronoi neighbours whose graph path is longer than this x water path
-        "max_extra_vertices": 15,  # cap on optional (non-connecting) bridge vertices
-        "prune_off_path": True,
-    },
-    "gp": {
-        "n_points": 1000,        # seeded subsample of ocean cells
-        "n_restarts": 2,
-    },
-    "importance": {
-        "raster": None,          # netCDF with lat/lon coords; null -> bumps below
-        "variable": None,
-        "floor": 0.05,           # added everywhere in free space (relative to bump weights)
-        "points": [              # [name, lat, lon, radius_km, weight]
-            ["Lancaster Sound", 74.2, -84.0, 150.0, 1.0],
-            ["Barrow Strait", 74.4, -95.0, 150.0, 1.0],
-            ["Viscount Melville Sound", 74.0, -106.0, 200.0, 0.8],
-            ["M'Clintock Channel", 71.8, -102.0, 150.0, 0.6],
-            ["Amundsen Gulf", 70.6, -122.0, 150.0, 0.8],
-        ],
-        "n_test_points": 30,
-    },
-    "scenario": {
-        "name": "arctic_caa",
-        "budget_factor": 1.5,    # x shortest roadmap path start -> goal
-        "n_measurements": 60,
-    },
-}
+LatLon = tuple[Float, Float]
 
 
-def _merge(base: dict, over: dict | None) -> dict:
-    out = copy.deepcopy(base)
-    for k, v in (over or {}).items():
-        if isinstance(v, dict) and isinstance(out.get(k), dict):
-            out[k] = _merge(out[k], v)
-        else:
-            out[k] = copy.deepcopy(v)
-    return out
+class IngestParams(StrictModel):
+    #: ``preset`` (a file of the shared data directory), ``file`` (``input``) or ``era5`` (downloaded).
+    source: Literal["preset", "file", "era5"] = "preset"
+    preset: Literal["nsidc0081_2024-08-20", "g02202_2021-12-31", "cmip6_2020-04"] = "nsidc0081_2024-08-20"
+    #: source=file: a path or glob (relative to the data directory or the working directory).
+    input: Optional[str] = None
+    #: null: the preset's / auto-detected.
+    variable: Optional[str] = None
+    #: YYYY-MM-DD, YYYY-MM or [START, END] (mean); null: the preset's.
+    date: Union[None, str, list[str]] = None
+    #: null: auto (era5 | nsidc | cmip6).
+    layout: Optional[Literal["era5", "nsidc", "cmip6"]] = None
+
+    @model_validator(mode="after")
+    def _file_needs_input(self):
+        if self.source == "file" and not self.input:
+            raise ValueError("source 'file' needs 'input' (a path or glob)")
+        return self
 
 
-def arctic_params(params: dict | None) -> dict:
-    """The ``arctic`` block of ``params`` merged over :data:`DEFAULT_PARAMS`.
+class Era5Params(StrictModel):
+    dataset: Literal["reanalysis-era5-single-levels", "derived-era5-single-levels-daily-statistics"] = \
+        "reanalysis-era5-single-levels"
+    #: [first, last] day, YYYY-MM-DD.
+    dates: tuple[str, str] = ("2024-08-20", "2024-08-20")
+    times: list[str] = ["12:00"]
+    download_dir: str = "data/raw/era5"
 
-    Accepts the whole params.yaml dict (with an ``arctic`` key) or ``None``.
-    Unknown keys raise :class:`ArcticError` so typos do not pass silently.
-    ``arctic.data_dir`` falls back to the top-level ``data_dir``.
-    """
-    if params is None:
-        params = {}
-    if not isinstance(params, dict):
-        raise ArcticError(f"params must be a mapping, got {type(params).__name__}")
-    block = params.get("arctic", {}) or {}
-    if not isinstance(block, dict):
-        raise ArcticError("params 'arctic' must be a mapping")
 
-    def check(d, ref, path):
-        for k, v in d.items():
-            if k not in ref:
-                raise ArcticError(f"unknown parameter arctic.{path}{k}")
-            if isinstance(ref[k], dict) and isinstance(v, dict):
-                check(v, ref[k], f"{path}{k}.")
+class FrameParams(StrictModel):
+    lat_min: Float = Field(67.0, ge=-90, le=90)
+    lat_max: Float = Field(80.0, ge=-90, le=90)
+    lon_min: Float = Field(-130.0, ge=-180, le=180)
+    lon_max: Float = Field(-60.0, ge=-180, le=180)
+    #: a projected (metric) CRS, e.g. EPSG:3413 or EPSG:3411.
+    crs: str = "EPSG:3413"
+    #: projected metres per planning unit.
+    scale: Float = Field(1.0e5, gt=0)
+    #: planning grid cell size (planning units).
+    grid_spacing: Float = Field(0.25, gt=0)
 
-    check(block, DEFAULT_PARAMS, "")
-    merged = _merge(DEFAULT_PARAMS, block)
-    if not merged["data_dir"] and params.get("data_dir"):
-        merged["data_dir"] = params["data_dir"]       # the project-wide data_dir
-    return merged
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not self.lat_min < self.lat_max:
+            raise ValueError(f"lat_min ({self.lat_min}) must be < lat_max ({self.lat_max})")
+        if not self.lon_min < self.lon_max:
+            raise ValueError(f"lon_min ({self.lon_min}) must be < lon_max ({self.lon_max})")
+        return self
+
+
+class ObstacleParams(StrictModel):
+    #: null: <data_dir>/cartopy.
+    cartopy_dir: Optional[str] = None
+    resolution: Literal["10m", "50m", "110m"] = "50m"
+    #: conservative simplification tolerance (planning units; 0.075 = 7.5 km).
+    simplify_tol: Float = Field(0.075, ge=0)
+    buffer_factors: list[Float] = Field([1.0, 1.25, 1.5, 2.0, 3.0], min_length=1)
+    #: ``hull``: a small island becomes its convex hull (one no-go piece); ``keep``: unchanged.
+    small_islands: Literal["hull", "keep"] = "hull"
+    #: planning units^2 (1 unit^2 = 10^4 km^2).
+    small_island_area: Float = Field(0.05, ge=0)
+
+
+class RoadmapParams(StrictModel):
+    #: [lat, lon] (Lancaster Sound).
+    start: LatLon = (74.3, -80.0)
+    #: [lat, lon] (Amundsen Gulf).
+    goal: LatLon = (70.8, -124.0)
+    #: ``geodesic`` (farthest-point in water distance) or ``lattice``.
+    scheme: Literal["geodesic", "lattice"] = "geodesic"
+    #: scheme geodesic: target vertex count after pruning (start and goal included).
+    n_vertices: Int = Field(30, ge=2, le=500)
+    #: scheme lattice (planning units).
+    spacing: Float = Field(2.0, gt=0)
+    #: vertices' distance from land (planning units).
+    clearance: Float = Field(0.1, ge=0)
+    candidate_spacing: Float = Field(0.1, gt=0)
+    #: keep candidates with d(s, p) + d(p, g) <= factor * d(s, g).
+    corridor_factor: Float = Field(1.6, ge=1)
+    max_edge_length: Float = Field(5.0, gt=0)
+    #: bridge Voronoi neighbours whose graph path is longer than this x the water path.
+    detour_factor: Float = Field(1.3, ge=1)
+    #: cap on optional (non-connecting) bridge vertices.
+    max_extra_vertices: Int = Field(15, ge=0, le=500)
+    prune_off_path: bool = True
+
+    @field_validator("start", "goal")
+    @classmethod
+    def _latlon(cls, v):
+        lat, lon = v
+        if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+            raise ValueError(f"[lat, lon] = {list(v)} is out of range")
+        return v
+
+
+class GpFitParams(StrictModel):
+    #: seeded subsample of ocean cells used for the marginal-likelihood fit.
+    n_points: Int = Field(1000, ge=10, le=20_000)
+    n_restarts: Int = Field(2, ge=0, le=50)
+
+
+ImportancePoint = tuple[str, Float, Float, Float, Float]
+
+
+class ImportanceParams(StrictModel):
+    #: a NetCDF file with lat/lon coordinates; null: the Gaussian bumps of ``points``.
+    raster: Optional[str] = None
+    variable: Optional[str] = None
+    #: added everywhere in free space (relative to the bump weights).
+    floor: Float = Field(0.05, ge=0)
+    #: named regions: [name, lat, lon, radius_km, weight].
+    points: list[ImportancePoint] = [
+        ("Lancaster Sound", 74.2, -84.0, 150.0, 1.0),
+        ("Barrow Strait", 74.4, -95.0, 150.0, 1.0),
+        ("Viscount Melville Sound", 74.0, -106.0, 200.0, 0.8),
+        ("M'Clintock Channel", 71.8, -102.0, 150.0, 0.6),
+        ("Amundsen Gulf", 70.6, -122.0, 150.0, 0.8),
+    ]
+    n_test_points: Int = Field(30, ge=1, le=5000)
+
+
+class ScenarioAssemblyParams(StrictModel):
+    name: str = "arctic_caa"
+    #: budget = budget_factor x the shortest roadmap path from start to goal.
+    budget_factor: Float = Field(1.5, ge=1)
+    n_measurements: Int = Field(60, ge=2, le=5000)
+
+
+class ArcticParams(StrictModel):
+    #: null: the top-level data_dir, else $PIPELINE_DATA_DIR, else ../shared/data.
+    data_dir: Optional[str] = None
+    out_dir: str = "data/processed/arctic"
+    metrics_dir: str = "metrics"
+    seed: Int = Field(0, ge=0)
+    ingest: IngestParams = IngestParams()
+    era5: Era5Params = Era5Params()
+    frame: FrameParams = FrameParams()
+    obstacles: ObstacleParams = ObstacleParams()
+    roadmap: RoadmapParams = RoadmapParams()
+    gp: GpFitParams = GpFitParams()
+    importance: ImportanceParams = ImportanceParams()
+    scenario: ScenarioAssemblyParams = ScenarioAssemblyParams()

@@ -46,7 +46,7 @@ from ..core.graph import Graph, GraphError, adjacency, components, path_length, 
 from ..core.graph import shortest_path as _graph_shortest_path
 from ..core.geometry import Polygon, segments_collide
 from .frame import PlanningFrame
-from .params import ArcticError
+from .params import ArcticError, RoadmapParams
 
 __all__ = [
     "RoadmapError",
@@ -461,7 +461,7 @@ def reachable_water(frame: PlanningFrame, land, start: np.ndarray, goal: np.ndar
     return comps[found[0]]
 
 
-def build_arctic_roadmap(frame: PlanningFrame, pieces: list[np.ndarray], rp: dict, seed: int = 0,
+def build_arctic_roadmap(frame: PlanningFrame, pieces: list[np.ndarray], rp: RoadmapParams, seed: int = 0,
                   true_land=None) -> tuple[Roadmap, dict]:
     """Roadmap over the water reachable from the start; returns ``(roadmap, metrics)``.
 
@@ -469,31 +469,31 @@ def build_arctic_roadmap(frame: PlanningFrame, pieces: list[np.ndarray], rp: dic
     planning units) gives a sharper "on land" error for start/goal.
     """
     t0 = time.perf_counter()
-    start = latlon_point(frame, rp["start"], "roadmap.start")
-    goal = latlon_point(frame, rp["goal"], "roadmap.goal")
+    start = latlon_point(frame, rp.start, "roadmap.start")
+    goal = latlon_point(frame, rp.goal, "roadmap.goal")
     if true_land is not None:
-        for name, p, ll in (("start", start, rp["start"]), ("goal", goal, rp["goal"])):
+        for name, p, ll in (("start", start, rp.start), ("goal", goal, rp.goal)):
             if shapely.contains_xy(true_land, p[0], p[1]):
                 raise ArcticError(f"{name} {list(ll)} (lat, lon) lies on land (Natural Earth); choose open water")
     land = land_union(pieces)
-    water = reachable_water(frame, land, start, goal, latlons=(list(rp["start"]), list(rp["goal"])))
-    target = int(rp["n_vertices"])
+    water = reachable_water(frame, land, start, goal, latlons=(list(rp.start), list(rp.goal)))
+    target = rp.n_vertices
     rm = None
     try:
         # vertices off every simple start-goal path are pruned, so sample more until the target is met
         for n_sample in range(target, 4 * target + 1, max(2, target // 3)):
             cand = build_roadmap(
-                water, polygons(pieces), start, goal, scheme=rp["scheme"], n_vertices=n_sample,
-                spacing=float(rp["spacing"]), clearance=float(rp["clearance"]),
-                candidate_spacing=float(rp["candidate_spacing"]), corridor_factor=float(rp["corridor_factor"]),
-                max_edge_length=float(rp["max_edge_length"]), detour_factor=float(rp["detour_factor"]),
-                max_vertices=n_sample + int(rp["max_extra_vertices"]), prune=bool(rp["prune_off_path"]),
+                water, polygons(pieces), start, goal, scheme=rp.scheme, n_vertices=n_sample,
+                spacing=rp.spacing, clearance=rp.clearance,
+                candidate_spacing=rp.candidate_spacing, corridor_factor=rp.corridor_factor,
+                max_edge_length=rp.max_edge_length, detour_factor=rp.detour_factor,
+                max_vertices=n_sample + rp.max_extra_vertices, prune=rp.prune_off_path,
                 region=frame.region_polygon(), seed=seed,
             )
             if rm is None or abs(cand.info["n_vertices"] - target) < abs(rm.info["n_vertices"] - target):
                 rm = cand
                 rm.info["n_sample"] = n_sample
-            if cand.info["n_vertices"] >= target or rp["scheme"] != "geodesic":
+            if cand.info["n_vertices"] >= target or rp.scheme != "geodesic":
                 break
     except RoadmapError as exc:
         raise ArcticError(str(exc)) from None

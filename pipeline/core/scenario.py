@@ -22,7 +22,7 @@ import yaml
 from .errors import PipelineError
 from .geometry import CONTACT_TOL, Circle, Domain, Obstacle, Polygon, segments_collide
 from .gp import SEKernel
-from ..planning.graph_search import Graph
+from .graph import Graph
 
 __all__ = [
     "ScenarioError",

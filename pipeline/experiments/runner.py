@@ -11,6 +11,7 @@ import traceback
 from pathlib import Path
 
 from ..core.scenario import Scenario, scenario_to_dict
+from ..planning.params import PlannerParams
 
 __all__ = ["run_pairs", "ROW_FIELDS", "write_rows", "read_rows", "solver_build_seconds"]
 
@@ -50,7 +51,7 @@ def _keep_solver_cache(limit_bytes: int = 16 * 2**30) -> None:
     process_executor._MAX_MEMORY_LEAK_SIZE = max(process_executor._MAX_MEMORY_LEAK_SIZE, limit_bytes)
 
 
-def _plan_one(scenario_dict: dict, method: str, params: dict, route_path: str, instance: int) -> dict:
+def _plan_one(scenario_dict: dict, method: str, params: PlannerParams, route_path: str, instance: int) -> dict:
     """Worker: plan one (instance, method), write its route, return its CSV row."""
     _keep_solver_cache()
     from ..planning.registry import plan
@@ -76,7 +77,7 @@ def _plan_one(scenario_dict: dict, method: str, params: dict, route_path: str, i
     return row
 
 
-def run_pairs(instances: list[Scenario], methods: list[str], params: dict, out_dir: Path,
+def run_pairs(instances: list[Scenario], methods: list[str], params: PlannerParams, out_dir: Path,
               *, n_jobs: int = 2, backend: str = "loky", scheduler: str | None = None,
               desc: str = "benchmark") -> list[dict]:
     """Plan every (instance, method) pair in parallel; returns CSV rows in a fixed order.

@@ -17,34 +17,9 @@ import math
 import numpy as np
 
 from ..core.scenario import Scenario, points_in_free_space
+from ..planning.params import PlannerParams
 
-__all__ = ["DEFAULT_PARAMS", "synthetic_instance", "win_counts", "direct_panels"]
-
-
-#: Defaults of the ``benchmark_synthetic`` params section.
-DEFAULT_PARAMS: dict = {
-    "map": "data/scenarios/synthetic_cluttered.yaml",
-    "n_instances": 20,
-    "seed": 0,
-    "n_test_points": 35,
-    # 60 samples over a 14 m budget are 0.23 m apart, 0.67 kernel lengthscales:
-    # consecutive samples' kernels overlap, so the measurement model sees the
-    # route continuously rather than as a few isolated points, and every
-    # method is scored with the same count.
-    "n_measurements": 60,
-    "min_separation": 1.0,
-    "methods": ["hierarchical", "graph", "direct_ipopt", "cmaes"],
-    "n_jobs": 2,
-    "backend": "loky",          # or "dask" (needs the 'distributed' package)
-    "scheduler": None,          # dask scheduler address; None: a local cluster
-    "out_dir": "data/processed/synthetic",
-    "report_dir": "reports/synthetic",
-    "metrics": "metrics/benchmark_synthetic.json",
-    "figure_instance": 0,
-    "direct_candidates": 4,     # nearby initial-guess pairs tried for the two-panel figure
-    # the issue's goal: hierarchical at least this many times faster (median runtime)
-    "speedup_targets": {"direct_ipopt": 10.0, "cmaes": 20.0},
-}
+__all__ = ["synthetic_instance", "win_counts", "direct_panels"]
 
 
 def synthetic_instance(base: Scenario, seed: int, *, n_test_points: int = 35,
@@ -105,7 +80,7 @@ def win_counts(rows: list[dict], ours: str, methods: list[str]) -> dict:
     return out
 
 
-def direct_panels(scenario, planner: dict, n_candidates: int, seed: int, spread_m: float = 0.15):
+def direct_panels(scenario, planner: PlannerParams, n_candidates: int, seed: int, spread_m: float = 0.15):
     """The paper's two-panel experiment: direct spline optimisation from two nearby
     initial guesses, one ending well, one in a poor local minimum.
 
@@ -118,8 +93,8 @@ def direct_panels(scenario, planner: dict, n_candidates: int, seed: int, spread_
     from ..planning.registry import plan_result_to_route
     from ..planning.splines import evaluate_spline, straight_control_points
 
-    cfg = planner["direct_ipopt"]
-    n_control, degree = int(cfg["n_control"]), int(cfg["degree"])
+    cfg = planner.direct_ipopt
+    n_control, degree = cfg.n_control, cfg.degree
     base = straight_control_points(scenario.start, scenario.goal, n_control, degree)
     rng = np.random.default_rng(seed)
     s = np.linspace(0.0, 1.0, 200)

@@ -26,6 +26,7 @@ import time
 import numpy as np
 
 from ..core.routes import PlanResult
+from .params import PlannerParams
 from ..core.geometry import Circle, Polygon
 from ..core.scenario import Scenario
 from .splines import SplineShape, basis_matrix, get_spline_nlp, obstacle_shape, straight_control_points
@@ -41,7 +42,7 @@ __all__ = [
 
 # --------------------------------------------------------------------------- direct IPOPT
 
-def direct_ipopt_from(scenario: Scenario, params: dict, init_control_points: np.ndarray) -> PlanResult:
+def direct_ipopt_from(scenario: Scenario, params: PlannerParams, init_control_points: np.ndarray) -> PlanResult:
     """Direct spline optimisation by IPOPT from ``init_control_points`` (n_control, 2).
 
     Rows 0 and -1 are replaced by the start and goal. Used by the method and
@@ -49,26 +50,26 @@ def direct_ipopt_from(scenario: Scenario, params: dict, init_control_points: np.
     minima). ``stages["direct_ipopt"]`` holds the IPOPT status, iterations,
     NLP objective, build/solve times and the initial/final control points.
     """
-    cfg = params["direct_ipopt"]
-    n_control, degree = int(cfg["n_control"]), int(cfg["degree"])
+    cfg = params.direct_ipopt
+    n_control, degree = cfg.n_control, cfg.degree
     init = np.array(init_control_points, dtype=float).reshape(n_control, 2)
     init[0], init[-1] = scenario.start, scenario.goal
-    n_samples = int(cfg["n_samples"] or scenario.n_measurements)
+    n_samples = int(cfg.n_samples or scenario.n_measurements)
     n_circ, polys = obstacle_shape(scenario.obstacles, pad=False)
     shape = SplineShape(
-        n_control=n_control, degree=degree, n_samples=n_samples, n_obs=int(cfg["n_obs"]),
-        n_length=int(cfg["n_length"]), n_test=int(len(scenario.test_points)), n_circles=n_circ,
-        polygons=polys, polygon_form=str(cfg["polygon_form"]), hessian=str(cfg["hessian"]),
-        length_form=str(cfg["length_form"]), backend=str(cfg["backend"]),
+        n_control=n_control, degree=degree, n_samples=n_samples, n_obs=cfg.n_obs,
+        n_length=cfg.n_length, n_test=int(len(scenario.test_points)), n_circles=n_circ,
+        polygons=polys, polygon_form=cfg.polygon_form, hessian=cfg.hessian,
+        length_form=cfg.length_form, backend=cfg.backend,
     )
     t0 = time.perf_counter()
-    nlp = get_spline_nlp(shape, int(cfg["max_iter"]), float(cfg["tol"]))
+    nlp = get_spline_nlp(shape, cfg.max_iter, cfg.tol)
     build = time.perf_counter() - t0
     sol = nlp.solve(
         scenario.start, scenario.goal, scenario.budget, scenario.kernel, scenario.test_points,
-        list(scenario.obstacles), scenario.domain, clearance=float(cfg["clearance"]),
-        beta=float(cfg["lse_sharpness"]) / scenario.kernel.lengthscale,
-        length_rtol=float(cfg["length_rtol"]), init_control_points=init,
+        list(scenario.obstacles), scenario.domain, clearance=cfg.clearance,
+        beta=cfg.lse_sharpness / scenario.kernel.lengthscale,
+        length_rtol=cfg.length_rtol, init_control_points=init,
     )
     path = nlp.dense_polyline(sol.control_points)
     path[0], path[-1] = scenario.start, scenario.goal
@@ -82,10 +83,10 @@ def direct_ipopt_from(scenario: Scenario, params: dict, init_control_points: np.
     return PlanResult(path=path, status=sol.status, stages=stages)
 
 
-def plan_direct_ipopt(scenario: Scenario, params: dict) -> PlanResult:
+def plan_direct_ipopt(scenario: Scenario, params: PlannerParams) -> PlanResult:
     """The ``direct_ipopt`` method: :func:`direct_ipopt_from` the straight start->goal line."""
-    cfg = params["direct_ipopt"]
-    init = straight_control_points(scenario.start, scenario.goal, int(cfg["n_control"]), int(cfg["degree"]))
+    cfg = params.direct_ipopt
+    init = straight_control_points(scenario.start, scenario.goal, cfg.n_control, cfg.degree)
     return direct_ipopt_from(scenario, params, init)
 
 
@@ -170,10 +171,10 @@ def cmaes_fitness(scenario: Scenario, basis: np.ndarray, z: np.ndarray, penalty:
     return _batched_trace(scenario.kernel, meas, np.asarray(scenario.test_points, float)) + penalty * viol
 
 
-def plan_cmaes(scenario: Scenario, params: dict, seed_offset: int = 0) -> PlanResult:
+def plan_cmaes(scenario: Scenario, params: PlannerParams, seed_offset: int = 0) -> PlanResult:
     """The ``cmaes`` method (see the module docstring).
 
-    Seeded with ``params["seed"] + seed_offset + 1`` (``cma`` treats 0 as
+    Seeded with ``params.seed + seed_offset + 1`` (``cma`` treats 0 as
     "seed from the clock"); deterministic for a fixed seed. The initial mean
     is the straight start->goal line, the step size ``sigma0`` (planning
     units), the iteration budget ``max_iter``; control points are bounded to
@@ -181,21 +182,21 @@ def plan_cmaes(scenario: Scenario, params: dict, seed_offset: int = 0) -> PlanRe
     """
     import cma
 
-    cfg = params["cmaes"]
-    n_control, degree = int(cfg["n_control"]), int(cfg["degree"])
-    basis = basis_matrix(n_control, degree, np.linspace(0.0, 1.0, int(cfg["n_dense"]) + 1))
+    cfg = params.cmaes
+    n_control, degree = cfg.n_control, cfg.degree
+    basis = basis_matrix(n_control, degree, np.linspace(0.0, 1.0, cfg.n_dense + 1))
     x0 = straight_control_points(scenario.start, scenario.goal, n_control, degree)[1:-1].reshape(-1)
     dom = scenario.domain
     lb = np.tile([dom.xmin, dom.ymin], n_control - 2)
     ub = np.tile([dom.xmax, dom.ymax], n_control - 2)
-    seed = int(params["seed"]) + int(seed_offset) + 1
-    opts = {"seed": seed, "maxiter": int(cfg["max_iter"]), "bounds": [lb.tolist(), ub.tolist()],
+    seed = params.seed + int(seed_offset) + 1
+    opts = {"seed": seed, "maxiter": cfg.max_iter, "bounds": [lb.tolist(), ub.tolist()],
             "verbose": -9, "verb_log": 0, "verb_disp": 0}
-    if cfg["popsize"]:
-        opts["popsize"] = int(cfg["popsize"])
-    penalty, clearance = float(cfg["penalty"]), float(cfg["clearance"])
+    if cfg.popsize:
+        opts["popsize"] = cfg.popsize
+    penalty, clearance = cfg.penalty, cfg.clearance
     t0 = time.perf_counter()
-    es = cma.CMAEvolutionStrategy(x0, float(cfg["sigma0"]), opts)
+    es = cma.CMAEvolutionStrategy(x0, cfg.sigma0, opts)
     n_eval = 0
     while not es.stop():
         xs = es.ask()

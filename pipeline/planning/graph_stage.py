@@ -9,6 +9,7 @@ from ..core.graph import GraphError, shortest_path_lengths, snap_to_vertex
 from ..core.routes import PlanResult
 from ..core.scenario import Scenario
 from .graph_search import solve_graph_stage
+from .params import GraphParams, PlannerParams
 
 __all__ = ["PlanningError", "graph_stage", "graph_stage_details", "plan_graph"]
 
@@ -17,13 +18,13 @@ class PlanningError(PipelineError, RuntimeError):
     """The problem has no answer a planner can give (e.g. budget too short)."""
 
 
-def graph_stage(scenario: Scenario, params: dict, budget_fraction: float = 1.0):
+def graph_stage(scenario: Scenario, params: PlannerParams, budget_fraction: float = 1.0):
     """Stage (i): the globally optimal graph path within ``budget_fraction * B``
     (never below the shortest path). Returns a ``GraphPathResult``."""
 
     if scenario.graph is None:
         raise PlanningError(f"scenario {scenario.name!r} has no 'graph'; graph-based methods need one")
-    g = params["graph"]
+    g = params.graph
     frac = float(budget_fraction)
     if not 0.0 < frac <= 1.0:
         raise PlanningError(f"params key 'graph.budget_fraction' must lie in (0, 1], got {frac}")
@@ -34,20 +35,20 @@ def graph_stage(scenario: Scenario, params: dict, budget_fraction: float = 1.0):
     try:
         return solve_graph_stage(
             scenario.graph, scenario.kernel, scenario.test_points, scenario.start, scenario.goal,
-            budget, method=g["method"], time_limit=float(g["time_limit_s"]),
-            snap_tol=float(g["snap_tol"]),
+            budget, method=g.method, time_limit=g.time_limit_s,
+            snap_tol=g.snap_tol,
         )
     except GraphError as exc:
         raise PlanningError(str(exc)) from None
 
 
-def _shortest_length(scenario: Scenario, g: dict) -> float:
+def _shortest_length(scenario: Scenario, g: GraphParams) -> float:
     """Shortest start-goal distance on the scenario's graph (planning units)."""
 
     v = scenario.graph.vertices
     try:
-        s = snap_to_vertex(v, scenario.start, float(g["snap_tol"]))
-        t = snap_to_vertex(v, scenario.goal, float(g["snap_tol"]))
+        s = snap_to_vertex(v, scenario.start, g.snap_tol)
+        t = snap_to_vertex(v, scenario.goal, g.snap_tol)
     except GraphError as exc:
         raise PlanningError(str(exc)) from None
     return float(shortest_path_lengths(scenario.graph, s)[t])
@@ -68,7 +69,7 @@ def graph_stage_details(res) -> dict:
     }
 
 
-def plan_graph(scenario: Scenario, params: dict) -> PlanResult:
+def plan_graph(scenario: Scenario, params: PlannerParams) -> PlanResult:
     """Graph-only baseline: the polyline through the optimal path's vertices (full budget)."""
     res = graph_stage(scenario, params, budget_fraction=1.0)
     path = scenario.graph.vertices[np.asarray(res.path)]

@@ -46,6 +46,7 @@ import numpy as np
 
 from .allocation import allocate_budget
 from .graph_stage import graph_stage, graph_stage_details
+from .params import PlannerParams, RefinementParams
 from ..core.routes import PlanResult
 from ..core.geometry import CONTACT_TOL, Circle, Polygon, segments_collide
 from ..core.scenario import Scenario
@@ -179,17 +180,17 @@ def prune_obstacles(obstacles, u: np.ndarray, v: np.ndarray, budget: float) -> l
 
 # --------------------------------------------------------------------------- segments
 
-def segment_sample_counts(budgets: np.ndarray, n_measurements: int, cfg: dict) -> np.ndarray:
+def segment_sample_counts(budgets: np.ndarray, n_measurements: int, cfg: RefinementParams) -> np.ndarray:
     """Objective samples ``N_e`` (E,) per segment (see the module docstring)."""
     budgets = np.asarray(budgets, float)
-    if cfg["samples"] == "fixed":
-        return np.full(len(budgets), int(cfg["n_samples"]))
-    if cfg["samples"] != "proportional":
-        raise ValueError(f"refinement.samples must be 'fixed' or 'proportional', got {cfg['samples']!r}")
-    share = float(cfg["sample_fraction"]) * n_measurements * budgets / budgets.sum()
-    n = np.maximum(int(cfg["n_min_samples"]), np.round(share).astype(int))
+    if cfg.samples == "fixed":
+        return np.full(len(budgets), cfg.n_samples)
+    if cfg.samples != "proportional":
+        raise ValueError(f"refinement.samples must be 'fixed' or 'proportional', got {cfg.samples!r}")
+    share = cfg.sample_fraction * n_measurements * budgets / budgets.sum()
+    n = np.maximum(cfg.n_min_samples, np.round(share).astype(int))
     n = n + (n % 2)
-    return np.minimum(n, int(cfg["n_max_samples"]))
+    return np.minimum(n, cfg.n_max_samples)
 
 
 def _straight(index, u, v, budget, reason, status="", n_kept=0, n_total=0, n_samples=0,
@@ -207,11 +208,11 @@ def refine_segment(
     budget: float,
     scenario: Scenario,
     n_samples: int,
-    cfg: dict,
+    cfg: RefinementParams,
 ) -> SegmentResult:
     """Refine edge ``u -> v`` (2,) into a spline of dense-polyline length ``<= budget``.
 
-    ``cfg`` is ``params["refinement"]``. Pure apart from the per-process solver
+    ``cfg`` is ``params.refinement``. Pure apart from the per-process solver
     cache; falls back to the straight edge on any failure (see the module
     docstring).
     """
@@ -220,29 +221,29 @@ def refine_segment(
     obstacles = list(scenario.obstacles)
     n_total = len(obstacles)
     duv = float(np.linalg.norm(v - u))
-    if budget - duv <= float(cfg["min_slack"]) * max(1.0, duv):
+    if budget - duv <= cfg.min_slack * max(1.0, duv):
         return _straight(index, u, v, budget, "no_slack", n_total=n_total)
-    kept = prune_obstacles(obstacles, u, v, budget) if cfg["prune"] else obstacles
+    kept = prune_obstacles(obstacles, u, v, budget) if cfg.prune else obstacles
     n_circ, polys = obstacle_shape(kept)
     shape = SplineShape(
-        n_control=int(cfg["n_control"]), degree=int(cfg["degree"]), n_samples=sample_slots(n_samples),
-        n_obs=int(cfg["n_obs"]), n_length=int(cfg["n_length"]),
+        n_control=cfg.n_control, degree=cfg.degree, n_samples=sample_slots(n_samples),
+        n_obs=cfg.n_obs, n_length=cfg.n_length,
         n_test=int(len(scenario.test_points)), n_circles=n_circ, polygons=polys,
-        polygon_form=str(cfg["polygon_form"]), hessian=str(cfg["hessian"]),
-        length_form=str(cfg["length_form"]), obstacle_form=str(cfg["obstacle_form"]),
-        backend=str(cfg["backend"]),
+        polygon_form=cfg.polygon_form, hessian=cfg.hessian,
+        length_form=cfg.length_form, obstacle_form=cfg.obstacle_form,
+        backend=cfg.backend,
     )
     t0 = time.perf_counter()
-    ipopt = {"limited_memory_max_history": int(cfg["lbfgs_history"])} if shape.hessian == "limited-memory" else {}
-    nlp = get_spline_nlp(shape, int(cfg["max_iter"]), float(cfg["tol"]), ipopt)
+    ipopt = {"limited_memory_max_history": cfg.lbfgs_history} if shape.hessian == "limited-memory" else {}
+    nlp = get_spline_nlp(shape, cfg.max_iter, cfg.tol, ipopt)
     build = time.perf_counter() - t0
-    beta = float(cfg["lse_sharpness"]) / scenario.kernel.lengthscale
-    gamma = float(cfg["softmin_sharpness"]) / scenario.kernel.lengthscale
-    clearance = float(cfg["clearance"])
+    beta = cfg.lse_sharpness / scenario.kernel.lengthscale
+    gamma = cfg.softmin_sharpness / scenario.kernel.lengthscale
+    clearance = cfg.clearance
     solve_time, iters, reason = 0.0, 0, None
-    for attempt in range(1 + int(cfg["collision_retries"])):
+    for attempt in range(1 + cfg.collision_retries):
         sol = nlp.solve(u, v, budget, scenario.kernel, scenario.test_points, kept, scenario.domain,
-                        clearance=clearance, beta=beta, gamma=gamma, length_rtol=float(cfg["length_rtol"]),
+                        clearance=clearance, beta=beta, gamma=gamma, length_rtol=cfg.length_rtol,
                         n_active=int(n_samples))
         solve_time += sol.solve_time_s
         iters += sol.iterations
@@ -261,7 +262,7 @@ def refine_segment(
                                  solve_time, build, int(n_samples), len(kept), n_total, sol.objective)
         # a chord between obstacle samples cut an obstacle: retry with more clearance
         reason = "collision"
-        clearance *= float(cfg["retry_clearance_factor"])
+        clearance *= cfg.retry_clearance_factor
     return _straight(index, u, v, budget, reason, **common)
 
 
@@ -286,31 +287,31 @@ def _run_segments(tasks: list, n_jobs: int) -> list[SegmentResult]:
 
 # --------------------------------------------------------------------------- method
 
-def refine_graph_path(scenario: Scenario, params: dict, vertex_path) -> PlanResult:
+def refine_graph_path(scenario: Scenario, params: PlannerParams, vertex_path) -> PlanResult:
     """Stages (ii) and (iii) for a graph path ``vertex_path`` (indices into the graph).
 
     The first and last vertices are replaced by the scenario's exact start and
     goal. Returns a :class:`PlanResult` whose ``stages`` hold ``allocation``
     and ``refinement`` (per-segment summaries, fallbacks, timings).
     """
-    acfg, rcfg = params["allocation"], params["refinement"]
+    acfg, rcfg = params.allocation, params.refinement
     if len(vertex_path) < 2:      # start and goal snapped to one vertex: nothing to refine
         return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial",
                           stages={"refinement": {"n_segments": 0, "fallbacks": {}}})
     verts = np.asarray(scenario.graph.vertices, float)[np.asarray(vertex_path, int)].copy()
     verts[0], verts[-1] = scenario.start, scenario.goal
     u, v = verts[:-1], verts[1:]
-    r_kernel = scenario.kernel.influence_radius(float(acfg["eps_rel"]) * scenario.kernel.variance)
+    r_kernel = scenario.kernel.influence_radius(acfg.eps_rel * scenario.kernel.variance)
 
     t0 = time.perf_counter()
     alloc = allocate_budget(u, v, scenario.test_points, scenario.budget, r_kernel,
-                            alpha=float(acfg["alpha"]), max_iter=int(acfg["max_iter"]))
+                            alpha=acfg.alpha, max_iter=acfg.max_iter)
     t_alloc = time.perf_counter() - t0
 
     n_s = segment_sample_counts(alloc.lengths, scenario.n_measurements, rcfg)
     tasks = [(i, u[i], v[i], float(alloc.lengths[i]), scenario, int(n_s[i]), rcfg) for i in range(len(u))]
     t1 = time.perf_counter()
-    segs = _run_segments(tasks, int(rcfg["n_jobs"]))
+    segs = _run_segments(tasks, rcfg.n_jobs)
     t_ref = time.perf_counter() - t1
 
     pieces = [segs[0].polyline] + [s.polyline[1:] for s in segs[1:]]
@@ -335,7 +336,7 @@ def refine_graph_path(scenario: Scenario, params: dict, vertex_path) -> PlanResu
     return PlanResult(path=path, status=status, stages=stages)
 
 
-def plan_hierarchical(scenario: Scenario, params: dict) -> PlanResult:
+def plan_hierarchical(scenario: Scenario, params: PlannerParams) -> PlanResult:
     """The ``hierarchical`` method: graph path, budget allocation, spline refinement.
 
     The graph stage plans within ``graph.budget_fraction * B``; allocation and
@@ -343,7 +344,7 @@ def plan_hierarchical(scenario: Scenario, params: dict) -> PlanResult:
     """
 
     t0 = time.perf_counter()
-    res = graph_stage(scenario, params, budget_fraction=float(params["graph"]["budget_fraction"]))
+    res = graph_stage(scenario, params, budget_fraction=params.graph.budget_fraction)
     t_graph = time.perf_counter() - t0
     out = refine_graph_path(scenario, params, res.path)
     out.stages = {"graph": graph_stage_details(res), **out.stages}

@@ -14,6 +14,7 @@ from threadpoolctl import threadpool_limits
 from ..core.routes import finish_route
 from ..core.scenario import Scenario
 from .graph_stage import PlanningError
+from .params import PlannerParams
 
 __all__ = ["METHODS", "PlanningError", "plan", "plan_result_to_route"]
 
@@ -32,7 +33,7 @@ def _method(name: str):
     return getattr(importlib.import_module(mod), fn)
 
 
-def plan_result_to_route(scenario: Scenario, method: str, fn, params: dict) -> dict:
+def plan_result_to_route(scenario: Scenario, method: str, fn, params: PlannerParams) -> dict:
     """Time ``fn(scenario, params) -> PlanResult`` with one BLAS thread; evaluate and verify."""
     t0 = time.perf_counter()
     with threadpool_limits(1):
@@ -41,6 +42,6 @@ def plan_result_to_route(scenario: Scenario, method: str, fn, params: dict) -> d
     return finish_route(scenario, method, result, runtime)
 
 
-def plan(scenario: Scenario, method: str, params: dict) -> dict:
+def plan(scenario: Scenario, method: str, params: PlannerParams) -> dict:
     """Run ``method`` on ``scenario`` and return the evaluated, verified route."""
     return plan_result_to_route(scenario, method, _method(method), params)

@@ -1,33 +1,60 @@
 """DVC stage commands (``python -m pipeline stage NAME``): read validated params and
 files, call the library, write outputs atomically, print progress. Nothing outside
-this package reads params or project paths, or writes stage outputs."""
+this package reads params or project paths, or writes stage outputs.
+
+Each stage declares the params keys it reads (:data:`STAGES`); it is handed a
+view of the params that refuses any other key, and a test checks that
+``dvc.yaml`` lists every declared key for the stage, so no params edit can
+change a stage's output without DVC seeing it.
+"""
 from __future__ import annotations
 
 import importlib
 
 from .errors import StageError
 
-__all__ = ["STAGES", "StageError", "run_stage"]
+__all__ = ["STAGES", "StageError", "run_stage", "stage_params_keys"]
 
-#: Stage name -> "module:function"; each function takes the params mapping.
-STAGES = {
-    "benchmark_synthetic": "pipeline.stages.benchmark_synthetic:run_benchmark_synthetic",
-    "arctic_era5": "pipeline.stages.arctic:run_era5",
-    "arctic_ingest": "pipeline.stages.arctic:run_ingest",
-    "arctic_frame": "pipeline.stages.arctic:run_frame",
-    "arctic_obstacles": "pipeline.stages.arctic:run_obstacles",
-    "arctic_roadmap": "pipeline.stages.arctic:run_roadmap",
-    "arctic_truth": "pipeline.stages.arctic:run_truth",
-    "arctic_gp": "pipeline.stages.arctic:run_gp",
-    "arctic_importance": "pipeline.stages.arctic:run_importance",
-    "arctic_scenario": "pipeline.stages.arctic:run_scenario",
-    "arctic_plan": "pipeline.stages.arctic_plan:run_arctic_plan",
+_PLANNER = ("seed", "graph", "allocation", "refinement", "direct_ipopt", "cmaes")
+_DATA = ("data_dir", "arctic.data_dir")
+
+#: Stage name -> ("module:function", params keys it reads). Each function takes the params.
+STAGES: dict[str, tuple[str, tuple[str, ...]]] = {
+    "benchmark_synthetic": ("pipeline.stages.benchmark_synthetic:run_benchmark_synthetic",
+                            _PLANNER + ("benchmark_synthetic",)),
+    "arctic_era5": ("pipeline.stages.arctic:run_era5",
+                    ("arctic.ingest.source", "arctic.era5", "arctic.frame")),
+    "arctic_ingest": ("pipeline.stages.arctic:run_ingest",
+                      _DATA + ("arctic.ingest", "arctic.era5", "arctic.out_dir")),
+    "arctic_frame": ("pipeline.stages.arctic:run_frame", ("arctic.frame", "arctic.out_dir")),
+    "arctic_obstacles": ("pipeline.stages.arctic:run_obstacles",
+                         _DATA + ("arctic.obstacles", "arctic.out_dir", "arctic.metrics_dir")),
+    "arctic_roadmap": ("pipeline.stages.arctic:run_roadmap",
+                       _DATA + ("arctic.obstacles.cartopy_dir", "arctic.obstacles.resolution", "arctic.roadmap",
+                                "arctic.seed", "arctic.out_dir", "arctic.metrics_dir")),
+    "arctic_truth": ("pipeline.stages.arctic:run_truth", ("arctic.out_dir",)),
+    "arctic_gp": ("pipeline.stages.arctic:run_gp", ("arctic.gp", "arctic.seed", "arctic.out_dir", "arctic.metrics_dir")),
+    "arctic_importance": ("pipeline.stages.arctic:run_importance",
+                          _DATA + ("arctic.importance", "arctic.seed", "arctic.out_dir")),
+    "arctic_scenario": ("pipeline.stages.arctic:run_scenario",
+                        ("arctic.scenario", "arctic.frame", "arctic.roadmap.start", "arctic.roadmap.goal",
+                         "arctic.out_dir", "arctic.metrics_dir")),
+    "arctic_plan": ("pipeline.stages.arctic_plan:run_arctic_plan", _PLANNER + _DATA + ("arctic_plan",)),
 }
 
 
-def run_stage(name: str, params: dict):
-    """Run stage ``name`` with ``params``."""
+def stage_params_keys(name: str) -> tuple[str, ...]:
+    """The params keys stage ``name`` declares (dotted)."""
+    return STAGES[name][1]
+
+
+def run_stage(name: str, params):
+    """Run stage ``name`` with validated ``params`` (a :class:`~pipeline.stages.params.Params`),
+    seen through a view restricted to the keys the stage declares."""
+    from .params import restrict
+
     if name not in STAGES:
         raise StageError(f"unknown stage {name!r}; choose one of {sorted(STAGES)}")
-    mod, fn = STAGES[name].split(":")
-    return getattr(importlib.import_module(mod), fn)(params)
+    target, keys = STAGES[name]
+    mod, fn = target.split(":")
+    return getattr(importlib.import_module(mod), fn)(restrict(params, keys, name))

@@ -32,66 +32,57 @@ from ..arctic.assembly import build_scenario
 from ..arctic.coastline import build_obstacles
 from ..arctic.fields import build_gp_fit, build_importance, build_truth, draw_test_points
 from ..arctic.frame import PlanningFrame, build_frame
-from ..arctic.params import ArcticError, arctic_params
+from ..arctic.params import ArcticError, ArcticParams
 from ..arctic.roadmap import build_arctic_roadmap, land_union, reachable_water
 from ..core.io import atomic_path, read_json, write_json
-from ..core.paths import project_path as _path, resolve_data_dir
+from ..core.paths import project_path as _path
+from .params import Params, data_dir
 
 __all__ = ["run_era5", "run_ingest", "run_frame", "run_obstacles", "run_roadmap", "run_truth", "run_gp",
            "run_importance", "run_scenario", "run_all"]
 
 
-def _out(ap: dict, name: str) -> Path:
-    return _path(ap["out_dir"]) / name
+def _out(ap: ArcticParams, name: str) -> Path:
+    return _path(ap.out_dir) / name
 
 
-def _metrics(ap: dict, name: str) -> Path:
-    return _path(ap["metrics_dir"]) / name
+def _metrics(ap: ArcticParams, name: str) -> Path:
+    return _path(ap.metrics_dir) / name
 
 
-def _load_frame(ap: dict) -> PlanningFrame:
+def _load_frame(ap: ArcticParams) -> PlanningFrame:
     p = _out(ap, "frame.json")
     if not p.is_file():
         raise ArcticError(f"{p} not found; run the arctic frame stage first")
     return PlanningFrame.from_dict(read_json(p))
 
 
-def _load_pieces(ap: dict) -> list[np.ndarray]:
+def _load_pieces(ap: ArcticParams) -> list[np.ndarray]:
     p = _out(ap, "obstacles.json")
     if not p.is_file():
         raise ArcticError(f"{p} not found; run the arctic obstacles stage first")
     return [np.asarray(v, float) for v in read_json(p)["pieces"]]
 
 
-def _data_dir(ap: dict) -> Path:
-    return resolve_data_dir(ap["data_dir"])
-
-
-def _ingest_spec(ap: dict) -> dict:
-    ip = ap["ingest"]
-    src = ip["source"]
+def _ingest_spec(ap: ArcticParams) -> dict:
+    ip = ap.ingest
+    src = ip.source
     if src == "preset":
-        if ip["preset"] not in _ingest.PRESETS:
-            raise ArcticError(f"unknown arctic.ingest.preset {ip['preset']!r}; choose from {sorted(_ingest.PRESETS)}")
-        spec = dict(_ingest.PRESETS[ip["preset"]])
+        spec = dict(_ingest.PRESETS[ip.preset])
         for k in ("input", "variable", "date"):
-            if ip[k] is not None:
-                spec[k] = ip[k]
+            if getattr(ip, k) is not None:
+                spec[k] = getattr(ip, k)
     elif src == "file":
-        if not ip["input"]:
-            raise ArcticError("arctic.ingest.source is 'file' but arctic.ingest.input is empty")
-        spec = {"input": ip["input"], "variable": ip["variable"], "date": ip["date"]}
+        spec = {"input": ip.input, "variable": ip.variable, "date": ip.date}
     elif src == "era5":
-        ep = ap["era5"]
-        spec = {"input": str(_path(ep["download_dir"]) / "era5_siconc_*.nc"),
-                "variable": ip["variable"] or "siconc", "date": ip["date"] or list(ep["dates"])}
-    else:
-        raise ArcticError(f"arctic.ingest.source must be 'preset', 'file' or 'era5', got {src!r}")
-    spec["layout"] = ip["layout"]
+        ep = ap.era5
+        spec = {"input": str(_path(ep.download_dir) / "era5_siconc_*.nc"),
+                "variable": ip.variable or "siconc", "date": ip.date or list(ep.dates)}
+    spec["layout"] = ip.layout
     return spec
 
 
-def run_era5(params: dict) -> None:
+def run_era5(params: Params) -> None:
     """Stage era5: the CDS requests for the frame's region, downloaded when selected.
 
     Always writes ``<download_dir>/requests.json`` (the requests that ERA5 input
@@ -101,52 +92,52 @@ def run_era5(params: dict) -> None:
     """
     from ..arctic import era5
 
-    ap = arctic_params(params)
-    f = ap["frame"]
-    ep = ap["era5"]
-    reqs = era5.build_requests(ep["dates"], era5.era5_area(f["lat_min"], f["lat_max"], f["lon_min"], f["lon_max"]),
-                               dataset=ep["dataset"], times=ep["times"])
-    selected = ap["ingest"]["source"] == "era5"
-    paths = era5.download(reqs, _path(ep["download_dir"])) if selected else []
-    write_json(_path(ep["download_dir"]) / "requests.json", {
+    ap = params.arctic
+    f = ap.frame
+    ep = ap.era5
+    reqs = era5.build_requests(ep.dates, era5.era5_area(f.lat_min, f.lat_max, f.lon_min, f.lon_max),
+                               dataset=ep.dataset, times=ep.times)
+    selected = ap.ingest.source == "era5"
+    paths = era5.download(reqs, _path(ep.download_dir)) if selected else []
+    write_json(_path(ep.download_dir) / "requests.json", {
         "selected": selected, "requests": [{"dataset": d, "request": r, "file": n} for d, r, n in reqs],
         "downloaded": [p.name for p in paths]})
     if selected:
-        print(f"era5: {len(paths)} file(s) in {_path(ep['download_dir'])}")
+        print(f"era5: {len(paths)} file(s) in {_path(ep.download_dir)}")
     else:
         print(f"era5: arctic.ingest.source is not 'era5'; wrote {len(reqs)} request(s), downloaded nothing")
 
 
-def run_ingest(params: dict) -> None:
+def run_ingest(params: Params) -> None:
     """Stage ingest: normalised sea-ice field -> ``<out_dir>/seaice.nc``."""
-    ap = arctic_params(params)
+    ap = params.arctic
     spec = _ingest_spec(ap)
     out = _out(ap, "seaice.nc")
     ds = _ingest.ingest_file(spec["input"], spec["variable"], spec["date"], out,
-                             layout=spec["layout"], data_dir=_data_dir(ap))
+                             layout=spec["layout"], data_dir=data_dir(params))
     print(f"ingest: {ds.attrs['source']} {ds.attrs['variable']} {ds.attrs['date']} -> {out}")
 
 
-def run_frame(params: dict) -> None:
+def run_frame(params: Params) -> None:
     """Stage frame: planning CRS, scale and domain rectangle -> ``frame.json``."""
-    ap = arctic_params(params)
-    frame = build_frame(ap["frame"])
+    ap = params.arctic
+    frame = build_frame(ap.frame)
     write_json(_out(ap, "frame.json"), frame.as_dict())
     print(f"frame: {frame.crs} scale {frame.scale:g}, rect {np.round(frame.rect, 3).tolist()}")
 
 
-def _cartopy_dir(ap: dict) -> Path:
-    c = ap["obstacles"]["cartopy_dir"]
-    return _path(c) if c else _data_dir(ap) / "cartopy"
+def _cartopy_dir(params) -> Path:
+    c = params.arctic.obstacles.cartopy_dir
+    return _path(c) if c else data_dir(params) / "cartopy"
 
 
-def run_obstacles(params: dict) -> None:
+def run_obstacles(params: Params) -> None:
     """Stage obstacles: convex land pieces -> ``obstacles.json``, ``obstacles.geojson``, metrics."""
-    ap = arctic_params(params)
+    ap = params.arctic
     frame = _load_frame(ap)
-    op = ap["obstacles"]
+    op = ap.obstacles
     try:
-        land = _obs.load_natural_earth_land(_cartopy_dir(ap), op["resolution"])
+        land = _obs.load_natural_earth_land(_cartopy_dir(params), op.resolution)
         pieces, report, geojson = build_obstacles(frame, land, op)
     except _obs.ObstacleError as exc:
         raise ArcticError(str(exc)) from None
@@ -156,18 +147,18 @@ def run_obstacles(params: dict) -> None:
     print(f"obstacles: {report['piece_count']} convex pieces (paper: 90) in {report['seconds']} s")
 
 
-def run_roadmap(params: dict) -> None:
+def run_roadmap(params: Params) -> None:
     """Stage roadmap: graph over the water -> ``roadmap.json``, ``metrics/roadmap.json``."""
-    ap = arctic_params(params)
+    ap = params.arctic
     frame = _load_frame(ap)
     pieces = _load_pieces(ap)
     true_land = None
     try:
-        land = _obs.load_natural_earth_land(_cartopy_dir(ap), ap["obstacles"]["resolution"])
+        land = _obs.load_natural_earth_land(_cartopy_dir(params), ap.obstacles.resolution)
         true_land = _obs.project_land(land, frame.to_plan, frame.rect, frame.lonlat_window())
     except _obs.ObstacleError:
         pass
-    rm, metrics = build_arctic_roadmap(frame, pieces, ap["roadmap"], int(ap["seed"]), true_land)
+    rm, metrics = build_arctic_roadmap(frame, pieces, ap.roadmap, ap.seed, true_land)
     write_json(_out(ap, "roadmap.json"), {"vertices": rm.vertices.tolist(), "edges": rm.edges.tolist(),
                                           "start_index": 0, "goal_index": 1, "info": rm.info})
     write_json(_metrics(ap, "roadmap.json"), metrics)
@@ -175,7 +166,7 @@ def run_roadmap(params: dict) -> None:
           f"shortest start-goal path {metrics['shortest_path_length']:.3f} units")
 
 
-def _reachable(ap: dict, frame: PlanningFrame, pieces) -> Any:
+def _reachable(ap: ArcticParams, frame: PlanningFrame, pieces) -> Any:
     rmp = _out(ap, "roadmap.json")
     if not rmp.is_file():
         raise ArcticError(f"{rmp} not found; run the arctic roadmap stage first")
@@ -203,9 +194,9 @@ def _write_nc(ds, path: Path) -> None:
         ds.to_netcdf(tmp, engine="netcdf4")
 
 
-def run_truth(params: dict) -> None:
+def run_truth(params: Params) -> None:
     """Stage truth: the sea-ice field on the planning grid -> ``truth.nc``."""
-    ap = arctic_params(params)
+    ap = params.arctic
     frame, pieces = _load_frame(ap), _load_pieces(ap)
     field = _ingest.open_field(_out(ap, "seaice.nc"))
     t = build_truth(field, frame, pieces, _reachable(ap, frame, pieces))
@@ -220,13 +211,13 @@ def run_truth(params: dict) -> None:
           f"mean {t['info']['mean']:.3f}")
 
 
-def run_gp(params: dict) -> None:
+def run_gp(params: Params) -> None:
     """Stage gp: fit l, s2, noise by marginal likelihood -> ``metrics/gp.json``."""
-    ap = arctic_params(params)
+    ap = params.arctic
     frame, pieces = _load_frame(ap), _load_pieces(ap)
     field = _ingest.open_field(_out(ap, "seaice.nc"))
-    g = ap["gp"]
-    res = build_gp_fit(field, frame, pieces, int(g["n_points"]), int(g["n_restarts"]), int(ap["seed"]))
+    g = ap.gp
+    res = build_gp_fit(field, frame, pieces, g.n_points, g.n_restarts, ap.seed)
     res["source"] = field.attrs.get("source", "")
     res["date"] = field.attrs.get("date", "")
     write_json(_metrics(ap, "gp.json"), res)
@@ -235,30 +226,28 @@ def run_gp(params: dict) -> None:
           f"(paper: l~1.8, s2~0.1, noise~0.01)")
 
 
-def run_importance(params: dict) -> None:
+def run_importance(params: Params) -> None:
     """Stage importance: I and its density -> ``importance.nc``; test points -> ``test_points.json``."""
     import xarray as xr
 
-    ap = arctic_params(params)
+    ap = params.arctic
     frame, pieces = _load_frame(ap), _load_pieces(ap)
     reach = _reachable(ap, frame, pieces)
-    ip = ap["importance"]
+    ip = ap.importance
     xs, ys = frame.grid()
     gx, gy = np.meshgrid(xs, ys)
     free = shapely.contains_xy(reach, gx, gy)
     raster = None
-    if ip["raster"]:
-        rp = _path(ip["raster"]) if Path(ip["raster"]).is_absolute() or _path(ip["raster"]).is_file() \
-            else _data_dir(ap) / ip["raster"]
+    if ip.raster:
+        rp = _path(ip.raster) if Path(ip.raster).is_absolute() or _path(ip.raster).is_file() \
+            else data_dir(params) / ip.raster
         if not rp.is_file():
-            raise ArcticError(f"importance raster not found: {ip['raster']}")
+            raise ArcticError(f"importance raster not found: {ip.raster}")
         with xr.open_dataset(rp) as r:
             raster = r.load()
     res = build_importance(frame, free, ip, raster)
-    m = int(ip["n_test_points"])
-    if m < 1:
-        raise ArcticError(f"arctic.importance.n_test_points must be >= 1, got {m}")
-    pts = draw_test_points(res["density"], xs, ys, frame.grid_spacing, reach, m, int(ap["seed"]))
+    m = ip.n_test_points
+    pts = draw_test_points(res["density"], xs, ys, frame.grid_spacing, reach, m, ap.seed)
     ds = _grid_dataset(frame, xs, ys, {
         "importance": (res["importance"].astype(np.float32), {"long_name": "importance I (relative)"}),
         "density": (res["density"].astype(np.float32), {"long_name": "I normalised over free space",
@@ -267,15 +256,15 @@ def run_importance(params: dict) -> None:
     _write_nc(ds, _out(ap, "importance.nc"))
     lon, lat = frame.to_lonlat(pts[:, 0], pts[:, 1])
     write_json(_out(ap, "test_points.json"), {"points": pts.tolist(),
-                                              "latlon": np.column_stack([lat, lon]).tolist(), "seed": int(ap["seed"])})
+                                              "latlon": np.column_stack([lat, lon]).tolist(), "seed": ap.seed})
     print(f"importance: {res['source']}, {m} test points in free space")
 
 
-def run_scenario(params: dict) -> None:
+def run_scenario(params: Params) -> None:
     """Stage scenario: assemble ``scenario.yaml`` from the previous stages' files."""
     from ..core.scenario import save_scenario
 
-    ap = arctic_params(params)
+    ap = params.arctic
     frame, pieces = _load_frame(ap), _load_pieces(ap)
     paths = {k: _out(ap, f) for k, f in (("roadmap", "roadmap.json"), ("test_points", "test_points.json"))}
     paths["gp"] = _metrics(ap, "gp.json")
@@ -283,16 +272,16 @@ def run_scenario(params: dict) -> None:
         if not p.is_file():
             raise ArcticError(f"{p} not found; run the arctic {k} stage first")
     rm, gp, tp = read_json(paths["roadmap"]), read_json(paths["gp"]), read_json(paths["test_points"])
-    rel = lambda name: str(Path(ap["out_dir"]) / name)
+    rel = lambda name: str(Path(ap.out_dir) / name)
     meta = {
         "truth_field": rel("truth.nc"), "importance_field": rel("importance.nc"),
         "obstacles_geojson": rel("obstacles.geojson"), "field_source": gp.get("source", ""),
         "field_date": gp.get("date", ""), "gp_prior_mean": float(gp["field_mean"]),
-        "region": {k: ap["frame"][k] for k in ("lat_min", "lat_max", "lon_min", "lon_max")},
-        "crs_input": frame.crs, "start_latlon": list(ap["roadmap"]["start"]),
-        "goal_latlon": list(ap["roadmap"]["goal"]), "paper_piece_count": 90,
+        "region": {k: getattr(ap.frame, k) for k in ("lat_min", "lat_max", "lon_min", "lon_max")},
+        "crs_input": frame.crs, "start_latlon": list(ap.roadmap.start),
+        "goal_latlon": list(ap.roadmap.goal), "paper_piece_count": 90,
     }
-    sc = build_scenario(frame, pieces, rm, gp, np.asarray(tp["points"], float), ap["scenario"], meta)
+    sc = build_scenario(frame, pieces, rm, gp, np.asarray(tp["points"], float), ap.scenario, meta)
     save_scenario(sc, _out(ap, "scenario.yaml"))
     print(f"scenario: {_out(ap, 'scenario.yaml')} ({len(sc.obstacles)} obstacles, "
           f"{len(sc.graph.vertices)} vertices, budget {sc.budget:.3f})")
@@ -301,11 +290,11 @@ def run_scenario(params: dict) -> None:
 STAGES = ("ingest", "frame", "obstacles", "roadmap", "truth", "gp", "importance", "scenario")
 
 
-def run_all(params: dict) -> dict:
+def run_all(params: Params) -> dict:
     """Run every stage in order (ERA5 download first when selected); returns seconds per stage."""
     times = {}
     fns = {"era5": run_era5, **{s: globals()[f"run_{s}"] for s in STAGES}}
-    order = (("era5",) if arctic_params(params)["ingest"]["source"] == "era5" else ()) + STAGES
+    order = (("era5",) if params.arctic.ingest.source == "era5" else ()) + STAGES
     for s in order:
         t0 = time.perf_counter()
         fns[s](params)

@@ -8,26 +8,13 @@ import numpy as np
 
 from ..core.io import write_json
 from ..core.paths import project_path as _path
-from .params import merge_params
+from .params import Params
 from .errors import StageError
 
-__all__ = ["ARCTIC_PLAN_DEFAULTS", "run_arctic_plan"]
+__all__ = ["run_arctic_plan"]
 
 
-#: Defaults of the ``arctic_plan`` params section.
-ARCTIC_PLAN_DEFAULTS: dict = {
-    "scenario": "data/processed/arctic/scenario.yaml",
-    "methods": ["hierarchical", "graph", "direct_ipopt", "cmaes"],
-    "n_jobs": 2,
-    "backend": "loky",
-    "out_dir": "data/processed/arctic/routes",
-    "report_dir": "reports/arctic",
-    "metrics": "metrics/arctic_plan.json",
-    "overrides": {},
-}
-
-
-def run_arctic_plan(params: dict) -> dict:
+def run_arctic_plan(params: Params) -> dict:
     """Stage ``arctic_plan``: every method on the Arctic scenario.
 
     Writes each route (JSON, and GeoJSON in lon/lat), a table of objective,
@@ -44,19 +31,19 @@ def run_arctic_plan(params: dict) -> dict:
     from ..reporting.export import route_to_geojson
     from ..core.scenario import load_scenario
 
-    cfg = merge_params(ARCTIC_PLAN_DEFAULTS, params.get("arctic_plan", {}) or {}, "arctic_plan.")
-    planner = merge_params(params, cfg.get("overrides", {}) or {})
-    scen_path = _path(cfg["scenario"])
+    cfg = params.arctic_plan
+    planner = params.planner().with_overrides(cfg.overrides)
+    scen_path = _path(cfg.scenario)
     if not scen_path.is_file():
         raise StageError(f"{scen_path} not found; run the arctic stages first (dvc repro arctic_scenario)")
     scenario = load_scenario(scen_path)
     truth_path = _path(scenario.meta.get("truth_field", "data/processed/arctic/truth.nc"))
     if not truth_path.is_file():
         raise StageError(f"truth field {truth_path} not found; run the arctic_truth stage first")
-    out_dir, rep_dir = _path(cfg["out_dir"]), _path(cfg["report_dir"])
-    methods = list(cfg["methods"])
-    rows = run_pairs([scenario], methods, planner, out_dir, n_jobs=int(cfg["n_jobs"]),
-                     backend=cfg["backend"], desc="arctic_plan")
+    out_dir, rep_dir = _path(cfg.out_dir), _path(cfg.report_dir)
+    methods = list(cfg.methods)
+    rows = run_pairs([scenario], methods, planner, out_dir, n_jobs=cfg.n_jobs,
+                     backend=cfg.backend, desc="arctic_plan")
     with xr.open_dataset(truth_path) as ds:
         field = ds["sic"].load()
     gx, gy = np.meshgrid(field["x"].values, field["y"].values)
@@ -85,5 +72,5 @@ def run_arctic_plan(params: dict) -> dict:
                           cartopy_dir=cdir if cdir.is_dir() else None,
                           title=f"Canadian Arctic Archipelago, sea ice {scenario.meta.get('field_date', '')}")
     result = {"scenario": scenario.name, "methods": {row["method"]: row for row in table}}
-    write_json(_path(cfg["metrics"]), result)
+    write_json(_path(cfg.metrics), result)
     return result

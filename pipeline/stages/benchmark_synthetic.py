@@ -7,22 +7,18 @@ from ..core.paths import project_path as _path
 from ..core.routes import read_route
 from ..core.scenario import load_scenario, save_scenario
 from ..experiments.runner import read_rows, run_pairs, write_rows
-from ..experiments.synthetic import DEFAULT_PARAMS, direct_panels, synthetic_instance, win_counts
+from ..experiments.synthetic import direct_panels, synthetic_instance, win_counts
 from ..reporting import figures, tables as report
-from .params import merge_params
+from ..planning.params import PlannerParams
+from .params import BenchmarkSyntheticParams, Params
 
 __all__ = ["run_benchmark_synthetic", "benchmark_params"]
 
 
-def benchmark_params(params: dict) -> tuple[dict, dict]:
-    """Split params into (benchmark section with defaults, planner params with its overrides).
-
-    The section's optional ``overrides`` mapping (e.g. ``{cmaes: {max_iter: 50}}``)
-    is merged over the planner params for this stage only.
-    """
-    bench = merge_params(DEFAULT_PARAMS, params.get("benchmark_synthetic", {}) or {}, "benchmark_synthetic.")
-    planner = merge_params(params, bench.get("overrides", {}) or {})
-    return bench, planner
+def benchmark_params(params: Params) -> tuple[BenchmarkSyntheticParams, PlannerParams]:
+    """(this stage's section, the planner params with its ``overrides`` merged in)."""
+    bench = params.benchmark_synthetic
+    return bench, params.planner().with_overrides(bench.overrides)
 
 
 def _print_targets(t: dict) -> None:
@@ -35,22 +31,22 @@ def _print_targets(t: dict) -> None:
     print("benchmark_synthetic goals:\n  " + "\n  ".join(lines), file=sys.stderr)
 
 
-def run_benchmark_synthetic(params: dict) -> dict:
+def run_benchmark_synthetic(params: Params) -> dict:
     """Stage ``benchmark_synthetic``: every method on every instance; tables, figures, metrics."""
     bench, planner = benchmark_params(params)
-    base = load_scenario(_path(bench["map"]))
-    out_dir, rep_dir = _path(bench["out_dir"]), _path(bench["report_dir"])
-    methods = list(bench["methods"])
+    base = load_scenario(_path(bench.map))
+    out_dir, rep_dir = _path(bench.out_dir), _path(bench.report_dir)
+    methods = list(bench.methods)
     instances = [
-        synthetic_instance(base, int(bench["seed"]) + k, n_test_points=int(bench["n_test_points"]),
-                           n_measurements=int(bench["n_measurements"]),
-                           min_separation=float(bench["min_separation"]))
-        for k in range(int(bench["n_instances"]))
+        synthetic_instance(base, bench.seed + k, n_test_points=bench.n_test_points,
+                           n_measurements=bench.n_measurements,
+                           min_separation=bench.min_separation)
+        for k in range(bench.n_instances)
     ]
     for s in instances:
         save_scenario(s, out_dir / "scenarios" / f"{s.name}.yaml")
-    rows = run_pairs(instances, methods, planner, out_dir, n_jobs=int(bench["n_jobs"]),
-                     backend=bench["backend"], scheduler=bench["scheduler"], desc="benchmark_synthetic")
+    rows = run_pairs(instances, methods, planner, out_dir, n_jobs=bench.n_jobs,
+                     backend=bench.backend, scheduler=bench.scheduler, desc="benchmark_synthetic")
     write_rows(out_dir / "results.csv", rows)
     rows = read_rows(out_dir / "results.csv")
 
@@ -68,17 +64,17 @@ def run_benchmark_synthetic(params: dict) -> dict:
         result["wins"] = win_counts(rows, "hierarchical", methods)
         wins = [{"baseline": m, **w} for m, w in result["wins"].items()]
         report.write_table(wins, rep_dir / "wins", caption="Per-instance wins of hierarchical.")
-        targets = {m: float(x) for m, x in (bench["speedup_targets"] or {}).items()}
+        targets = {m: float(x) for m, x in (bench.speedup_targets or {}).items()}
         result["targets"] = report.check_targets(summary, rat, targets)
         _print_targets(result["targets"])
 
     figures.boxplots(rows, methods, rep_dir / "boxplots")
-    k = int(bench["figure_instance"]) % len(instances)
+    k = bench.figure_instance % len(instances)
     shown = {r["method"]: read_route(r["route_file"]) for r in rows if r["instance"] == k and r["route_file"]}
     figures.routes_figure(instances[k], shown, rep_dir / "routes_instance")
     if "direct_ipopt" in methods:
-        good, poor = direct_panels(instances[k], planner, int(bench["direct_candidates"]),
-                                    int(bench["seed"]))
+        good, poor = direct_panels(instances[k], planner, bench.direct_candidates,
+                                    bench.seed)
         figures.two_panel_figure(
             instances[k],
             [(good[0], good[1], "Direct spline: good initial guess"),
@@ -86,5 +82,5 @@ def run_benchmark_synthetic(params: dict) -> dict:
             rep_dir / "direct_spline_local_minima")
         result["direct_spline_figure"] = {"good_objective": good[0]["objective"],
                                           "poor_objective": poor[0]["objective"]}
-    write_json(_path(bench["metrics"]), result)
+    write_json(_path(bench.metrics), result)
     return result

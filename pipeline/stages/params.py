@@ -1,124 +1,182 @@
-"""Parameters (params.yaml) and the data directory.
+"""params.yaml: the one typed, validated parameter tree, read once at the boundary.
 
-:func:`load_params` reads params.yaml and merges it over the defaults, so a
-user's file only needs the keys it changes; unknown top-level sections and
-wrong types are reported as a :class:`ParamsError` naming the key.
+:func:`load_params` parses the file and validates it into :class:`Params`;
+any problem (unknown key, wrong type, out-of-range value, unknown choice) is a
+:class:`ParamsError` whose message names the file, the key, the value and the
+rule, e.g. ``params.yaml: refinement.backend must be one of 'composed', 'mx',
+'sx'; got 'composd'``. Library functions then receive their own section
+(``params.arctic.frame``, a :class:`~pipeline.planning.params.PlannerParams`,
+...) and trust it.
+
+Each stage declares the params keys it reads (``PARAMS`` of the stage
+registry); :func:`restrict` hands a stage a view that refuses any other key,
+and a test checks every declared key against ``dvc.yaml``.
 """
 from __future__ import annotations
 
-import copy
 from pathlib import Path
+from typing import Any, Literal, Optional
 
 import yaml
+from pydantic import Field, ValidationError
+
+from ..arctic.params import ArcticParams
+from ..core.config import Float, Int, StrictModel, describe_validation_error, safe_load_yaml
 from ..core.errors import PipelineError
-from ..core.paths import PROJECT_ROOT
+from ..core.paths import PROJECT_ROOT, resolve_data_dir
+from ..planning.params import MethodName, PlannerParams
 
-__all__ = ["ParamsError", "DEFAULTS", "load_params", "merge_params", "data_dir"]
-
+__all__ = ["ParamsError", "Params", "BenchmarkSyntheticParams", "ArcticPlanParams", "load_params",
+           "params_from_dict", "data_dir", "restrict"]
 
 
 class ParamsError(PipelineError, ValueError):
-    """Malformed params; the message names the key."""
+    """Malformed params; the message names the file, key, value and rule."""
 
 
-#: Default parameters of the planning methods. Stage sections (benchmark,
-#: arctic) keep their own defaults in their modules and are merged the same way.
-DEFAULTS: dict = {
-    "seed": 0,
-    "data_dir": None,
-    # budget_fraction: the graph stage plans within budget_fraction * B (at least
-    # the shortest path), leaving the rest for the allocation and refinement
-    # stages; 1.0 is the paper's choice, 0.8 was best on held-out seeds
-    # (benchmarks/tune_hierarchical.py).
-    "graph": {"method": "bnb", "time_limit_s": 60.0, "snap_tol": 1e-6, "budget_fraction": 0.8},
-    # eps = eps_rel * s2 lies in (0, s2) for any eps_rel in (0, 1), so one value
-    # serves kernels of any variance (synthetic s2 = 10, Arctic s2 ~ 0.05).
-    "allocation": {"eps_rel": 0.01, "alpha": 10.0, "max_iter": 500},
-    "refinement": {
-        "degree": 3,
-        "n_control": 5,
-        "samples": "proportional",     # N_e = max(n_min_samples, round(f n_measurements L_e / sum L))
-        "sample_fraction": 1.0,        # f above
-        "n_samples": 20,               # used when samples == "fixed"
-        "n_min_samples": 4,
-        "n_max_samples": 8,
-        "n_obs": 40,
-        "n_length": 200,
-        "clearance": 1e-3,
-        "collision_retries": 1,
-        "retry_clearance_factor": 10.0,
-        "lse_sharpness": 30.0,
-        "polygon_form": "lse",
-        "obstacle_form": "softmin",    # or "samples": one constraint per (sample, obstacle)
-        "softmin_sharpness": 300.0,    # gamma = softmin_sharpness / kernel lengthscale
-        "backend": "composed",         # composed | sx (see pipeline/splines.py)
-        "length_form": "energy",
-        "length_rtol": 1e-7,
-        "min_slack": 1e-6,
-        "hessian": "limited-memory",
-        "lbfgs_history": 4,            # IPOPT limited_memory_max_history (IPOPT's default: 6)
-        "tol": 1e-4,
-        "max_iter": 200,
-        "n_jobs": 1,
-        "prune": True,
-    },
-    "direct_ipopt": {
-        "n_control": 14, "degree": 3, "max_iter": 1000, "n_samples": None, "n_obs": 200,
-        "n_length": 600, "clearance": 0.025, "lse_sharpness": 30.0, "polygon_form": "lse",
-        "length_form": "energy", "length_rtol": 1e-7, "hessian": "limited-memory", "backend": "mx",
-        "tol": 1e-6,
-    },
-    "cmaes": {
-        "n_control": 14, "degree": 3, "max_iter": 1000, "popsize": None, "sigma0": 0.3,
-        "n_dense": 400, "penalty": 1000.0, "clearance": 0.025,
-    },
-}
+Backend = Literal["loky", "dask"]
 
 
-def merge_params(base: dict, override: dict, where: str = "") -> dict:
-    """Recursively merge ``override`` into a copy of ``base``.
 
-    A key whose default is a mapping must be given a mapping; a key whose
-    default is a number must be given a number.
-    """
-    out = copy.deepcopy(base)
-    for k, v in (override or {}).items():
-        key = f"{where}{k}"
-        if k in base and isinstance(base[k], dict):
-            if not isinstance(v, dict):
-                raise ParamsError(f"params key '{key}' must be a mapping, got {v!r}")
-            out[k] = merge_params(base[k], v, key + ".")
-        elif k in base and isinstance(base[k], (int, float)) and not isinstance(base[k], bool):
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise ParamsError(f"params key '{key}' must be a number, got {v!r}")
-            out[k] = v
-        else:
-            out[k] = copy.deepcopy(v)
-    return out
+class BenchmarkSyntheticParams(StrictModel):
+    """Stage ``benchmark_synthetic``: every method on seeded instances of the fixed map."""
+
+    map: str = "data/scenarios/synthetic_cluttered.yaml"
+    n_instances: Int = Field(20, ge=1, le=10_000)
+    seed: Int = Field(0, ge=0)
+    n_test_points: Int = Field(35, ge=1, le=5000)
+    #: 60 samples over a 14 m budget are 0.23 m apart (0.67 kernel lengthscales).
+    n_measurements: Int = Field(60, ge=2, le=5000)
+    min_separation: Float = Field(1.0, ge=0)
+    methods: list[MethodName] = Field(["hierarchical", "graph", "direct_ipopt", "cmaes"], min_length=1)
+    n_jobs: Int = Field(2, ge=1, le=64)
+    #: joblib processes, or a Dask cluster (needs the 'distributed' package).
+    backend: Backend = "loky"
+    #: dask scheduler address; null: a local cluster.
+    scheduler: Optional[str] = None
+    out_dir: str = "data/processed/synthetic"
+    report_dir: str = "reports/synthetic"
+    metrics: str = "metrics/benchmark_synthetic.json"
+    figure_instance: Int = Field(0, ge=0)
+    #: nearby initial-guess pairs tried for the two-panel figure.
+    direct_candidates: Int = Field(4, ge=1, le=100)
+    #: hierarchical must be at least this many times faster (median runtime).
+    speedup_targets: dict[str, Float] = {"direct_ipopt": 10.0, "cmaes": 20.0}
+    #: planner params for this stage only, merged over the top-level sections.
+    overrides: dict[str, Any] = {}
 
 
-def load_params(path: str | Path | None = None) -> dict:
-    """Read params.yaml (default: the project's) merged over :data:`DEFAULTS`."""
-    if path is None:
-        path = PROJECT_ROOT / "params.yaml"
-    path = Path(path)
+class ArcticPlanParams(StrictModel):
+    """Stage ``arctic_plan``: every method on the Arctic scenario."""
+
+    scenario: str = "data/processed/arctic/scenario.yaml"
+    methods: list[MethodName] = Field(["hierarchical", "graph", "direct_ipopt", "cmaes"], min_length=1)
+    n_jobs: Int = Field(2, ge=1, le=64)
+    backend: Backend = "loky"
+    out_dir: str = "data/processed/arctic/routes"
+    report_dir: str = "reports/arctic"
+    metrics: str = "metrics/arctic_plan.json"
+    overrides: dict[str, Any] = {}
+
+
+class Params(PlannerParams):
+    """The whole of params.yaml: the planner sections plus every stage's section."""
+
+    #: null: $PIPELINE_DATA_DIR, else ../shared/data beside the project.
+    data_dir: Optional[str] = None
+    benchmark_synthetic: BenchmarkSyntheticParams = BenchmarkSyntheticParams()
+    arctic: ArcticParams = ArcticParams()
+    arctic_plan: ArcticPlanParams = ArcticPlanParams()
+
+
+#: Sections whose ``overrides`` are planner params to validate at load time.
+_OVERRIDE_SECTIONS = ("benchmark_synthetic", "arctic_plan")
+
+
+def _yaml_mapping(path: Path) -> dict:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ParamsError(f"params file {path} is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except OSError as exc:
+        raise ParamsError(f"params file {path} cannot be read: {exc.strerror}") from None
+    try:
+        user = safe_load_yaml(text)
+    except yaml.YAMLError as exc:
+        raise ParamsError(f"params file {path} is not valid YAML: {' '.join(str(exc).split())}") from None
+    if user is None:
+        return {}
+    if not isinstance(user, dict):
+        raise ParamsError(f"params file {path} must hold a mapping of sections, got {type(user).__name__}")
+    return user
+
+
+def params_from_dict(d: dict, source: str = "params") -> Params:
+    """Validate a parsed params mapping into :class:`Params` (keys left out take the defaults)."""
+    try:
+        params = Params.model_validate(d or {})
+    except ValidationError as exc:
+        raise ParamsError(describe_validation_error(exc, source, Params).split("\n")[0]) from None
+    for sec in _OVERRIDE_SECTIONS:
+        ov = getattr(params, sec).overrides
+        try:
+            params.with_overrides(ov)
+        except ValidationError as exc:
+            msg = describe_validation_error(exc, source, PlannerParams).split("\n")[0]
+            raise ParamsError(msg.replace(f"{source}: ", f"{source}: {sec}.overrides.", 1)) from None
+    return params
+
+
+def load_params(path: str | Path | None = None) -> Params:
+    """Read and validate params.yaml (default: the project's)."""
+    path = Path(path) if path is not None else PROJECT_ROOT / "params.yaml"
     if not path.is_file():
         raise ParamsError(f"params file not found: {path}")
-    try:
-        user = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise ParamsError(f"params file {path} is not valid YAML: {exc}") from None
-    if not isinstance(user, dict):
-        raise ParamsError(f"params file {path} must hold a mapping")
-    return merge_params(DEFAULTS, user)
+    return params_from_dict(_yaml_mapping(path), source=path.name if path.parent == PROJECT_ROOT else str(path))
 
 
-
-def data_dir(params: dict | None = None) -> Path:
-    """The shared data directory: params ``arctic.data_dir`` or ``data_dir``, else
+def data_dir(params: Params) -> Path:
+    """The shared data directory: ``arctic.data_dir``, else ``data_dir``, else
     ``$PIPELINE_DATA_DIR``, else ``../shared/data`` beside the project root."""
-    from ..core.paths import resolve_data_dir
+    return resolve_data_dir(params.arctic.data_dir or params.data_dir)
 
-    params = params or {}
-    explicit = (params.get("arctic") or {}).get("data_dir") or params.get("data_dir")
-    return resolve_data_dir(explicit)
+
+class RestrictedParams:
+    """A read-only view of :class:`Params` that refuses keys a stage did not declare.
+
+    ``allowed`` holds dotted keys (``"graph"``, ``"arctic.frame"``,
+    ``"arctic.ingest.source"``); reading a key outside them (or outside their
+    ancestors' paths to them) raises :class:`ParamsError`, so a stage cannot
+    read a params key that ``dvc.yaml`` does not list for it.
+    """
+
+    __slots__ = ("_obj", "_allowed", "_prefix", "_stage")
+
+    def __init__(self, obj, allowed, prefix: str = "", stage: str = ""):
+        object.__setattr__(self, "_obj", obj)
+        object.__setattr__(self, "_allowed", frozenset(allowed))
+        object.__setattr__(self, "_prefix", prefix)
+        object.__setattr__(self, "_stage", stage)
+
+    def __getattr__(self, name: str):
+        key = f"{self._prefix}{name}"
+        value = getattr(self._obj, name)
+        if key in self._allowed or any(key.startswith(a + ".") for a in self._allowed):
+            return value
+        if any(a.startswith(key + ".") for a in self._allowed):
+            return RestrictedParams(value, self._allowed, key + ".", self._stage)
+        if name in ("planner", "with_overrides") and all(k in self._allowed for k in PlannerParams.model_fields):
+            return value
+        raise ParamsError(f"stage {self._stage!r} reads params key '{key}' that it does not declare")
+
+    def __setattr__(self, name, value):
+        raise AttributeError("params are read-only")
+
+    def unwrap(self):
+        """The underlying model (for passing a fully allowed section on)."""
+        return self._obj
+
+
+def restrict(params: Params, allowed, stage: str) -> RestrictedParams:
+    """``params`` as seen by ``stage``, which declared the keys ``allowed``."""
+    return RestrictedParams(params, allowed, "", stage)

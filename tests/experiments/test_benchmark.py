@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pipeline.experiments.synthetic import synthetic_instance
-from pipeline.stages.params import DEFAULTS, merge_params
+from pipeline.stages.params import params_from_dict
 from pipeline.core.evaluation import verify_route
 from pipeline.reporting.tables import check_targets, format_table, ratios, summarise
 from pipeline.core.routes import read_route
@@ -67,7 +67,7 @@ def test_tables_render():
 
 @pytest.mark.slow
 def test_small_preset_outputs_complete_and_consistent(tmp_path):
-    params = merge_params(DEFAULTS, {
+    params = params_from_dict({
         "benchmark_synthetic": {
             "n_instances": 2, "n_jobs": 2,
             "out_dir": str(tmp_path / "out"), "report_dir": str(tmp_path / "rep"),

@@ -2,7 +2,7 @@
 import numpy as np
 
 from pipeline.planning.baselines import cmaes_fitness, direct_ipopt_from, penetration_depth, plan_cmaes, plan_direct_ipopt
-from pipeline.stages.params import DEFAULTS, merge_params
+from pipeline.planning.params import PlannerParams
 from pipeline.core.evaluation import evaluate_path
 from pipeline.core.gp import SEKernel
 from pipeline.core.routes import finish_route
@@ -23,10 +23,8 @@ PARAMS = {
 
 
 def _params(section=None, **kw):
-    p = merge_params(DEFAULTS, PARAMS)
-    if section:
-        p[section].update(kw)
-    return p
+    p = PlannerParams().with_overrides(PARAMS)
+    return p.with_overrides({section: kw}) if section else p
 
 
 def scenario(obstacles=True) -> Scenario:

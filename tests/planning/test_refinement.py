@@ -4,7 +4,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pipeline.stages.params import DEFAULTS, merge_params
+from pipeline.planning.params import PlannerParams
 from pipeline.core.evaluation import evaluate_path, polyline_length
 from pipeline.core.gp import SEKernel
 from pipeline.planning.refinement import focal_sum_lower_bound, prune_obstacles, refine_graph_path, refine_segment
@@ -26,9 +26,7 @@ PARAMS = {
 
 
 def _params(**refinement):
-    p = merge_params(DEFAULTS, PARAMS)
-    p["refinement"].update(refinement)
-    return p
+    return PlannerParams().with_overrides(PARAMS).with_overrides({"refinement": refinement})
 
 
 def _square(x0, y0, w):
@@ -123,7 +121,7 @@ def test_basis_rows_sum_to_one_and_straight_init_is_uniform():
 
 def test_refined_segment_meets_budget_and_clearance():
     sc = small_scenario()
-    cfg = _params()["refinement"]
+    cfg = _params().refinement
     u, v = sc.graph.vertices[0], sc.graph.vertices[1]
     budget = 1.4
     seg = refine_segment(0, u, v, budget, sc, 8, cfg)
@@ -144,8 +142,8 @@ def test_pruning_does_not_change_the_optimum():
     sc = small_scenario()
     u, v = sc.graph.vertices[1], sc.graph.vertices[2]
     for budget in (0.95, 1.3):
-        a = refine_segment(1, u, v, budget, sc, 8, _params(prune=True)["refinement"])
-        b = refine_segment(1, u, v, budget, sc, 8, _params(prune=False)["refinement"])
+        a = refine_segment(1, u, v, budget, sc, 8, _params(prune=True).refinement)
+        b = refine_segment(1, u, v, budget, sc, 8, _params(prune=False).refinement)
         assert a.refined and b.refined
         assert a.n_obstacles_kept < b.n_obstacles_kept == 3
         assert a.nlp_objective == pytest.approx(b.nlp_objective, rel=1e-4)

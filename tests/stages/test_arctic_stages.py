@@ -9,6 +9,7 @@ import xarray as xr
 
 from pipeline.arctic import fields, frame as frame_mod, params as arctic_params_mod
 from pipeline.stages import arctic as arctic_stages
+from pipeline.stages.params import ParamsError, params_from_dict
 from pipeline.core.paths import resolve_data_dir
 from pipeline.core.scenario import load_scenario
 from pipeline.core.geometry import segments_collide
@@ -23,7 +24,7 @@ def _params(tmp_path, **over):
          "gp": {"n_points": 80, "n_restarts": 0}}
     for k, v in over.items():
         a[k] = {**a.get(k, {}), **v} if isinstance(v, dict) else v
-    return {"arctic": a}
+    return params_from_dict({"arctic": a})
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +38,7 @@ def chain(tmp_path_factory):
 
 
 def test_frame_round_trip():
-    f = frame_mod.build_frame(arctic_params_mod.DEFAULT_PARAMS["frame"])
+    f = frame_mod.build_frame(arctic_params_mod.FrameParams())
     lon = np.array([-80.0, -124.0, -100.0]); lat = np.array([74.3, 70.8, 72.0])
     x, y = f.to_plan(lon, lat)
     lo, la = f.to_lonlat(x, y)
@@ -47,17 +48,17 @@ def test_frame_round_trip():
     assert "stere" in f.proj4() and f.scale == 1e5
     g = frame_mod.PlanningFrame.from_dict(json.loads(json.dumps(f.as_dict())))
     assert g == f
-    f3411 = frame_mod.build_frame({**arctic_params_mod.DEFAULT_PARAMS["frame"], "crs": "EPSG:3411"})
+    f3411 = frame_mod.build_frame(arctic_params_mod.FrameParams(crs="EPSG:3411"))
     np.testing.assert_allclose(f3411.to_plan(lon, lat), (x, y), atol=0.01)   # ~1 km: same projection, other ellipsoid
 
 
 def test_params_validation():
-    with pytest.raises(arctic_params_mod.ArcticError, match="unknown parameter arctic.roadmap.n_vertex"):
-        arctic_params_mod.arctic_params({"arctic": {"roadmap": {"n_vertex": 3}}})
+    with pytest.raises(ParamsError, match="arctic.roadmap: unknown key 'n_vertex'; did you mean 'n_vertices'"):
+        params_from_dict({"arctic": {"roadmap": {"n_vertex": 3}}})
     with pytest.raises(arctic_params_mod.ArcticError, match="projected"):
-        frame_mod.build_frame({**arctic_params_mod.DEFAULT_PARAMS["frame"], "crs": "EPSG:4326"})
-    with pytest.raises(arctic_params_mod.ArcticError, match="preset"):
-        arctic_stages._ingest_spec(arctic_params_mod.arctic_params({"arctic": {"ingest": {"preset": "nope"}}}))
+        frame_mod.build_frame(arctic_params_mod.FrameParams(crs="EPSG:4326"))
+    with pytest.raises(ParamsError, match="arctic.ingest.preset must be one of"):
+        params_from_dict({"arctic": {"ingest": {"preset": "nope"}}})
 
 
 @needs_data
@@ -105,7 +106,7 @@ def test_start_on_land_is_clear_error(chain):
 @needs_data
 def test_all_masked_region_is_clear_error(chain):
     tmp, p, _ = chain
-    ap = arctic_params_mod.arctic_params(p)
+    ap = p.arctic
     frame, pieces = arctic_stages._load_frame(ap), arctic_stages._load_pieces(ap)
     lat, lon = np.meshgrid(np.linspace(60, 85, 40), np.linspace(-140, -50, 50), indexing="ij")
     field = xr.Dataset({"sic": (("y", "x"), np.full(lat.shape, np.nan, np.float32))},
@@ -134,13 +135,12 @@ def test_importance_raster_and_missing_inputs(chain, tmp_path):
 
 @needs_data
 def test_arctic_plan_stage_writes_verified_routes(chain):
-    from pipeline.stages.params import DEFAULTS, merge_params
     from pipeline.core.evaluation import verify_route
     from pipeline.core.routes import read_route
     from pipeline.stages.arctic_plan import run_arctic_plan
 
     tmp, p, _ = chain
-    params = merge_params(DEFAULTS, {**p, "data_dir": str(DATA), "arctic_plan": {
+    params = params_from_dict({"arctic": p.arctic.model_dump(), "data_dir": str(DATA), "arctic_plan": {
         "scenario": str(tmp / "arctic" / "scenario.yaml"), "methods": ["graph", "hierarchical"],
         "n_jobs": 1, "out_dir": str(tmp / "plan"), "report_dir": str(tmp / "rep"),
         "metrics": str(tmp / "metrics" / "arctic_plan.json")}})
@@ -185,10 +185,9 @@ def test_data_dir_precedence(monkeypatch, tmp_path):
     from pipeline.stages.params import data_dir
 
     monkeypatch.delenv("PIPELINE_DATA_DIR", raising=False)
-    assert data_dir({}) == PROJECT_ROOT.parent / "shared" / "data"
+    assert data_dir(params_from_dict({})) == PROJECT_ROOT.parent / "shared" / "data"
     monkeypatch.setenv("PIPELINE_DATA_DIR", str(tmp_path / "env"))
-    assert data_dir({}) == tmp_path / "env"
-    assert data_dir({"data_dir": str(tmp_path / "top")}) == tmp_path / "top"
-    assert arctic_params_mod.arctic_params({"data_dir": str(tmp_path / "top")})["data_dir"] == str(tmp_path / "top")
+    assert data_dir(params_from_dict({})) == tmp_path / "env"
+    assert data_dir(params_from_dict({"data_dir": str(tmp_path / "top")})) == tmp_path / "top"
     both = {"data_dir": str(tmp_path / "top"), "arctic": {"data_dir": str(tmp_path / "arc")}}
-    assert data_dir(both) == tmp_path / "arc" and arctic_params_mod.arctic_params(both)["data_dir"] == str(tmp_path / "arc")
+    assert data_dir(params_from_dict(both)) == tmp_path / "arc"

@@ -1,0 +1,161 @@
+"""Typed configuration: the base of every parameter model and the one error format.
+
+Every section of ``params.yaml`` is a :class:`StrictModel` (pydantic v2):
+unknown keys, wrong types, out-of-range values and unknown choices are
+rejected when the file is read, never at the point of use. A
+:class:`pydantic.ValidationError` becomes one line per problem through
+:func:`describe_validation_error`, e.g.::
+
+    params.yaml: refinement.backend must be one of 'composed', 'mx', 'sx'; got 'composd'
+    params.yaml: refinement: unknown key 'n_contorl'; did you mean 'n_control'?
+
+Numbers: YAML 1.1 reads ``1e9`` (no dot) as a string, so :data:`Float` and
+:data:`Int` accept numeric strings; booleans are never numbers.
+"""
+from __future__ import annotations
+
+import difflib
+import math
+from typing import Annotated, Any
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, ValidationError
+
+__all__ = ["StrictModel", "Float", "Int", "describe_validation_error", "did_you_mean", "safe_load_yaml",
+           "deep_merge"]
+
+
+def did_you_mean(key: str, allowed) -> str:
+    """``"; did you mean 'x'?"`` for the closest of ``allowed`` to ``key``, else ``""``."""
+    close = difflib.get_close_matches(str(key), [str(a) for a in allowed], n=1, cutoff=0.6)
+    return f"; did you mean '{close[0]}'?" if close else ""
+
+
+def _number(v: Any) -> Any:
+    if isinstance(v, bool):
+        raise ValueError("must be a number, not a boolean")
+    if isinstance(v, str):
+        try:
+            f = float(v.strip())
+        except ValueError:
+            raise ValueError("must be a number") from None
+        return int(f) if f.is_integer() and "." not in v and "e" not in v.lower() else f
+    return v
+
+
+def _finite(v: Any) -> Any:
+    v = _number(v)
+    if isinstance(v, float) and not math.isfinite(v):
+        raise ValueError("must be finite")
+    return v
+
+
+def _integer(v: Any) -> Any:
+    v = _number(v)
+    if isinstance(v, float):
+        if not v.is_integer():
+            raise ValueError("must be a whole number")
+        v = int(v)
+    return v
+
+
+#: A finite float (YAML ``1e9`` strings accepted; booleans rejected).
+Float = Annotated[float, BeforeValidator(_finite)]
+#: An integer (``1e3`` accepted when whole; booleans rejected).
+Int = Annotated[int, BeforeValidator(_integer)]
+
+
+class StrictModel(BaseModel):
+    """Frozen pydantic model that forbids unknown keys and validates defaults."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+def _rule(err: dict) -> str:
+    t, ctx = err["type"], err.get("ctx") or {}
+    if t == "literal_error":
+        return f"must be one of {ctx.get('expected', '')}"
+    if t in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
+        op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}[t]
+        bound = next(iter(v for k, v in ctx.items() if k in ("gt", "ge", "lt", "le")), "")
+        return f"must be {op} {bound}"
+    if t in ("model_type", "model_attributes_type", "dict_type"):
+        return "must be a mapping"
+    if t in ("list_type", "tuple_type"):
+        return "must be a list"
+    if t in ("too_short", "too_long"):
+        return err["msg"].lower()
+    if t == "value_error":
+        return err["msg"].removeprefix("Value error, ")
+    if t in ("int_type", "int_parsing", "int_from_float"):
+        return "must be an integer"
+    if t in ("float_type", "float_parsing", "finite_number"):
+        return "must be a number"
+    if t in ("string_type",):
+        return "must be a string"
+    if t in ("bool_type", "bool_parsing"):
+        return "must be true or false"
+    return err["msg"][0].lower() + err["msg"][1:]
+
+
+def describe_validation_error(exc: ValidationError, source: str, model: type[BaseModel] | None = None) -> str:
+    """One line per problem: ``SOURCE: KEY RULE; got VALUE`` (unknown keys with a suggestion)."""
+    lines = []
+    for err in exc.errors():
+        loc = [str(p) for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-"))]
+        # tagged unions and Annotated wrappers add non-key parts; keep field names and indices
+        loc = [p for p in loc if p not in ("float", "int", "str", "list", "dict")]
+        if err["type"] == "extra_forbidden":
+            key, parent = loc[-1], loc[:-1]
+            allowed = _fields_at(model, parent) if model is not None else []
+            where = ".".join(parent)
+            lines.append(f"{source}: {where + ': ' if where else ''}unknown key '{key}'{did_you_mean(key, allowed)}")
+            continue
+        where = ".".join(loc) or "(top level)"
+        lines.append(f"{source}: {where} {_rule(err)}; got {err.get('input')!r}")
+    return "\n".join(lines)
+
+
+def _fields_at(model: type[BaseModel], path: list[str]) -> list[str]:
+    """Field names of the sub-model reached from ``model`` along ``path`` (best effort)."""
+    m: Any = model
+    for p in path:
+        f = getattr(m, "model_fields", {}).get(p)
+        if f is None:
+            return []
+        m = f.annotation
+    return list(getattr(m, "model_fields", {}))
+
+
+def deep_merge(base: dict, over: dict) -> dict:
+    """``over`` merged into a copy of ``base``, recursing into mappings present in both."""
+    out = dict(base)
+    for k, v in (over or {}).items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = deep_merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def safe_load_yaml(text: str):
+    """``yaml.safe_load`` that rejects duplicate keys in a mapping (PyYAML keeps the last silently).
+
+    Raises :class:`yaml.YAMLError` (a ``ConstructorError``) naming the key and line.
+    """
+    import yaml
+
+    class _Loader(yaml.SafeLoader):
+        pass
+
+    def _mapping(loader, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = loader.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark)
+            seen.add(key)
+        return yaml.SafeLoader.construct_mapping(loader, node, deep)
+
+    _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass

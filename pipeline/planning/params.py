@@ -1,0 +1,142 @@
+"""Typed parameters of the planning methods (the ``graph``, ``allocation``,
+``refinement``, ``direct_ipopt`` and ``cmaes`` sections of params.yaml).
+
+These models are the one source of truth for the planners' defaults;
+``params.yaml`` repeats them (a test checks that the two agree). Planning
+functions take a :class:`PlannerParams` (or one of its sections) that has
+already been validated, and never cast or check a value again.
+"""
+from __future__ import annotations
+
+from typing import Literal, Optional
+
+from pydantic import Field
+
+from ..core.config import Float, Int, StrictModel
+
+__all__ = ["MethodName", "GraphParams", "AllocationParams", "RefinementParams", "DirectIpoptParams", "CmaesParams",
+           "PlannerParams"]
+
+#: The planning methods (:data:`pipeline.planning.registry.METHODS` maps each to its function).
+MethodName = Literal["hierarchical", "graph", "direct_ipopt", "cmaes"]
+
+
+class GraphParams(StrictModel):
+    """Stage (i): the globally optimal graph path."""
+
+    #: ``bnb`` (exact branch-and-bound) or ``miqp`` (cvxpy + SCIP, Dutta et al.).
+    method: Literal["bnb", "miqp"] = "bnb"
+    #: wall-clock limit of the graph search (s); the best path so far is returned with its gap.
+    time_limit_s: Float = Field(60.0, gt=0)
+    #: start/goal must lie within this distance of a graph vertex (planning units).
+    snap_tol: Float = Field(1e-6, ge=0)
+    #: the graph stage plans within budget_fraction * B (at least the shortest path), leaving
+    #: the rest for allocation and refinement; 1.0 is the paper's choice.
+    budget_fraction: Float = Field(0.8, gt=0, le=1)
+
+
+class AllocationParams(StrictModel):
+    """Stage (ii): the smooth max-coverage split of the budget across the path's edges."""
+
+    #: kernel tolerance eps = eps_rel * s2, in (0, 1) so one value serves any kernel variance.
+    eps_rel: Float = Field(0.01, gt=0, lt=1)
+    #: sharpness of the smooth max-coverage (log-sum-exp) surrogate.
+    alpha: Float = Field(10.0, gt=0)
+    max_iter: Int = Field(500, ge=1)
+
+
+class RefinementParams(StrictModel):
+    """Stage (iii): each edge as a clamped B-spline (CasADi + IPOPT)."""
+
+    degree: Int = Field(3, ge=1, le=5)
+    n_control: Int = Field(5, ge=2, le=64)
+    #: ``proportional``: N_e = max(n_min_samples, round(f n_measurements L_e / sum L)); ``fixed``: n_samples.
+    samples: Literal["proportional", "fixed"] = "proportional"
+    sample_fraction: Float = Field(1.0, gt=0)
+    n_samples: Int = Field(20, ge=1, le=10_000)
+    n_min_samples: Int = Field(4, ge=1, le=10_000)
+    n_max_samples: Int = Field(8, ge=1, le=10_000)
+    #: obstacle-check samples per segment.
+    n_obs: Int = Field(40, ge=2, le=10_000)
+    n_length: Int = Field(200, ge=2, le=100_000)
+    #: clearance kept from every obstacle (planning units).
+    clearance: Float = Field(1e-3, ge=0)
+    collision_retries: Int = Field(1, ge=0, le=10)
+    retry_clearance_factor: Float = Field(10.0, ge=1)
+    lse_sharpness: Float = Field(30.0, gt=0)
+    polygon_form: Literal["lse", "max"] = "lse"
+    #: ``softmin``: one smooth-minimum constraint per obstacle; ``samples``: one per (sample, obstacle).
+    obstacle_form: Literal["softmin", "samples"] = "softmin"
+    #: gamma = softmin_sharpness / kernel lengthscale.
+    softmin_sharpness: Float = Field(300.0, gt=0)
+    backend: Literal["composed", "mx", "sx"] = "composed"
+    length_form: Literal["energy", "polyline"] = "energy"
+    length_rtol: Float = Field(1e-7, ge=0, lt=0.1)
+    min_slack: Float = Field(1e-6, ge=0)
+    hessian: Literal["limited-memory", "exact"] = "limited-memory"
+    #: IPOPT limited_memory_max_history (IPOPT's default: 6).
+    lbfgs_history: Int = Field(4, ge=1, le=100)
+    tol: Float = Field(1e-4, gt=0)
+    max_iter: Int = Field(200, ge=1)
+    n_jobs: Int = Field(1, ge=1, le=64)
+    prune: bool = True
+
+
+class DirectIpoptParams(StrictModel):
+    """Baseline: one B-spline for the whole route, solved by IPOPT."""
+
+    n_control: Int = Field(14, ge=2, le=256)
+    degree: Int = Field(3, ge=1, le=5)
+    max_iter: Int = Field(1000, ge=1)
+    #: objective samples; null: the scenario's n_measurements.
+    n_samples: Optional[Int] = Field(None, ge=1, le=10_000)
+    n_obs: Int = Field(200, ge=2, le=100_000)
+    n_length: Int = Field(600, ge=2, le=100_000)
+    clearance: Float = Field(0.025, ge=0)
+    lse_sharpness: Float = Field(30.0, gt=0)
+    polygon_form: Literal["lse", "max"] = "lse"
+    length_form: Literal["energy", "polyline"] = "energy"
+    length_rtol: Float = Field(1e-7, ge=0, lt=0.1)
+    hessian: Literal["limited-memory", "exact"] = "limited-memory"
+    backend: Literal["mx", "sx", "composed"] = "mx"
+    tol: Float = Field(1e-6, gt=0)
+
+
+class CmaesParams(StrictModel):
+    """Baseline: CMA-ES over one B-spline's control points with a penalty."""
+
+    n_control: Int = Field(14, ge=2, le=256)
+    degree: Int = Field(3, ge=1, le=5)
+    max_iter: Int = Field(1000, ge=1)
+    #: null: cma's default 4 + 3 ln(dimension).
+    popsize: Optional[Int] = Field(None, ge=2, le=10_000)
+    sigma0: Float = Field(0.3, gt=0)
+    n_dense: Int = Field(400, ge=2, le=100_000)
+    penalty: Float = Field(1000.0, gt=0)
+    clearance: Float = Field(0.025, ge=0)
+
+
+class PlannerParams(StrictModel):
+    """Everything a planning method reads: the seed and the five planner sections."""
+
+    seed: Int = Field(0, ge=0)
+    graph: GraphParams = GraphParams()
+    allocation: AllocationParams = AllocationParams()
+    refinement: RefinementParams = RefinementParams()
+    direct_ipopt: DirectIpoptParams = DirectIpoptParams()
+    cmaes: CmaesParams = CmaesParams()
+
+    def with_overrides(self, overrides: dict | None) -> "PlannerParams":
+        """A validated copy with ``overrides`` (nested mapping) merged over these values."""
+        from ..core.config import deep_merge
+
+        if not overrides:
+            return self
+        base = {k: getattr(self, k).model_dump() if k != "seed" else self.seed for k in PlannerParams.model_fields}
+        return PlannerParams.model_validate(deep_merge(base, overrides))
+
+    def planner(self) -> "PlannerParams":
+        """The planner sections alone (drops any stage sections of a subclass)."""
+        if type(self) is PlannerParams:
+            return self
+        return PlannerParams.model_validate({k: getattr(self, k) for k in PlannerParams.model_fields})
