@@ -1,9 +1,9 @@
 """``python -m pipeline``: see :mod:`pipeline.cli`."""
-import os
+# One BLAS/OpenMP thread per process, set before numpy loads: 2 cores, and
+# solvers parallelise with processes.
+from .core.threads import set_thread_env
 
-# One BLAS/OpenMP thread per process: 2 cores, and solvers parallelise with processes.
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+set_thread_env()
 
 from .cli import main  # noqa: E402
 

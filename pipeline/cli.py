@@ -15,18 +15,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 
 __all__ = ["main"]
 
 #: Exit codes.
 EXIT_OK, EXIT_ERROR, EXIT_INFEASIBLE = 0, 1, 3
-
-
-def _threads_to_one() -> None:
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
 
 
 def _cmd_plan(args) -> int:
@@ -121,7 +115,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the process exit code."""
-    _threads_to_one()
+    from .core.threads import set_thread_env
+
+    set_thread_env()
     args = build_parser().parse_args(argv)
     from .core.errors import USER_ERRORS
 

@@ -36,24 +36,8 @@ def solver_build_seconds(stages: dict) -> float:
     return total
 
 
-def _keep_solver_cache(limit_bytes: int = 16 * 2**30) -> None:
-    """Stop loky from recycling this worker when its memory grows.
-
-    The per-process CasADi solver cache (:func:`pipeline.splines.get_spline_nlp`)
-    grows by design; loky's leak check (300 MB) would restart the worker and
-    throw the built solvers away, so every plan would pay their construction
-    again. Best effort: a no-op outside a loky worker.
-    """
-    try:
-        from joblib.externals.loky import process_executor
-    except ImportError:  # pragma: no cover - joblib without loky
-        return
-    process_executor._MAX_MEMORY_LEAK_SIZE = max(process_executor._MAX_MEMORY_LEAK_SIZE, limit_bytes)
-
-
 def _plan_one(scenario_dict: dict, method: str, params: PlannerParams, route_path: str, instance: int) -> dict:
     """Worker: plan one (instance, method), write its route, return its CSV row."""
-    _keep_solver_cache()
     from ..planning.registry import plan
     from ..core.routes import write_route
     from ..core.scenario import scenario_from_dict
@@ -87,6 +71,8 @@ def run_pairs(instances: list[Scenario], methods: list[str], params: PlannerPara
     (an address such as ``tcp://host:8786``; ``None`` starts a local cluster).
     """
     from joblib import Parallel, delayed, parallel_backend
+
+    from ..core.threads import set_thread_env
     from tqdm.auto import tqdm
 
     client = None
@@ -99,6 +85,7 @@ def run_pairs(instances: list[Scenario], methods: list[str], params: PlannerPara
             raise PipelineError("backend 'dask' needs the 'distributed' package: pip install distributed") from None
         client = Client(scheduler) if scheduler else Client(n_workers=n_jobs, threads_per_worker=1)
 
+    set_thread_env()
     jobs = [
         (k, m, scenario_to_dict(s), str(Path(out_dir) / "routes" / f"{s.name}__{m}.json"))
         for k, s in enumerate(instances) for m in methods

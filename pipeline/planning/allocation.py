@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .solver_cache import default_cache
+
 __all__ = ["AllocationResult", "focal_distances", "coverage", "project_allocation", "allocate_budget"]
 
 
@@ -126,8 +128,6 @@ def allocate_budget(
     lengths. If IPOPT fails its last iterate is still projected and used
     (it is feasible after projection); ``success`` records the failure.
     """
-    import casadi as ca
-
     t0 = time.perf_counter()
     u = np.asarray(u, float).reshape(-1, 2)
     v = np.asarray(v, float).reshape(-1, 2)
@@ -163,30 +163,30 @@ def allocate_budget(
     )
 
 
-_SOLVERS: dict = {}
-
-
 def _allocation_solver(n_edges: int, n_test: int, alpha: float, max_iter: int):
     """The IPOPT solver of the allocation NLP for ``n_edges`` edges and ``n_test`` test points.
 
     Its parameter is ``d_ej - 2 r_kernel`` (E, m), column-major, so one built
     solver serves every path with the same edge count; cached per process.
     """
-    key = (n_edges, n_test, alpha, max_iter)
-    if key not in _SOLVERS:
-        import casadi as ca
+    return default_cache().get(("allocation", n_edges, n_test, alpha, max_iter),
+                               lambda: _build_allocation_solver(n_edges, n_test, alpha, max_iter))
 
-        L = ca.SX.sym("L", n_edges)
-        shifted = ca.SX.sym("d", n_edges, n_test)
-        x = alpha * (shifted - ca.repmat(L, 1, n_test))
-        miss = 1.0 - 0.5 * (1.0 - ca.tanh(0.5 * x))
-        prod = miss[0, :]
-        for e in range(1, n_edges):
-            prod = prod * miss[e, :]
-        f = -ca.sum2(1.0 - prod)
-        _SOLVERS[key] = ca.nlpsol(
-            "allocation", "ipopt", {"x": L, "p": ca.vec(shifted), "f": f, "g": ca.sum1(L)},
-            {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
-             "ipopt.max_iter": max_iter, "ipopt.linear_solver": "mumps"},
-        )
-    return _SOLVERS[key]
+
+def _build_allocation_solver(n_edges: int, n_test: int, alpha: float, max_iter: int):
+    """Build the allocation NLP's solver (see :func:`_allocation_solver`)."""
+    import casadi as ca
+
+    L = ca.SX.sym("L", n_edges)
+    shifted = ca.SX.sym("d", n_edges, n_test)
+    x = alpha * (shifted - ca.repmat(L, 1, n_test))
+    miss = 1.0 - 0.5 * (1.0 - ca.tanh(0.5 * x))
+    prod = miss[0, :]
+    for e in range(1, n_edges):
+        prod = prod * miss[e, :]
+    f = -ca.sum2(1.0 - prod)
+    return ca.nlpsol(
+        "allocation", "ipopt", {"x": L, "p": ca.vec(shifted), "f": f, "g": ca.sum1(L)},
+        {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
+         "ipopt.max_iter": max_iter, "ipopt.linear_solver": "mumps"},
+    )

@@ -48,6 +48,7 @@ from .allocation import allocate_budget
 from .graph_stage import graph_stage, graph_stage_details
 from .params import PlannerParams, RefinementParams
 from ..core.routes import PlanResult
+from ..core.threads import one_thread, set_thread_env
 from ..core.geometry import CONTACT_TOL, Circle, Polygon, segments_collide
 from ..core.scenario import Scenario
 from .splines import SplineShape, get_spline_nlp, obstacle_shape, sample_slots
@@ -267,21 +268,16 @@ def refine_segment(
 
 
 def _refine_worker(args):
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(1):
+    with one_thread():
         return refine_segment(*args)
 
 
 def _run_segments(tasks: list, n_jobs: int) -> list[SegmentResult]:
     if n_jobs == 1 or len(tasks) <= 1:
         return [refine_segment(*t) for t in tasks]
-    import os
-
     from joblib import Parallel, delayed
 
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")   # inherited by freshly spawned workers
+    set_thread_env()
     return Parallel(n_jobs=n_jobs, backend="loky")(delayed(_refine_worker)(t) for t in tasks)
 
 

@@ -9,9 +9,8 @@ from __future__ import annotations
 import importlib
 import time
 
-from threadpoolctl import threadpool_limits
-
 from ..core.routes import finish_route
+from ..core.threads import one_thread
 from ..core.scenario import Scenario
 from .graph_stage import PlanningError
 from .params import PlannerParams
@@ -36,7 +35,7 @@ def _method(name: str):
 def plan_result_to_route(scenario: Scenario, method: str, fn, params: PlannerParams) -> dict:
     """Time ``fn(scenario, params) -> PlanResult`` with one BLAS thread; evaluate and verify."""
     t0 = time.perf_counter()
-    with threadpool_limits(1):
+    with one_thread():
         result = fn(scenario, params)
     runtime = time.perf_counter() - t0
     return finish_route(scenario, method, result, runtime)

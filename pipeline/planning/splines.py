@@ -63,6 +63,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from ..core.geometry import Circle, Polygon
+from .solver_cache import SolverCache, default_cache
 
 __all__ = [
     "clamped_uniform_knots",
@@ -349,15 +350,9 @@ def _obstacle_function(ca, kind, b_obs, polygon_form, obstacle_form):
     return ca.Function(f"obs_{kind}", [ctrl, ob, sharp], [rows], {"jac_penalty": 0})
 
 
-_PIECES: dict = {}
-
-
 def _piece(key, build):
-    """Per-process cache of the SX pieces of composed NLPs: ``build()`` on first use of ``key``."""
-    fun = _PIECES.get(key)
-    if fun is None:
-        fun = _PIECES[key] = build()
-    return fun
+    """The SX piece ``key`` of composed NLPs from the process's solver cache (``build()`` on a miss)."""
+    return default_cache().get(("piece",) + tuple(key) if isinstance(key, tuple) else ("piece", key), build)
 
 
 class SplineNLP:
@@ -613,18 +608,9 @@ def pack_obstacles(obstacles, n_circle_slots: int, polygon_slots: tuple):
     return circ, arrays
 
 
-_CACHE: dict = {}
-
-
 def get_spline_nlp(shape: SplineShape, max_iter: int, tol: float = 1e-6,
-                   ipopt_options: dict | None = None) -> SplineNLP:
-    """The cached :class:`SplineNLP` for ``(shape, max_iter, tol, ipopt_options)``.
-
-    Built on first use; the cache is per process, so each pool worker builds
-    its own solvers once.
-    """
-    key = (shape, int(max_iter), float(tol), tuple(sorted((ipopt_options or {}).items())))
-    nlp = _CACHE.get(key)
-    if nlp is None:
-        nlp = _CACHE[key] = SplineNLP(shape, max_iter, tol, ipopt_options)
-    return nlp
+                   ipopt_options: dict | None = None, cache: SolverCache | None = None) -> SplineNLP:
+    """The :class:`SplineNLP` for ``(shape, max_iter, tol, ipopt_options)`` from ``cache``
+    (default: the process's :func:`~pipeline.planning.solver_cache.default_cache`), built on a miss."""
+    key = ("spline", shape, int(max_iter), float(tol), tuple(sorted((ipopt_options or {}).items())))
+    return (cache or default_cache()).get(key, lambda: SplineNLP(shape, max_iter, tol, ipopt_options))

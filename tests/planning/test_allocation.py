@@ -73,18 +73,33 @@ def test_projection_is_exactly_feasible(lower, raw, extra):
 
 def test_cached_solver_serves_other_paths_with_the_same_edge_count():
     """The solver is built once per (edges, test points); a second path reuses it with new data."""
-    from pipeline.planning import allocation
+    from pipeline.planning.solver_cache import default_cache
 
     rng = np.random.default_rng(5)
     tests = rng.uniform(-1, 4, (7, 2))
     u, v = _line_edges(3)
-    allocation._SOLVERS.clear()
+    cache = default_cache()
+    cache.clear()
+    hits = cache.hits
     first = allocate_budget(u, v, tests, budget=4.5, r_kernel=0.3, alpha=10.0, max_iter=500)
     u2, v2 = u + [0.0, 0.7], v * [1.0, -1.0] + [0.0, 0.7]
     again = allocate_budget(u2, v2, tests, budget=5.0, r_kernel=0.2, alpha=10.0, max_iter=500)
-    assert len(allocation._SOLVERS) == 1 and again.build_time_s < first.build_time_s
-    allocation._SOLVERS.clear()
+    assert len(cache) == 1 and cache.hits == hits + 1 and again.build_time_s < first.build_time_s
+    cache.clear()
     fresh = allocate_budget(u2, v2, tests, budget=5.0, r_kernel=0.2, alpha=10.0, max_iter=500)
     np.testing.assert_array_equal(again.lengths, fresh.lengths)
     # and the coverage it reports is the data's, not the first path's
     assert again.covered == pytest.approx(coverage(again.lengths, focal_distances(u2, v2, tests), 0.2, 10.0).sum())
+
+
+def test_solver_cache_is_bounded_lru():
+    from pipeline.planning.solver_cache import SolverCache
+
+    c = SolverCache(max_entries=2)
+    built = []
+    for k in ["a", "b", "a", "c", "b"]:
+        c.get(k, lambda k=k: built.append(k) or k.upper())
+    assert len(c) == 2 and built == ["a", "b", "c", "b"]       # "b" was evicted by "c" (a was fresher)
+    assert c.stats() == {"entries": 2, "max_entries": 2, "hits": 1, "misses": 4, "evictions": 2}
+    with pytest.raises(ValueError):
+        SolverCache(0)
