@@ -17,6 +17,7 @@ from .scenario import Scenario
 __all__ = [
     "polyline_length",
     "arc_length_samples",
+    "arc_length_samples_batch",
     "evaluate_path",
     "verify_route",
     "reconstruction_errors",
@@ -53,6 +54,18 @@ def arc_length_samples(path: np.ndarray, n: int) -> np.ndarray:
     y = np.interp(s, cum, path[:, 1])
     out = np.stack([x, y], axis=1)
     out[0], out[-1] = path[0], path[-1]
+    return out
+
+
+def arc_length_samples_batch(dense: np.ndarray, n: int) -> np.ndarray:
+    """:func:`arc_length_samples` of ``b`` polylines at once: ``dense`` (b, q, 2) -> (b, n, 2)."""
+    seg = np.linalg.norm(np.diff(dense, axis=1), axis=2)
+    cum = np.concatenate([np.zeros((len(dense), 1)), np.cumsum(seg, axis=1)], axis=1)
+    out = np.empty((len(dense), n, 2))
+    for i in range(len(dense)):
+        s = np.linspace(0.0, cum[i, -1], n)
+        out[i, :, 0] = np.interp(s, cum[i], dense[i, :, 0])
+        out[i, :, 1] = np.interp(s, cum[i], dense[i, :, 1])
     return out
 
 

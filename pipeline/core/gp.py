@@ -15,6 +15,7 @@ from scipy.linalg import cho_factor, cho_solve, solve_triangular
 __all__ = [
     "SEKernel",
     "posterior_trace",
+    "posterior_trace_batch",
     "posterior_covariance",
     "posterior_mean_var",
     "fit_hyperparameters",
@@ -88,6 +89,22 @@ def posterior_trace(kernel: SEKernel, x: np.ndarray, t: np.ndarray) -> float:
     c, lower = _noisy_cholesky(kernel, x)
     w = solve_triangular(c, kernel(x, t), lower=lower, check_finite=False)
     return float(prior - np.sum(w * w))
+
+
+def posterior_trace_batch(kernel: SEKernel, x: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Posterior traces (b,) at ``t`` (m, 2) for ``b`` measurement sets ``x`` (b, n, 2) at once
+    (as :func:`posterior_trace`, batched through numpy's stacked Cholesky)."""
+    def k(a, c):
+        d2 = (np.sum(a * a, axis=-1)[..., :, None] + np.sum(c * c, axis=-1)[..., None, :]
+              - 2.0 * a @ np.swapaxes(c, -1, -2))
+        return kernel.variance * np.exp(-0.5 * np.maximum(d2, 0.0) / kernel.lengthscale**2)
+
+    kxx = k(x, x) + kernel.noise_variance * np.eye(x.shape[1])
+    kxt = k(x, t[None])
+    chol = np.linalg.cholesky(kxx)
+    # trace reduction = sum(kxt * kxx^-1 kxt) = |L^-1 kxt|_F^2
+    w = np.linalg.solve(chol, kxt)
+    return len(t) * kernel.variance - np.sum(w * w, axis=(1, 2))
 
 
 def posterior_covariance(kernel: SEKernel, x: np.ndarray, t: np.ndarray) -> np.ndarray:

@@ -25,6 +25,8 @@ import time
 
 import numpy as np
 
+from ..core.evaluation import arc_length_samples_batch
+from ..core.gp import posterior_trace_batch
 from ..core.routes import PlanResult
 from .params import PlannerParams
 from ..core.geometry import Circle, Polygon
@@ -119,33 +121,6 @@ def penetration_depth(obstacles, p: np.ndarray, margin: float = 0.0) -> np.ndarr
     return depth
 
 
-def _batched_trace(kernel, x: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Posterior traces (b,) at ``t`` (m, 2) for measurement sets ``x`` (b, n, 2)."""
-    def k(a, c):
-        d2 = (np.sum(a * a, axis=-1)[..., :, None] + np.sum(c * c, axis=-1)[..., None, :]
-              - 2.0 * a @ np.swapaxes(c, -1, -2))
-        return kernel.variance * np.exp(-0.5 * np.maximum(d2, 0.0) / kernel.lengthscale**2)
-
-    kxx = k(x, x) + kernel.noise_variance * np.eye(x.shape[1])
-    kxt = k(x, t[None])
-    chol = np.linalg.cholesky(kxx)
-    # trace reduction = sum(kxt * kxx^-1 kxt) = |L^-1 kxt|_F^2
-    w = np.linalg.solve(chol, kxt)
-    return len(t) * kernel.variance - np.sum(w * w, axis=(1, 2))
-
-
-def _arc_samples(dense: np.ndarray, n: int) -> np.ndarray:
-    """Arc-length-equispaced samples (b, n, 2) of polylines ``dense`` (b, q, 2) (as the evaluator)."""
-    seg = np.linalg.norm(np.diff(dense, axis=1), axis=2)
-    cum = np.concatenate([np.zeros((len(dense), 1)), np.cumsum(seg, axis=1)], axis=1)
-    out = np.empty((len(dense), n, 2))
-    for i in range(len(dense)):
-        s = np.linspace(0.0, cum[i, -1], n)
-        out[i, :, 0] = np.interp(s, cum[i], dense[i, :, 0])
-        out[i, :, 1] = np.interp(s, cum[i], dense[i, :, 1])
-    return out
-
-
 def cmaes_fitness(scenario: Scenario, basis: np.ndarray, z: np.ndarray, penalty: float,
                   clearance: float = 0.0) -> np.ndarray:
     """Penalised fitness (b,) of interior control points ``z`` (b, 2 (n_control - 2)).
@@ -167,8 +142,8 @@ def cmaes_fitness(scenario: Scenario, basis: np.ndarray, z: np.ndarray, penalty:
                + np.maximum(0, dom.ymin - dense[..., 1]) + np.maximum(0, dense[..., 1] - dom.ymax))
     viol = (np.maximum(0.0, length - scenario.budget)
             + penetration_depth(scenario.obstacles, dense, clearance).sum(axis=1) + outside.sum(axis=1))
-    meas = _arc_samples(dense, scenario.n_measurements)
-    return _batched_trace(scenario.kernel, meas, np.asarray(scenario.test_points, float)) + penalty * viol
+    meas = arc_length_samples_batch(dense, scenario.n_measurements)
+    return posterior_trace_batch(scenario.kernel, meas, np.asarray(scenario.test_points, float)) + penalty * viol
 
 
 def plan_cmaes(scenario: Scenario, params: PlannerParams, seed_offset: int = 0) -> PlanResult:

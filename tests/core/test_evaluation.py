@@ -121,3 +121,12 @@ def test_reconstruction_errors(scenario):
     many = reconstruction_errors(scenario, arc_length_samples(np.array(good_path(scenario)), 40), xy, ramp, 0.5)
     assert many["mean_std_grid"] < few["mean_std_grid"]
     assert 0 < many["rmse_grid"] < 0.5
+
+
+def test_batched_arc_samples_equal_single():
+    from pipeline.core.evaluation import arc_length_samples_batch
+
+    rng = np.random.default_rng(4)
+    paths = np.cumsum(rng.uniform(-1, 1, (3, 7, 2)), axis=1)
+    np.testing.assert_allclose(arc_length_samples_batch(paths, 11), [arc_length_samples(p, 11) for p in paths],
+                               atol=1e-12)

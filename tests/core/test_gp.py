@@ -72,3 +72,12 @@ def test_fit_recovers_lengthscale():
     fitted, info = fit_hyperparameters(x, y, n_restarts=1, seed=0)
     assert 0.6 < fitted.lengthscale < 1.6
     assert info["n_points"] == 150 and abs(info["mean"] - y.mean()) < 1e-12
+
+
+def test_batched_trace_equals_single():
+    from pipeline.core.gp import posterior_trace_batch
+
+    k = SEKernel(0.4, 2.0, 0.05)
+    rng = np.random.default_rng(3)
+    x, t = rng.uniform(0, 2, (5, 12, 2)), rng.uniform(0, 2, (9, 2))
+    np.testing.assert_allclose(posterior_trace_batch(k, x, t), [posterior_trace(k, xi, t) for xi in x], rtol=1e-10)
