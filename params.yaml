@@ -80,7 +80,7 @@ benchmark_synthetic:
   min_separation: 1.0
   methods: [hierarchical, graph, direct_ipopt, cmaes]
   n_jobs: 2
-  backend: loky            # loky (joblib processes) | dask (needs 'distributed')
+  backend: processes       # processes (worker processes here) | dask (needs 'distributed')
   scheduler: null          # dask scheduler address; null: a local cluster
   out_dir: data/processed/synthetic
   report_dir: reports/synthetic
@@ -140,7 +140,7 @@ arctic_plan:
   scenario: data/processed/arctic/scenario.yaml
   methods: [hierarchical, graph, direct_ipopt, cmaes]
   n_jobs: 2
-  backend: loky
+  backend: processes
   out_dir: data/processed/arctic/routes
   report_dir: reports/arctic
   metrics: metrics/arctic_plan.json

@@ -62,41 +62,50 @@ def _plan_one(scenario_dict: dict, method: str, params: PlannerParams, route_pat
 
 
 def run_pairs(instances: list[Scenario], methods: list[str], params: PlannerParams, out_dir: Path,
-              *, n_jobs: int = 2, backend: str = "loky", scheduler: str | None = None,
+              *, n_jobs: int = 2, backend: str = "processes", scheduler: str | None = None,
               desc: str = "benchmark") -> list[dict]:
-    """Plan every (instance, method) pair in parallel; returns CSV rows in a fixed order.
+    """Plan every (instance, method) pair in parallel; returns CSV rows in a fixed order
+    (instance-major, then ``methods``), whatever order the workers finish in.
 
-    ``backend`` is any joblib backend: ``"loky"`` (processes, default) or
-    ``"dask"``, which connects a ``dask.distributed.Client`` to ``scheduler``
-    (an address such as ``tcp://host:8786``; ``None`` starts a local cluster).
+    ``backend``: ``"processes"`` (default) runs ``n_jobs`` worker processes that
+    live for the whole run, so each keeps the solvers it built in its bounded
+    :class:`~pipeline.planning.solver_cache.SolverCache`; ``"dask"`` runs the
+    same jobs on a ``dask.distributed`` cluster at ``scheduler`` (an address
+    such as ``tcp://host:8786``; ``None`` starts a local cluster).
     """
-    from joblib import Parallel, delayed, parallel_backend
-
-    from ..core.threads import set_thread_env
     from tqdm.auto import tqdm
 
-    client = None
+    from ..core.threads import set_thread_env
+
+    set_thread_env()                                   # inherited by the workers
+    jobs = [
+        (scenario_to_dict(s), m, params, str(Path(out_dir) / "routes" / f"{s.name}__{m}.json"), k)
+        for k, s in enumerate(instances) for m in methods
+    ]
+    bar = tqdm(total=len(jobs), desc=desc, unit="route")
+    rows: list[dict | None] = [None] * len(jobs)
     if backend == "dask":
         try:
-            from dask.distributed import Client
+            from dask.distributed import Client, as_completed
         except ImportError:
             from ..core.errors import PipelineError
 
             raise PipelineError("backend 'dask' needs the 'distributed' package: pip install distributed") from None
-        client = Client(scheduler) if scheduler else Client(n_workers=n_jobs, threads_per_worker=1)
+        with (Client(scheduler) if scheduler else Client(n_workers=n_jobs, threads_per_worker=1)) as client:
+            futures = {client.submit(_plan_one, *job, pure=False): i for i, job in enumerate(jobs)}
+            for fut in as_completed(futures):
+                rows[futures[fut]] = fut.result()
+                bar.update()
+    else:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    set_thread_env()
-    jobs = [
-        (k, m, scenario_to_dict(s), str(Path(out_dir) / "routes" / f"{s.name}__{m}.json"))
-        for k, s in enumerate(instances) for m in methods
-    ]
-    with parallel_backend(backend, n_jobs=n_jobs):
-        gen = Parallel(return_as="generator")(
-            delayed(_plan_one)(sd, m, params, rp, k) for k, m, sd, rp in jobs
-        )
-        rows = list(tqdm(gen, total=len(jobs), desc=desc, unit="route"))
-    if client is not None:
-        client.close()
+        with ProcessPoolExecutor(max_workers=n_jobs, mp_context=mp.get_context("spawn")) as pool:
+            futures = {pool.submit(_plan_one, *job): i for i, job in enumerate(jobs)}
+            for fut in as_completed(futures):
+                rows[futures[fut]] = fut.result()
+                bar.update()
+    bar.close()
     return rows
 
 

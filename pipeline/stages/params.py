@@ -34,7 +34,8 @@ class ParamsError(PipelineError, ValueError):
     """Malformed params; the message names the file, key, value and rule."""
 
 
-Backend = Literal["loky", "dask"]
+#: ``processes``: long-lived worker processes on this machine; ``dask``: a dask.distributed cluster.
+Backend = Literal["processes", "dask"]
 
 
 
@@ -50,8 +51,7 @@ class BenchmarkSyntheticParams(StrictModel):
     min_separation: Float = Field(1.0, ge=0)
     methods: list[MethodName] = Field(["hierarchical", "graph", "direct_ipopt", "cmaes"], min_length=1)
     n_jobs: Int = Field(2, ge=1, le=64)
-    #: joblib processes, or a Dask cluster (needs the 'distributed' package).
-    backend: Backend = "loky"
+    backend: Backend = "processes"
     #: dask scheduler address; null: a local cluster.
     scheduler: Optional[str] = None
     out_dir: str = "data/processed/synthetic"
@@ -72,7 +72,7 @@ class ArcticPlanParams(StrictModel):
     scenario: str = "data/processed/arctic/scenario.yaml"
     methods: list[MethodName] = Field(["hierarchical", "graph", "direct_ipopt", "cmaes"], min_length=1)
     n_jobs: Int = Field(2, ge=1, le=64)
-    backend: Backend = "loky"
+    backend: Backend = "processes"
     out_dir: str = "data/processed/arctic/routes"
     report_dir: str = "reports/arctic"
     metrics: str = "metrics/arctic_plan.json"
