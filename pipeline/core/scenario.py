@@ -12,6 +12,7 @@ Obstacles are the convex :class:`~pipeline.core.geometry.Circle` and
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,6 +21,7 @@ import numpy as np
 import yaml
 
 from .errors import PipelineError
+from .schema import check_keys, load_yaml
 from .geometry import CONTACT_TOL, Circle, Domain, Obstacle, Polygon, segments_collide
 from .gp import SEKernel
 from ..planning.graph_search import Graph
@@ -36,6 +38,8 @@ __all__ = [
     "save_scenario",
     "scenario_from_dict",
     "scenario_to_dict",
+    "scenario_hash",
+    "LIMITS",
     "points_in_free_space",
     "segments_collide",
 ]
@@ -75,49 +79,108 @@ def points_in_free_space(scenario: Scenario, p: np.ndarray, tol: float = CONTACT
 
 # --------------------------------------------------------------------------- loading
 
-def _fail(fieldname: str, msg: str):
-    raise ScenarioError(f"scenario field '{fieldname}': {msg}")
+#: Keys a scenario file may hold, per mapping; anything else is rejected with a suggestion.
+TOP_KEYS = ("name", "domain", "obstacles", "graph", "kernel", "test_points", "start", "goal",
+            "budget", "n_measurements", "crs", "scale", "meta")
+REQUIRED_KEYS = ("name", "domain", "kernel", "test_points", "start", "goal", "budget", "n_measurements")
+DOMAIN_KEYS = ("xmin", "xmax", "ymin", "ymax")
+KERNEL_KEYS = ("lengthscale", "variance", "noise_variance")
+CIRCLE_KEYS = ("type", "center", "radius")
+POLYGON_KEYS = ("type", "vertices")
+GRAPH_KEYS = ("vertices", "edges")
+
+#: Explicit bounds where a value could exhaust memory or time (README, "Validation and exit codes").
+#: The evaluator factorises an n_measurements^2 matrix and multiplies it by the test points;
+#: CMA-ES does so for a whole population, direct IPOPT builds it symbolically.
+LIMITS = {
+    "n_measurements": 2000,        # evaluator: 2000^2 doubles = 32 MB, Cholesky ~ 0.1 s
+    "test_points": 10000,
+    "obstacles": 5000,
+    "polygon_vertices": 1000,
+    "graph_vertices": 5000,
+    "graph_edges": 50000,
+    "coordinate": 1e12,            # |x|, |y|, radius, budget, lengthscale (squares stay finite)
+    "variance": (1e-12, 1e12),     # kernel variance and noise variance
+    "variance_ratio": 1e14,        # variance / noise_variance: conditioning of K + noise I
+    "name_length": 200,
+}
+
+#: A scenario name becomes part of file names: letters, digits, ``_ - .``, not starting with a dot.
+_NAME_RE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$")
+
+_NO = object()
 
 
-def _number(d: dict, key: str, fieldname: str, *, positive=False, nonneg=False) -> float:
+def _fail(fieldname: str, msg: str, value: Any = _NO):
+    if value is _NO:
+        raise ScenarioError(f"scenario key '{fieldname}': {msg}")
+    v = repr(value.tolist() if isinstance(value, np.ndarray) else value)
+    if len(v) > 60:
+        v = v[:57] + "..."
+    raise ScenarioError(f"scenario key '{fieldname}' = {v}: {msg}")
+
+
+def _keys(d: dict, valid, where: str) -> None:
+    msg = check_keys(d, valid, where)
+    if msg:
+        raise ScenarioError(f"scenario: {msg}")
+
+
+def _number(d: dict, key: str, fieldname: str, *, positive=False, nonneg=False,
+            bound: float = LIMITS["coordinate"]) -> float:
     if key not in d:
-        _fail(fieldname, "missing")
+        _fail(fieldname, "missing (required)")
     v = d[key]
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        _fail(fieldname, f"must be a finite number, got {v!r}")
+        _fail(fieldname, "must be a finite number", v)
     if positive and v <= 0:
-        _fail(fieldname, f"must be > 0, got {v}")
+        _fail(fieldname, "must be > 0", v)
     if nonneg and v < 0:
-        _fail(fieldname, f"must be >= 0, got {v}")
+        _fail(fieldname, "must be >= 0", v)
+    if abs(v) > bound:
+        _fail(fieldname, f"must have magnitude <= {bound:g}", v)
     return float(v)
 
 
-def _points(v: Any, fieldname: str, *, min_count: int = 1) -> np.ndarray:
+def _points(v: Any, fieldname: str, *, min_count: int = 1, max_count: int | None = None) -> np.ndarray:
+    if not isinstance(v, (list, tuple)) or any(isinstance(q, (str, bytes)) for q in v):
+        _fail(fieldname, "must be a list of [x, y] pairs", v)
+    if max_count is not None and len(v) > max_count:
+        _fail(fieldname, f"has {len(v)} entries; at most {max_count} are allowed")
     try:
         a = np.asarray(v, dtype=float)
     except (TypeError, ValueError):
-        _fail(fieldname, "must be a list of [x, y] pairs")
+        _fail(fieldname, "must be a list of [x, y] pairs of numbers", v)
+    if a.size == 0 and min_count > 0:
+        _fail(fieldname, f"needs at least {min_count} point(s), got 0")
     if a.ndim != 2 or a.shape[1] != 2:
-        _fail(fieldname, f"must be a list of [x, y] pairs, got shape {a.shape}")
+        _fail(fieldname, f"must be a list of [x, y] pairs, got shape {a.shape}", v)
     if a.shape[0] < min_count:
         _fail(fieldname, f"needs at least {min_count} point(s), got {a.shape[0]}")
     if not np.all(np.isfinite(a)):
         _fail(fieldname, "contains non-finite values")
+    if np.any(np.abs(a) > LIMITS["coordinate"]):
+        _fail(fieldname, f"coordinates must have magnitude <= {LIMITS['coordinate']:g}")
     return a
 
 
 def _point(v: Any, fieldname: str) -> np.ndarray:
+    if not isinstance(v, (list, tuple)) or len(v) != 2 or any(isinstance(q, bool) for q in v):
+        _fail(fieldname, "must be [x, y] with finite numbers", v)
     try:
         a = np.asarray(v, dtype=float)
     except (TypeError, ValueError):
-        _fail(fieldname, "must be [x, y]")
+        _fail(fieldname, "must be [x, y] with finite numbers", v)
     if a.shape != (2,) or not np.all(np.isfinite(a)):
-        _fail(fieldname, f"must be [x, y] with finite numbers, got {v!r}")
+        _fail(fieldname, "must be [x, y] with finite numbers", v)
+    if np.any(np.abs(a) > LIMITS["coordinate"]):
+        _fail(fieldname, f"coordinates must have magnitude <= {LIMITS['coordinate']:g}", v)
     return a
 
 
 def _polygon(spec: dict, fieldname: str) -> Polygon:
-    v = _points(spec.get("vertices"), f"{fieldname}.vertices", min_count=3)
+    v = _points(spec.get("vertices"), f"{fieldname}.vertices", min_count=3,
+                max_count=LIMITS["polygon_vertices"])
     e = np.roll(v, -1, axis=0) - v
     if np.any(np.linalg.norm(e, axis=1) <= 0):
         _fail(f"{fieldname}.vertices", "has repeated consecutive vertices")
@@ -139,45 +202,63 @@ def _polygon(spec: dict, fieldname: str) -> Polygon:
 def _obstacle(spec: Any, i: int) -> Obstacle:
     fieldname = f"obstacles[{i}]"
     if not isinstance(spec, dict):
-        _fail(fieldname, "must be a mapping with a 'type'")
+        _fail(fieldname, "must be a mapping with a 'type'", spec)
     kind = spec.get("type")
     if kind == "circle":
+        _keys(spec, CIRCLE_KEYS, fieldname)
         c = _point(spec.get("center"), f"{fieldname}.center")
         r = _number(spec, "radius", f"{fieldname}.radius", positive=True)
         return Circle(c, r)
     if kind == "polygon":
+        _keys(spec, POLYGON_KEYS, fieldname)
         return _polygon(spec, fieldname)
-    _fail(f"{fieldname}.type", f"must be 'polygon' or 'circle', got {kind!r}")
+    _fail(f"{fieldname}.type", "must be 'polygon' or 'circle'", kind)
 
 
 def _kernel(spec: Any) -> SEKernel:
     if not isinstance(spec, dict):
-        _fail("kernel", "must be a mapping with lengthscale, variance, noise_variance")
+        _fail("kernel", "must be a mapping with lengthscale, variance, noise_variance", spec)
+    _keys(spec, KERNEL_KEYS, "kernel")
+    lo, hi = LIMITS["variance"]
+    var = {}
+    for k in ("variance", "noise_variance"):
+        var[k] = _number(spec, k, f"kernel.{k}", positive=True, bound=hi)
+        if var[k] < lo:
+            _fail(f"kernel.{k}", f"must lie in [{lo:g}, {hi:g}] (numerically meaningless outside)", var[k])
+    if var["variance"] / var["noise_variance"] > LIMITS["variance_ratio"]:
+        _fail("kernel.variance", f"variance / noise_variance must be <= {LIMITS['variance_ratio']:g} "
+                                 "(otherwise the GP covariance cannot be factorised reliably)", var["variance"])
     return SEKernel(
         lengthscale=_number(spec, "lengthscale", "kernel.lengthscale", positive=True),
-        variance=_number(spec, "variance", "kernel.variance", positive=True),
-        noise_variance=_number(spec, "noise_variance", "kernel.noise_variance", positive=True),
+        variance=var["variance"],
+        noise_variance=var["noise_variance"],
     )
 
 
 def _graph(spec: Any, obstacles, domain: Domain) -> Graph:
     if not isinstance(spec, dict):
-        _fail("graph", "must be a mapping with vertices and edges")
-    v = _points(spec.get("vertices"), "graph.vertices", min_count=2)
+        _fail("graph", "must be a mapping with vertices and edges", spec)
+    _keys(spec, GRAPH_KEYS, "graph")
+    v = _points(spec.get("vertices"), "graph.vertices", min_count=2, max_count=LIMITS["graph_vertices"])
+    raw = spec.get("edges")
+    if not isinstance(raw, (list, tuple)):
+        _fail("graph.edges", "must be a list of [i, j] index pairs", raw)
+    if len(raw) > LIMITS["graph_edges"]:
+        _fail("graph.edges", f"has {len(raw)} entries; at most {LIMITS['graph_edges']} are allowed")
     try:
-        e = np.asarray(spec.get("edges"), dtype=float)
+        e = np.asarray(raw, dtype=float)
     except (TypeError, ValueError):
-        _fail("graph.edges", "must be a list of [i, j] index pairs")
+        _fail("graph.edges", "must be a list of [i, j] index pairs", raw)
     if e.ndim != 2 or e.shape[1] != 2 or e.shape[0] < 1:
         _fail("graph.edges", f"must be a non-empty list of [i, j] index pairs, got shape {e.shape}")
-    if np.any(e != np.round(e)) or np.any(e < 0) or np.any(e >= len(v)):
+    if not np.all(np.isfinite(e)) or np.any(e != np.round(e)) or np.any(e < 0) or np.any(e >= len(v)):
         _fail("graph.edges", f"indices must be integers in [0, {len(v) - 1}]")
     e = e.astype(int)
     if np.any(e[:, 0] == e[:, 1]):
         _fail("graph.edges", "self-loops are not allowed")
     if not np.all(domain.contains(v)):
         bad = int(np.flatnonzero(~domain.contains(v))[0])
-        _fail("graph.vertices", f"vertex {bad} lies outside the domain")
+        _fail("graph.vertices", f"vertex {bad} lies outside the domain", v[bad])
     hit = segments_collide(obstacles, v[e[:, 0]], v[e[:, 1]])
     if hit.any():
         k = int(np.flatnonzero(hit)[0])
@@ -187,52 +268,93 @@ def _graph(spec: Any, obstacles, domain: Domain) -> Graph:
 
 def _free_point(p: np.ndarray, fieldname: str, domain: Domain, obstacles) -> None:
     if not domain.contains(p)[0]:
-        _fail(fieldname, f"{p.tolist()} lies outside the domain")
+        _fail(fieldname, "lies outside the domain", p)
     for i, ob in enumerate(obstacles):
         if ob.signed_distance(p)[0] < -CONTACT_TOL:
-            _fail(fieldname, f"{p.tolist()} lies inside obstacles[{i}]")
+            _fail(fieldname, f"lies inside obstacles[{i}]", p)
+
+
+def _integer(v: Any, fieldname: str, lo: int, hi: int) -> int:
+    """An integer in [lo, hi]; integral floats (``1e3`` in YAML) are accepted."""
+    if isinstance(v, float) and math.isfinite(v) and v == int(v):
+        v = int(v)
+    if isinstance(v, bool) or not isinstance(v, int):
+        _fail(fieldname, "must be an integer", v)
+    if not lo <= v <= hi:
+        _fail(fieldname, f"must lie in [{lo}, {hi}]", v)
+    return v
+
+
+def _crs(v: Any):
+    if v is None:
+        return None
+    if not isinstance(v, str) or not v.strip():
+        _fail("crs", "must be a proj/EPSG string or null", v)
+    try:
+        from pyproj import CRS
+        from pyproj.exceptions import CRSError
+    except ImportError:      # pragma: no cover - pyproj is a dependency
+        return v
+    try:
+        CRS.from_user_input(v)
+    except CRSError as exc:
+        _fail("crs", f"is not a valid CRS ({' '.join(str(exc).split())[:120]})", v)
+    return v
 
 
 def scenario_from_dict(d: Any) -> Scenario:
-    """Validate a parsed scenario mapping and build a :class:`Scenario`."""
+    """Validate a parsed scenario mapping and build a :class:`Scenario`.
+
+    Unknown keys (at any level except ``meta``) are rejected with the nearest
+    valid key suggested; required keys must be present; sizes are bounded by
+    :data:`LIMITS`.
+    """
     if not isinstance(d, dict):
-        raise ScenarioError("scenario must be a YAML mapping")
+        raise ScenarioError(f"scenario must be a YAML mapping, got {type(d).__name__}")
+    _keys(d, TOP_KEYS, "")
+    for k in REQUIRED_KEYS:
+        if k not in d:
+            _fail(k, "missing (required)")
     name = d.get("name")
     if not isinstance(name, str) or not name:
-        _fail("name", "must be a non-empty string")
+        _fail("name", "must be a non-empty string", name)
+    if len(name) > LIMITS["name_length"] or not _NAME_RE.match(name):
+        _fail("name", "must be letters, digits, '_', '-' or '.', not starting with '.' "
+                      f"(it becomes part of file names), at most {LIMITS['name_length']} characters", name)
     dom = d.get("domain")
     if not isinstance(dom, dict):
-        _fail("domain", "must be a mapping with xmin, xmax, ymin, ymax")
-    domain = Domain(*(_number(dom, k, f"domain.{k}") for k in ("xmin", "xmax", "ymin", "ymax")))
+        _fail("domain", "must be a mapping with xmin, xmax, ymin, ymax", dom)
+    _keys(dom, DOMAIN_KEYS, "domain")
+    domain = Domain(*(_number(dom, k, f"domain.{k}") for k in DOMAIN_KEYS))
     if domain.xmin >= domain.xmax or domain.ymin >= domain.ymax:
-        _fail("domain", "needs xmin < xmax and ymin < ymax")
+        _fail("domain", "needs xmin < xmax and ymin < ymax", dom)
     obs_spec = d.get("obstacles", []) or []
     if not isinstance(obs_spec, list):
-        _fail("obstacles", "must be a list")
+        _fail("obstacles", "must be a list", obs_spec)
+    if len(obs_spec) > LIMITS["obstacles"]:
+        _fail("obstacles", f"has {len(obs_spec)} entries; at most {LIMITS['obstacles']} are allowed")
     obstacles = tuple(_obstacle(s, i) for i, s in enumerate(obs_spec))
     kernel = _kernel(d.get("kernel"))
-    test_points = _points(d.get("test_points"), "test_points")
+    test_points = _points(d.get("test_points"), "test_points", max_count=LIMITS["test_points"])
     if not np.all(domain.contains(test_points)):
-        _fail("test_points", "all test points must lie inside the domain")
+        bad = int(np.flatnonzero(~domain.contains(test_points))[0])
+        _fail("test_points", f"all test points must lie inside the domain (test point {bad} does not)",
+              test_points[bad])
     start = _point(d.get("start"), "start")
     goal = _point(d.get("goal"), "goal")
     _free_point(start, "start", domain, obstacles)
     _free_point(goal, "goal", domain, obstacles)
     budget = _number(d, "budget", "budget", positive=True)
     if budget < float(np.linalg.norm(goal - start)):
-        _fail("budget", f"{budget} is shorter than the straight-line distance "
-                        f"{float(np.linalg.norm(goal - start)):.6g} from start to goal")
-    nm = d.get("n_measurements")
-    if isinstance(nm, bool) or not isinstance(nm, int) or nm < 2:
-        _fail("n_measurements", f"must be an integer >= 2, got {nm!r}")
+        _fail("budget", f"is shorter than the straight-line distance "
+                        f"{float(np.linalg.norm(goal - start)):.6g} from start to goal", budget)
+    nm = _integer(d.get("n_measurements"), "n_measurements", 2, LIMITS["n_measurements"])
     graph = _graph(d["graph"], obstacles, domain) if d.get("graph") is not None else None
-    crs = d.get("crs")
-    if crs is not None and not isinstance(crs, str):
-        _fail("crs", "must be a proj string or null")
-    scale = _number(d, "scale", "scale", positive=True) if "scale" in d else 1.0
+    crs = _crs(d.get("crs"))
+    scale = _number(d, "scale", "scale", positive=True) if d.get("scale") is not None else 1.0
     meta = d.get("meta", {}) or {}
     if not isinstance(meta, dict):
-        _fail("meta", "must be a mapping")
+        _fail("meta", "must be a mapping", meta)
     return Scenario(
         name=name, domain=domain, obstacles=obstacles, kernel=kernel, test_points=test_points,
         start=start, goal=goal, budget=budget, n_measurements=nm, graph=graph, crs=crs,
@@ -241,15 +363,36 @@ def scenario_from_dict(d: Any) -> Scenario:
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario YAML file."""
+    """Read and validate a scenario YAML file; every :class:`ScenarioError` names the file."""
     path = Path(path)
+    if path.is_dir():
+        raise ScenarioError(f"scenario file {path} is a directory")
     if not path.is_file():
         raise ScenarioError(f"scenario file not found: {path}")
     try:
-        d = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f"scenario file {path} is not valid YAML: {exc}") from None
-    return scenario_from_dict(d)
+        d = load_yaml(path, "scenario file")
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
+    try:
+        return scenario_from_dict(d)
+    except ScenarioError as exc:
+        msg = str(exc)
+        msg = msg[len("scenario: "):] if msg.startswith("scenario: ") else msg
+        raise ScenarioError(f"scenario file {path}: {msg}") from None
+
+
+def scenario_hash(s: Scenario) -> str:
+    """sha256 (hex) of the canonical scenario mapping (:func:`scenario_to_dict`, sorted keys).
+
+    Route files carry it (``scenario_sha256``); ``verify`` and ``export`` compare
+    it with the scenario they are given, so a route is never checked against,
+    or exported with, another scenario.
+    """
+    import hashlib
+    import json
+
+    text = json.dumps(scenario_to_dict(s), sort_keys=True, separators=(",", ":"), allow_nan=False, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def scenario_to_dict(s: Scenario) -> dict:

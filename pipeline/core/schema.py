@@ -1,0 +1,97 @@
+"""Reusable pieces of input validation at the boundary (scenario, route and params files).
+
+* :func:`did_you_mean` / :func:`check_keys`: unknown keys rejected with the
+  nearest valid key suggested (``difflib.get_close_matches``);
+* :func:`load_yaml`: YAML that reads ``1e9`` as a number (PyYAML's
+  ``safe_load`` follows YAML 1.1, where a float needs a dot, so ``1e9`` would
+  be the *string* ``'1e9'``), decoding errors reported with the file name;
+* :func:`fmt_error`: the one message shape, naming file, key, value and rule.
+
+Only the standard library and PyYAML; usable from any layer.
+"""
+from __future__ import annotations
+
+import difflib
+import re
+from pathlib import Path
+from typing import Any, Iterable
+
+import yaml
+
+__all__ = ["did_you_mean", "unknown_key_message", "check_keys", "fmt_error", "load_yaml",
+           "read_text", "NumberSafeLoader"]
+
+
+def did_you_mean(key: str, valid: Iterable[str]) -> str | None:
+    """The valid key closest to ``key`` (or None when nothing is close)."""
+    m = difflib.get_close_matches(str(key), [str(v) for v in valid], n=1, cutoff=0.6)
+    return m[0] if m else None
+
+
+def unknown_key_message(key: Any, valid: Iterable[str], where: str = "") -> str:
+    """``"unknown key 'obstacle'; did you mean 'obstacles'?"`` (or the list of valid keys)."""
+    valid = sorted(str(v) for v in valid)
+    full = f"{where}.{key}" if where else str(key)
+    guess = did_you_mean(str(key), valid)
+    tail = f"did you mean '{f'{where}.{guess}' if where else guess}'?" if guess else f"valid keys: {', '.join(valid)}"
+    return f"unknown key '{full}'; {tail}"
+
+
+def check_keys(d: dict, valid: Iterable[str], where: str = "") -> str | None:
+    """The message for the first key of ``d`` not in ``valid`` (None if all are valid)."""
+    valid = list(valid)
+    for k in d:
+        if k not in valid:
+            return unknown_key_message(k, valid, where)
+    return None
+
+
+_NO_VALUE = object()
+
+
+def fmt_error(file: str | Path | None, key: str | None, rule: str, value: Any = _NO_VALUE) -> str:
+    """One line: ``<file>: key 'k' = <value>: <rule>`` (file and value left out when not given)."""
+    parts = [] if file is None else [str(file)]
+    if key is not None:
+        if value is _NO_VALUE:
+            parts.append(f"key '{key}'")
+        else:
+            v = repr(value)
+            parts.append(f"key '{key}' = {v if len(v) <= 60 else v[:57] + '...'}")
+    parts.append(rule)
+    return ": ".join(parts)
+
+
+class NumberSafeLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that also reads ``1e9``, ``-2E-3``, ``1.e5`` as floats (YAML 1.2 style)."""
+
+
+NumberSafeLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                    |[-+]?\.(?:inf|Inf|INF)
+                    |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."),
+)
+
+
+def read_text(path: str | Path, what: str = "file") -> str:
+    """UTF-8 text of ``path``; :class:`ValueError` naming the file when it is not UTF-8."""
+    path = Path(path)
+    raw = path.read_bytes()
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{what} {path} is not UTF-8 text (byte {exc.start}: {raw[exc.start:exc.start + 1]!r})") from None
+
+
+def load_yaml(path: str | Path, what: str = "file"):
+    """Parse a YAML file with :class:`NumberSafeLoader`; :class:`ValueError` with the file name."""
+    text = read_text(path, what)
+    try:
+        return yaml.load(text, Loader=NumberSafeLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        one = " ".join(str(exc).split())
+        raise ValueError(f"{what} {path} is not valid YAML: {one}") from None
