@@ -8,8 +8,10 @@ export   --scenario S.yaml --route R.json --out R.geojson   route in lon/lat
 ingest   --input PATH [--variable V] [--date D] --out OUT.nc
 stage    NAME                                        run one DVC stage with params.yaml
 
-Every error from bad input is one line on stderr and a non-zero exit; no
-half-written output is left behind.
+Every failure ends as one ``error: ...`` line on stderr and a documented exit
+code (see :data:`EPILOG`; ``--debug`` shows the traceback); no half-written
+output is left behind, and cheap checks (output path writable, not a
+directory, not an input) run before any planning.
 """
 from __future__ import annotations
 
@@ -20,8 +22,13 @@ import sys
 
 __all__ = ["main"]
 
-#: Exit codes.
-EXIT_OK, EXIT_ERROR, EXIT_INFEASIBLE = 0, 1, 3
+#: Exit codes (README, "Validation and exit codes").
+EXIT_OK = 0            # success
+EXIT_ERROR = 1         # bad input, unanswerable problem, OS / decoding / numerical error
+EXIT_USAGE = 2         # bad command line (argparse)
+EXIT_INFEASIBLE = 3    # the verifier rejected the route (plan, verify, export)
+EXIT_INTERNAL = 4      # an unexpected internal error (a bug): rerun with --debug
+EXIT_INTERRUPTED = 130  # Ctrl-C / SIGINT
 
 
 def _threads_to_one() -> None:
@@ -29,12 +36,25 @@ def _threads_to_one() -> None:
         os.environ.setdefault(var, "1")
 
 
+# --------------------------------------------------------------------------- cheap checks first
+
+def _check_output(out: str, inputs: list, flag: str = "--out") -> None:
+    """Fail before any work when ``out`` cannot be written or would overwrite an input."""
+    from .core.io import check_output_path
+
+    check_output_path(out, [i for i in inputs if i], flag)
+
+
+# --------------------------------------------------------------------------- commands
+
 def _cmd_plan(args) -> int:
     from .stages.params import load_params
-    from .planning.registry import plan
+    from .planning.registry import check_method, plan
     from .core.routes import write_route
     from .core.scenario import load_scenario
 
+    _check_output(args.out, [args.scenario, args.params])
+    check_method(args.method)
     params = load_params(args.params)
     scenario = load_scenario(args.scenario)
     route = plan(scenario, args.method, params)
@@ -58,19 +78,48 @@ def _cmd_verify(args) -> int:
     return EXIT_OK if report["ok"] else EXIT_INFEASIBLE
 
 
-def _cmd_export(args) -> int:
-    from .core.io import write_json
+def _verified_route(args) -> tuple[dict, object, dict]:
+    """Read route and scenario and verify the one against the other (export's first step)."""
+    from .core.evaluation import verify_route
     from .core.routes import read_route
-    from .reporting.export import route_to_geojson
     from .core.scenario import load_scenario
 
-    write_json(args.out, route_to_geojson(read_route(args.route), load_scenario(args.scenario)))
+    scenario = load_scenario(args.scenario)
+    route = read_route(args.route)
+    report = verify_route(scenario, route)
+    # the exported verdict is the verifier's, never the file's claim
+    route = {**route, "feasible": bool(report["ok"]),
+             "verification": {"ok": bool(report["ok"]), "violations": report["violations"]}}
+    return route, scenario, report
+
+
+def _write_export(out: str, route: dict, scenario) -> None:
+    """Write the (verified) route in lon/lat; one place for further formats."""
+    from .core.io import write_json
+    from .reporting.export import route_to_geojson
+
+    write_json(out, route_to_geojson(route, scenario))
+
+
+def _cmd_export(args) -> int:
+    _check_output(args.out, [args.scenario, args.route])
+    route, scenario, report = _verified_route(args)
+    if not report["ok"] and not args.allow_infeasible:
+        print(f"error: route {args.route} is rejected by the verifier against {args.scenario} "
+              f"({', '.join(report['violations'])}); not exported (--allow-infeasible exports it "
+              f"with the verdict in its properties)", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    _write_export(args.out, route, scenario)
+    if not report["ok"]:
+        print(f"exported an infeasible route: {', '.join(report['violations'])}", file=sys.stderr)
+        return EXIT_INFEASIBLE
     return EXIT_OK
 
 
 def _cmd_ingest(args) -> int:
     from .arctic.ingest import ingest_command
 
+    _check_output(args.out, [args.input])
     ingest_command(args.input, variable=args.variable, date=args.date, out=args.out)
     return EXIT_OK
 
@@ -84,49 +133,94 @@ def _cmd_stage(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m pipeline", description=__doc__.split("\n")[0])
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show the full traceback of an error")
+    p = argparse.ArgumentParser(prog="python -m pipeline", description=__doc__.split("\n")[0],
+                                parents=[common], epilog=EPILOG,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True)
 
-    q = sub.add_parser("plan", help="plan a route for a scenario")
+    q = sub.add_parser("plan", parents=[common], help="plan a route for a scenario")
     q.add_argument("--scenario", required=True)
     q.add_argument("--method", required=True, help="graph | hierarchical | direct_ipopt | cmaes")
     q.add_argument("--out", required=True)
     q.add_argument("--params", default=None, help="params.yaml (default: the project's)")
     q.set_defaults(func=_cmd_plan)
 
-    q = sub.add_parser("verify", help="verify a route file against its scenario")
+    q = sub.add_parser("verify", parents=[common], help="verify a route file against its scenario")
     q.add_argument("--scenario", required=True)
     q.add_argument("--route", required=True)
     q.set_defaults(func=_cmd_verify)
 
-    q = sub.add_parser("export", help="write a route as lon/lat GeoJSON")
+    q = sub.add_parser("export", parents=[common], help="write a route as lon/lat GeoJSON")
     q.add_argument("--scenario", required=True)
     q.add_argument("--route", required=True)
     q.add_argument("--out", required=True, help="OUT.geojson")
+    q.add_argument("--allow-infeasible", action="store_true",
+                   help="export a route the verifier rejects (exit 3; verdict and violations in its properties)")
     q.set_defaults(func=_cmd_export)
 
-    q = sub.add_parser("ingest", help="normalise a sea-ice concentration file")
+    q = sub.add_parser("ingest", parents=[common], help="normalise a sea-ice concentration file")
     q.add_argument("--input", required=True, help="file or glob of files")
     q.add_argument("--variable", default=None)
-    q.add_argument("--date", default=None, help="YYYY-MM-DD or YYYY-MM-DD:YYYY-MM-DD (mean)")
+    q.add_argument("--date", default=None, help="YYYY-MM-DD, YYYY-MM, or a range START:END or START/END (mean)")
     q.add_argument("--out", required=True)
     q.set_defaults(func=_cmd_ingest)
 
-    q = sub.add_parser("stage", help="run one DVC stage")
+    q = sub.add_parser("stage", parents=[common], help="run one DVC stage")
     q.add_argument("name")
     q.add_argument("--params", default=None)
     q.set_defaults(func=_cmd_stage)
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the process exit code."""
-    _threads_to_one()
-    args = build_parser().parse_args(argv)
+EPILOG = """exit codes: 0 ok; 1 bad input or unanswerable problem; 2 bad command line;
+3 route rejected by the verifier; 4 internal error (a bug; rerun with --debug); 130 interrupted"""
+
+
+def classify_error(exc: BaseException) -> tuple[int, str]:
+    """Exit code and one-line message for an exception that reached the boundary."""
+    import numpy as np
+
     from .core.errors import USER_ERRORS
 
+    def one(text) -> str:
+        return " ".join(str(text).split())
+
+    if isinstance(exc, KeyboardInterrupt):
+        return EXIT_INTERRUPTED, "interrupted"
+    if isinstance(exc, USER_ERRORS):
+        if isinstance(exc, FileNotFoundError) and exc.filename:
+            return EXIT_ERROR, f"file not found: {exc.filename}"
+        return EXIT_ERROR, one(exc)
+    if isinstance(exc, OSError):
+        what = exc.strerror or one(exc) or type(exc).__name__
+        where = f": {exc.filename}" if exc.filename else ""
+        return EXIT_ERROR, f"{what}{where}"
+    if isinstance(exc, UnicodeError):
+        return EXIT_ERROR, f"cannot decode input: {one(exc)}"
+    if isinstance(exc, MemoryError):
+        return EXIT_ERROR, "out of memory (the problem is too large for this machine; see the README's bounds)"
+    if isinstance(exc, (FloatingPointError, OverflowError, ZeroDivisionError, np.linalg.LinAlgError)):
+        return EXIT_ERROR, f"numerical error: {type(exc).__name__}: {one(exc)} (check kernel and coordinate magnitudes)"
+    return EXIT_INTERNAL, f"internal error: {type(exc).__name__}: {one(exc)[:300]}; rerun with --debug"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the process exit code (see :data:`EPILOG`)."""
+    _threads_to_one()
+    args = build_parser().parse_args(argv)
+    debug = bool(getattr(args, "debug", False))
     try:
         return args.func(args)
-    except USER_ERRORS as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_ERROR
+    except BaseException as exc:  # the one error boundary
+        if isinstance(exc, SystemExit):
+            raise
+        code, msg = classify_error(exc)
+        if debug:
+            import traceback
+
+            traceback.print_exc()
+        print(f"error: {msg}", file=sys.stderr)
+        return code

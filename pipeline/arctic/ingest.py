@@ -215,6 +215,16 @@ def select_variable(ds: xr.Dataset, variable: str | None = None) -> str:
     """The concentration variable: ``variable`` if given (must exist), else the first known name."""
     candidates = [v for v in ds.data_vars if ds[v].ndim >= 2]
     if variable is not None:
+        if variable in ds.coords or (variable in ds.variables and variable not in ds.data_vars):
+            raise IngestError(f"variable {variable!r} is a coordinate, not a data variable; "
+                              f"gridded data variables: {candidates}")
+        if variable in ds.data_vars:
+            tdim = _time_dim(ds)
+            space = [d for d in ds[variable].dims if d != tdim]
+            if len(space) < 2:
+                raise IngestError(f"variable {variable!r} has dimensions {tuple(ds[variable].dims)}; "
+                                  f"a sea-ice field needs two spatial dimensions (y, x) plus an optional time; "
+                                  f"gridded variables: {candidates}")
         if variable not in ds.data_vars:
             known = [v for v in candidates if v in KNOWN_VARIABLES or "ICECON" in v]
             raise IngestError(
@@ -331,7 +341,7 @@ def parse_date_spec(spec: Any) -> tuple[int, int, str] | None:
     """Parse a date selection into an inclusive ``(lo, hi, label)`` of YYYYMMDD keys.
 
     Accepts ``None`` (no selection), ``"YYYY-MM-DD"``, ``"YYYY-MM"`` (that
-    month), ``"START/END"`` or a two-element list ``[START, END]`` of days.
+    month), ``"START/END"`` or ``"START:END"`` (days), or a two-element list ``[START, END]`` of days.
     """
     if spec is None:
         return None
@@ -345,8 +355,8 @@ def parse_date_spec(spec: Any) -> tuple[int, int, str] | None:
     if not isinstance(spec, str):
         raise IngestError(f"date must be YYYY-MM-DD, YYYY-MM or START/END, got {spec!r}")
     s = spec.strip()
-    if "/" in s:
-        a, b = s.split("/", 1)
+    if "/" in s or ":" in s:
+        a, b = s.split("/" if "/" in s else ":", 1)
         lo, hi = _day_key(a), _day_key(b)
         if lo > hi:
             raise IngestError(f"date range {spec!r} ends before it starts")

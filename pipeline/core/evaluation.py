@@ -12,7 +12,7 @@ import numpy as np
 
 from .gp import posterior_trace
 from .geometry import CONTACT_TOL, segments_collide
-from .scenario import Scenario
+from .scenario import Scenario, scenario_hash
 
 __all__ = [
     "polyline_length",
@@ -77,9 +77,27 @@ def verify_route(scenario: Scenario, route: dict, *, tol: float = CONTACT_TOL) -
     goal, measurement count and equal arc-length spacing, and J recomputed
     from the measurements equal to the reported objective (``OBJECTIVE_RTOL``).
 
+    The route must also carry the hash of the scenario it was planned on
+    (``scenario_sha256``, see :func:`pipeline.core.scenario.scenario_hash`):
+    a route checked against another scenario, or one without the hash, fails
+    the ``scenario`` check.
+
     Returns ``{"ok": bool, "checks": {name: {"ok": bool, ...}}, "violations": [names]}``.
     """
     checks: dict[str, dict] = {}
+    if not isinstance(route, dict):
+        return {"ok": False, "checks": {"format": {"ok": False, "error": "route must be a mapping"}},
+                "violations": ["format"]}
+    expected_hash = scenario_hash(scenario)
+    got = route.get("scenario_sha256")
+    checks["scenario"] = {
+        "ok": bool(got == expected_hash),
+        "reported": got,
+        "expected": expected_hash,
+        **({} if got == expected_hash else
+           {"error": "route carries no scenario hash" if got is None else
+            "route was planned on a different scenario"}),
+    }
     try:
         path = np.asarray(route["path"], dtype=float)
         meas = np.asarray(route["measurements"], dtype=float)
@@ -91,7 +109,7 @@ def verify_route(scenario: Scenario, route: dict, *, tol: float = CONTACT_TOL) -
         reported_len = float(route["length"])
     except (KeyError, TypeError, ValueError) as exc:
         checks["format"] = {"ok": False, "error": str(exc)}
-        return {"ok": False, "checks": checks, "violations": ["format"]}
+        return {"ok": False, "checks": checks, "violations": [k for k, v in checks.items() if not v["ok"]]}
 
     scale = max(1.0, float(np.max(np.abs(path))))
     length = polyline_length(path)
@@ -131,9 +149,12 @@ def verify_route(scenario: Scenario, route: dict, *, tol: float = CONTACT_TOL) -
         "expected_count": int(scenario.n_measurements),
         "max_spacing_error": spacing_err,
     }
-    j = posterior_trace(scenario.kernel, meas, scenario.test_points) if len(meas) else float("nan")
+    try:
+        j = posterior_trace(scenario.kernel, meas, scenario.test_points) if len(meas) else float("nan")
+    except (np.linalg.LinAlgError, ValueError, FloatingPointError):
+        j = float("nan")
     checks["objective"] = {
-        "ok": bool(np.isfinite(reported_obj) and abs(j - reported_obj) <= OBJECTIVE_RTOL * max(abs(j), 1e-12)),
+        "ok": bool(np.isfinite(reported_obj) and np.isfinite(j) and abs(j - reported_obj) <= OBJECTIVE_RTOL * max(abs(j), 1e-12)),
         "reported": reported_obj,
         "recomputed": float(j),
     }

@@ -4,7 +4,7 @@ Every planner hands back a :class:`PlanResult` (its raw polyline plus stage
 details); :func:`finish_route` scores it with the common evaluator, runs the
 verifier on it and returns the route mapping that is written as JSON:
 
-``{"scenario", "method", "path", "measurements", "length", "budget",
+``{"scenario", "scenario_sha256", "method", "path", "measurements", "length", "budget",
 "objective", "runtime_s", "feasible", "status", "stages", "verification"}``
 """
 from __future__ import annotations
@@ -17,7 +17,8 @@ import numpy as np
 from .errors import PipelineError
 from .evaluation import evaluate_path, polyline_length, verify_route
 from .io import read_json, write_json
-from .scenario import Scenario
+from .scenario import LIMITS, Scenario, scenario_hash
+from .schema import check_keys
 
 __all__ = ["PlanResult", "finish_route", "write_route", "read_route", "RouteError"]
 
@@ -58,10 +59,13 @@ def finish_route(scenario: Scenario, method: str, result: PlanResult, runtime_s:
 
     ``feasible`` is the verifier's verdict, never the planner's claim.
     """
-    path = np.asarray(result.path, dtype=float)
+    path = np.asarray(result.path, dtype=float).reshape(-1, 2)
+    if len(path) == 1:          # start == goal planned as a single point: a zero-length route
+        path = np.vstack([path, path])
     objective, meas = evaluate_path(scenario, path)
     route = {
         "scenario": scenario.name,
+        "scenario_sha256": scenario_hash(scenario),
         "method": method,
         "path": path.tolist(),
         "measurements": meas.tolist(),
@@ -84,16 +88,57 @@ def write_route(path: str | Path, route: dict) -> None:
     write_json(path, _jsonable(route))
 
 
+#: Keys of a route file (see the module docstring).
+ROUTE_KEYS = ("scenario", "scenario_sha256", "method", "path", "measurements", "length", "budget",
+              "objective", "runtime_s", "feasible", "status", "stages", "verification")
+#: Keys without which a route file cannot be verified or exported.
+ROUTE_REQUIRED = ("path", "measurements", "length", "objective")
+#: At most this many polyline points (the verifier is linear in points x obstacle faces).
+MAX_PATH_POINTS = 1_000_000
+
+
+def _pairs(route: dict, key: str, path: Path, max_count: int) -> None:
+    v = route[key]
+    if not isinstance(v, list) or len(v) > max_count or not all(
+            isinstance(q, list) and len(q) == 2
+            and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in q) for q in v):
+        what = (f"has {len(v)} entries; at most {max_count} are allowed" if isinstance(v, list) and len(v) > max_count
+                else "must be a list of [x, y] number pairs")
+        raise RouteError(f"route file {path}: key '{key}': {what}")
+
+
 def read_route(path: str | Path) -> dict:
-    """Read a route JSON file; :class:`RouteError` if missing or corrupt."""
+    """Read a route JSON file; :class:`RouteError` if missing, corrupt or not route-shaped.
+
+    Checked here (exit code 1 at the command line): a JSON object, only known
+    keys (nearest key suggested), the required keys present, ``path`` and
+    ``measurements`` lists of number pairs of bounded size, ``length`` and
+    ``objective`` numbers. Whether the route is *right* is the verifier's
+    business (:func:`pipeline.core.evaluation.verify_route`).
+    """
     path = Path(path)
+    if path.is_dir():
+        raise RouteError(f"route file {path} is a directory")
     if not path.is_file():
         raise RouteError(f"route file not found: {path}")
     try:
         route = read_json(path)
+    except UnicodeDecodeError as exc:
+        raise RouteError(f"route file {path} is not UTF-8 text (byte {exc.start})") from None
     except ValueError as exc:
         raise RouteError(f"route file {path} is not valid JSON: {exc}") from None
     if not isinstance(route, dict):
-        raise RouteError(f"route file {path} must hold a JSON object")
+        raise RouteError(f"route file {path} must hold a JSON object, got {type(route).__name__}")
+    msg = check_keys(route, ROUTE_KEYS)
+    if msg:
+        raise RouteError(f"route file {path}: {msg}")
+    for k in ROUTE_REQUIRED:
+        if k not in route:
+            raise RouteError(f"route file {path}: key '{k}': missing (required)")
+    _pairs(route, "path", path, MAX_PATH_POINTS)
+    _pairs(route, "measurements", path, LIMITS["n_measurements"])
+    for k in ("length", "objective"):
+        v = route[k]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise RouteError(f"route file {path}: key '{k}' = {v!r}: must be a number")
     return route
-

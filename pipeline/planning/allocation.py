@@ -148,9 +148,20 @@ def allocate_budget(
     solver = _allocation_solver(n_e, d.shape[1], float(alpha), int(max_iter))
     build = time.perf_counter() - t1
     shifted = (d - 2.0 * r_kernel).reshape(-1, order="F")
-    sol = solver(x0=x0, p=shifted, lbx=lower, ubx=np.full(n_e, budget), lbg=-np.inf, ubg=budget)
-    stats = solver.stats()
-    lengths = project_allocation(np.asarray(sol["x"]).reshape(-1), lower, budget)
+    try:
+        sol = solver(x0=x0, p=shifted, lbx=lower, ubx=np.full(n_e, budget), lbg=-np.inf, ubg=budget)
+        stats = solver.stats()
+        x = np.asarray(sol["x"], float).reshape(-1)
+    except (RuntimeError, ValueError, ArithmeticError) as exc:
+        # a solver that raised: the initial guess (feasible after projection) is the answer
+        stats = {"return_status": f"error:{type(exc).__name__}: {str(exc)[:120]}", "success": False,
+                 "iter_count": 0}
+        x = x0
+    if not np.all(np.isfinite(x)):
+        stats = {**stats, "return_status": f"{stats.get('return_status', 'unknown')}:non_finite_iterate",
+                 "success": False}
+        x = x0
+    lengths = project_allocation(x, lower, budget)
     return AllocationResult(
         lengths=lengths,
         lower=lower,

@@ -28,7 +28,8 @@ import numpy as np
 from ..core.routes import PlanResult
 from ..core.geometry import Circle, Polygon
 from ..core.scenario import Scenario
-from .splines import SplineShape, basis_matrix, get_spline_nlp, obstacle_shape, straight_control_points
+from .splines import (SplineShape, basis_matrix, check_nlp_memory, get_spline_nlp, obstacle_shape,
+                      straight_control_points)
 
 __all__ = [
     "plan_direct_ipopt",
@@ -37,6 +38,22 @@ __all__ = [
     "cmaes_fitness",
     "penetration_depth",
 ]
+
+
+# --------------------------------------------------------------------------- degenerate
+
+def _same_point(a, b) -> bool:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return bool(np.linalg.norm(a - b) <= 1e-12 * max(1.0, float(np.max(np.abs(a)))))
+
+
+def _stay_put(scenario: Scenario, method: str) -> PlanResult:
+    """start == goal: the straight start->goal line has zero length and the spline NLP
+    is not differentiable there (IPOPT: Invalid_Number_Detected); the defined answer is
+    the zero-length route at the start, which always verifies."""
+    p = np.asarray(scenario.start, float)
+    return PlanResult(path=np.vstack([p, p]), status="start_equals_goal",
+                      stages={method: {"skipped": "start == goal: zero-length route at the start"}})
 
 
 # --------------------------------------------------------------------------- direct IPOPT
@@ -61,6 +78,8 @@ def direct_ipopt_from(scenario: Scenario, params: dict, init_control_points: np.
         polygons=polys, polygon_form=str(cfg["polygon_form"]), hessian=str(cfg["hessian"]),
         length_form=str(cfg["length_form"]), backend=str(cfg["backend"]),
     )
+    gb = cfg.get("max_nlp_gb")
+    check_nlp_memory(shape, "direct_ipopt", None if gb is None else float(gb) * 2**30)
     t0 = time.perf_counter()
     nlp = get_spline_nlp(shape, int(cfg["max_iter"]), float(cfg["tol"]))
     build = time.perf_counter() - t0
@@ -85,6 +104,8 @@ def direct_ipopt_from(scenario: Scenario, params: dict, init_control_points: np.
 def plan_direct_ipopt(scenario: Scenario, params: dict) -> PlanResult:
     """The ``direct_ipopt`` method: :func:`direct_ipopt_from` the straight start->goal line."""
     cfg = params["direct_ipopt"]
+    if _same_point(scenario.start, scenario.goal):
+        return _stay_put(scenario, "direct_ipopt")
     init = straight_control_points(scenario.start, scenario.goal, int(cfg["n_control"]), int(cfg["degree"]))
     return direct_ipopt_from(scenario, params, init)
 
@@ -146,7 +167,7 @@ def _arc_samples(dense: np.ndarray, n: int) -> np.ndarray:
 
 
 def cmaes_fitness(scenario: Scenario, basis: np.ndarray, z: np.ndarray, penalty: float,
-                  clearance: float = 0.0) -> np.ndarray:
+                  clearance: float = 0.0, return_violation: bool = False):
     """Penalised fitness (b,) of interior control points ``z`` (b, 2 (n_control - 2)).
 
     ``basis`` (q, n_control) is the dense-polyline basis matrix; penetration is
@@ -167,7 +188,8 @@ def cmaes_fitness(scenario: Scenario, basis: np.ndarray, z: np.ndarray, penalty:
     viol = (np.maximum(0.0, length - scenario.budget)
             + penetration_depth(scenario.obstacles, dense, clearance).sum(axis=1) + outside.sum(axis=1))
     meas = _arc_samples(dense, scenario.n_measurements)
-    return _batched_trace(scenario.kernel, meas, np.asarray(scenario.test_points, float)) + penalty * viol
+    f = _batched_trace(scenario.kernel, meas, np.asarray(scenario.test_points, float)) + penalty * viol
+    return (f, viol) if return_violation else f
 
 
 def plan_cmaes(scenario: Scenario, params: dict, seed_offset: int = 0) -> PlanResult:
@@ -197,13 +219,23 @@ def plan_cmaes(scenario: Scenario, params: dict, seed_offset: int = 0) -> PlanRe
     t0 = time.perf_counter()
     es = cma.CMAEvolutionStrategy(x0, float(cfg["sigma0"]), opts)
     n_eval = 0
+    best_free, best_free_f = None, np.inf     # best candidate with no penalty at all
     while not es.stop():
         xs = es.ask()
-        f = cmaes_fitness(scenario, basis, np.asarray(xs), penalty, clearance)
+        f, viol = cmaes_fitness(scenario, basis, np.asarray(xs), penalty, clearance, return_violation=True)
         n_eval += len(xs)
+        ok = np.flatnonzero(viol <= 0)
+        if ok.size:
+            i = ok[np.argmin(f[ok])]
+            if f[i] < best_free_f:
+                best_free, best_free_f = np.array(xs[i], float), float(f[i])
         es.tell(xs, f.tolist())
     runtime = time.perf_counter() - t0
     zbest = np.asarray(es.result.xbest, float)
+    chose_free = False
+    if best_free is not None and float(cmaes_fitness(scenario, basis, zbest[None], penalty, clearance,
+                                                    return_violation=True)[1][0]) > 0:
+        zbest, chose_free = best_free, True      # penalty left on the best: take the best penalty-free one
     ctrl = np.vstack([scenario.start, zbest.reshape(-1, 2), scenario.goal])
     path = basis @ ctrl
     path[0], path[-1] = scenario.start, scenario.goal
@@ -214,7 +246,7 @@ def plan_cmaes(scenario: Scenario, params: dict, seed_offset: int = 0) -> PlanRe
         "cmaes": {
             "seed": seed, "iterations": int(es.countiter), "evaluations": int(n_eval),
             "popsize": int(es.popsize), "best_fitness": fbest, "best_objective": fobj,
-            "penalty_part": fbest - fobj, "stop": stop, "runtime_s": runtime, "control_points": ctrl,
+            "penalty_part": fbest - fobj, "best_penalty_free_used": chose_free, "stop": stop, "runtime_s": runtime, "control_points": ctrl,
         }
     }
     status = ("penalty_free" if fbest - fobj <= 0 else "penalised") + "_" + "_".join(sorted(stop))

@@ -241,9 +241,15 @@ def refine_segment(
     clearance = float(cfg["clearance"])
     solve_time, iters, reason = 0.0, 0, None
     for attempt in range(1 + int(cfg["collision_retries"])):
-        sol = nlp.solve(u, v, budget, scenario.kernel, scenario.test_points, kept, scenario.domain,
-                        clearance=clearance, beta=beta, gamma=gamma, length_rtol=float(cfg["length_rtol"]),
-                        n_active=int(n_samples))
+        try:
+            sol = nlp.solve(u, v, budget, scenario.kernel, scenario.test_points, kept, scenario.domain,
+                            clearance=clearance, beta=beta, gamma=gamma, length_rtol=float(cfg["length_rtol"]),
+                            n_active=int(n_samples))
+        except (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            # a solver that raised (CasADi/IPOPT error, NaN in the data): the straight edge
+            return _straight(index, u, v, budget, f"solver_error:{type(exc).__name__}: {str(exc)[:120]}",
+                             n_kept=len(kept), n_total=n_total, n_samples=int(n_samples),
+                             iterations=iters, solve_time=solve_time, build_time=build)
         solve_time += sol.solve_time_s
         iters += sol.iterations
         common = dict(status=sol.status, n_kept=len(kept), n_total=n_total, n_samples=int(n_samples),
@@ -272,9 +278,21 @@ def _refine_worker(args):
         return refine_segment(*args)
 
 
-def _run_segments(tasks: list, n_jobs: int) -> list[SegmentResult]:
+def _run_segments(tasks: list, n_jobs: int, time_limit_s: float | None = None) -> list[SegmentResult]:
+    """Refine every task; with ``time_limit_s`` (wall clock, serial runs), segments not
+    started in time keep their straight edges (reason ``time_limit``)."""
     if n_jobs == 1 or len(tasks) <= 1:
-        return [refine_segment(*t) for t in tasks]
+        if time_limit_s is None:
+            return [refine_segment(*t) for t in tasks]
+        t0, out = time.perf_counter(), []
+        for t in tasks:
+            if time.perf_counter() - t0 >= float(time_limit_s):
+                i, u, v, budget, scen, n_s, _ = t
+                out.append(_straight(i, np.asarray(u, float), np.asarray(v, float), budget, "time_limit",
+                                     n_total=len(scen.obstacles), n_samples=int(n_s)))
+            else:
+                out.append(refine_segment(*t))
+        return out
     import os
 
     from joblib import Parallel, delayed
@@ -296,7 +314,8 @@ def refine_graph_path(scenario: Scenario, params: dict, vertex_path) -> PlanResu
     acfg, rcfg = params["allocation"], params["refinement"]
     if len(vertex_path) < 2:      # start and goal snapped to one vertex: nothing to refine
         return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial",
-                          stages={"refinement": {"n_segments": 0, "fallbacks": {}}})
+                          stages={"refinement": {"n_segments": 0, "fallbacks": {}},
+                                  "timings": {"allocation_s": 0.0, "refinement_s": 0.0}})
     verts = np.asarray(scenario.graph.vertices, float)[np.asarray(vertex_path, int)].copy()
     verts[0], verts[-1] = scenario.start, scenario.goal
     u, v = verts[:-1], verts[1:]
@@ -310,7 +329,8 @@ def refine_graph_path(scenario: Scenario, params: dict, vertex_path) -> PlanResu
     n_s = segment_sample_counts(alloc.lengths, scenario.n_measurements, rcfg)
     tasks = [(i, u[i], v[i], float(alloc.lengths[i]), scenario, int(n_s[i]), rcfg) for i in range(len(u))]
     t1 = time.perf_counter()
-    segs = _run_segments(tasks, int(rcfg["n_jobs"]))
+    limit = rcfg.get("time_limit_s")
+    segs = _run_segments(tasks, int(rcfg["n_jobs"]), None if limit is None else float(limit))
     t_ref = time.perf_counter() - t1
 
     pieces = [segs[0].polyline] + [s.polyline[1:] for s in segs[1:]]
@@ -324,6 +344,7 @@ def refine_graph_path(scenario: Scenario, params: dict, vertex_path) -> PlanResu
         "refinement": {
             "segments": [s.summary() for s in segs],
             "fallbacks": fallbacks,
+            "time_limit_s": limit,
             "n_refined": int(n_ref),
             "n_segments": len(segs),
             "obstacles_kept": [s.n_obstacles_kept for s in segs],

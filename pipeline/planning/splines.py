@@ -79,6 +79,9 @@ __all__ = [
     "face_bucket",
     "sample_slots",
     "pack_obstacles",
+    "estimate_nlp_bytes",
+    "check_nlp_memory",
+    "available_memory_bytes",
 ]
 
 #: Smoothing of ``sqrt`` in the polyline length, relative to the segment scale.
@@ -628,3 +631,46 @@ def get_spline_nlp(shape: SplineShape, max_iter: int, tol: float = 1e-6,
     if nlp is None:
         nlp = _CACHE[key] = SplineNLP(shape, max_iter, tol, ipopt_options)
     return nlp
+
+
+# --------------------------------------------------------------------------- memory guard
+
+#: Bytes per (obstacle face x obstacle sample) of a built ``mx`` spline NLP with 14
+#: control points (measured: 41-46 KB on the Arctic pieces, 10 and 40 of them,
+#: n_obs = 200); proportional to the control-point count.
+BYTES_PER_FACE_SAMPLE = 46e3
+
+
+def estimate_nlp_bytes(shape: SplineShape) -> float:
+    """Rough memory (bytes) of building the NLP of ``shape``: faces x samples x control points."""
+    faces = int(shape.n_circles) + sum(int(f) * int(c) for f, c in shape.polygons)
+    return BYTES_PER_FACE_SAMPLE * max(faces, 1) * int(shape.n_obs) * int(shape.n_control) / 14.0 \
+        + 8.0 * (int(shape.n_samples) ** 2) * int(shape.n_control) * 64
+
+
+def available_memory_bytes() -> float:
+    """``MemAvailable`` from /proc/meminfo (inf where unknown)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    return float("inf")
+
+
+def check_nlp_memory(shape: SplineShape, what: str, limit_bytes: float | None = None) -> float:
+    """Fail fast (:class:`MemoryError` with a clear message) when the NLP would not fit.
+
+    ``limit_bytes`` defaults to 80% of the available memory. Returns the estimate.
+    """
+    est = estimate_nlp_bytes(shape)
+    limit = 0.8 * available_memory_bytes() if limit_bytes is None else float(limit_bytes)
+    if est > limit:
+        faces = int(shape.n_circles) + sum(int(f) * int(c) for f, c in shape.polygons)
+        raise MemoryError(
+            f"{what}: the NLP would need about {est / 2**30:.1f} GiB ({faces} obstacle faces x "
+            f"{shape.n_obs} obstacle samples x {shape.n_control} control points), more than the "
+            f"{limit / 2**30:.1f} GiB allowed; lower n_obs or the obstacle count")
+    return est

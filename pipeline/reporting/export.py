@@ -21,14 +21,18 @@ def route_to_geojson(route: dict, scenario: Scenario) -> dict:
         raise RouteError(f"scenario {scenario.name!r} has no 'crs': its routes have no geographic position")
     from pyproj import Transformer
 
-    to_ll = Transformer.from_crs(scenario.crs, "EPSG:4326", always_xy=True)
+    try:
+        to_ll = Transformer.from_crs(scenario.crs, "EPSG:4326", always_xy=True)
+    except Exception as exc:  # pyproj.exceptions.CRSError and friends
+        raise RouteError(f"scenario {scenario.name!r}: key 'crs' = {scenario.crs!r}: not usable: {exc}") from None
 
     def lonlat(pts):
         p = np.asarray(pts, dtype=float) * scenario.scale
         lon, lat = to_ll.transform(p[:, 0], p[:, 1])
         return [[float(a), float(b)] for a, b in zip(lon, lat)]
 
-    props = {k: route[k] for k in ("scenario", "method", "length", "budget", "objective", "feasible", "status")}
+    props = {k: route.get(k) for k in ("scenario", "method", "length", "budget", "objective", "feasible", "status")}
+    props["violations"] = list((route.get("verification") or {}).get("violations", []))
     props["length_km"] = float(route["length"]) * scenario.scale / 1000.0
     feats = [{"type": "Feature", "properties": props,
               "geometry": {"type": "LineString", "coordinates": lonlat(route["path"])}}]

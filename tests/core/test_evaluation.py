@@ -79,7 +79,7 @@ def test_rejects_bad_measurements(scenario):
 def test_rejects_outside_domain_and_malformed(scenario):
     route = _route(scenario, [scenario.start, [-0.5, 2.0], [2.0, 3.5], scenario.goal])
     assert "domain" in verify_route(scenario, route)["violations"]
-    assert verify_route(scenario, {"path": "x"})["violations"] == ["format"]
+    assert "format" in verify_route(scenario, {"path": "x"})["violations"]
 
 
 def test_touching_is_allowed(scenario):
