@@ -101,7 +101,7 @@ LIMITS = {
     "graph_edges": 50000,
     "coordinate": 1e12,            # |x|, |y|, radius, budget, lengthscale (squares stay finite)
     "variance": (1e-12, 1e12),     # kernel variance and noise variance
-    "variance_ratio": 1e14,        # variance / noise_variance: conditioning of K + noise I
+    "variance_ratio": 1e10,        # variance / noise_variance: conditioning of K + noise I
     "name_length": 200,
 }
 

@@ -1,0 +1,104 @@
+"""Route files (strict keys, scenario hash) and the atomic writers (umask, directories, inputs)."""
+import json
+import os
+import stat
+
+import numpy as np
+import pytest
+
+from pipeline.core.evaluation import verify_route
+from pipeline.core.io import atomic_path, atomic_write_text, check_output_path, umask_mode, write_json
+from pipeline.core.routes import PlanResult, RouteError, finish_route, read_route, write_route
+from pipeline.core.scenario import scenario_from_dict, scenario_hash
+
+
+def _route(scenario):
+    return finish_route(scenario, "hand", PlanResult(
+        np.array([scenario.start, [0.5, 2.0], [2.0, 3.5], scenario.goal], float), "hand"), 0.0)
+
+
+def test_route_carries_scenario_hash_and_verify_checks_it(scenario, scenario_dict):
+    r = _route(scenario)
+    assert r["scenario_sha256"] == scenario_hash(scenario) and r["feasible"]
+    other = dict(scenario_dict, test_points=[[1.0, 1.0]])
+    rep = verify_route(scenario_from_dict(other), r)
+    assert "scenario" in rep["violations"] and "different scenario" in rep["checks"]["scenario"]["error"]
+    r2 = {k: v for k, v in r.items() if k != "scenario_sha256"}
+    rep = verify_route(scenario, r2)
+    assert rep["violations"] == ["scenario"] and "no scenario hash" in rep["checks"]["scenario"]["error"]
+
+
+@pytest.mark.parametrize("mutate,needle", [
+    (lambda r: r.pop("path"), "key 'path': missing"),
+    (lambda r: r.update(pth=[]), "unknown key 'pth'; did you mean 'path'?"),
+    (lambda r: r.update(path="x"), "key 'path': must be a list"),
+    (lambda r: r.update(path=[[0, 0, 0]]), "key 'path': must be a list"),
+    (lambda r: r.update(measurements=[[0.0, 0.0]] * 3000), "at most"),
+    (lambda r: r.update(objective="low"), "key 'objective' = 'low': must be a number"),
+])
+def test_read_route_rejects_malformed(tmp_path, scenario, mutate, needle):
+    r = _route(scenario)
+    mutate(r)
+    p = tmp_path / "r.json"
+    p.write_text(json.dumps(r))
+    with pytest.raises(RouteError) as exc:
+        read_route(p)
+    assert needle in str(exc.value) and str(p) in str(exc.value)
+
+
+def test_read_route_files(tmp_path):
+    with pytest.raises(RouteError, match="is a directory"):
+        read_route(tmp_path)
+    p = tmp_path / "r.json"
+    p.write_bytes(b'{"path": "\xff"}')
+    with pytest.raises(RouteError, match="not UTF-8"):
+        read_route(p)
+    p.write_text("[1, 2]")
+    with pytest.raises(RouteError, match="JSON object"):
+        read_route(p)
+
+
+def test_outputs_get_umask_permissions(tmp_path, scenario):
+    old = os.umask(0o027)
+    try:
+        assert umask_mode() == 0o640
+        write_route(tmp_path / "r.json", _route(scenario))
+        atomic_write_text(tmp_path / "t.txt", "x")
+        for f in ("r.json", "t.txt"):
+            assert stat.S_IMODE((tmp_path / f).stat().st_mode) == 0o640
+    finally:
+        os.umask(old)
+
+
+def test_atomic_write_refuses_directory_and_cleans_up(tmp_path):
+    (tmp_path / "d").mkdir()
+    with pytest.raises(IsADirectoryError):
+        write_json(tmp_path / "d", {})
+    with pytest.raises(RuntimeError):
+        with atomic_path(tmp_path / "x.json") as tmp:
+            tmp.write_text("half")
+            raise RuntimeError("boom")
+    assert list(tmp_path.iterdir()) == [tmp_path / "d"]
+
+
+def test_check_output_path(tmp_path):
+    src = tmp_path / "s.yaml"
+    src.write_text("x")
+    check_output_path(tmp_path / "new" / "deeper" / "r.json", [src])
+    with pytest.raises(IsADirectoryError):
+        check_output_path(tmp_path, [])
+    with pytest.raises(FileExistsError, match="overwrite the input"):
+        check_output_path(src, [src])
+    with pytest.raises(FileExistsError):
+        check_output_path(tmp_path / "." / "s.yaml", [str(tmp_path / "*.yaml")])
+    with pytest.raises(NotADirectoryError):
+        check_output_path(src / "r.json", [])
+    if os.geteuid() != 0:
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        ro.chmod(0o500)
+        try:
+            with pytest.raises(PermissionError):
+                check_output_path(ro / "r.json", [])
+        finally:
+            ro.chmod(0o700)
