@@ -1,0 +1,160 @@
+"""Degenerate problems have defined answers; solver faults degrade to verified routes."""
+import copy
+
+import numpy as np
+import pytest
+
+from pipeline.core.scenario import scenario_from_dict
+from pipeline.planning.registry import plan
+from pipeline.stages.params import DEFAULTS, merge_params
+
+from tests.conftest import BASE
+
+FAST = merge_params(DEFAULTS, {"cmaes": {"max_iter": 20}, "direct_ipopt": {"max_iter": 30}})
+METHODS = ["graph", "hierarchical", "direct_ipopt", "cmaes"]
+
+
+def _scen(**changes):
+    d = copy.deepcopy(BASE)
+    d.update(changes)
+    return scenario_from_dict(d)
+
+
+DEGENERATE = {
+    "start_equals_goal": dict(goal=[0.5, 0.5]),
+    "budget_equals_shortest_path": dict(budget=float(1.5 + np.hypot(1.5, 1.5) + 1.5)),   # 0 -> 1 -> 2 -> 5
+    "single_test_point": dict(test_points=[[1.0, 1.0]]),
+    "no_obstacles": dict(obstacles=[]),
+    "single_edge_graph": dict(obstacles=[], graph={"vertices": [[0.5, 0.5], [3.5, 3.5]], "edges": [[0, 1]]}),
+}
+
+
+@pytest.mark.parametrize("case", sorted(DEGENERATE))
+@pytest.mark.parametrize("method", METHODS)
+def test_degenerate_cases_give_verified_routes(case, method):
+    s = _scen(**DEGENERATE[case])
+    r = plan(s, method, FAST)
+    if method in ("graph", "hierarchical") or case in ("start_equals_goal", "single_edge_graph", "no_obstacles"):
+        assert r["feasible"], (case, method, r["status"], r["verification"])
+    else:   # a baseline that misses at 20-30 iterations: a clear rejection, never a wrong "feasible"
+        assert r["feasible"] or (r["verification"]["violations"] and r["status"])
+    assert np.allclose(r["path"][0], s.start) and np.allclose(r["path"][-1], s.goal)
+    if case == "start_equals_goal" and method in ("graph", "hierarchical", "direct_ipopt"):
+        assert r["length"] == 0.0
+    if case == "budget_equals_shortest_path" and r["feasible"]:
+        assert r["length"] <= s.budget * (1 + 1e-9)
+
+
+def test_start_equals_goal_statuses():
+    s = _scen(goal=[0.5, 0.5])
+    assert plan(s, "hierarchical", FAST)["status"] == "trivial"
+    assert plan(s, "direct_ipopt", FAST)["status"] == "start_equals_goal"
+
+
+# --------------------------------------------------------------------------- solver faults
+
+def test_allocation_iteration_limit_and_raise(monkeypatch, scenario):
+    import pipeline.planning.allocation as al
+
+    p = merge_params(FAST, {"allocation": {"max_iter": 1}})
+    r = plan(scenario, "hierarchical", p)
+    assert r["feasible"] and r["stages"]["allocation"]["status"] == "Maximum_Iterations_Exceeded"
+
+    def broken(*a, **k):
+        def solve(**kw):
+            raise RuntimeError("Error in Function::call for 'allocation'")
+        return solve
+
+    monkeypatch.setattr(al, "_allocation_solver", broken)
+    r = plan(scenario, "hierarchical", FAST)
+    assert r["feasible"] and r["stages"]["allocation"]["status"].startswith("error:RuntimeError")
+    assert not r["stages"]["allocation"]["success"]
+
+
+def test_refinement_iteration_limit_raise_and_time_limit(monkeypatch, scenario):
+    p = merge_params(FAST, {"refinement": {"max_iter": 1}})
+    r = plan(scenario, "hierarchical", p)
+    assert r["feasible"]
+    segs = r["stages"]["refinement"]["segments"]
+    assert all(s["status"] in ("Maximum_Iterations_Exceeded", "") for s in segs)
+
+    r = plan(scenario, "hierarchical", merge_params(FAST, {"refinement": {"time_limit_s": 0.0}}))
+    assert r["feasible"] and set(r["stages"]["refinement"]["fallbacks"].values()) <= {"time_limit", "no_slack"}
+    assert "time_limit" in r["stages"]["refinement"]["fallbacks"].values()
+
+    from pipeline.planning import splines
+
+    def boom(self, *a, **k):
+        raise RuntimeError("IPOPT exploded")
+
+    monkeypatch.setattr(splines.SplineNLP, "solve", boom)
+    r = plan(scenario, "hierarchical", FAST)
+    assert r["feasible"]
+    reasons = set(r["stages"]["refinement"]["fallbacks"].values())
+    assert any(x.startswith("solver_error:RuntimeError") for x in reasons)
+
+
+def test_direct_ipopt_faults_degrade(monkeypatch):
+    s = _scen(obstacles=[{"type": "circle", "center": [3.2, 0.8], "radius": 0.3}])  # straight line free
+    r = plan(s, "direct_ipopt", merge_params(FAST, {"direct_ipopt": {"max_iter": 1}}))
+    assert r["feasible"], r["verification"]
+    from pipeline.planning import splines
+
+    monkeypatch.setattr(splines.SplineNLP, "solve", lambda self, *a, **k: (_ for _ in ()).throw(RuntimeError("x")))
+    r = plan(s, "direct_ipopt", FAST)
+    assert r["feasible"] and r["status"] == "fallback_straight_line"
+    assert r["stages"]["fallback"]["reason"].startswith("error: RuntimeError")
+
+
+def test_fault_without_verified_fallback_is_reported(monkeypatch, scenario):
+    """Straight line through the square: no verified fallback; the route says why (exit 3 in the CLI)."""
+    from pipeline.planning import splines
+
+    monkeypatch.setattr(splines.SplineNLP, "solve", lambda self, *a, **k: (_ for _ in ()).throw(RuntimeError("x")))
+    r = plan(scenario, "direct_ipopt", FAST)
+    assert not r["feasible"] and r["status"] == "failed" and "RuntimeError" in r["stages"]["fault"]["reason"]
+
+
+def test_cmaes_penalty_left_degrades(scenario):
+    r = plan(scenario, "cmaes", merge_params(FAST, {"cmaes": {"max_iter": 1}}))
+    # either CMA-ES itself verified, or the verifier rejected it and the answer says so
+    assert r["feasible"] or r["verification"]["violations"]
+    assert "best_penalty_free_used" in (r["stages"].get("cmaes") or r["stages"]["original_stages"]["cmaes"]) \
+        if "fallback" in r["stages"] or "cmaes" in r["stages"] else True
+
+
+def test_cmaes_rejected_route_falls_back(monkeypatch):
+    import pipeline.planning.baselines as bl
+    from pipeline.core.routes import PlanResult
+
+    s = _scen(obstacles=[{"type": "circle", "center": [3.2, 0.8], "radius": 0.3}])
+    monkeypatch.setattr(bl, "plan_cmaes", lambda sc, p: PlanResult(
+        np.array([sc.start, [-5.0, 0.0], sc.goal]), "penalised_maxiter", {"cmaes": {"penalty_part": 1.0}}))
+    r = plan(s, "cmaes", FAST)
+    assert r["feasible"] and r["status"] == "fallback_straight_line"
+    assert "domain" in r["stages"]["fallback"]["original_violations"]
+
+
+@pytest.mark.parametrize("method", ["bnb", "miqp"])
+def test_graph_time_limit_zero(method, scenario):
+    p = merge_params(FAST, {"graph": {"method": method, "time_limit_s": 1e-9}})
+    r = plan(scenario, "graph", p)
+    assert r["feasible"], r["status"]
+    g = r["stages"]["graph"]
+    assert "gap" in g and "status" in g
+
+
+def test_nlp_memory_guard(scenario):
+    from pipeline.core.errors import PipelineError
+    from pipeline.planning.registry import plan as plan_
+
+    p = merge_params(FAST, {"direct_ipopt": {"max_nlp_gb": 1e-6}})
+    with pytest.raises(MemoryError, match=r"direct_ipopt: the NLP would need about .* GiB"):
+        plan_(scenario, "direct_ipopt", p)
+    from pipeline.planning.splines import SplineShape, estimate_nlp_bytes
+
+    big = SplineShape(n_control=14, degree=3, n_samples=60, n_obs=200, n_length=600, n_test=30,
+                      n_circles=0, polygons=((12, 341),), polygon_form="lse", hessian="limited-memory",
+                      length_form="energy", backend="mx")
+    assert 8 * 2**30 < estimate_nlp_bytes(big) < 40 * 2**30     # the Arctic direct NLP: ~12 GB measured
+    assert not issubclass(MemoryError, PipelineError)
