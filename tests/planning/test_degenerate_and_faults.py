@@ -116,11 +116,12 @@ def test_fault_without_verified_fallback_is_reported(monkeypatch, scenario):
 
 
 def test_cmaes_penalty_left_degrades(scenario):
+    """One iteration leaves penalty: the best penalty-free candidate (if any) is used, else the
+    verifier's rejection (or a verified fallback) says so; never a wrong ``feasible``."""
     r = plan(scenario, "cmaes", merge_params(FAST, {"cmaes": {"max_iter": 1}}))
-    # either CMA-ES itself verified, or the verifier rejected it and the answer says so
+    stages = r["stages"].get("original_stages", r["stages"])
+    assert "best_penalty_free_used" in stages["cmaes"]
     assert r["feasible"] or r["verification"]["violations"]
-    assert "best_penalty_free_used" in (r["stages"].get("cmaes") or r["stages"]["original_stages"]["cmaes"]) \
-        if "fallback" in r["stages"] or "cmaes" in r["stages"] else True
 
 
 def test_cmaes_rejected_route_falls_back(monkeypatch):
