@@ -200,6 +200,8 @@ def classify_error(exc: BaseException) -> tuple[int, str]:
         return EXIT_ERROR, f"{what}{where}"
     if isinstance(exc, UnicodeError):
         return EXIT_ERROR, f"cannot decode input: {one(exc)}"
+    if isinstance(exc, RecursionError):
+        return EXIT_ERROR, "input nested too deeply"
     if isinstance(exc, MemoryError):
         return EXIT_ERROR, "out of memory (the problem is too large for this machine; see the README's bounds)"
     if isinstance(exc, (FloatingPointError, OverflowError, ZeroDivisionError, np.linalg.LinAlgError)):

@@ -101,6 +101,7 @@ LIMITS = {
     "graph_edges": 50000,
     "coordinate": 1e12,            # |x|, |y|, radius, budget, lengthscale (squares stay finite)
     "variance": (1e-12, 1e12),     # kernel variance and noise variance
+    "lengthscale_rel": (1e-6, 1e6),  # kernel lengthscale relative to the domain's larger side
     "variance_ratio": 1e10,        # variance / noise_variance: conditioning of K + noise I
     "name_length": 200,
 }
@@ -145,6 +146,8 @@ def _number(d: dict, key: str, fieldname: str, *, positive=False, nonneg=False,
 def _points(v: Any, fieldname: str, *, min_count: int = 1, max_count: int | None = None) -> np.ndarray:
     if not isinstance(v, (list, tuple)) or any(isinstance(q, (str, bytes)) for q in v):
         _fail(fieldname, "must be a list of [x, y] pairs", v)
+    if any(isinstance(c, bool) for q in v if isinstance(q, (list, tuple)) for c in q):
+        _fail(fieldname, "must hold numbers, not true/false", v)
     if max_count is not None and len(v) > max_count:
         _fail(fieldname, f"has {len(v)} entries; at most {max_count} are allowed")
     try:
@@ -229,7 +232,7 @@ def _kernel(spec: Any) -> SEKernel:
         _fail("kernel.variance", f"variance / noise_variance must be <= {LIMITS['variance_ratio']:g} "
                                  "(otherwise the GP covariance cannot be factorised reliably)", var["variance"])
     return SEKernel(
-        lengthscale=_number(spec, "lengthscale", "kernel.lengthscale", positive=True),
+        lengthscale=_number(spec, "lengthscale", "kernel.lengthscale", positive=True, bound=hi),
         variance=var["variance"],
         noise_variance=var["noise_variance"],
     )
@@ -335,6 +338,11 @@ def scenario_from_dict(d: Any) -> Scenario:
         _fail("obstacles", f"has {len(obs_spec)} entries; at most {LIMITS['obstacles']} are allowed")
     obstacles = tuple(_obstacle(s, i) for i, s in enumerate(obs_spec))
     kernel = _kernel(d.get("kernel"))
+    extent = max(domain.xmax - domain.xmin, domain.ymax - domain.ymin)
+    lo, hi = LIMITS["lengthscale_rel"]
+    if not lo * extent <= kernel.lengthscale <= hi * extent:
+        _fail("kernel.lengthscale", f"must lie in [{lo:g}, {hi:g}] x the domain extent {extent:g} "
+                                    "(outside, the kernel under- or overflows)", kernel.lengthscale)
     test_points = _points(d.get("test_points"), "test_points", max_count=LIMITS["test_points"])
     if not np.all(domain.contains(test_points)):
         bad = int(np.flatnonzero(~domain.contains(test_points))[0])
@@ -421,4 +429,8 @@ def save_scenario(s: Scenario, path: str | Path) -> None:
     """Write ``s`` as YAML atomically (temporary file, then rename)."""
     from .io import atomic_write_text
 
-    atomic_write_text(path, yaml.safe_dump(scenario_to_dict(s), sort_keys=False))
+    class _NoAliases(yaml.SafeDumper):          # the loader rejects aliases; never write any
+        def ignore_aliases(self, data):
+            return True
+
+    atomic_write_text(path, yaml.dump(scenario_to_dict(s), Dumper=_NoAliases, sort_keys=False))

@@ -63,7 +63,30 @@ def fmt_error(file: str | Path | None, key: str | None, rule: str, value: Any = 
 
 
 class NumberSafeLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that also reads ``1e9``, ``-2E-3``, ``1.e5`` as floats (YAML 1.2 style)."""
+    """``yaml.SafeLoader`` that also reads ``1e9``, ``-2E-3``, ``1.e5`` as floats (YAML 1.2 style),
+    rejects duplicate keys (PyYAML keeps the last one silently: two ``obstacles:`` lists would
+    lose the first) and rejects aliases (``*a``: a few lines can expand to gigabytes)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            try:
+                dup = key in seen
+            except TypeError:
+                continue        # unhashable key: the base class reports it
+            if dup:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.events.AliasEvent):
+            event = self.peek_event()
+            raise yaml.composer.ComposerError(None, None, f"aliases (*{event.anchor}) are not allowed",
+                                              event.start_mark)
+        return super().compose_node(parent, index)
 
 
 NumberSafeLoader.add_implicit_resolver(
@@ -93,5 +116,5 @@ def load_yaml(path: str | Path, what: str = "file"):
     try:
         return yaml.load(text, Loader=NumberSafeLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
-        one = " ".join(str(exc).split())
+        one = " ".join(str(exc).replace('"<unicode string>"', str(path)).split())
         raise ValueError(f"{what} {path} is not valid YAML: {one}") from None

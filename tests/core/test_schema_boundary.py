@@ -116,3 +116,30 @@ def test_scenario_hash_tracks_content(scenario_dict):
     assert scenario_hash(a) == scenario_hash(scenario_from_dict(copy.deepcopy(scenario_dict)))
     scenario_dict["test_points"][0] = [1.0, 1.1]
     assert scenario_hash(a) != scenario_hash(scenario_from_dict(scenario_dict))
+
+
+def test_yaml_duplicate_keys_and_aliases_rejected(tmp_path, scenario_dict):
+    p = tmp_path / "s.yaml"
+    p.write_text(yaml.safe_dump(scenario_dict) + "obstacles: []\n")        # a second obstacles list
+    with pytest.raises(ScenarioError, match="duplicate key 'obstacles'"):
+        load_scenario(p)
+    p.write_text("a: &a [x, x]\nb: [*a, *a]\n")
+    with pytest.raises(ScenarioError, match="aliases"):
+        load_scenario(p)
+
+
+def test_save_scenario_never_writes_aliases(tmp_path, scenario_dict):
+    from pipeline.core.scenario import save_scenario
+
+    shared = [1.0, 2.0]
+    scenario_dict["meta"] = {"a": shared, "b": shared}
+    s = scenario_from_dict(scenario_dict)
+    save_scenario(s, tmp_path / "s.yaml")
+    assert load_scenario(tmp_path / "s.yaml").meta == {"a": shared, "b": shared}
+
+
+@pytest.mark.parametrize("ls", [1e-300, 1e-7, 1e8])
+def test_lengthscale_relative_to_domain(scenario_dict, ls):
+    scenario_dict["kernel"]["lengthscale"] = ls
+    with pytest.raises(ScenarioError, match="kernel.lengthscale"):
+        scenario_from_dict(scenario_dict)
