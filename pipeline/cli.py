@@ -192,7 +192,8 @@ def classify_error(exc: BaseException) -> tuple[int, str]:
         return EXIT_INTERRUPTED, "interrupted"
     if isinstance(exc, USER_ERRORS):
         if isinstance(exc, FileNotFoundError) and exc.filename:
-            return EXIT_ERROR, f"file not found: {exc.filename}"
+            what = exc.strerror if exc.strerror and exc.strerror != "No such file or directory" else "file not found"
+            return EXIT_ERROR, f"{what}: {exc.filename}"
         return EXIT_ERROR, one(exc)
     if isinstance(exc, OSError):
         what = exc.strerror or one(exc) or type(exc).__name__

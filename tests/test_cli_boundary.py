@@ -159,3 +159,27 @@ def test_subprocess_no_traceback(tmp_path):
                            "graph", "--out", str(tmp_path / "r.json")], capture_output=True, text=True)
     assert proc.returncode == 1 and "Traceback" not in proc.stderr
     assert proc.stderr.strip().startswith("error: scenario file") and "UTF-8" in proc.stderr
+
+
+@pytest.mark.parametrize("change", [
+    {"measurements": []}, {"path": [[1e308, 1e308], [0.5, 0.5]]}, {"objective": float("nan")},
+    {"path": [[0.5, 0.5]]}, {"scenario_sha256": "0" * 64},
+])
+def test_export_allow_infeasible_odd_routes(tmp_path, scenario_dict, capsys, change):
+    scen = _geo_scenario(tmp_path, scenario_dict)
+    r, g = tmp_path / "r.json", tmp_path / "r.geojson"
+    assert _plan(scen, r) == 0
+    route = json.loads(r.read_text())
+    route.update(change)
+    r.write_text(json.dumps(route))
+    capsys.readouterr()
+    assert main(["verify", "--scenario", str(scen), "--route", str(r)]) == 3
+    assert main(["export", "--scenario", str(scen), "--route", str(r), "--out", str(g), "--allow-infeasible"]) == 3
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "Warning" not in err
+    assert json.loads(g.read_text())["features"][0]["properties"]["feasible"] is False
+
+
+def test_device_output_refused(tmp_path, scen_file, capsys):
+    assert _plan(scen_file, "/dev/null") == 1
+    assert "not a regular file" in _one_error(capsys)

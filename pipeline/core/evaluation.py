@@ -84,6 +84,11 @@ def verify_route(scenario: Scenario, route: dict, *, tol: float = CONTACT_TOL) -
 
     Returns ``{"ok": bool, "checks": {name: {"ok": bool, ...}}, "violations": [names]}``.
     """
+    with np.errstate(all="ignore"):      # absurd numbers fail a check; they do not warn
+        return _verify(scenario, route, tol)
+
+
+def _verify(scenario: Scenario, route: dict, tol: float) -> dict:
     checks: dict[str, dict] = {}
     if not isinstance(route, dict):
         return {"ok": False, "checks": {"format": {"ok": False, "error": "route must be a mapping"}},

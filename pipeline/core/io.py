@@ -22,6 +22,18 @@ def umask_mode() -> int:
     return 0o666 & ~old
 
 
+def _refuse_special(path: Path) -> None:
+    """A device, FIFO or socket is never replaced by a regular file (``--out /dev/full``)."""
+    import stat as _stat
+
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return
+    if not _stat.S_ISREG(mode) and not _stat.S_ISDIR(mode):
+        raise FileExistsError(errno.EEXIST, "output path exists and is not a regular file", str(path))
+
+
 @contextmanager
 def atomic_path(path: str | Path):
     """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
@@ -32,6 +44,7 @@ def atomic_path(path: str | Path):
     path = Path(path)
     if path.is_dir():
         raise IsADirectoryError(errno.EISDIR, "output path is a directory", str(path))
+    _refuse_special(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix or ".tmp", dir=path.parent)
     os.close(fd)
@@ -75,11 +88,12 @@ def check_output_path(out: str | Path, inputs=(), flag: str = "--out") -> None:
     """
     import glob as _glob
 
+    if str(out).strip() == "":
+        raise FileNotFoundError(errno.ENOENT, f"{flag} is empty", "''")
     out = Path(out)
-    if str(out) == "":
-        raise FileNotFoundError(errno.ENOENT, f"{flag} is empty", str(out))
     if out.is_dir():
         raise IsADirectoryError(errno.EISDIR, f"{flag} is a directory", str(out))
+    _refuse_special(out)
     for i in inputs:
         cands = [Path(h) for h in _glob.glob(str(i))] if _glob.has_magic(str(i)) else [Path(i)]
         for c in cands:

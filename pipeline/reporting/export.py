@@ -27,7 +27,7 @@ def route_to_geojson(route: dict, scenario: Scenario) -> dict:
         raise RouteError(f"scenario {scenario.name!r}: key 'crs' = {scenario.crs!r}: not usable: {exc}") from None
 
     def lonlat(pts):
-        p = np.asarray(pts, dtype=float) * scenario.scale
+        p = np.asarray(pts, dtype=float).reshape(-1, 2) * scenario.scale
         lon, lat = to_ll.transform(p[:, 0], p[:, 1])
         return [[float(a), float(b)] for a, b in zip(lon, lat)]
 

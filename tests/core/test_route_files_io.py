@@ -102,3 +102,15 @@ def test_check_output_path(tmp_path):
                 check_output_path(ro / "r.json", [])
         finally:
             ro.chmod(0o700)
+
+
+def test_special_files_never_replaced(tmp_path):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    with pytest.raises(FileExistsError, match="not a regular file"):
+        check_output_path(fifo, [])
+    with pytest.raises(FileExistsError, match="not a regular file"):
+        write_json(fifo, {})
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    with pytest.raises(FileNotFoundError, match="is empty"):
+        check_output_path("", [])
