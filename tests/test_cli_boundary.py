@@ -174,10 +174,13 @@ def test_export_allow_infeasible_odd_routes(tmp_path, scenario_dict, capsys, cha
     r.write_text(json.dumps(route))
     capsys.readouterr()
     assert main(["verify", "--scenario", str(scen), "--route", str(r)]) == 3
-    assert main(["export", "--scenario", str(scen), "--route", str(r), "--out", str(g), "--allow-infeasible"]) == 3
+    code = main(["export", "--scenario", str(scen), "--route", str(r), "--out", str(g), "--allow-infeasible"])
     err = capsys.readouterr().err
     assert "Traceback" not in err and "Warning" not in err
-    assert json.loads(g.read_text())["features"][0]["properties"]["feasible"] is False
+    if "path" in change and change["path"][0][0] > 1e300:     # no lon/lat for such points: bad input
+        assert code == 1 and "no lon/lat" in err and not g.exists()
+    else:
+        assert code == 3 and json.loads(g.read_text())["features"][0]["properties"]["feasible"] is False
 
 
 def test_device_output_refused(tmp_path, scen_file, capsys):

@@ -27,8 +27,12 @@ def route_to_geojson(route: dict, scenario: Scenario) -> dict:
         raise RouteError(f"scenario {scenario.name!r}: key 'crs' = {scenario.crs!r}: not usable: {exc}") from None
 
     def lonlat(pts):
-        p = np.asarray(pts, dtype=float).reshape(-1, 2) * scenario.scale
-        lon, lat = to_ll.transform(p[:, 0], p[:, 1])
+        with np.errstate(all="ignore"):
+            p = np.asarray(pts, dtype=float).reshape(-1, 2) * scenario.scale
+            lon, lat = to_ll.transform(p[:, 0], p[:, 1])
+        if not (np.all(np.isfinite(lon)) and np.all(np.isfinite(lat))):
+            raise RouteError(f"route of scenario {scenario.name!r} has points with no lon/lat "
+                             f"(non-finite or outside the projection of {scenario.crs!r})")
         return [[float(a), float(b)] for a, b in zip(lon, lat)]
 
     props = {k: route.get(k) for k in ("scenario", "method", "length", "budget", "objective", "feasible", "status")}
