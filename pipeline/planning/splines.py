@@ -663,10 +663,11 @@ def available_memory_bytes() -> float:
 def check_nlp_memory(shape: SplineShape, what: str, limit_bytes: float | None = None) -> float:
     """Fail fast (:class:`MemoryError` with a clear message) when the NLP would not fit.
 
-    ``limit_bytes`` defaults to 80% of the available memory. Returns the estimate.
+    ``limit_bytes`` defaults to the available memory (``MemAvailable``; the estimate is
+    itself ~15% above the measured peak). Returns the estimate.
     """
     est = estimate_nlp_bytes(shape)
-    limit = 0.8 * available_memory_bytes() if limit_bytes is None else float(limit_bytes)
+    limit = available_memory_bytes() if limit_bytes is None else float(limit_bytes)
     if est > limit:
         faces = int(shape.n_circles) + sum(int(f) * int(c) for f, c in shape.polygons)
         raise MemoryError(

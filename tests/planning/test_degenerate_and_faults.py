@@ -155,7 +155,8 @@ def test_nlp_memory_guard(scenario):
     from pipeline.planning.splines import SplineShape, estimate_nlp_bytes
 
     big = SplineShape(n_control=14, degree=3, n_samples=60, n_obs=200, n_length=600, n_test=30,
-                      n_circles=0, polygons=((12, 341),), polygon_form="lse", hessian="limited-memory",
-                      length_form="energy", backend="mx")
-    assert 8 * 2**30 < estimate_nlp_bytes(big) < 40 * 2**30     # the Arctic direct NLP: ~12 GB measured
+                      n_circles=0, polygons=((3, 107), (4, 73), (5, 55), (6, 53), (7, 24), (8, 18), (9, 3),
+                                             (10, 6), (11, 1), (12, 1)),   # the Arctic's 341 pieces
+                      polygon_form="lse", hessian="limited-memory", length_form="energy", backend="mx")
+    assert 10 * 2**30 < estimate_nlp_bytes(big) < 18 * 2**30     # measured build: ~12 GB
     assert not issubclass(MemoryError, PipelineError)
