@@ -89,6 +89,8 @@ def test_argparse_usage_is_exit_2(capsys):
 def test_unknown_stage_and_bad_route(tmp_path, scen_file, capsys):
     assert main(["stage", "nope"]) == 1
     assert "unknown stage" in _one_error(capsys)
+    assert main(["stage", "arctic_plna"]) == 1
+    assert "did you mean 'arctic_plan'?" in _one_error(capsys)
     r = tmp_path / "r.json"
     r.write_text(json.dumps({"measurements": [], "length": 0, "objective": 0}))
     assert main(["verify", "--scenario", str(scen_file), "--route", str(r)]) == 1

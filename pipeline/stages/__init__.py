@@ -28,6 +28,10 @@ STAGES = {
 def run_stage(name: str, params: dict):
     """Run stage ``name`` with ``params``."""
     if name not in STAGES:
-        raise StageError(f"unknown stage {name!r}; choose one of {sorted(STAGES)}")
+        from ..core.schema import did_you_mean
+
+        guess = did_you_mean(name, STAGES)
+        hint = f"did you mean {guess!r}? " if guess else ""
+        raise StageError(f"unknown stage {name!r}; {hint}choose one of {sorted(STAGES)}")
     mod, fn = STAGES[name].split(":")
     return getattr(importlib.import_module(mod), fn)(params)
