@@ -132,6 +132,10 @@ def _cmd_stage(args) -> int:
     return EXIT_OK
 
 
+EPILOG = """exit codes: 0 ok; 1 bad input or unanswerable problem; 2 bad command line;
+3 route rejected by the verifier; 4 internal error (a bug; rerun with --debug); 130 interrupted"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
@@ -173,10 +177,6 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--params", default=None)
     q.set_defaults(func=_cmd_stage)
     return p
-
-
-EPILOG = """exit codes: 0 ok; 1 bad input or unanswerable problem; 2 bad command line;
-3 route rejected by the verifier; 4 internal error (a bug; rerun with --debug); 130 interrupted"""
 
 
 def classify_error(exc: BaseException) -> tuple[int, str]:

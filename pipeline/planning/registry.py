@@ -95,7 +95,7 @@ def _fallback_route(scenario, method, params, reason, original, runtime) -> dict
     return route
 
 
-def plan(scenario: Scenario, method: str, params: dict) -> dict:
+def plan(scenario: Scenario, method: str, params: dict, *, fallback: bool = True) -> dict:
     """Run ``method`` on ``scenario`` and return the evaluated, verified route.
 
     Faults degrade instead of crashing: a solver that raises (anything but a
@@ -105,6 +105,8 @@ def plan(scenario: Scenario, method: str, params: dict) -> dict:
     ``stages["fallback"]``. With no verified fallback the rejected route is
     returned (``feasible: false``), or, when the method raised, the straight
     line with the error in ``stages["fault"]`` (the verifier's verdict decides).
+    ``fallback=False`` skips the fallback (a benchmark that wants the raw
+    method's verdict); faults are still caught and reported the same way.
     """
     fn = _method(method)
     t0 = time.perf_counter()
@@ -120,7 +122,7 @@ def plan(scenario: Scenario, method: str, params: dict) -> dict:
         return route
     if route is not None:
         reason = "rejected by the verifier: " + ", ".join(route["verification"]["violations"])
-    fb = _fallback_route(scenario, method, params, reason, route, runtime)
+    fb = _fallback_route(scenario, method, params, reason, route, runtime) if fallback else None
     if fb is not None:
         return fb
     if route is not None:

@@ -160,3 +160,14 @@ def test_nlp_memory_guard(scenario):
                       polygon_form="lse", hessian="limited-memory", length_form="energy", backend="mx")
     assert 10 * 2**30 < estimate_nlp_bytes(big) < 18 * 2**30     # measured build: ~12 GB
     assert not issubclass(MemoryError, PipelineError)
+
+
+def test_fallback_can_be_switched_off(monkeypatch):
+    import pipeline.planning.baselines as bl
+    from pipeline.core.routes import PlanResult
+
+    s = _scen(obstacles=[{"type": "circle", "center": [3.2, 0.8], "radius": 0.3}])
+    monkeypatch.setattr(bl, "plan_cmaes", lambda sc, p: PlanResult(
+        np.array([sc.start, [-5.0, 0.0], sc.goal]), "penalised_maxiter", {}))
+    r = plan(s, "cmaes", FAST, fallback=False)
+    assert not r["feasible"] and r["status"] == "penalised_maxiter"
