@@ -35,7 +35,9 @@ back to its straight graph edge, which is always feasible (an iterate
 stopped by ``max_iter`` is not a failure: it is checked like a converged
 one); ``stages`` lists
 which segments fell back and why. Since ``sum L_e <= B`` holds exactly, the
-assembled route always verifies.
+assembled route always verifies. ``refinement.time_limit_s`` (wall clock, default
+none) bounds the refinement: segments not started in time keep their straight
+edges (reason ``time_limit``).
 """
 from __future__ import annotations
 
@@ -271,35 +273,36 @@ def refine_segment(
     return _straight(index, u, v, budget, reason, **common)
 
 
-def _refine_worker(args):
+def _refine_before(task, deadline: float | None) -> SegmentResult:
+    """``refine_segment(*task)``, or its straight edge (``time_limit``) once ``deadline``
+    (``time.time()``, so it holds across worker processes) has passed."""
+    if deadline is not None and time.time() >= deadline:
+        i, u, v, budget, scen, n_s, _ = task
+        return _straight(i, np.asarray(u, float), np.asarray(v, float), budget, "time_limit",
+                         n_total=len(scen.obstacles), n_samples=int(n_s))
+    return refine_segment(*task)
+
+
+def _refine_worker(task, deadline=None):
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(1):
-        return refine_segment(*args)
+        return _refine_before(task, deadline)
 
 
 def _run_segments(tasks: list, n_jobs: int, time_limit_s: float | None = None) -> list[SegmentResult]:
-    """Refine every task; with ``time_limit_s`` (wall clock, serial runs), segments not
-    started in time keep their straight edges (reason ``time_limit``)."""
+    """Refine every task; with ``time_limit_s`` (wall clock from now, serial or parallel),
+    segments not started in time keep their straight edges (reason ``time_limit``)."""
+    deadline = None if time_limit_s is None else time.time() + float(time_limit_s)
     if n_jobs == 1 or len(tasks) <= 1:
-        if time_limit_s is None:
-            return [refine_segment(*t) for t in tasks]
-        t0, out = time.perf_counter(), []
-        for t in tasks:
-            if time.perf_counter() - t0 >= float(time_limit_s):
-                i, u, v, budget, scen, n_s, _ = t
-                out.append(_straight(i, np.asarray(u, float), np.asarray(v, float), budget, "time_limit",
-                                     n_total=len(scen.obstacles), n_samples=int(n_s)))
-            else:
-                out.append(refine_segment(*t))
-        return out
+        return [_refine_before(t, deadline) for t in tasks]
     import os
 
     from joblib import Parallel, delayed
 
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")   # inherited by freshly spawned workers
-    return Parallel(n_jobs=n_jobs, backend="loky")(delayed(_refine_worker)(t) for t in tasks)
+    return Parallel(n_jobs=n_jobs, backend="loky")(delayed(_refine_worker)(t, deadline) for t in tasks)
 
 
 # --------------------------------------------------------------------------- method

@@ -171,3 +171,13 @@ def test_fallback_can_be_switched_off(monkeypatch):
         np.array([sc.start, [-5.0, 0.0], sc.goal]), "penalised_maxiter", {}))
     r = plan(s, "cmaes", FAST, fallback=False)
     assert not r["feasible"] and r["status"] == "penalised_maxiter"
+
+
+def test_refinement_time_limit_in_parallel(scenario):
+    from pipeline.planning.refinement import _run_segments
+
+    cfg = DEFAULTS["refinement"]
+    u, v = np.array([0.5, 0.5]), np.array([2.0, 0.5])
+    tasks = [(i, u, v, 2.0, scenario, 4, cfg) for i in range(3)]
+    segs = _run_segments(tasks, 2, time_limit_s=0.0)
+    assert [s.reason for s in segs] == ["time_limit"] * 3 and not any(s.refined for s in segs)
