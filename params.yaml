@@ -46,6 +46,7 @@ refinement:
   max_iter: 200
   n_jobs: 1
   prune: true
+  time_limit_s: null      # wall-clock limit of the refinement (s); null: none
 direct_ipopt:
   n_control: 14
   degree: 3
@@ -61,6 +62,7 @@ direct_ipopt:
   hessian: limited-memory
   backend: mx
   tol: 1.0e-06
+  max_nlp_gb: null        # refuse NLPs estimated above this (GiB); null: available memory
 cmaes:
   n_control: 14
   degree: 3

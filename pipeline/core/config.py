@@ -14,20 +14,21 @@ Numbers: YAML 1.1 reads ``1e9`` (no dot) as a string, so :data:`Float` and
 """
 from __future__ import annotations
 
-import difflib
 import math
 from typing import Annotated, Any
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, ValidationError
 
-__all__ = ["StrictModel", "Float", "Int", "describe_validation_error", "did_you_mean", "safe_load_yaml",
+from .schema import did_you_mean as _closest
+
+__all__ = ["StrictModel", "Float", "Int", "describe_validation_error", "did_you_mean",
            "deep_merge"]
 
 
 def did_you_mean(key: str, allowed) -> str:
     """``"; did you mean 'x'?"`` for the closest of ``allowed`` to ``key``, else ``""``."""
-    close = difflib.get_close_matches(str(key), [str(a) for a in allowed], n=1, cutoff=0.6)
-    return f"; did you mean '{close[0]}'?" if close else ""
+    close = _closest(key, allowed)
+    return f"; did you mean '{close}'?" if close else ""
 
 
 def _number(v: Any) -> Any:
@@ -136,26 +137,3 @@ def deep_merge(base: dict, over: dict) -> dict:
             out[k] = v
     return out
 
-
-def safe_load_yaml(text: str):
-    """``yaml.safe_load`` that rejects duplicate keys in a mapping (PyYAML keeps the last silently).
-
-    Raises :class:`yaml.YAMLError` (a ``ConstructorError``) naming the key and line.
-    """
-    import yaml
-
-    class _Loader(yaml.SafeLoader):
-        pass
-
-    def _mapping(loader, node, deep=False):
-        seen = set()
-        for key_node, _ in node.value:
-            key = loader.construct_object(key_node, deep=deep)
-            if key in seen:
-                raise yaml.constructor.ConstructorError(
-                    None, None, f"duplicate key {key!r}", key_node.start_mark)
-            seen.add(key)
-        return yaml.SafeLoader.construct_mapping(loader, node, deep)
-
-    _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
-    return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass

@@ -80,6 +80,9 @@ class RefinementParams(StrictModel):
     max_iter: Int = Field(200, ge=1)
     n_jobs: Int = Field(1, ge=1, le=64)
     prune: bool = True
+    #: wall-clock limit of the whole refinement (s); segments not started by then keep
+    #: their straight edge (reason ``time_limit``). null: no limit.
+    time_limit_s: Optional[Float] = Field(None, ge=0)
 
 
 class DirectIpoptParams(StrictModel):
@@ -100,6 +103,8 @@ class DirectIpoptParams(StrictModel):
     hessian: Literal["limited-memory", "exact"] = "limited-memory"
     backend: Literal["mx", "sx", "composed"] = "mx"
     tol: Float = Field(1e-6, gt=0)
+    #: refuse to build an NLP estimated above this many GiB; null: the available memory.
+    max_nlp_gb: Optional[Float] = Field(None, gt=0)
 
 
 class CmaesParams(StrictModel):

@@ -35,7 +35,9 @@ back to its straight graph edge, which is always feasible (an iterate
 stopped by ``max_iter`` is not a failure: it is checked like a converged
 one); ``stages`` lists
 which segments fell back and why. Since ``sum L_e <= B`` holds exactly, the
-assembled route always verifies.
+assembled route always verifies. ``refinement.time_limit_s`` (wall clock, default
+none) bounds the refinement: segments not started in time keep their straight
+edges (reason ``time_limit``).
 """
 from __future__ import annotations
 
@@ -243,9 +245,15 @@ def refine_segment(
     clearance = cfg.clearance
     solve_time, iters, reason = 0.0, 0, None
     for attempt in range(1 + cfg.collision_retries):
-        sol = nlp.solve(u, v, budget, scenario.kernel, scenario.test_points, kept, scenario.domain,
-                        clearance=clearance, beta=beta, gamma=gamma, length_rtol=cfg.length_rtol,
-                        n_active=int(n_samples))
+        try:
+            sol = nlp.solve(u, v, budget, scenario.kernel, scenario.test_points, kept, scenario.domain,
+                            clearance=clearance, beta=beta, gamma=gamma, length_rtol=cfg.length_rtol,
+                            n_active=int(n_samples))
+        except (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            # a solver that raised (CasADi/IPOPT error, NaN in the data): the straight edge
+            return _straight(index, u, v, budget, f"solver_error:{type(exc).__name__}: {str(exc)[:120]}",
+                             n_kept=len(kept), n_total=n_total, n_samples=int(n_samples),
+                             iterations=iters, solve_time=solve_time, build_time=build)
         solve_time += sol.solve_time_s
         iters += sol.iterations
         common = dict(status=sol.status, n_kept=len(kept), n_total=n_total, n_samples=int(n_samples),
@@ -267,18 +275,31 @@ def refine_segment(
     return _straight(index, u, v, budget, reason, **common)
 
 
-def _refine_worker(args):
+def _refine_before(task, deadline: float | None) -> SegmentResult:
+    """``refine_segment(*task)``, or its straight edge (``time_limit``) once ``deadline``
+    (``time.time()``, so it holds across worker processes) has passed."""
+    if deadline is not None and time.time() >= deadline:
+        i, u, v, budget, scen, n_s, _ = task
+        return _straight(i, np.asarray(u, float), np.asarray(v, float), budget, "time_limit",
+                         n_total=len(scen.obstacles), n_samples=int(n_s))
+    return refine_segment(*task)
+
+
+def _refine_worker(task, deadline=None):
     with one_thread():
-        return refine_segment(*args)
+        return _refine_before(task, deadline)
 
 
-def _run_segments(tasks: list, n_jobs: int) -> list[SegmentResult]:
+def _run_segments(tasks: list, n_jobs: int, time_limit_s: float | None = None) -> list[SegmentResult]:
+    """Refine every task; with ``time_limit_s`` (wall clock from now, serial or parallel),
+    segments not started in time keep their straight edges (reason ``time_limit``)."""
+    deadline = None if time_limit_s is None else time.time() + float(time_limit_s)
     if n_jobs == 1 or len(tasks) <= 1:
-        return [refine_segment(*t) for t in tasks]
+        return [_refine_before(t, deadline) for t in tasks]
     from joblib import Parallel, delayed
 
     set_thread_env()
-    return Parallel(n_jobs=n_jobs, backend="loky")(delayed(_refine_worker)(t) for t in tasks)
+    return Parallel(n_jobs=n_jobs, backend="loky")(delayed(_refine_worker)(t, deadline) for t in tasks)
 
 
 # --------------------------------------------------------------------------- method
@@ -293,7 +314,8 @@ def refine_graph_path(scenario: Scenario, params: PlannerParams, vertex_path) ->
     acfg, rcfg = params.allocation, params.refinement
     if len(vertex_path) < 2:      # start and goal snapped to one vertex: nothing to refine
         return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial",
-                          stages={"refinement": {"n_segments": 0, "fallbacks": {}}})
+                          stages={"refinement": {"n_segments": 0, "fallbacks": {}},
+                                  "timings": {"allocation_s": 0.0, "refinement_s": 0.0}})
     verts = np.asarray(scenario.graph.vertices, float)[np.asarray(vertex_path, int)].copy()
     verts[0], verts[-1] = scenario.start, scenario.goal
     u, v = verts[:-1], verts[1:]
@@ -307,7 +329,7 @@ def refine_graph_path(scenario: Scenario, params: PlannerParams, vertex_path) ->
     n_s = segment_sample_counts(alloc.lengths, scenario.n_measurements, rcfg)
     tasks = [(i, u[i], v[i], float(alloc.lengths[i]), scenario, int(n_s[i]), rcfg) for i in range(len(u))]
     t1 = time.perf_counter()
-    segs = _run_segments(tasks, rcfg.n_jobs)
+    segs = _run_segments(tasks, rcfg.n_jobs, rcfg.time_limit_s)
     t_ref = time.perf_counter() - t1
 
     pieces = [segs[0].polyline] + [s.polyline[1:] for s in segs[1:]]
@@ -321,6 +343,7 @@ def refine_graph_path(scenario: Scenario, params: PlannerParams, vertex_path) ->
         "refinement": {
             "segments": [s.summary() for s in segs],
             "fallbacks": fallbacks,
+            "time_limit_s": rcfg.time_limit_s,
             "n_refined": int(n_ref),
             "n_segments": len(segs),
             "obstacles_kept": [s.n_obstacles_kept for s in segs],

@@ -54,7 +54,11 @@ def run_stage(name: str, params):
     from .params import restrict
 
     if name not in STAGES:
-        raise StageError(f"unknown stage {name!r}; choose one of {sorted(STAGES)}")
+        from ..core.schema import did_you_mean
+
+        guess = did_you_mean(name, STAGES)
+        hint = f"did you mean {guess!r}? " if guess else ""
+        raise StageError(f"unknown stage {name!r}; {hint}choose one of {sorted(STAGES)}")
     target, keys = STAGES[name]
     mod, fn = target.split(":")
     return getattr(importlib.import_module(mod), fn)(restrict(params, keys, name))

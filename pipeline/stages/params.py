@@ -21,7 +21,8 @@ import yaml
 from pydantic import Field, ValidationError
 
 from ..arctic.params import ArcticParams
-from ..core.config import Float, Int, StrictModel, describe_validation_error, safe_load_yaml
+from ..core.config import Float, Int, StrictModel, describe_validation_error
+from ..core.schema import NumberSafeLoader
 from ..core.errors import PipelineError
 from ..core.paths import PROJECT_ROOT, resolve_data_dir
 from ..planning.params import MethodName, PlannerParams
@@ -101,7 +102,7 @@ def _yaml_mapping(path: Path) -> dict:
     except OSError as exc:
         raise ParamsError(f"params file {path} cannot be read: {exc.strerror}") from None
     try:
-        user = safe_load_yaml(text)
+        user = yaml.load(text, Loader=NumberSafeLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         raise ParamsError(f"params file {path} is not valid YAML: {' '.join(str(exc).split())}") from None
     if user is None:
