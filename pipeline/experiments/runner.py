@@ -46,7 +46,7 @@ def _plan_one(scenario_dict: dict, method: str, params: PlannerParams, route_pat
     row = {"instance": instance, "seed": scenario.meta.get("seed"), "method": method,
            "budget": scenario.budget}
     try:
-        route = plan(scenario, method, params)
+        route = plan(scenario, method, params, fallback=False)   # a benchmark reports the raw method
     except Exception as exc:  # a crashed planner is a result to count, not a reason to stop
         row.update(objective=float("nan"), runtime_s=float("nan"), build_s=float("nan"), length=float("nan"),
                    feasible=False, status=f"error: {type(exc).__name__}: {exc}",
