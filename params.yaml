@@ -145,3 +145,31 @@ arctic_plan:
   report_dir: reports/arctic
   metrics: metrics/arctic_plan.json
   overrides: {}
+
+vessel:                    # the ship (pipeline/arctic/vessel.py)
+  max_concentration: 0.7   # highest sea-ice concentration it may enter; null when ice_class is given
+  ice_class: null          # PC1..PC7 -> limit from a simplified table (IACS UR I1 / POLARIS-style)
+  buffer_km: 10.0          # safety buffer around no-go ice
+  speed_knots: 12.0        # cruising speed for ETAs
+  unknown_is_nogo: true    # cells of unknown concentration (pole hole, missing) are no-go
+
+arctic_ice:                # ice-limited scenario and the with/without-ice comparison
+  scenario: data/processed/arctic/scenario.yaml
+  scenario_ice: data/processed/arctic/scenario_ice.yaml
+  budgets: [40.0, 65.0]    # planning units (100 km)
+  methods: [hierarchical]
+  out_dir: data/processed/arctic/ice_routes
+  report_dir: reports/arctic_ice
+  metrics: metrics/arctic_ice_plan.json
+
+replan:                    # receding-horizon replanning at sea
+  scenario: data/processed/arctic/scenario_ice.yaml
+  method: hierarchical
+  stations_per_leg: 10
+  refit: false
+  refit_min_points: 20
+  seed: 0
+  connect_max_length: 5.0
+  out_dir: data/processed/arctic/replan
+  report_dir: reports/replan
+  metrics: metrics/replan.json

@@ -89,6 +89,8 @@ def verify_route(scenario: Scenario, route: dict, *, tol: float = CONTACT_TOL) -
     obstacle deeper than ``tol`` (touching allowed), endpoints equal start and
     goal, measurement count and equal arc-length spacing, and J recomputed
     from the measurements equal to the reported objective (``OBJECTIVE_RTOL``).
+    A scenario whose ``meta`` has ``ice_check`` also has the route checked against
+    its no-go ice raster (:func:`pipeline.core.ice_check.route_ice_check`).
 
     Returns ``{"ok": bool, "checks": {name: {"ok": bool, ...}}, "violations": [names]}``.
     """
@@ -150,6 +152,10 @@ def verify_route(scenario: Scenario, route: dict, *, tol: float = CONTACT_TOL) -
         "reported": reported_obj,
         "recomputed": float(j),
     }
+    if scenario.meta.get("ice_check") is not None:      # optional: no-go ice on the raster itself
+        from .ice_check import route_ice_check
+
+        checks["ice"] = route_ice_check(scenario.meta["ice_check"], path)
     violations = [k for k, v in checks.items() if not v["ok"]]
     return {"ok": not violations, "checks": checks, "violations": violations}
 

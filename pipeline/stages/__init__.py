@@ -40,6 +40,12 @@ STAGES: dict[str, tuple[str, tuple[str, ...]]] = {
                         ("arctic.scenario", "arctic.frame", "arctic.roadmap.start", "arctic.roadmap.goal",
                          "arctic.out_dir", "arctic.metrics_dir")),
     "arctic_plan": ("pipeline.stages.arctic_plan:run_arctic_plan", _PLANNER + _DATA + ("arctic_plan",)),
+    "arctic_ice": ("pipeline.stages.arctic_ice:run_arctic_ice",
+                   ("vessel", "arctic.obstacles.simplify_tol", "arctic.obstacles.buffer_factors", "arctic.roadmap",
+                    "arctic.scenario", "arctic.seed", "arctic.out_dir", "arctic.metrics_dir",
+                    "arctic_ice.report_dir")),
+    "arctic_ice_plan": ("pipeline.stages.arctic_ice_plan:run_arctic_ice_plan", _PLANNER + ("arctic_ice",)),
+    "arctic_replan": ("pipeline.stages.arctic_replan:run_arctic_replan", _PLANNER + ("replan",)),
 }
 
 

@@ -21,12 +21,14 @@ import yaml
 from pydantic import Field, ValidationError
 
 from ..arctic.params import ArcticParams
+from ..arctic.vessel import VesselParams
 from ..core.config import Float, Int, StrictModel, describe_validation_error, safe_load_yaml
 from ..core.errors import PipelineError
 from ..core.paths import PROJECT_ROOT, resolve_data_dir
 from ..planning.params import MethodName, PlannerParams
 
-__all__ = ["ParamsError", "Params", "BenchmarkSyntheticParams", "ArcticPlanParams", "load_params",
+__all__ = ["ParamsError", "Params", "BenchmarkSyntheticParams", "ArcticPlanParams", "ArcticIceParams",
+           "ReplanParams", "load_params",
            "params_from_dict", "data_dir", "restrict"]
 
 
@@ -79,6 +81,39 @@ class ArcticPlanParams(StrictModel):
     overrides: dict[str, Any] = {}
 
 
+class ArcticIceParams(StrictModel):
+    """Stages ``arctic_ice`` (its map) and ``arctic_ice_plan``: with vs without the ice limit."""
+
+    scenario: str = "data/processed/arctic/scenario.yaml"
+    scenario_ice: str = "data/processed/arctic/scenario_ice.yaml"
+    #: route budgets compared (planning units, 100 km); each replaces the scenario's budget.
+    budgets: list[Float] = Field([40.0, 65.0], min_length=1)
+    methods: list[MethodName] = Field(["hierarchical"], min_length=1)
+    out_dir: str = "data/processed/arctic/ice_routes"
+    report_dir: str = "reports/arctic_ice"
+    metrics: str = "metrics/arctic_ice_plan.json"
+
+
+class ReplanParams(StrictModel):
+    """Stage ``arctic_replan`` / command ``replan``: receding-horizon replanning at sea."""
+
+    scenario: str = "data/processed/arctic/scenario_ice.yaml"
+    method: MethodName = "hierarchical"
+    #: stations executed per leg before replanning.
+    stations_per_leg: Int = Field(10, ge=1, le=10_000)
+    #: re-fit l, s2, noise by marginal likelihood on the stations measured so far.
+    refit: bool = False
+    #: re-fit only once at least this many stations are measured.
+    refit_min_points: Int = Field(20, ge=5)
+    #: seed of the simulated measurement noise.
+    seed: Int = Field(0, ge=0)
+    #: the ship's position joins the roadmap by straight free edges to vertices within this (planning units).
+    connect_max_length: Float = Field(5.0, gt=0)
+    out_dir: str = "data/processed/arctic/replan"
+    report_dir: str = "reports/replan"
+    metrics: str = "metrics/replan.json"
+
+
 class Params(PlannerParams):
     """The whole of params.yaml: the planner sections plus every stage's section."""
 
@@ -87,6 +122,9 @@ class Params(PlannerParams):
     benchmark_synthetic: BenchmarkSyntheticParams = BenchmarkSyntheticParams()
     arctic: ArcticParams = ArcticParams()
     arctic_plan: ArcticPlanParams = ArcticPlanParams()
+    vessel: VesselParams = VesselParams()
+    arctic_ice: ArcticIceParams = ArcticIceParams()
+    replan: ReplanParams = ReplanParams()
 
 
 #: Sections whose ``overrides`` are planner params to validate at load time.
