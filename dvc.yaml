@@ -85,3 +85,37 @@ stages:
     outs: [data/processed/arctic/routes, reports/arctic]
     metrics:
     - metrics/arctic_plan.json: {cache: false}
+  arctic_ice:
+    cmd: python -m pipeline stage arctic_ice
+    deps: [data/processed/arctic/frame.json, data/processed/arctic/obstacles.json, data/processed/arctic/roadmap.json,
+      data/processed/arctic/truth.nc, data/processed/arctic/seaice.nc, data/processed/arctic/test_points.json,
+      metrics/gp.json, pipeline/core, pipeline/arctic, pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py,
+      pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py, pipeline/stages/params.py,
+      pipeline/stages/arctic.py, pipeline/stages/arctic_ice.py, pipeline/planning/__init__.py, pipeline/planning/params.py]
+    params: [vessel, arctic.obstacles.simplify_tol, arctic.obstacles.buffer_factors, arctic.roadmap, arctic.scenario,
+      arctic.seed, arctic.out_dir, arctic.metrics_dir, arctic_ice.report_dir]
+    outs: [data/processed/arctic/ice_nogo.nc, data/processed/arctic/obstacles_ice.json, data/processed/arctic/roadmap_ice.json,
+      data/processed/arctic/scenario_ice.yaml, reports/arctic_ice/ice_map.pdf, reports/arctic_ice/ice_map.png]
+    metrics:
+    - metrics/arctic_ice.json: {cache: false}
+  arctic_ice_plan:
+    cmd: python -m pipeline stage arctic_ice_plan
+    deps: [data/processed/arctic/scenario.yaml, data/processed/arctic/scenario_ice.yaml, data/processed/arctic/ice_nogo.nc,
+      pipeline/core, pipeline/planning, pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py,
+      pipeline/stages/__init__.py, pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/arctic_ice_plan.py,
+      pipeline/arctic/__init__.py, pipeline/arctic/params.py]
+    params: [seed, graph, allocation, refinement, direct_ipopt, cmaes, arctic_ice]
+    outs: [data/processed/arctic/ice_routes, reports/arctic_ice/ice_vs_land.csv, reports/arctic_ice/ice_vs_land.md,
+      reports/arctic_ice/ice_vs_land.tex, reports/arctic_ice/ice_vs_land_map.pdf, reports/arctic_ice/ice_vs_land_map.png]
+    metrics:
+    - metrics/arctic_ice_plan.json: {cache: false}
+  arctic_replan:
+    cmd: python -m pipeline stage arctic_replan
+    deps: [data/processed/arctic/scenario_ice.yaml, data/processed/arctic/ice_nogo.nc, data/processed/arctic/truth.nc,
+      data/processed/arctic/importance.nc, pipeline/core, pipeline/planning, pipeline/reporting, pipeline/__init__.py,
+      pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py, pipeline/stages/params.py,
+      pipeline/stages/arctic_replan.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py]
+    params: [seed, graph, allocation, refinement, direct_ipopt, cmaes, replan]
+    outs: [data/processed/arctic/replan, reports/replan]
+    metrics:
+    - metrics/replan.json: {cache: false}

@@ -7,6 +7,8 @@ verify   --scenario S.yaml --route R.json           re-check a route, print a JS
 export   --scenario S.yaml --route R.json --out R.geojson   route in lon/lat
 ingest   --input PATH [--variable V] [--date D] --out OUT.nc
 stage    NAME                                        run one DVC stage with params.yaml
+replan   --scenario S.yaml --out-dir D [--report-dir R] [--stations-per-leg K] [--refit]
+                                                     simulate the cruise with replanning after each leg
 
 Every error from bad input is one line on stderr and a non-zero exit; no
 half-written output is left behind.
@@ -77,6 +79,29 @@ def _cmd_stage(args) -> int:
     return EXIT_OK
 
 
+def _cmd_replan(args) -> int:
+    from pathlib import Path
+
+    from .stages.params import load_params
+    from .stages.arctic_replan import run_replan
+
+    params = load_params(args.params)
+    cfg = params.replan
+    upd = {k: v for k, v in (("stations_per_leg", args.stations_per_leg), ("method", args.method)) if v is not None}
+    if args.refit:
+        upd["refit"] = True
+    if upd:
+        from .stages.params import params_from_dict
+
+        d = params.model_dump(mode="json")
+        d["replan"].update(upd)
+        cfg = params_from_dict(d, "replan options").replan
+    out = Path(args.out_dir)
+    res = run_replan(params.planner(), cfg, Path(args.scenario), out, Path(args.report_dir or out / "report"),
+                     out / "replan.json")
+    return EXIT_OK if res["executed_verified"] else EXIT_INFEASIBLE
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m pipeline", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -105,6 +130,16 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--date", default=None, help="YYYY-MM-DD or YYYY-MM-DD:YYYY-MM-DD (mean)")
     q.add_argument("--out", required=True)
     q.set_defaults(func=_cmd_ingest)
+
+    q = sub.add_parser("replan", help="simulate the cruise, replanning after every leg")
+    q.add_argument("--scenario", required=True, help="an Arctic scenario (meta names truth and importance fields)")
+    q.add_argument("--out-dir", required=True, help="plans, executed track, replan.json")
+    q.add_argument("--report-dir", default=None, help="tables and figures (default: OUT_DIR/report)")
+    q.add_argument("--stations-per-leg", type=int, default=None)
+    q.add_argument("--method", default=None, help="planner (default: params replan.method)")
+    q.add_argument("--refit", action="store_true", help="re-fit the GP hyperparameters after each leg")
+    q.add_argument("--params", default=None)
+    q.set_defaults(func=_cmd_replan)
 
     q = sub.add_parser("stage", help="run one DVC stage")
     q.add_argument("name")

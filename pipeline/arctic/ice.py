@@ -74,14 +74,17 @@ def nogo_mask(sic: np.ndarray, water: np.ndarray, limit: float, unknown: np.ndar
 
 
 def ice_region(mask: np.ndarray, xs: np.ndarray, ys: np.ndarray, h: float, buffer: float):
-    """Union of the no-go cells' squares (side ``h``) buffered by ``buffer`` (planning units)."""
+    """Union of the no-go cells' squares (side ``h``) buffered by at least ``buffer`` (planning units)
+    everywhere (the buffer's polygonal corners circumscribe the round ones)."""
     iy, ix = np.nonzero(mask)
     if len(ix) == 0:
         return shapely.MultiPolygon()
     boxes = shapely.box(xs[ix] - h / 2, ys[iy] - h / 2, xs[ix] + h / 2, ys[iy] + h / 2)
     region = shapely.union_all(boxes)
     if buffer > 0:
-        region = region.buffer(buffer, quad_segs=4)
+        # the polygonal arcs of a buffer lie inside the true circle; enlarge so they circumscribe it
+        q = 4
+        region = region.buffer(buffer / np.cos(np.pi / (4 * q)), quad_segs=q)
     return _polygonal(shapely.make_valid(region))
 
 

@@ -21,7 +21,7 @@ import yaml
 from pydantic import Field, ValidationError
 
 from ..arctic.params import ArcticParams
-from ..arctic.vessel import VesselParams
+from ..arctic.params import VesselParams
 from ..core.config import Float, Int, StrictModel, describe_validation_error, safe_load_yaml
 from ..core.errors import PipelineError
 from ..core.paths import PROJECT_ROOT, resolve_data_dir

@@ -1,0 +1,147 @@
+"""Stage ``arctic_replan`` (and command ``replan``): the cruise simulated leg by leg with
+replanning from the ship's position as measurements come in.
+
+Measurements are the truth field (``truth.nc``) bilinear-interpolated at the stations
+plus seeded Gaussian noise of the kernel's noise variance. After each leg the table
+compares the importance-weighted RMSE of the GP posterior mean over the water cells
+of the planning grid (``sqrt(sum_j I~_j (mu_j - f_j)^2)``, ``I~ = I / sum I`` from
+``importance.nc``) of the replanned cruise with the non-adaptive plan's after the
+same number of stations.
+
+Outputs: ``<out_dir>/plans/plan_NN.json`` (every plan in force; plan_00 is the
+non-adaptive plan), ``<out_dir>/executed.json`` (the executed track, verified
+against the scenario), ``<report_dir>/replan_rmse.{csv,md,tex}``,
+``replan_rmse.{pdf,png}``, ``replan_map.{pdf,png}`` and the metrics file.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..core.io import write_json
+from ..core.paths import project_path as _path
+from .errors import StageError
+from .params import Params
+
+__all__ = ["run_arctic_replan", "run_replan"]
+
+
+def run_arctic_replan(params: Params) -> dict:
+    cfg = params.replan
+    return run_replan(params.planner(), cfg, _path(cfg.scenario), _path(cfg.out_dir), _path(cfg.report_dir),
+                      _path(cfg.metrics))
+
+
+def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Path, metrics: Path | None) -> dict:
+    import xarray as xr
+
+    from ..core.evaluation import polyline_length, verify_route
+    from ..core.gp import SEKernel, fit_hyperparameters
+    from ..core.routes import PlanResult, finish_route, write_route
+    from ..core.scenario import load_scenario
+    from ..planning.replan import bilinear_sampler, replan_cruise, weighted_rmse
+    from ..reporting import tables
+    from ..reporting.replan_figures import replan_curve, replan_map
+
+    t_start = time.perf_counter()
+    if not scenario_path.is_file():
+        raise StageError(f"{scenario_path} not found; run the arctic stages first (dvc repro arctic_ice)")
+    sc = load_scenario(scenario_path)
+    for key in ("truth_field", "importance_field"):
+        if key not in sc.meta:
+            raise StageError(f"scenario {scenario_path} has no meta.{key}; replanning needs the Arctic fields")
+    tp, ip = _path(sc.meta["truth_field"]), _path(sc.meta["importance_field"])
+    for p in (tp, ip):
+        if not p.is_file():
+            raise StageError(f"{p} not found; run the arctic_truth and arctic_importance stages first")
+    with xr.open_dataset(tp) as ds:
+        xs, ys = ds["x"].values, ds["y"].values
+        truth, water = ds["sic"].values.astype(float), ds["water"].values.astype(bool)
+    with xr.open_dataset(ip) as ds:
+        imp = ds["importance"].values.astype(float)
+    cells = water & np.isfinite(truth) & np.isfinite(imp)
+    if not cells.any() or imp[cells].sum() <= 0:
+        raise StageError(f"{ip}: no water cell with positive importance")
+    gx, gy = np.meshgrid(xs, ys)
+    grid = np.column_stack([gx[cells], gy[cells]])
+    f_grid, w_grid = truth[cells], imp[cells]
+    prior = float(sc.meta.get("gp_prior_mean", np.nanmean(truth[water])))
+    f = bilinear_sampler(xs, ys, truth)
+    n = sc.n_measurements
+    noise = np.random.default_rng(cfg.seed).normal(0.0, np.sqrt(sc.kernel.noise_variance), n)
+    count = {"i": 0}
+
+    def measure(p):
+        k = len(p)
+        out = np.clip(f(p), 0.0, 1.0) + noise[count["i"]:count["i"] + k]
+        count["i"] += k
+        return out
+
+    def progress(leg):
+        print(f"replan: leg {leg.index + 1}: {leg.n_stations_total}/{n} stations, sailed "
+              f"{leg.executed_length * sc.scale / 1e3:.0f} km, {leg.remaining_budget * sc.scale / 1e3:.0f} km left; "
+              f"kept {leg.chosen} ({leg.plan_runtime_s:.1f} s)", flush=True)
+
+    res = replan_cruise(sc, planner, measure, method=cfg.method, stations_per_leg=cfg.stations_per_leg,
+                        connect_max_length=cfg.connect_max_length, refit=cfg.refit,
+                        refit_min_points=cfg.refit_min_points, seed=cfg.seed, progress=progress)
+    # the executed track as one route file, verified against the original scenario
+    track_route = finish_route(sc, f"replanned_{cfg.method}", PlanResult(
+        path=res.track, status="executed", stages={"legs": [vars(l) for l in res.legs]}), 0.0)
+    from ..core.gp import posterior_trace
+
+    track_route["stations"] = res.stations.tolist()
+    track_route["station_values"] = res.values.tolist()
+    track_route["objective_stations"] = posterior_trace(sc.kernel, res.stations, sc.test_points)
+    track_route["plan_runtime_s"] = float(sum(l.plan_runtime_s for l in res.legs))
+    rep = verify_route(sc, track_route)
+    for i, p in enumerate(res.plans):
+        write_route(out_dir / "plans" / f"plan_{i:02d}.json", p)
+    write_route(out_dir / "executed.json", track_route)
+    if not rep["ok"]:
+        raise StageError(f"the executed track does not verify: {', '.join(rep['violations'])}")
+    # weighted RMSE after each leg, replanned vs non-adaptive (same noise draws, same kernel rule)
+    base = np.asarray(res.initial["measurements"], float)
+    base_y = np.clip(f(base), 0.0, 1.0) + noise[:len(base)]
+    rows = []
+    for leg, kd in zip(res.legs, res.kernels):
+        m = leg.n_stations_total
+        k_ad = SEKernel(**kd)
+        k_na = sc.kernel
+        if cfg.refit and m >= cfg.refit_min_points:
+            k_na, _ = fit_hyperparameters(base[:m], base_y[:m], n_restarts=1, seed=cfg.seed)
+        rows.append({
+            "leg": leg.index + 1, "stations": m,
+            "sailed_km": leg.executed_length * sc.scale / 1e3,
+            "wrmse_replanned": weighted_rmse(k_ad, res.stations[:m], res.values[:m], grid, f_grid, w_grid, prior),
+            "wrmse_nonadaptive": weighted_rmse(k_na, base[:m], base_y[:m], grid, f_grid, w_grid, prior),
+            "J_replanned": posterior_trace(sc.kernel, res.stations[:m], sc.test_points),
+            "J_nonadaptive": posterior_trace(sc.kernel, base[:m], sc.test_points),
+            "plan_kept": leg.chosen,
+        })
+    tables.write_table(rows, report_dir / "replan_rmse",
+                       caption=f"Replanning at sea ({cfg.method}, {cfg.stations_per_leg} stations per leg, "
+                               f"refit={cfg.refit}): importance-weighted RMSE of the GP mean over the water cells "
+                               f"and posterior trace J at the test points after each leg, vs the non-adaptive plan.")
+    replan_curve(rows, report_dir / "replan_rmse", title=f"{sc.name}: {cfg.stations_per_leg} stations per leg")
+    replan_map(sc, res.plans, res.track, res.stations, res.initial, report_dir / "replan_map",
+               title=f"{sc.name}: plans in force and executed track")
+    km = sc.scale / 1e3
+    result = {
+        "scenario": sc.name, "method": cfg.method, "stations_per_leg": cfg.stations_per_leg, "refit": cfg.refit,
+        "n_plans": len(res.plans), "executed_length_km": polyline_length(res.track) * km,
+        "budget_km": sc.budget * km, "within_budget": bool(polyline_length(res.track) <= sc.budget * (1 + 1e-9)),
+        "executed_verified": rep["ok"], "nonadaptive_length_km": res.initial["length"] * km,
+        "J_stations_replanned": track_route["objective_stations"],
+        "J_nonadaptive": res.initial["objective"],
+        "final_wrmse_replanned": rows[-1]["wrmse_replanned"], "final_wrmse_nonadaptive": rows[-1]["wrmse_nonadaptive"],
+        "rows": rows, "seconds": round(time.perf_counter() - t_start, 2),
+    }
+    if metrics is not None:
+        write_json(metrics, result)
+    print(f"replan: executed {result['executed_length_km']:.0f} km of {result['budget_km']:.0f} km, verified "
+          f"{rep['ok']}; weighted RMSE {rows[-1]['wrmse_replanned']:.4f} replanned vs "
+          f"{rows[-1]['wrmse_nonadaptive']:.4f} non-adaptive; {result['seconds']} s")
+    return result

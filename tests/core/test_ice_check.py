@@ -1,0 +1,54 @@
+"""The verifier's optional raster check of no-go ice (scenario.meta.ice_check)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from pipeline.core.evaluation import verify_route
+from pipeline.core.ice_check import IceCheckError, route_ice_check
+from pipeline.core.routes import PlanResult, finish_route
+from pipeline.core.scenario import scenario_from_dict
+
+
+def _write_raster(path):
+    xs = np.arange(16) * 0.25 + 0.125          # covers the 4 x 4 tiny domain
+    sic = np.zeros((16, 16), np.float32)
+    sic[12, 2] = 0.9                           # cell x in [0.5, 0.75], y in [3.0, 3.25]
+    ds = xr.Dataset({"sic": (("y", "x"), sic), "water": (("y", "x"), np.ones((16, 16), np.int8)),
+                     "unknown": (("y", "x"), np.zeros((16, 16), np.int8))}, coords={"x": xs, "y": xs})
+    ds.to_netcdf(path)
+    return path
+
+
+def _route(sc, path):
+    return finish_route(sc, "test", PlanResult(path=np.asarray(path, float), status="ok"), 0.0)
+
+
+def test_route_entering_a_nogo_cell_is_rejected(tmp_path, scenario_dict):
+    r = _write_raster(tmp_path / "ice.nc")
+    scenario_dict["meta"] = {"ice_check": {"raster": str(r), "variable": "sic", "water": "water",
+                                           "unknown": "unknown", "limit": 0.7}}
+    sc = scenario_from_dict(scenario_dict)
+    # start -> (0.5, 2.0) -> (0.6, 3.5) crosses the ice cell -> goal along the top
+    bad = _route(sc, [[0.5, 0.5], [0.5, 2.0], [0.6, 3.5], [3.5, 3.5]])
+    assert not bad["feasible"] and bad["verification"]["violations"] == ["ice"]
+    rep = verify_route(sc, bad)
+    assert rep["checks"]["ice"]["first_nogo_concentration"] == pytest.approx(0.9)
+    good = _route(sc, [[0.5, 0.5], [0.5, 2.0], [2.0, 3.5], [3.5, 3.5]])
+    assert good["feasible"], good["verification"]
+    # a higher limit opens the cell
+    sc.meta["ice_check"]["limit"] = 0.95
+    assert verify_route(sc, bad)["ok"]
+
+
+def test_scenarios_without_ice_check_are_unaffected(scenario):
+    r = _route(scenario, [[0.5, 0.5], [0.5, 2.0], [0.6, 3.5], [3.5, 3.5]])
+    assert r["feasible"] and "ice" not in verify_route(scenario, r)["checks"]
+
+
+def test_missing_raster_is_a_clear_error(tmp_path):
+    with pytest.raises(IceCheckError, match="ice raster .*nope.nc named by the scenario's meta.ice_check not found"):
+        route_ice_check({"raster": str(tmp_path / "nope.nc"), "limit": 0.7}, np.zeros((2, 2)))
+    with pytest.raises(IceCheckError, match="must be a mapping with 'raster' and 'limit'"):
+        route_ice_check({"limit": 0.7}, np.zeros((2, 2)))

@@ -1,0 +1,96 @@
+"""Receding-horizon replanning: posterior kernel, graph augmentation, the cruise loop."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pipeline.core.evaluation import polyline_length, verify_route
+from pipeline.core.gp import posterior_trace
+from pipeline.core.routes import PlanResult, finish_route
+from pipeline.planning.graph_search import branch_and_bound
+from pipeline.planning.params import PlannerParams
+from pipeline.planning.replan import (PosteriorKernel, ReplanError, augment_graph, bilinear_sampler,
+                                      conditioned_trace, cut_polyline, replan_cruise, weighted_rmse)
+
+
+def test_posterior_kernel_trace_equals_trace_given_past_and_future(scenario, rng):
+    k = scenario.kernel
+    past, fut, t = rng.uniform(0, 4, (5, 2)), rng.uniform(0, 4, (4, 2)), scenario.test_points
+    kp = PosteriorKernel(k, past)
+    c = kp(fut, fut) + k.noise_variance * np.eye(4)
+    kft = kp(fut, t)
+    tr = np.trace(kp(t, t)) - np.trace(kft.T @ np.linalg.solve(c, kft))
+    assert tr == pytest.approx(conditioned_trace(k, past, fut, t), rel=1e-10)
+    assert conditioned_trace(k, np.zeros((0, 2)), fut, t) == pytest.approx(posterior_trace(k, fut, t))
+
+
+def test_graph_search_with_posterior_kernel_avoids_measured_vertices(scenario):
+    # unconditioned, the best path within 8 visits 4 and 3; with 4 and 3 measured it avoids 4
+    g, k, t = scenario.graph, scenario.kernel, scenario.test_points
+    assert branch_and_bound(g, k, t, 0, 5, 8.0).path == [0, 4, 3, 2, 5]
+    past = np.repeat(g.vertices[[4, 3]], 20, axis=0)
+    cond = branch_and_bound(g, PosteriorKernel(k, past), t, 0, 5, 8.0)
+    assert cond.path == [0, 1, 2, 3, 5]
+
+
+def test_augment_graph_connects_visible_vertices_only(scenario):
+    g2, i = augment_graph(scenario.graph, np.array([1.0, 2.0]), scenario.obstacles, 2.0)
+    assert i == len(scenario.graph.vertices)
+    nbrs = {int(b) for a, b in g2.edges if a == i}
+    assert nbrs and 2 not in nbrs                        # (3.5, 2) is behind the square
+    g3, j = augment_graph(scenario.graph, scenario.graph.vertices[2], scenario.obstacles, 2.0)
+    assert j == 2 and g3 is scenario.graph
+    with pytest.raises(ReplanError, match="sees no roadmap vertex within 0.1"):
+        augment_graph(scenario.graph, np.array([1.0, 1.0]), scenario.obstacles, 0.1)
+
+
+def test_cut_polyline():
+    p = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    h, t = cut_polyline(p, 1.5)
+    assert polyline_length(h) == pytest.approx(1.5) and polyline_length(t) == pytest.approx(0.5)
+    assert np.allclose(h[-1], t[0]) and np.allclose(h[-1], [1.0, 0.5])
+    h, t = cut_polyline(p, 1.0)
+    assert polyline_length(h) == pytest.approx(1.0) and len(t) >= 2
+
+
+def test_bilinear_sampler_and_weighted_rmse(scenario):
+    xs, ys = np.array([0.5, 1.5]), np.array([0.5, 1.5])
+    v = np.array([[0.0, 1.0], [2.0, np.nan]])
+    f = bilinear_sampler(xs, ys, v)
+    assert f(np.array([[1.0, 0.5]]))[0] == pytest.approx(0.5)
+    grid = np.array([[0.0, 0.0], [1.0, 1.0]])
+    w = weighted_rmse(scenario.kernel, np.zeros((0, 2)), np.zeros(0), grid, np.array([1.0, 3.0]),
+                      np.array([1.0, 3.0]), prior_mean=1.0)
+    assert w == pytest.approx(np.sqrt(0.75 * 4.0))
+
+
+def _measure(p):
+    p = np.asarray(p)
+    return np.sin(p[:, 0]) * np.cos(p[:, 1])
+
+
+@pytest.mark.parametrize("method", ["graph", "hierarchical"])
+def test_replanned_cruise_verifies_and_stays_within_budget(scenario, method):
+    params = PlannerParams()
+    res = replan_cruise(scenario, params, _measure, method=method, stations_per_leg=4, connect_max_length=3.0)
+    assert len(res.stations) == scenario.n_measurements and len(res.legs) == 3
+    assert len(res.plans) == 3 and all(p["feasible"] for p in res.plans)
+    assert polyline_length(res.track) <= scenario.budget * (1 + 1e-9)
+    track = finish_route(scenario, "replanned", PlanResult(path=res.track, status="executed"), 0.0)
+    assert track["feasible"], track["verification"]
+    assert verify_route(scenario, track)["ok"]
+    # every station lies on the executed track, the last at the goal
+    assert np.allclose(res.stations[-1], scenario.goal) and np.allclose(res.stations[0], scenario.start)
+    # each replan scores (given the past) no worse than sailing on
+    for leg in res.legs[:-1]:
+        c = leg.candidates
+        assert c[leg.chosen]["conditioned_J"] <= c["sail_on"]["conditioned_J"] + 1e-12
+
+
+def test_replan_errors(scenario):
+    with pytest.raises(ReplanError, match="stations_per_leg must be >= 1"):
+        replan_cruise(scenario, PlannerParams(), _measure, stations_per_leg=0)
+    with pytest.raises(ReplanError, match="has no roadmap"):
+        replan_cruise(dataclasses.replace(scenario, graph=None), PlannerParams(), _measure)
