@@ -115,7 +115,7 @@ stages:
       data/processed/arctic/importance.nc, pipeline/core, pipeline/planning, pipeline/reporting, pipeline/__init__.py,
       pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py, pipeline/stages/params.py,
       pipeline/stages/arctic_replan.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py]
-    params: [seed, graph, allocation, refinement, direct_ipopt, cmaes, replan]
+    params: [seed, graph, allocation, refinement, direct_ipopt, cmaes, replan, vessel.speed_knots]
     outs: [data/processed/arctic/replan, reports/replan]
     metrics:
     - metrics/replan.json: {cache: false}

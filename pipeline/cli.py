@@ -98,7 +98,7 @@ def _cmd_replan(args) -> int:
         cfg = params_from_dict(d, "replan options").replan
     out = Path(args.out_dir)
     res = run_replan(params.planner(), cfg, Path(args.scenario), out, Path(args.report_dir or out / "report"),
-                     out / "replan.json")
+                     out / "replan.json", speed_knots=params.vessel.speed_knots)
     return EXIT_OK if res["executed_verified"] else EXIT_INFEASIBLE
 
 

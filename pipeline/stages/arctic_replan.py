@@ -31,10 +31,11 @@ __all__ = ["run_arctic_replan", "run_replan"]
 def run_arctic_replan(params: Params) -> dict:
     cfg = params.replan
     return run_replan(params.planner(), cfg, _path(cfg.scenario), _path(cfg.out_dir), _path(cfg.report_dir),
-                      _path(cfg.metrics))
+                      _path(cfg.metrics), speed_knots=params.vessel.speed_knots)
 
 
-def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Path, metrics: Path | None) -> dict:
+def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Path, metrics: Path | None,
+               speed_knots: float = 12.0) -> dict:
     import xarray as xr
 
     from ..core.evaluation import polyline_length, verify_route
@@ -96,6 +97,19 @@ def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Pat
     track_route["station_values"] = res.values.tolist()
     track_route["objective_stations"] = posterior_trace(sc.kernel, res.stations, sc.test_points)
     track_route["plan_runtime_s"] = float(sum(l.plan_runtime_s for l in res.legs))
+    # ETAs at the cruising speed: hours from departure to each station along the executed track
+    seg = np.linalg.norm(np.diff(res.track, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    a, d = res.track[:-1], np.diff(res.track, axis=0)
+    along = []
+    for s in res.stations:                      # arc length of each station's projection onto the track
+        t = np.clip(np.einsum("ij,ij->i", s - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0, 1)
+        dist = np.linalg.norm(a + t[:, None] * d - s, axis=1)
+        k = int(np.argmin(dist))
+        along.append(cum[k] + t[k] * seg[k])
+    km_h = speed_knots * 1.852
+    track_route["speed_knots"] = float(speed_knots)
+    track_route["stations_eta_h"] = [float(x * sc.scale / 1e3 / km_h) for x in along]
     rep = verify_route(sc, track_route)
     for i, p in enumerate(res.plans):
         write_route(out_dir / "plans" / f"plan_{i:02d}.json", p)
