@@ -101,7 +101,7 @@ stages:
   arctic_ice_plan:
     cmd: python -m pipeline stage arctic_ice_plan
     deps: [data/processed/arctic/scenario.yaml, data/processed/arctic/scenario_ice.yaml, data/processed/arctic/ice_nogo.nc,
-      pipeline/core, pipeline/planning, pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py,
+      data/processed/arctic/truth.nc, data/processed/arctic/importance.nc, pipeline/core, pipeline/planning, pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py,
       pipeline/stages/__init__.py, pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/arctic_ice_plan.py,
       pipeline/arctic/__init__.py, pipeline/arctic/params.py]
     params: [seed, graph, allocation, refinement, direct_ipopt, cmaes, arctic_ice]

@@ -2,7 +2,9 @@
 
 For every budget of ``arctic_ice.budgets`` (planning units, 100 km) and method,
 plans on the land-only scenario and on the ice-limited one (``scenario_ice.yaml``),
-and reports J, length, runtime and the verifier's verdict; every route, with or
+and reports J, the importance-weighted RMSE of the GP mean over the water cells
+(``wrmse``, measurements = truth bilinear at the stations, no noise), length, runtime
+and the verifier's verdict; every route, with or
 without ice, is also checked against the no-go ice raster, so the table says
 whether the land-only route would have entered ice the ship may not enter.
 Writes the routes, ``reports/arctic_ice/ice_vs_land.{csv,md,tex}``, a map and
@@ -44,6 +46,7 @@ def run_arctic_ice_plan(params: Params) -> dict:
     if spec is None:
         raise StageError(f"{paths['ice-limited']} has no meta.ice_check; it is not an ice-limited scenario")
     out_dir = _path(cfg.out_dir)
+    wrmse = _wrmse_fn(scen["land only"])
     rows, routes = [], {}
     km = scen["land only"].scale / 1e3
     for budget in cfg.budgets:
@@ -55,8 +58,9 @@ def run_arctic_ice_plan(params: Params) -> dict:
                 try:
                     r = plan(s, method, planner)
                 except PipelineError as exc:
-                    row.update(objective=math.nan, length_km=math.nan, runtime_s=math.nan, verified=False,
-                               enters_nogo_ice=None, max_sic_on_route=math.nan, status=f"error: {exc}")
+                    row.update(objective=math.nan, wrmse=math.nan, length_km=math.nan, runtime_s=math.nan,
+                               verified=False, enters_nogo_ice=None, max_sic_on_route=math.nan,
+                               status=f"error: {exc}")
                     rows.append(row)
                     print(f"arctic_ice_plan: {variant} budget {budget:g} {method}: {exc}")
                     continue
@@ -64,11 +68,13 @@ def run_arctic_ice_plan(params: Params) -> dict:
                 name = f"{method}__B{budget:g}__{'ice' if variant == 'ice-limited' else 'land'}"
                 write_route(out_dir / f"{name}.json", r)
                 routes[f"{method} B={budget:g} {'ice' if variant == 'ice-limited' else 'land only'}"] = r
-                row.update(objective=r["objective"], length_km=r["length"] * km, runtime_s=r["runtime_s"],
+                row.update(objective=r["objective"], wrmse=wrmse(np.asarray(r["measurements"])),
+                           length_km=r["length"] * km, runtime_s=r["runtime_s"],
                            verified=bool(r["feasible"]), enters_nogo_ice=not ice["ok"],
                            max_sic_on_route=ice["max_concentration_on_route"], status=r["status"])
                 rows.append(row)
                 print(f"arctic_ice_plan: {variant:11s} B={budget:g} {method}: J={r['objective']:.4f} "
+                      f"wRMSE={row['wrmse']:.4f} "
                       f"length {row['length_km']:.0f} km, {r['runtime_s']:.2f} s, verified {r['feasible']}, "
                       f"enters no-go ice {not ice['ok']}")
     rep = _path(cfg.report_dir)
@@ -90,6 +96,29 @@ def run_arctic_ice_plan(params: Params) -> dict:
     result = {"limit": lim, "rows": rows}
     write_json(_path(cfg.metrics), result)
     return result
+
+
+def _wrmse_fn(sc):
+    """Importance-weighted RMSE of the GP mean over the water cells given noise-free measurements
+    (truth bilinear at the stations), or NaN when the scenario names no truth/importance fields."""
+    import xarray as xr
+
+    from ..planning.replan import bilinear_sampler, weighted_rmse
+
+    tp, ip = sc.meta.get("truth_field"), sc.meta.get("importance_field")
+    if not tp or not ip or not _path(tp).is_file() or not _path(ip).is_file():
+        return lambda m: math.nan
+    with xr.open_dataset(_path(tp)) as ds:
+        xs, ys = ds["x"].values, ds["y"].values
+        truth, water = ds["sic"].values.astype(float), ds["water"].values.astype(bool)
+    with xr.open_dataset(_path(ip)) as ds:
+        imp = ds["importance"].values.astype(float)
+    cells = water & np.isfinite(truth) & np.isfinite(imp)
+    gx, gy = np.meshgrid(xs, ys)
+    grid = np.column_stack([gx[cells], gy[cells]])
+    f = bilinear_sampler(xs, ys, truth)
+    prior = float(sc.meta.get("gp_prior_mean", np.nanmean(truth[water])))
+    return lambda m: weighted_rmse(sc.kernel, m, np.clip(f(m), 0, 1), grid, truth[cells], imp[cells], prior)
 
 
 def _raster(spec):

@@ -116,3 +116,13 @@ def test_replan_on_a_scenario_without_fields_is_a_clear_error(tmp_path, scenario
     save_scenario(scenario, tmp_path / "s.yaml")
     assert main(["replan", "--scenario", str(tmp_path / "s.yaml"), "--out-dir", str(tmp_path / "o")]) == 1
     assert "has no meta.truth_field" in capsys.readouterr().err
+
+
+def test_ice_plan_stage_needs_an_ice_limited_scenario(tmp_path, scenario):
+    from pipeline.stages import run_stage
+    from pipeline.stages.errors import StageError
+
+    save_scenario(scenario, tmp_path / "s.yaml")
+    p = params_from_dict({"arctic_ice": {"scenario": str(tmp_path / "s.yaml"), "scenario_ice": str(tmp_path / "s.yaml")}})
+    with pytest.raises(StageError, match="has no meta.ice_check; it is not an ice-limited scenario"):
+        run_stage("arctic_ice_plan", p)
