@@ -218,6 +218,12 @@ KNOT_KM_H = 1.852
 class VesselParams(StrictModel):
     """The ``vessel:`` section: the ice the ship may enter, buffer and speed.
 
+    ``ice_class`` maps a Polar Class (IACS Unified Requirements UR I1, "Polar Class
+    Descriptions and Application") to a concentration limit through
+    :data:`ICE_CLASS_LIMITS`, a POLARIS-style (IMO MSC.1/Circ.1519) *simplification*
+    made by this project (see the comment above the table): not a value published by
+    IACS or IMO, and not for navigation.
+
     Give ``max_concentration`` (a fraction) or ``ice_class`` (then set
     ``max_concentration: null``); :attr:`concentration_limit` is the one in force.
     """
