@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .figures import _style, plt, save_figure
+from .figures import plt, save_figure
 
 __all__ = ["draw_nogo_ice", "ice_map_figure"]
 
@@ -34,17 +34,19 @@ def draw_nogo_ice(ax, xs: np.ndarray, ys: np.ndarray, nogo: np.ndarray, ice_piec
 
 def ice_map_figure(scenario, land_pieces, ice_pieces, raster, stem: str | Path, routes: dict | None = None,
                    title: str = "") -> list[Path]:
-    """Land (grey), no-go cells and ice pieces, start/goal and ``routes`` {label: route}."""
+    """Land (grey), no-go cells and ice pieces, start/goal and ``routes`` {label: route}
+    (labels containing "land only" are dashed; one colour per label without it)."""
     xs, ys, sic, nogo = raster
     fig, ax = plt.subplots(figsize=(6.5, 6.0))
     draw_nogo_ice(ax, xs, ys, nogo, ice_pieces, sic=sic)
     for v in land_pieces:
         ax.add_patch(plt.Polygon(np.asarray(v), closed=True, color="0.55", lw=0, zorder=3))
+    colours = {}
     for name, r in (routes or {}).items():
         p = np.asarray(r["path"])
-        st = _style(name.split(" ")[0])
-        ax.plot(p[:, 0], p[:, 1], lw=1.2, color=st["color"] if "ice" not in name else "black",
-                ls="-" if "ice" in name else "--", label=name, zorder=4)
+        key = name.replace(" land only", "").replace(" ice", "")      # same colour per budget/method
+        c = colours.setdefault(key, plt.get_cmap("tab10")(len(colours) % 10))
+        ax.plot(p[:, 0], p[:, 1], lw=1.2, color=c, ls="--" if "land only" in name else "-", label=name, zorder=4)
     ax.plot(*scenario.start, "g^", ms=6, zorder=5, label="start")
     ax.plot(*scenario.goal, "ks", ms=5, zorder=5, label="goal")
     t = np.asarray(scenario.test_points)
