@@ -19,10 +19,13 @@ changed. Planning uses it as follows:
 * allocation and spline refinement keep the stationary kernel (their CasADi
   NLPs are built for the SE kernel; as in the paper each segment is scored
   without conditioning on anything else), so they are not conditioned;
+* a second refinement of the same graph path ("focus") scores only the test
+  points the past left uncertain (posterior variance above half the prior), a
+  heuristic that steers the unconditioned refinement away from what is known;
 * the plan kept is the best, by the conditioned objective, of: the refined
-  replanned route, the graph-only replanned route, and the rest of the plan in
-  force (always feasible). A replan can therefore never score worse than
-  sailing on.
+  replanned route, the focus route, the graph-only replanned route, and the rest
+  of the plan in force (always feasible). A replan can therefore never score
+  worse than sailing on.
 
 The ship's position is generally not a roadmap vertex: it joins the roadmap as
 a new vertex with straight collision-free edges to every vertex within
@@ -218,6 +221,17 @@ def _plan_sub(sub: Scenario, past: np.ndarray, method: str, params: PlannerParam
                 out["replanned"] = _route_from_path(sub, res.path, method, res.status,
                                                     time.perf_counter() - t0, res.stages)
                 out["replanned_graph_only"] = _route_from_path(sub, vpath, "graph", g.status, t_graph)
+                # the same graph path refined towards the test points the past left uncertain
+                # (posterior variance above half the prior): the refinement cannot condition on
+                # the past exactly, this steers it away from what is already known
+                var = np.diag(cond.kernel(sub.test_points, sub.test_points))
+                keep = var > 0.5 * sub.kernel.variance
+                if len(past) and 0 < keep.sum() < len(keep):
+                    focus = dataclasses.replace(sub, test_points=sub.test_points[keep])
+                    t1 = time.perf_counter()
+                    res2 = refine_graph_path(focus, params, g.path)
+                    out["replanned_focus"] = _route_from_path(sub, res2.path, method, res2.status,
+                                                              t_graph + time.perf_counter() - t1, res2.stages)
         else:
             out["replanned"] = plan(sub, method, params)      # not conditioned (spline baselines)
     except PipelineError as exc:
