@@ -189,6 +189,7 @@ class ReplanResult:
     values: np.ndarray                  # their simulated values
     legs: list = field(default_factory=list)
     kernels: list = field(default_factory=list)   # kernel in force after each leg
+    scenarios: list = field(default_factory=list)  # the problem each plan solved (scenarios[0] = the input)
 
 
 def _route_from_path(sub: Scenario, path: np.ndarray, method: str, status: str, runtime: float,
@@ -258,7 +259,7 @@ def replan_cruise(scenario: Scenario, params: PlannerParams, measure, *, method:
     first = plan(scenario, method, params)
     if not first["feasible"]:
         raise ReplanError(f"the first {method} plan is infeasible ({', '.join(first['verification']['violations'])})")
-    plans, current, kernel = [first], first, scenario.kernel
+    plans, current, kernel, subs = [first], first, scenario.kernel, [scenario]
     stations, values, track = np.zeros((0, 2)), np.zeros(0), [np.asarray(scenario.start, float)[None]]
     executed, legs, kernels, first_leg = 0.0, [], [], True
     leg = 0
@@ -312,6 +313,7 @@ def replan_cruise(scenario: Scenario, params: PlannerParams, measure, *, method:
         current["objective_conditioned"] = scores[chosen]
         current["conditioned_on"] = int(len(stations))
         plans.append(current)
+        subs.append(sub)
         info = {n: {"conditioned_J": scores.get(n), "feasible": bool(cands[n]["feasible"]),
                     "length": float(cands[n]["length"])} for n in cands}
         info.update({n: {"error": m} for n, m in failed.items()})
@@ -322,4 +324,4 @@ def replan_cruise(scenario: Scenario, params: PlannerParams, measure, *, method:
         leg += 1
     track = np.vstack(track)
     return ReplanResult(initial=first, plans=plans, track=track, stations=stations, values=values, legs=legs,
-                        kernels=kernels)
+                        kernels=kernels, scenarios=subs)

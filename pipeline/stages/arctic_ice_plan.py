@@ -7,7 +7,8 @@ and reports J, the importance-weighted RMSE of the GP mean over the water cells
 and the verifier's verdict; every route, with or
 without ice, is also checked against the no-go ice raster, so the table says
 whether the land-only route would have entered ice the ship may not enter.
-Writes the routes, ``reports/arctic_ice/ice_vs_land.{csv,md,tex}``, a map and
+Writes the routes with the scenario of each budget (``scenario__B40__ice.yaml``, so
+``pipeline verify`` can re-check them), ``reports/arctic_ice/ice_vs_land.{csv,md,tex}``, a map and
 ``metrics/arctic_ice_plan.json``. A budget shorter than any water path is a row
 with the planner's one-line reason, not a crash.
 """
@@ -30,7 +31,7 @@ __all__ = ["run_arctic_ice_plan"]
 def run_arctic_ice_plan(params: Params) -> dict:
     from ..core.ice_check import route_ice_check
     from ..core.routes import write_route
-    from ..core.scenario import load_scenario
+    from ..core.scenario import load_scenario, save_scenario
     from ..planning.registry import plan
     from ..reporting import tables
     from ..reporting.ice_map import ice_map_figure
@@ -65,8 +66,10 @@ def run_arctic_ice_plan(params: Params) -> dict:
                     print(f"arctic_ice_plan: {variant} budget {budget:g} {method}: {exc}")
                     continue
                 ice = route_ice_check(spec, np.asarray(r["path"]))
-                name = f"{method}__B{budget:g}__{'ice' if variant == 'ice-limited' else 'land'}"
+                tag = f"B{budget:g}__{'ice' if variant == 'ice-limited' else 'land'}"
+                name = f"{method}__{tag}"
                 write_route(out_dir / f"{name}.json", r)
+                save_scenario(s, out_dir / f"scenario__{tag}.yaml")    # so the route can be re-verified
                 routes[f"{method} B={budget:g} {'ice' if variant == 'ice-limited' else 'land only'}"] = r
                 row.update(objective=r["objective"], wrmse=wrmse(np.asarray(r["measurements"])),
                            length_km=r["length"] * km, runtime_s=r["runtime_s"],

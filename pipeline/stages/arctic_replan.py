@@ -9,7 +9,9 @@ of the planning grid (``sqrt(sum_j I~_j (mu_j - f_j)^2)``, ``I~ = I / sum I`` fr
 same number of stations.
 
 Outputs: ``<out_dir>/plans/plan_NN.json`` (every plan in force; plan_00 is the
-non-adaptive plan), ``<out_dir>/executed.json`` (the executed track, verified
+non-adaptive plan) with ``scenario_NN.yaml``, the problem it solved (start at the
+ship's position, the budget left, the roadmap with the position joined), so that
+``pipeline verify`` re-checks it, ``<out_dir>/executed.json`` (the executed track, verified
 against the scenario), ``<report_dir>/replan_rmse.{csv,md,tex}``,
 ``replan_rmse.{pdf,png}``, ``replan_map.{pdf,png}`` and the metrics file.
 """
@@ -111,8 +113,11 @@ def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Pat
     track_route["speed_knots"] = float(speed_knots)
     track_route["stations_eta_h"] = [float(x * sc.scale / 1e3 / km_h) for x in along]
     rep = verify_route(sc, track_route)
-    for i, p in enumerate(res.plans):
+    from ..core.scenario import save_scenario
+
+    for i, (p, s) in enumerate(zip(res.plans, res.scenarios)):
         write_route(out_dir / "plans" / f"plan_{i:02d}.json", p)
+        save_scenario(s, out_dir / "plans" / f"scenario_{i:02d}.yaml")   # from the ship's position
     write_route(out_dir / "executed.json", track_route)
     if not rep["ok"]:
         raise StageError(f"the executed track does not verify: {', '.join(rep['violations'])}")

@@ -77,6 +77,7 @@ def test_replanned_cruise_verifies_and_stays_within_budget(scenario, method):
     res = replan_cruise(scenario, params, _measure, method=method, stations_per_leg=4, connect_max_length=3.0)
     assert len(res.stations) == scenario.n_measurements and len(res.legs) == 3
     assert len(res.plans) == 3 and all(p["feasible"] for p in res.plans)
+    assert all(verify_route(s, p)["ok"] for s, p in zip(res.scenarios, res.plans))
     assert polyline_length(res.track) <= scenario.budget * (1 + 1e-9)
     track = finish_route(scenario, "replanned", PlanResult(path=res.track, status="executed"), 0.0)
     assert track["feasible"], track["verification"]
