@@ -57,6 +57,10 @@ direct_ipopt:
   hessian: limited-memory
   backend: mx
   tol: 1.0e-06
+  obstacle_form: softmin    # one smooth-minimum row per obstacle, as the refinement
+  softmin_sharpness: 300.0
+  prune: true               # only obstacles that may meet the start-goal ellipse E(s, g, B)
+  max_wall_time_s: 60.0     # IPOPT max_wall_time; a hit is reported in the route's status
 cmaes:
   n_control: 14
   degree: 3
@@ -66,6 +70,8 @@ cmaes:
   n_dense: 400
   penalty: 1000.0
   clearance: 0.025
+  prune: true               # as direct_ipopt
+  max_wall_time_s: 60.0     # wall-clock cap of the CMA-ES loop
 
 benchmark_synthetic:
   map: data/scenarios/synthetic_cluttered.yaml
@@ -126,5 +132,23 @@ arctic:
 
 arctic_plan:
   scenario: data/processed/arctic/scenario.yaml
+  # every hierarchical* method of pipeline/planning/registry.py METHODS, then the baselines
   methods: [hierarchical, graph, direct_ipopt, cmaes]
+  budgets: [40, 65]         # planning units (100 km): the paper's 4,000 and 6,500 km
   n_jobs: 2
+  backend: loky
+  noise_seed: 0             # measurement noise of the simulated cruise
+  ship_speed_knots: 12.0
+  departure: '2024-08-20T00:00:00Z'
+  # the composed NLP (cached SX pieces) keeps direct IPOPT over all 341 pieces at ~0.25 GB
+  overrides: {direct_ipopt: {backend: composed}}
+
+arctic_sweep:
+  scenario: data/processed/arctic/scenario.yaml
+  methods: [hierarchical, graph]
+  budgets: [25, 30, 35, 40, 45, 50, 55, 60, 65, 70, 75, 80]
+  n_jobs: 2
+  backend: loky             # joblib backend of pipeline.experiments.runner.run_pairs: loky | dask
+  scheduler: null
+
+report: {}

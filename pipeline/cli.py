@@ -4,7 +4,7 @@ Commands
 --------
 plan     --scenario S.yaml --method M --out R.json   plan and write a verified route
 verify   --scenario S.yaml --route R.json           re-check a route, print a JSON report
-export   --scenario S.yaml --route R.json --out R.geojson   route in lon/lat
+export   --scenario S.yaml --route R.json --out R.geojson [--format geojson|gpx|csv]   cruise plan in lon/lat
 ingest   --input PATH [--variable V] [--date D] --out OUT.nc
 stage    NAME                                        run one DVC stage with params.yaml
 
@@ -59,12 +59,17 @@ def _cmd_verify(args) -> int:
 
 
 def _cmd_export(args) -> int:
-    from .core.io import write_json
+    from .core.io import atomic_write_text
     from .core.routes import read_route
-    from .reporting.export import route_to_geojson
+    from .reporting.export import export_route
     from .core.scenario import load_scenario
+    from .stages.arctic_plan import cruise_settings
+    from .stages.params import load_params
 
-    write_json(args.out, route_to_geojson(read_route(args.route), load_scenario(args.scenario)))
+    speed, departure = cruise_settings(load_params(args.params))
+    text = export_route(read_route(args.route), load_scenario(args.scenario), args.format,
+                        speed_knots=speed, departure=departure)
+    atomic_write_text(args.out, text)
     return EXIT_OK
 
 
@@ -99,10 +104,14 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--route", required=True)
     q.set_defaults(func=_cmd_verify)
 
-    q = sub.add_parser("export", help="write a route as lon/lat GeoJSON")
+    q = sub.add_parser("export", help="write a route as a lon/lat cruise plan (GeoJSON, GPX or CSV)")
     q.add_argument("--scenario", required=True)
     q.add_argument("--route", required=True)
-    q.add_argument("--out", required=True, help="OUT.geojson")
+    q.add_argument("--out", required=True, help="OUT.geojson | OUT.gpx | OUT.csv")
+    q.add_argument("--format", default="geojson", choices=["geojson", "gpx", "csv"],
+                   help="geojson (route + stations), gpx (GPX 1.1 route + waypoints), csv (station list); "
+                        "ship speed and departure from params arctic_plan")
+    q.add_argument("--params", default=None, help="params.yaml (default: the project's)")
     q.set_defaults(func=_cmd_export)
 
     q = sub.add_parser("ingest", help="normalise a sea-ice concentration file")

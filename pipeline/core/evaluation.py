@@ -20,6 +20,9 @@ __all__ = [
     "evaluate_path",
     "verify_route",
     "reconstruction_errors",
+    "load_land",
+    "land_crossing",
+    "LAND_META_KEY",
     "LENGTH_RTOL",
     "OBJECTIVE_RTOL",
 ]
@@ -28,6 +31,84 @@ __all__ = [
 LENGTH_RTOL = 1e-9
 #: Relative tolerance between the reported and the recomputed objective.
 OBJECTIVE_RTOL = 1e-6
+#: Scenario ``meta`` key naming a GeoJSON file of the true land (the optional
+#: coastline check); ``meta["land_geojson_units"]`` is ``"planning"`` (default)
+#: or ``"lonlat"`` (projected with the scenario's ``crs`` and ``scale``).
+LAND_META_KEY = "land_geojson"
+
+_LAND_CACHE: dict = {}
+
+
+def load_land(path, units: str = "planning", crs: str | None = None, scale: float = 1.0):
+    """The land polygons of a GeoJSON file as ``(STRtree, [prepared polygons])`` in planning units.
+
+    Cached per (path, modification time, units); ``units="lonlat"`` projects
+    the coordinates with ``crs`` and divides by ``scale``.
+    """
+    import json
+    from pathlib import Path
+
+    import shapely
+    from shapely.geometry import shape
+
+    from .paths import project_path
+
+    path = project_path(path)
+    key = (str(path), path.stat().st_mtime_ns, units, crs, float(scale))
+    if key in _LAND_CACHE:
+        return _LAND_CACHE[key]
+    d = json.loads(Path(path).read_text())
+    feats = d["features"] if d.get("type") == "FeatureCollection" else [d]
+    geoms = []
+    for f in feats:
+        g = shape(f["geometry"] if "geometry" in f else f)
+        geoms += [q for q in shapely.get_parts(g) if q.geom_type == "Polygon" and not q.is_empty]
+    if units == "lonlat":
+        if not crs:
+            raise ValueError("lon/lat land needs the scenario's crs")
+        from pyproj import Transformer
+
+        tf = Transformer.from_crs("EPSG:4326", crs, always_xy=True)
+
+        def _proj(xy):
+            x, y = tf.transform(xy[:, 0], xy[:, 1])
+            return np.column_stack([x, y]) / float(scale)
+
+        geoms = [shapely.transform(g, _proj) for g in geoms]
+    elif units != "planning":
+        raise ValueError(f"land_geojson_units must be 'planning' or 'lonlat', got {units!r}")
+    for g in geoms:
+        shapely.prepare(g)
+    out = (shapely.STRtree(geoms), geoms)
+    _LAND_CACHE.clear()
+    _LAND_CACHE[key] = out
+    return out
+
+
+def land_crossing(path: np.ndarray, land, tol: float = 1e-6) -> dict:
+    """Where the polyline ``path`` (k, 2) runs over land deeper than ``tol``.
+
+    ``land`` is :func:`load_land`'s output. A polyline piece counts when its
+    intersection with a land polygon shrunk by ``tol`` is not empty, so
+    touching the coastline is allowed. Returns the number of crossing pieces,
+    the first one and the length over land (planning units).
+    """
+    import shapely
+
+    tree, geoms = land
+    path = np.asarray(path, float)
+    segs = shapely.linestrings(np.stack([path[:-1], path[1:]], axis=1))
+    seg_idx, geom_idx = tree.query(segs, predicate="intersects")
+    hit = np.zeros(len(segs), bool)
+    over = 0.0
+    for i, j in zip(seg_idx, geom_idx):
+        inter = shapely.intersection(segs[i], geoms[j])
+        if inter.length > tol:
+            hit[i] = True
+            over += float(inter.length)
+    return {"n_crossing_segments": int(hit.sum()),
+            "first_crossing_segment": int(np.flatnonzero(hit)[0]) if hit.any() else None,
+            "length_over_land": over}
 
 
 def polyline_length(path: np.ndarray) -> float:
@@ -67,7 +148,7 @@ def evaluate_path(scenario: Scenario, path: np.ndarray) -> tuple[float, np.ndarr
     return posterior_trace(scenario.kernel, meas, scenario.test_points), meas
 
 
-def verify_route(scenario: Scenario, route: dict, *, tol: float = CONTACT_TOL) -> dict:
+def verify_route(scenario: Scenario, route: dict, *, tol: float = CONTACT_TOL, land=None) -> dict:
     """Check a route mapping (the route-file content) against ``scenario``.
 
     Independent of any planner. Checks: polyline length <= budget (relative
@@ -76,6 +157,9 @@ def verify_route(scenario: Scenario, route: dict, *, tol: float = CONTACT_TOL) -
     obstacle deeper than ``tol`` (touching allowed), endpoints equal start and
     goal, measurement count and equal arc-length spacing, and J recomputed
     from the measurements equal to the reported objective (``OBJECTIVE_RTOL``).
+    When ``land`` (:func:`load_land`) is given, or the scenario's ``meta``
+    names a land GeoJSON (:data:`LAND_META_KEY`), the polyline is also checked
+    against the true land (check ``land``; a missing file is a violation).
 
     Returns ``{"ok": bool, "checks": {name: {"ok": bool, ...}}, "violations": [names]}``.
     """
@@ -137,6 +221,16 @@ def verify_route(scenario: Scenario, route: dict, *, tol: float = CONTACT_TOL) -
         "reported": reported_obj,
         "recomputed": float(j),
     }
+    land_file = (scenario.meta or {}).get(LAND_META_KEY)
+    if land is None and land_file:
+        try:
+            land = load_land(land_file, str(scenario.meta.get("land_geojson_units", "planning")),
+                             scenario.crs, scenario.scale)
+        except (OSError, ValueError, KeyError) as exc:
+            checks["land"] = {"ok": False, "error": f"land file {land_file}: {exc}"}
+    if land is not None:
+        checks["land"] = {"ok": True, **land_crossing(path, land, 1e-6 * max(1.0, scale))}
+        checks["land"]["ok"] = checks["land"]["n_crossing_segments"] == 0
     violations = [k for k, v in checks.items() if not v["ok"]]
     return {"ok": not violations, "checks": checks, "violations": violations}
 

@@ -69,6 +69,9 @@ def _plan_one(scenario_dict: dict, method: str, params: dict, route_path: str, i
         row["traceback"] = traceback.format_exc()
         return row
     write_route(route_path, route)
+    import resource
+
+    row["worker_peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     row.update(objective=route["objective"], runtime_s=route["runtime_s"],
                build_s=solver_build_seconds(route["stages"]), length=route["length"],
                feasible=route["feasible"], status=route["status"],

@@ -5,8 +5,14 @@ cubic, 14 control points) from the start to the goal.
 
 * ``direct_ipopt`` (:func:`plan_direct_ipopt`, :func:`direct_ipopt_from`): the
   :class:`pipeline.splines.SplineNLP` with endpoints start/goal, budget ``B``
-  and *all* obstacles (no pruning), from a straight start->goal initial guess
-  even when that crosses obstacles (as in the paper). The objective uses
+  and the obstacles that may meet the start-goal ellipse ``E(s, g, B)``
+  (``prune: true``; a curve of length <= B never leaves it, so no feasible
+  curve is lost), one smooth-minimum constraint per obstacle
+  (``obstacle_form: softmin``, as the refinement), from a straight start->goal
+  initial guess even when that crosses obstacles (as in the paper). IPOPT
+  stops at ``max_iter`` iterations or ``max_wall_time_s`` seconds, whichever
+  comes first; a wall-time stop is reported in the status
+  (``time_limit:...``). The objective uses
   ``n_samples`` (default: ``n_measurements``) uniform-parameter samples; the
   route is scored by the common evaluator. IPOPT's status is reported as is
   and the path is returned even when infeasible (the verifier says so).
@@ -16,11 +22,14 @@ cubic, 14 control points) from the start to the goal.
   the dense polyline) plus ``penalty * (length excess + sum of penetration
   depths at the dense samples + sum of distances outside the domain)``,
   evaluated for the whole population at once in numpy; penetration is
-  measured into the obstacles grown by ``clearance``. The best candidate
-  ever seen is returned; its route may be infeasible.
+  measured into the obstacles grown by ``clearance`` (those that may meet
+  ``E(s, g, B)`` when ``prune: true``). The loop stops at ``max_iter``
+  iterations or after ``max_wall_time_s`` seconds (status ``time_limit_...``).
+  The best candidate ever seen is returned; its route may be infeasible.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -36,6 +45,7 @@ __all__ = [
     "plan_cmaes",
     "cmaes_fitness",
     "penetration_depth",
+    "baseline_obstacles",
 ]
 
 
@@ -54,32 +64,54 @@ def direct_ipopt_from(scenario: Scenario, params: dict, init_control_points: np.
     init = np.array(init_control_points, dtype=float).reshape(n_control, 2)
     init[0], init[-1] = scenario.start, scenario.goal
     n_samples = int(cfg["n_samples"] or scenario.n_measurements)
-    n_circ, polys = obstacle_shape(scenario.obstacles, pad=False)
+    kept = baseline_obstacles(scenario, cfg)
+    obstacle_form = str(cfg.get("obstacle_form", "samples"))
+    n_circ, polys = obstacle_shape(kept, pad=False)
     shape = SplineShape(
         n_control=n_control, degree=degree, n_samples=n_samples, n_obs=int(cfg["n_obs"]),
         n_length=int(cfg["n_length"]), n_test=int(len(scenario.test_points)), n_circles=n_circ,
         polygons=polys, polygon_form=str(cfg["polygon_form"]), hessian=str(cfg["hessian"]),
-        length_form=str(cfg["length_form"]), backend=str(cfg["backend"]),
+        length_form=str(cfg["length_form"]), backend=str(cfg["backend"]), obstacle_form=obstacle_form,
     )
+    wall = cfg.get("max_wall_time_s")
+    ipopt = {"max_wall_time": float(wall)} if wall else {}
     t0 = time.perf_counter()
-    nlp = get_spline_nlp(shape, int(cfg["max_iter"]), float(cfg["tol"]))
+    nlp = get_spline_nlp(shape, int(cfg["max_iter"]), float(cfg["tol"]), ipopt)
     build = time.perf_counter() - t0
     sol = nlp.solve(
         scenario.start, scenario.goal, scenario.budget, scenario.kernel, scenario.test_points,
-        list(scenario.obstacles), scenario.domain, clearance=float(cfg["clearance"]),
+        kept, scenario.domain, clearance=float(cfg["clearance"]),
         beta=float(cfg["lse_sharpness"]) / scenario.kernel.lengthscale,
+        gamma=float(cfg.get("softmin_sharpness", 300.0)) / scenario.kernel.lengthscale,
         length_rtol=float(cfg["length_rtol"]), init_control_points=init,
     )
     path = nlp.dense_polyline(sol.control_points)
     path[0], path[-1] = scenario.start, scenario.goal
+    time_limit_hit = "walltime" in sol.status.lower()
+    status = f"time_limit_{float(wall):g}s:{sol.status}" if time_limit_hit else sol.status
     stages = {
         "direct_ipopt": {
             "status": sol.status, "success": sol.success, "iterations": sol.iterations,
             "nlp_objective": sol.objective, "build_time_s": build, "solve_time_s": sol.solve_time_s,
-            "n_samples": n_samples, "init_control_points": init, "control_points": sol.control_points,
+            "n_samples": n_samples, "n_obstacles_kept": len(kept),
+            "n_obstacles_total": len(scenario.obstacles), "obstacle_form": obstacle_form,
+            "max_wall_time_s": wall, "time_limit_hit": time_limit_hit,
+            "init_control_points": init, "control_points": sol.control_points,
         }
     }
-    return PlanResult(path=path, status=sol.status, stages=stages)
+    return PlanResult(path=path, status=status, stages=stages)
+
+
+def baseline_obstacles(scenario: Scenario, cfg: dict) -> list:
+    """The obstacles a whole-route baseline must respect: with ``cfg["prune"]``
+    only those that may meet the start-goal ellipse ``E(s, g, B)`` (a route of
+    length <= B never leaves it), else all."""
+    from .refinement import prune_obstacles
+
+    obstacles = list(scenario.obstacles)
+    if not cfg.get("prune", False):
+        return obstacles
+    return prune_obstacles(obstacles, scenario.start, scenario.goal, scenario.budget)
 
 
 def plan_direct_ipopt(scenario: Scenario, params: dict) -> PlanResult:
@@ -194,10 +226,17 @@ def plan_cmaes(scenario: Scenario, params: dict, seed_offset: int = 0) -> PlanRe
     if cfg["popsize"]:
         opts["popsize"] = int(cfg["popsize"])
     penalty, clearance = float(cfg["penalty"]), float(cfg["clearance"])
+    full = scenario
+    kept = baseline_obstacles(scenario, cfg)
+    scenario = dataclasses.replace(scenario, obstacles=tuple(kept))
+    wall = cfg.get("max_wall_time_s")
     t0 = time.perf_counter()
     es = cma.CMAEvolutionStrategy(x0, float(cfg["sigma0"]), opts)
-    n_eval = 0
+    n_eval, time_limit_hit = 0, False
     while not es.stop():
+        if wall and time.perf_counter() - t0 > float(wall):
+            time_limit_hit = True
+            break
         xs = es.ask()
         f = cmaes_fitness(scenario, basis, np.asarray(xs), penalty, clearance)
         n_eval += len(xs)
@@ -215,7 +254,10 @@ def plan_cmaes(scenario: Scenario, params: dict, seed_offset: int = 0) -> PlanRe
             "seed": seed, "iterations": int(es.countiter), "evaluations": int(n_eval),
             "popsize": int(es.popsize), "best_fitness": fbest, "best_objective": fobj,
             "penalty_part": fbest - fobj, "stop": stop, "runtime_s": runtime, "control_points": ctrl,
+            "n_obstacles_kept": len(kept), "n_obstacles_total": len(full.obstacles),
+            "max_wall_time_s": wall, "time_limit_hit": time_limit_hit,
         }
     }
-    status = ("penalty_free" if fbest - fobj <= 0 else "penalised") + "_" + "_".join(sorted(stop))
+    reason = f"time_limit_{float(wall):g}s" if time_limit_hit else "_".join(sorted(stop))
+    status = ("penalty_free" if fbest - fobj <= 0 else "penalised") + "_" + reason
     return PlanResult(path=path, status=status, stages=stages)

@@ -3,28 +3,39 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import functools
+
 import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from ..core.io import atomic_path
+from ..core.geometry import Circle
+from ..core.scenario import Scenario
 
-from ..core.io import atomic_path  # noqa: E402
-from ..core.geometry import Circle  # noqa: E402
-from ..core.scenario import Scenario  # noqa: E402
+__all__ = ["METHOD_STYLE", "STYLE", "styled", "save_figure", "plot_map", "plot_route", "boxplots",
+           "routes_figure", "two_panel_figure", "arctic_figure"]
 
-__all__ = ["METHOD_STYLE", "save_figure", "plot_map", "plot_route", "boxplots", "routes_figure",
-           "two_panel_figure", "arctic_figure"]
-
+#: Okabe-Ito colours (colour-blind safe), one per method.
 METHOD_STYLE = {
-    "hierarchical": {"color": "#d62728", "label": "Hierarchical (ours)"},
-    "graph": {"color": "#1f77b4", "label": "Graph only"},
-    "direct_ipopt": {"color": "#2ca02c", "label": "CasADi-IPOPT (direct)"},
-    "cmaes": {"color": "#9467bd", "label": "CMA-ES"},
+    "hierarchical": {"color": "#D55E00", "label": "Hierarchical (ours)"},
+    "graph": {"color": "#0072B2", "label": "Graph only"},
+    "direct_ipopt": {"color": "#009E73", "label": "CasADi-IPOPT (direct)"},
+    "cmaes": {"color": "#CC79A7", "label": "CMA-ES"},
 }
 
-plt.rcParams.update({"font.size": 9, "axes.titlesize": 9, "legend.fontsize": 7,
-                     "savefig.bbox": "tight", "figure.dpi": 100})
+#: rcParams applied inside every figure function (never at import time).
+STYLE = {"font.size": 9, "axes.titlesize": 9, "axes.labelsize": 9, "legend.fontsize": 7,
+         "xtick.labelsize": 8, "ytick.labelsize": 8, "savefig.bbox": "tight", "figure.dpi": 100}
+
+
+def styled(fn):
+    """Run a figure function under :data:`STYLE` (a ``matplotlib.rc_context``)."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with matplotlib.rc_context(STYLE):
+            return fn(*args, **kwargs)
+    return wrapper
 
 
 def _style(method: str) -> dict:
@@ -81,6 +92,7 @@ def plot_route(ax, route: dict, method: str | None = None, *, measurements: bool
         ax.plot(*m.T, ".", color=st["color"], ms=3, zorder=5)
 
 
+@styled
 def boxplots(rows: list[dict], methods: list[str], stem: str | Path) -> list[Path]:
     """Box plots of objective (feasible routes) and runtime (log axis) per method."""
     fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.8))
@@ -104,6 +116,7 @@ def boxplots(rows: list[dict], methods: list[str], stem: str | Path) -> list[Pat
     return save_figure(fig, stem)
 
 
+@styled
 def routes_figure(scenario: Scenario, routes: dict[str, dict], stem: str | Path) -> list[Path]:
     """One instance's routes of all methods on the map."""
     fig, ax = plt.subplots(figsize=(4.6, 4.6))
@@ -115,6 +128,7 @@ def routes_figure(scenario: Scenario, routes: dict[str, dict], stem: str | Path)
     return save_figure(fig, stem)
 
 
+@styled
 def two_panel_figure(scenario: Scenario, panels: list[tuple[dict, np.ndarray, str]],
                      stem: str | Path) -> list[Path]:
     """Side-by-side panels, each ``(route, initial_guess_polyline, title)``."""
@@ -146,6 +160,7 @@ def _cartopy_projection(crs: str):
     return ccrs.Projection(c)
 
 
+@styled
 def arctic_figure(scenario: Scenario, routes: dict[str, dict], field, stem: str | Path,
                   *, cartopy_dir: str | Path | None = None, title: str = "") -> list[Path]:
     """Routes on the sea-ice field in the planning projection, with coastlines and graticule.

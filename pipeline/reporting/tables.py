@@ -10,7 +10,8 @@ import numpy as np
 
 from ..core.io import atomic_write_text
 
-__all__ = ["PAPER_SYNTHETIC", "summarise", "ratios", "check_targets", "write_table", "format_table"]
+__all__ = ["PAPER_SYNTHETIC", "PAPER_ARCTIC", "METHOD_NAMES", "summarise", "ratios", "check_targets",
+           "write_table", "format_table", "arctic_estimation_rows"]
 
 #: The paper's medians on its cluttered synthetic map (objective; runtime in s).
 PAPER_SYNTHETIC = {
@@ -19,6 +20,52 @@ PAPER_SYNTHETIC = {
     "direct_ipopt": {"objective": 25.8, "runtime_s": 92.0},
     "graph": {"objective": 27.4, "runtime_s": 0.27},
 }
+
+
+#: The paper's Arctic estimation results (hierarchical method; ERA5 sea ice, April 2025):
+#: RMSE at the test points and importance-weighted RMSE, at its low and high budget.
+PAPER_ARCTIC = {
+    "low": {"budget_km": 4000.0, "rmse_test_points": 0.314, "weighted_rmse": 0.521},
+    "high": {"budget_km": 6500.0, "rmse_test_points": 0.156, "weighted_rmse": 0.381},
+}
+
+#: Method keys -> names a reader understands.
+METHOD_NAMES = {
+    "hierarchical": "Hierarchical (ours)",
+    "graph": "Graph only",
+    "direct_ipopt": "CasADi-IPOPT (direct)",
+    "cmaes": "CMA-ES",
+}
+
+
+def arctic_estimation_rows(results: dict, paper_budget_level: dict | None = None) -> list[dict]:
+    """Estimation-performance rows with reader-facing headers.
+
+    ``results`` maps budget label -> method -> metrics (``budget_km``,
+    ``rmse_test_points``, ``weighted_rmse``, ``objective``, ``length_km``,
+    ``runtime_s``, ``feasible``, ``violations``). ``paper_budget_level`` maps a
+    budget label to ``"low"``/``"high"``: hierarchical rows at those budgets
+    get the paper's values (:data:`PAPER_ARCTIC`) in their own columns.
+    """
+    out = []
+    for b, by_method in results.items():
+        level = (paper_budget_level or {}).get(b)
+        for m, r in by_method.items():
+            paper = PAPER_ARCTIC.get(level, {}) if (level and m.startswith("hierarchical")) else {}
+            verified = "yes" if r.get("feasible") else ("no (" + (r.get("violations") or r.get("status") or "?") + ")")
+            out.append({
+                "budget (km)": r.get("budget_km", math.nan),
+                "method": METHOD_NAMES.get(m, m),
+                "RMSE at test points": r.get("rmse_test_points", math.nan),
+                "weighted RMSE": r.get("weighted_rmse", math.nan),
+                "J (posterior trace)": r.get("objective", math.nan),
+                "length (km)": r.get("length_km", math.nan),
+                "runtime (s)": r.get("runtime_s", math.nan),
+                "verified": verified,
+                "paper: RMSE at test points": paper.get("rmse_test_points", math.nan),
+                "paper: weighted RMSE": paper.get("weighted_rmse", math.nan),
+            })
+    return out
 
 
 def _stats(x: np.ndarray) -> dict:
@@ -121,7 +168,7 @@ def format_table(rows: list[dict], kind: str, caption: str = "") -> str:
         lines += ["| " + " | ".join(c) + " |" for c in cells]
         return (f"{caption}\n\n" if caption else "") + "\n".join(lines) + "\n"
     if kind == "tex":
-        esc = lambda s: s.replace("_", r"\_")  # noqa: E731
+        esc = lambda s: s.replace("_", r"\_").replace("%", r"\%").replace("&", r"\&")  # noqa: E731
         lines = [r"\begin{table}[t]", r"\centering"]
         if caption:
             lines.append(r"\caption{" + esc(caption) + "}")

@@ -22,12 +22,28 @@ STAGES = {
     "arctic_importance": "pipeline.stages.arctic:run_importance",
     "arctic_scenario": "pipeline.stages.arctic:run_scenario",
     "arctic_plan": "pipeline.stages.arctic_plan:run_arctic_plan",
+    "arctic_sweep": "pipeline.stages.arctic_sweep:run_arctic_sweep",
+    "report": "pipeline.stages.report:run_report",
 }
 
 
-def run_stage(name: str, params: dict):
-    """Run stage ``name`` with ``params``."""
+#: Where every stage's wall time and peak RSS go (``metrics/resources/<stage>.json``).
+RESOURCES_DIR = "metrics/resources"
+
+
+def run_stage(name: str, params: dict, *, record: bool = True):
+    """Run stage ``name`` with ``params``; with ``record``, write its wall time and
+    peak RSS (this process and its worker processes) to ``metrics/resources/<name>.json``."""
+    from ..core.io import write_json
+    from ..core.paths import project_path
+    from .resources import measure_stage
+
     if name not in STAGES:
         raise StageError(f"unknown stage {name!r}; choose one of {sorted(STAGES)}")
     mod, fn = STAGES[name].split(":")
-    return getattr(importlib.import_module(mod), fn)(params)
+    with measure_stage(name) as res:
+        out = getattr(importlib.import_module(mod), fn)(params)
+    if record:
+        write_json(project_path(RESOURCES_DIR) / f"{name}.json", res)
+        print(f"{name}: {res['wall_s']:.1f} s, peak RSS {res['peak_rss_mb']:.0f} MiB")
+    return out

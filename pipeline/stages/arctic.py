@@ -152,8 +152,20 @@ def run_obstacles(params: dict) -> None:
         raise ArcticError(str(exc)) from None
     write_json(_out(ap, "obstacles.json"), {"pieces": [p.tolist() for p in pieces], "report": report})
     write_json(_out(ap, "obstacles.geojson"), geojson)
+    write_json(_out(ap, "land.geojson"), _true_land_geojson(frame, land, op))
     write_json(_metrics(ap, "obstacles.json"), report)
     print(f"obstacles: {report['piece_count']} convex pieces (paper: 90) in {report['seconds']} s")
+
+
+def _true_land_geojson(frame, land, op: dict) -> dict:
+    """The unsimplified Natural Earth land in planning units (the verifier's coastline check)."""
+    import shapely
+
+    true_land = _obs.project_land(land, frame.to_plan, frame.rect, frame.lonlat_window())
+    return {"type": "FeatureCollection", "features": [{
+        "type": "Feature", "geometry": shapely.geometry.mapping(true_land),
+        "properties": {"source": f"Natural Earth {op['resolution']} land", "units": "planning",
+                       "crs": frame.crs, "scale": frame.scale}}]}
 
 
 def run_roadmap(params: dict) -> None:
@@ -286,7 +298,8 @@ def run_scenario(params: dict) -> None:
     rel = lambda name: str(Path(ap["out_dir"]) / name)
     meta = {
         "truth_field": rel("truth.nc"), "importance_field": rel("importance.nc"),
-        "obstacles_geojson": rel("obstacles.geojson"), "field_source": gp.get("source", ""),
+        "obstacles_geojson": rel("obstacles.geojson"), "land_geojson": rel("land.geojson"),
+        "land_geojson_units": "planning", "field_source": gp.get("source", ""),
         "field_date": gp.get("date", ""), "gp_prior_mean": float(gp["field_mean"]),
         "region": {k: ap["frame"][k] for k in ("lat_min", "lat_max", "lon_min", "lon_max")},
         "crs_input": frame.crs, "start_latlon": list(ap["roadmap"]["start"]),

@@ -67,10 +67,14 @@ DEFAULTS: dict = {
         "n_length": 600, "clearance": 0.025, "lse_sharpness": 30.0, "polygon_form": "lse",
         "length_form": "energy", "length_rtol": 1e-7, "hessian": "limited-memory", "backend": "mx",
         "tol": 1e-6,
+        # one smooth-minimum row per obstacle (as the refinement) over the obstacles that may
+        # meet the start-goal ellipse E(s, g, B); IPOPT stops after max_wall_time_s seconds
+        "obstacle_form": "softmin", "softmin_sharpness": 300.0, "prune": True, "max_wall_time_s": 60.0,
     },
     "cmaes": {
         "n_control": 14, "degree": 3, "max_iter": 1000, "popsize": None, "sigma0": 0.3,
         "n_dense": 400, "penalty": 1000.0, "clearance": 0.025,
+        "prune": True, "max_wall_time_s": 60.0,   # ellipse pruning as direct_ipopt; wall-clock cap
     },
 }
 

@@ -1,0 +1,80 @@
+"""One scenario planned at several budgets: the scenarios, the shortest-path check, the parallel run."""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from ..core.scenario import Scenario
+from .runner import run_pairs
+
+__all__ = ["budget_label", "shortest_path_length", "budget_scenarios", "plan_budgets"]
+
+
+def budget_label(b: float) -> str:
+    """The key of budget ``b`` (planning units) in files and metrics: ``40``, ``27.5``."""
+    return f"{float(b):g}"
+
+
+def shortest_path_length(scenario: Scenario) -> float:
+    """Length of the shortest start-goal path on the scenario's roadmap (planning units).
+
+    Without a roadmap, or when start/goal are not roadmap vertices, the
+    straight-line distance (a lower bound of any route).
+    """
+    straight = float(np.linalg.norm(scenario.goal - scenario.start))
+    g = scenario.graph
+    if g is None:
+        return straight
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    v, e = np.asarray(g.vertices, float), np.asarray(g.edges, int)
+    d = np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1)
+    n = len(v)
+    m = coo_matrix((np.concatenate([d, d]), (np.concatenate([e[:, 0], e[:, 1]]),
+                                            np.concatenate([e[:, 1], e[:, 0]]))), shape=(n, n)).tocsr()
+    si = np.flatnonzero(np.linalg.norm(v - scenario.start, axis=1) <= 1e-9 * max(1.0, np.abs(v).max()))
+    gi = np.flatnonzero(np.linalg.norm(v - scenario.goal, axis=1) <= 1e-9 * max(1.0, np.abs(v).max()))
+    if not len(si) or not len(gi):
+        return straight
+    dist = float(dijkstra(m, indices=int(si[0]))[int(gi[0])])
+    return dist if np.isfinite(dist) else straight
+
+
+def budget_scenarios(scenario: Scenario, budgets) -> tuple[list[Scenario], dict[str, str]]:
+    """One copy of ``scenario`` per budget (name ``<name>_B<label>``), and the skipped budgets.
+
+    A budget shorter than the shortest roadmap path cannot be planned by the
+    graph-based methods; it is skipped with a message naming both lengths (in
+    planning units and km).
+    """
+    need = shortest_path_length(scenario)
+    km = scenario.scale / 1e3
+    out, skipped = [], {}
+    for b in budgets:
+        b = float(b)
+        label = budget_label(b)
+        if not np.isfinite(b) or b < need:
+            skipped[label] = (f"budget {b:g} ({b * km:.0f} km) is shorter than the shortest start-goal "
+                              f"path on the roadmap, {need:.3f} ({need * km:.0f} km)")
+            continue
+        out.append(dataclasses.replace(scenario, budget=b, name=f"{scenario.name}_B{label}"))
+    return out, skipped
+
+
+def plan_budgets(scenarios: list[Scenario], methods: list[str], params: dict, out_dir: Path, *,
+                 n_jobs: int = 2, backend: str = "loky", desc: str = "budgets") -> list[dict]:
+    """Every (budget scenario, method) pair on the parallel backend of :func:`run_pairs`.
+
+    The slowest methods go first so that the pool stays busy; rows come back
+    in (scenario, method) order with ``budget_label`` added.
+    """
+    slow = {"direct_ipopt": 0, "cmaes": 1}
+    order = sorted(methods, key=lambda m: slow.get(m, 2))
+    rows = run_pairs(scenarios, order, params, out_dir, n_jobs=n_jobs, backend=backend, desc=desc)
+    rank = {m: i for i, m in enumerate(methods)}
+    for r in rows:
+        r["budget_label"] = budget_label(r["budget"])
+    return sorted(rows, key=lambda r: (r["instance"], rank[r["method"]]))

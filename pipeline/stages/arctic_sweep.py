@@ -1,0 +1,99 @@
+"""Stage ``arctic_sweep``: hierarchical and graph over a longer list of budgets; weighted RMSE and J vs budget.
+
+Runs on the same parallel backend as the benchmark
+(:func:`pipeline.experiments.runner.run_pairs`: joblib processes or Dask);
+writes ``sweep.csv`` (the curve ``dvc plots show`` draws), ``sweep.json``, the
+figure and ``metrics/arctic_sweep.json``.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import math
+
+import numpy as np
+
+from ..core.io import atomic_write_text, write_json
+from ..core.paths import project_path as _path
+from .errors import StageError
+from .params import merge_params
+
+__all__ = ["ARCTIC_SWEEP_DEFAULTS", "run_arctic_sweep", "SWEEP_FIELDS"]
+
+#: Defaults of the ``arctic_sweep`` params section.
+ARCTIC_SWEEP_DEFAULTS: dict = {
+    "scenario": "data/processed/arctic/scenario.yaml",
+    "methods": ["hierarchical", "graph"],
+    # planning units (100 km); a list, or {start, stop, step} with stop included
+    "budgets": [25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0],
+    "n_jobs": 2,
+    "backend": "loky",                   # joblib backend: loky (processes) or dask
+    "scheduler": None,                   # dask scheduler address (None: a local cluster)
+    "out_dir": "data/processed/arctic/sweep",
+    "report_dir": "reports/arctic_sweep",
+    "metrics": "metrics/arctic_sweep.json",
+    "overrides": {},
+}
+
+SWEEP_FIELDS = ["budget", "budget_km", "method", "weighted_rmse", "rmse_test_points", "objective", "length_km",
+                "runtime_s", "feasible", "status"]
+
+
+def _budget_list(spec) -> list[float]:
+    if isinstance(spec, dict):
+        start, stop, step = float(spec["start"]), float(spec["stop"]), float(spec["step"])
+        if step <= 0 or stop < start:
+            raise StageError("arctic_sweep.budgets needs start <= stop and step > 0")
+        n = int(math.floor((stop - start) / step + 1e-9)) + 1
+        return [start + i * step for i in range(n)]
+    return [float(b) for b in spec]
+
+
+def run_arctic_sweep(params: dict) -> dict:
+    """Stage ``arctic_sweep`` (see the module docstring)."""
+    from ..core.scenario import load_scenario
+    from ..experiments.budgets import budget_label, budget_scenarios
+    from ..experiments.runner import run_pairs
+    from ..reporting.arctic_figures import sweep_figure
+    from .arctic_plan import evaluate_rows, load_fields
+    from .resources import measure_stage
+
+    with measure_stage("arctic_sweep") as res:
+        cfg = merge_params(ARCTIC_SWEEP_DEFAULTS, params.get("arctic_sweep", {}) or {}, "arctic_sweep.")
+        planner = merge_params(params, cfg.get("overrides", {}) or {})
+        scen_path = _path(cfg["scenario"])
+        if not scen_path.is_file():
+            raise StageError(f"{scen_path} not found; run the arctic stages first (dvc repro arctic_scenario)")
+        scenario = load_scenario(scen_path)
+        scens, skipped = budget_scenarios(scenario, _budget_list(cfg["budgets"]))
+        for b, msg in skipped.items():
+            print(f"arctic_sweep: skipping budget {b}: {msg}")
+        if not scens:
+            raise StageError("no budget of arctic_sweep.budgets can be planned: " + "; ".join(skipped.values()))
+        truth, importance, _ = load_fields(scenario)
+        rows = run_pairs(scens, list(cfg["methods"]), planner, _path(cfg["out_dir"]), n_jobs=int(cfg["n_jobs"]),
+                         backend=str(cfg["backend"]), scheduler=cfg["scheduler"], desc="arctic_sweep")
+        for r in rows:
+            r["budget_label"] = budget_label(r["budget"])
+        prior = float(scenario.meta.get("gp_prior_mean", np.nanmean(truth.values[truth.water])))
+        from .arctic_plan import _cfg as plan_cfg
+
+        results, _, _ = evaluate_rows(rows, {budget_label(s.budget): s for s in scens}, truth, importance,
+                                      prior_mean=prior, noise_seed=int(plan_cfg(params)["noise_seed"]))
+        flat = [{k: r.get(k, math.nan) for k in SWEEP_FIELDS} for b in results.values() for r in b.values()]
+        flat.sort(key=lambda r: (r["method"], r["budget"]))
+        rep = _path(cfg["report_dir"])
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=SWEEP_FIELDS, lineterminator="\n")
+        w.writeheader()
+        w.writerows(flat)
+        atomic_write_text(rep / "sweep.csv", buf.getvalue())
+        write_json(rep / "sweep.json", flat)
+        figs = [str(p) for p in sweep_figure(flat, rep / "sweep", methods=list(cfg["methods"]))]
+    result = {"scenario": scenario.name, "budgets": results, "skipped_budgets": skipped, "prior_mean": prior,
+              "figure": figs, "table": str(rep / "sweep.csv"), "resources": res}
+    write_json(_path(cfg["metrics"]), result)
+    for r in flat:
+        print(f"arctic_sweep: B={r['budget']:g} {r['method']:12s} J={r['objective']:.4f} "
+              f"wRMSE={r['weighted_rmse']:.4f} {'verified' if r['feasible'] else 'INFEASIBLE'}")
+    return result
