@@ -41,3 +41,108 @@ def scenario(scenario_dict):
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+# --------------------------------------------------------------------------- a tiny Arctic-like project
+
+EPSG3413 = "+proj=stere +lat_0=90 +lat_ts=70 +lon_0=-45 +x_0=0 +y_0=0 +datum=WGS84 +units=m +no_defs +type=crs"
+
+
+def make_tiny_arctic(root):
+    """A small georeferenced scenario (EPSG:3413, 100 km units) with truth, importance and land files
+    laid out under ``root`` like the real project (data/processed/arctic/...). Returns the scenario path."""
+    import json
+
+    import xarray as xr
+
+    from pipeline.core.scenario import save_scenario
+
+    arc = root / "data" / "processed" / "arctic"
+    arc.mkdir(parents=True, exist_ok=True)
+    x = np.arange(-12.0 + 0.125, -8.0, 0.25)
+    y = np.arange(-15.0 + 0.125, -11.0, 0.25)
+    gx, gy = np.meshgrid(x, y)
+    sic = np.clip(0.5 + 0.4 * np.sin(gx) * np.cos(0.7 * gy), 0.0, 1.0)
+    island = (np.abs(gx + 10.0) < 0.5) & (np.abs(gy + 13.0) < 0.5)
+    water = (~island).astype("int8")
+    sic = np.where(island, np.nan, sic)
+    imp = 0.05 + np.exp(-((gx + 9.0) ** 2 + (gy + 12.0) ** 2) / 0.5)
+    xr.Dataset({"sic": (("y", "x"), sic), "water": (("y", "x"), water)}, coords={"x": x, "y": y},
+               attrs={"source": "TINY_TEST_FIELD", "date": "2024-08-20"}).to_netcdf(arc / "truth.nc")
+    xr.Dataset({"importance": (("y", "x"), imp)}, coords={"x": x, "y": y}).to_netcdf(arc / "importance.nc")
+    sq = [[-10.5, -13.5], [-9.5, -13.5], [-9.5, -12.5], [-10.5, -12.5]]
+    (arc / "land.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {}, "geometry": {"type": "Polygon", "coordinates": [sq + [sq[0]]]}}]}))
+    d = {
+        "name": "tiny_arctic",
+        "domain": {"xmin": -12.0, "xmax": -8.0, "ymin": -15.0, "ymax": -11.0},
+        "obstacles": [{"type": "polygon", "vertices": sq}],
+        "graph": {"vertices": [[-11.5, -14.5], [-8.5, -11.5], [-8.5, -14.5], [-11.5, -11.5], [-9.0, -13.0]],
+                  "edges": [[0, 2], [2, 4], [4, 1], [0, 3], [3, 1], [2, 1]]},
+        "kernel": {"lengthscale": 0.7, "variance": 0.05, "noise_variance": 1e-3},
+        "test_points": [[-11.0, -12.0], [-9.0, -14.0], [-8.8, -12.0], [-11.2, -14.0]],
+        "start": [-11.5, -14.5], "goal": [-8.5, -11.5], "budget": 8.0, "n_measurements": 12,
+        "crs": EPSG3413, "scale": 1e5,
+        "meta": {"truth_field": str(arc / "truth.nc"), "importance_field": str(arc / "importance.nc"),
+                 "land_geojson": str(arc / "land.geojson"), "field_source": "TINY_TEST_FIELD",
+                 "field_date": "2024-08-20", "gp_prior_mean": 0.5, "start_latlon": [0, 0], "goal_latlon": [0, 0],
+                 "region": {"lat_min": 60, "lat_max": 80, "lon_min": -130, "lon_max": -60}, "paper_piece_count": 90},
+    }
+    from pipeline.core.scenario import scenario_from_dict
+
+    save_scenario(scenario_from_dict(d), arc / "scenario.yaml")
+    return arc / "scenario.yaml"
+
+
+@pytest.fixture
+def tiny_arctic(tmp_path):
+    return make_tiny_arctic(tmp_path)
+
+
+def tiny_params(root, **plan):
+    """Params for the arctic_plan / arctic_sweep / report stages on :func:`make_tiny_arctic`'s project."""
+    from pipeline.stages.params import DEFAULTS, merge_params
+
+    r = str(root)
+    p = {
+        "data_dir": f"{r}/no_data",             # no cartopy dir: maps without Natural Earth (fast)
+        "arctic_plan": {"scenario": f"{r}/data/processed/arctic/scenario.yaml", "methods": ["hierarchical", "graph"],
+                        "budgets": [6.5, 9.0, 2.0], "n_jobs": 1, "out_dir": f"{r}/data/processed/arctic/routes",
+                        "report_dir": f"{r}/reports/arctic", "metrics": f"{r}/metrics/arctic_plan.json", **plan},
+        "arctic_sweep": {"scenario": f"{r}/data/processed/arctic/scenario.yaml", "methods": ["graph"],
+                         "budgets": {"start": 6.5, "stop": 8.5, "step": 1.0}, "n_jobs": 1,
+                         "out_dir": f"{r}/data/processed/arctic/sweep", "report_dir": f"{r}/reports/arctic_sweep",
+                         "metrics": f"{r}/metrics/arctic_sweep.json"},
+        "report": {"scenario": f"{r}/data/processed/arctic/scenario.yaml",
+                   "plan_metrics": f"{r}/metrics/arctic_plan.json", "sweep_metrics": f"{r}/metrics/arctic_sweep.json",
+                   "gp_metrics": f"{r}/metrics/gp.json", "obstacles_metrics": f"{r}/metrics/obstacles.json",
+                   "roadmap_metrics": f"{r}/metrics/roadmap.json",
+                   "benchmark_metrics": f"{r}/metrics/benchmark_synthetic.json",
+                   "benchmark_summary": f"{r}/reports/synthetic/summary.md",
+                   "benchmark_boxplots": f"{r}/reports/synthetic/boxplots.png",
+                   "resources_dir": f"{r}/metrics/resources", "out_md": f"{r}/reports/report.md",
+                   "out_html": f"{r}/reports/report.html", "metrics": f"{r}/metrics/report.json"},
+    }
+    return merge_params(DEFAULTS, p)
+
+
+@pytest.fixture(scope="session")
+def tiny_outputs(tmp_path_factory):
+    """arctic_plan and arctic_sweep run once on the tiny project; returns (root, params, plan metrics)."""
+    import json
+
+    from pipeline.stages.arctic_plan import run_arctic_plan
+    from pipeline.stages.arctic_sweep import run_arctic_sweep
+
+    root = tmp_path_factory.mktemp("tiny_project")
+    make_tiny_arctic(root)
+    (root / "metrics").mkdir()
+    (root / "metrics" / "gp.json").write_text(json.dumps({
+        "lengthscale": 0.7, "variance": 0.05, "noise_variance": 1e-3, "field_mean": 0.5,
+        "paper": {"lengthscale": 1.8, "variance": 0.1, "noise_variance": 0.01}}))
+    (root / "metrics" / "obstacles.json").write_text(json.dumps({"piece_count": 1, "paper_piece_count": 90,
+                                                                  "resolution": "50m", "simplify_tol": 0.075}))
+    params = tiny_params(root)
+    res = run_arctic_plan(params)
+    run_arctic_sweep(params)
+    return root, params, res

@@ -242,7 +242,7 @@ def plan_cmaes(scenario: Scenario, params: dict, seed_offset: int = 0) -> PlanRe
         n_eval += len(xs)
         es.tell(xs, f.tolist())
     runtime = time.perf_counter() - t0
-    zbest = np.asarray(es.result.xbest, float)
+    zbest = np.asarray(es.result.xbest if es.result.xbest is not None else x0, float)   # None: no iteration ran
     ctrl = np.vstack([scenario.start, zbest.reshape(-1, 2), scenario.goal])
     path = basis @ ctrl
     path[0], path[-1] = scenario.start, scenario.goal

@@ -195,12 +195,15 @@ def build_report_blocks(cfg: dict) -> tuple[list, dict]:
             if r.get("stage") == "report":
                 continue
             res_rows.append({"stage": r.get("stage", p.stem), "wall time (s)": r.get("wall_s", math.nan),
-                             "peak RSS (MiB)": r.get("peak_rss_mb", math.nan)})
+                             "CPU time (s)": r.get("cpu_s", math.nan), "peak RSS (MiB)": r.get("peak_rss_mb", math.nan),
+                             "load average": r.get("load_average_1min", math.nan)})
     total = sum(r["wall time (s)"] for r in res_rows if isinstance(r["wall time (s)"], (int, float)))
     if res_rows:
         blocks.append(("h2", "Time and memory"))
         blocks.append(("table", res_rows, f"Wall time and peak resident memory per stage (largest of the stage "
-                                          f"process and its workers), last run of each; total {total:.0f} s."))
+                                          f"process and its workers), last run of each; total {total:.0f} s. "
+                                          f"CPU time counts the stage process and its pool workers; the load "
+                                          f"average shows how busy the (possibly shared) machine was."))
     blocks.append(("h2", "Reproduce"))
     blocks.append(("code", "python -m pip install -e . && dvc repro\n"
                            "dvc exp run -S 'arctic_plan.budgets=[30,50]'   # other budgets"))

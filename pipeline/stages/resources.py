@@ -29,16 +29,26 @@ def shutdown_workers() -> None:
         pass
 
 
+def _cpu_s() -> float:
+    a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+
+
 @contextmanager
 def measure_stage(name: str):
-    """Yield a dict that, on exit, holds ``stage``, ``wall_s`` and ``peak_rss_mb``
-    (max over this process and its workers) plus the parts."""
+    """Yield a dict that, on exit, holds ``stage``, ``wall_s``, ``cpu_s`` (this process and
+    its waited-for workers) and ``peak_rss_mb`` (max over this process and its workers), plus
+    the parts and the 1-minute load average (the machine may be shared)."""
+    import os
+
     out: dict = {"stage": name}
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu_s()
     try:
         yield out
     finally:
         shutdown_workers()
         rss = peak_rss_mb()
-        out.update(wall_s=round(time.perf_counter() - t0, 3), peak_rss_mb=round(max(rss.values()), 1),
-                   peak_rss_self_mb=round(rss["self"], 1), peak_rss_children_mb=round(rss["children"], 1))
+        out.update(wall_s=round(time.perf_counter() - t0, 3), cpu_s=round(_cpu_s() - c0, 3),
+                   peak_rss_mb=round(max(rss.values()), 1), peak_rss_self_mb=round(rss["self"], 1),
+                   peak_rss_children_mb=round(rss["children"], 1),
+                   load_average_1min=round(os.getloadavg()[0], 2), n_cpus=os.cpu_count())
