@@ -26,7 +26,7 @@ def test_route_over_true_land_is_infeasible(scenario, tmp_path):
     path = [[0.5, 0.5], [2.6, 0.3], [3.8, 0.3], [3.8, 3.5], [3.5, 3.5]]
     sc = dataclasses.replace(scenario, meta={"land_geojson": str(land)})
     plain = verify_route(scenario, _route(scenario, path))
-    assert "land" not in plain["checks"]
+    assert plain["ok"] and "land" not in plain["checks"]
     rep = verify_route(sc, _route(sc, path))
     assert not rep["ok"] and "land" in rep["violations"]
     assert rep["checks"]["land"]["n_crossing_segments"] == 1

@@ -1,6 +1,7 @@
 """Arctic stages end to end on the shared data (small GP subsample), frame round trips, errors."""
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -140,24 +141,27 @@ def test_arctic_plan_stage_writes_verified_routes(chain):
     from pipeline.stages.arctic_plan import run_arctic_plan
 
     tmp, p, _ = chain
-    params = merge_params(DEFAULTS, {**p, "data_dir": str(DATA), "arctic_plan": {
-        "scenario": str(tmp / "arctic" / "scenario.yaml"), "methods": ["graph", "hierarchical"],
+    params = merge_params(DEFAULTS, {**p, "data_dir": str(tmp / "no_data"), "arctic_plan": {
+        "scenario": str(tmp / "arctic" / "scenario.yaml"), "methods": ["graph", "hierarchical"], "budgets": [30],
         "n_jobs": 1, "out_dir": str(tmp / "plan"), "report_dir": str(tmp / "rep"),
         "metrics": str(tmp / "metrics" / "arctic_plan.json")}})
     sc = load_scenario(tmp / "arctic" / "scenario.yaml")
+    assert sc.meta["land_geojson"].endswith("land.geojson")          # the verifier checks the true coastline
     result = run_arctic_plan(params)
+    res = result["budgets"]["30"]
     for m in ("graph", "hierarchical"):
-        route = read_route(tmp / "plan" / "routes" / f"{sc.name}__{m}.json")
-        assert verify_route(sc, route)["ok"] and result["methods"][m]["feasible"]
-        gj = json.loads((tmp / "plan" / "routes" / f"{sc.name}__{m}.geojson").read_text())
+        route = read_route(tmp / "plan" / "routes" / f"{sc.name}_B30__{m}.json")
+        rep = verify_route(dataclasses.replace(sc, budget=30.0), route)
+        assert rep["ok"] and "land" in rep["checks"] and res[m]["feasible"]
+        gj = json.loads((tmp / "plan" / "routes" / f"{sc.name}_B30__{m}.geojson").read_text())
         lon, lat = np.array(gj["features"][0]["geometry"]["coordinates"])[[0, -1]].T
         np.testing.assert_allclose(lat, [74.3, 70.8], atol=0.3)          # Lancaster Sound -> Amundsen Gulf
-        assert 0 <= result["methods"][m]["rmse_test_points"] < 1
-    assert result["methods"]["hierarchical"]["objective"] <= result["methods"]["graph"]["objective"] * 1.05
+        assert 0 <= res[m]["rmse_test_points"] < 1 and 0 <= res[m]["weighted_rmse"] < 1
+    assert res["hierarchical"]["objective"] <= res["graph"]["objective"] * 1.05
     for ext in ("csv", "md", "tex"):
-        assert (tmp / "rep" / f"summary.{ext}").stat().st_size > 0
+        assert (tmp / "rep" / f"estimation.{ext}").stat().st_size > 0
     for ext in ("pdf", "png"):
-        assert (tmp / "rep" / f"routes_map.{ext}").stat().st_size > 10_000
+        assert (tmp / "rep" / "figures" / f"plan_B30_hierarchical.{ext}").stat().st_size > 10_000
 
 
 def test_era5_stage_manifest_and_missing_credentials(tmp_path, monkeypatch):
