@@ -376,13 +376,25 @@ stages:
     - metrics/resources/report.json:
         cache: false
 plots:
-- reports/arctic_sweep/sweep.csv:
-    x: budget_km
-    y:
-    - weighted_rmse
-    - objective
-    title: 'Arctic budget sweep: weighted RMSE and J against budget (km)'
-    x_label: budget (km)
+- weighted_rmse_vs_budget:
     template: linear
+    x: budget_km
+    x_label: budget (km)
+    y_label: importance-weighted RMSE
+    title: 'Arctic sweep: weighted RMSE against budget'
+    y:
+      reports/arctic_sweep/sweep_plot.csv:
+      - hierarchical_weighted_rmse
+      - graph_weighted_rmse
+- J_vs_budget:
+    template: linear
+    x: budget_km
+    x_label: budget (km)
+    y_label: J (posterior trace)
+    title: 'Arctic sweep: J against budget'
+    y:
+      reports/arctic_sweep/sweep_plot.csv:
+      - hierarchical_J
+      - graph_J
 - reports/synthetic/boxplots.png
 - reports/arctic_sweep/sweep.png

@@ -88,6 +88,19 @@ def run_arctic_sweep(params: dict) -> dict:
         w.writeheader()
         w.writerows(flat)
         atomic_write_text(rep / "sweep.csv", buf.getvalue())
+        # wide form for `dvc plots show`: one column per (method, quantity)
+        meths = list(cfg["methods"])
+        wide = {}
+        for r in flat:
+            row = wide.setdefault(r["budget"], {"budget_km": r["budget_km"]})
+            row[f"{r['method']}_weighted_rmse"] = r["weighted_rmse"]
+            row[f"{r['method']}_J"] = r["objective"]
+        cols = ["budget_km"] + [f"{m}_weighted_rmse" for m in meths] + [f"{m}_J" for m in meths]
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n", extrasaction="ignore")
+        w.writeheader()
+        w.writerows(wide[b] for b in sorted(wide))
+        atomic_write_text(rep / "sweep_plot.csv", buf.getvalue())
         write_json(rep / "sweep.json", flat)
         figs = [str(p) for p in sweep_figure(flat, rep / "sweep", methods=list(cfg["methods"]))]
     result = {"scenario": scenario.name, "budgets": results, "skipped_budgets": skipped, "prior_mean": prior,

@@ -47,6 +47,8 @@ def test_sweep_outputs(tiny_outputs):
     rows = (root / "reports" / "arctic_sweep" / "sweep.csv").read_text().splitlines()
     assert rows[0].startswith("budget,budget_km,method,weighted_rmse") and len(rows) == 1 + 3
     assert (root / "reports" / "arctic_sweep" / "sweep.png").is_file()
+    wide = (root / "reports" / "arctic_sweep" / "sweep_plot.csv").read_text().splitlines()
+    assert wide[0] == "budget_km,graph_weighted_rmse,graph_J" and len(wide) == 4
 
 
 def test_report_markdown_and_html(tiny_outputs):
