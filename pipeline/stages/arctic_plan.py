@@ -100,8 +100,20 @@ def evaluate_rows(rows: list[dict], scenarios: dict, truth, importance, *, prior
                                           importance, prior_mean=prior_mean, seed=noise_seed)
             recons.setdefault(b, {})[m] = rec
             row.update(rec.metrics)
+            row.update(_far_field_shares(rec, np.asarray(route["measurements"]), 2.0 * sc.kernel.lengthscale))
         results.setdefault(b, {})[m] = row
     return results, routes, recons
+
+
+def _far_field_shares(rec, measurements: np.ndarray, radius: float) -> dict:
+    """Shares of the importance weight and of the weighted squared error on water cells farther
+    than ``radius`` (planning units) from every measurement: what no route of this kernel sees."""
+    from scipy.spatial import cKDTree
+
+    far = cKDTree(measurements).query(rec.grid_xy)[0] > radius
+    err = rec.weighted_sq_error
+    return {"far_radius": float(radius), "far_weight_share": float(rec.weights[far].sum()),
+            "far_error_share": float(err[far].sum() / err.sum()) if err.sum() > 0 else 0.0}
 
 
 def _write_cruise_files(routes: dict, scenarios: dict, cruise_dir: Path, speed: float, departure: str) -> list[str]:

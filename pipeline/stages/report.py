@@ -136,10 +136,18 @@ def build_report_blocks(cfg: dict) -> tuple[list, dict]:
         why = "" if chk["high_lower"] else (
             " The longer route does not reach the places that dominate the weighted error (see the error maps).")
         prior = plan["budgets"][high]["hierarchical"].get("prior_weighted_rmse", math.nan)
+        hh = plan["budgets"][high]["hierarchical"]
+        far = ""
+        if "far_error_share" in hh:
+            far = (f" At the high budget {100 * hh['far_weight_share']:.0f}% of the importance weight and "
+                   f"{100 * hh['far_error_share']:.0f}% of the weighted squared error lie farther than two kernel "
+                   f"length scales ({hh['far_radius'] * km:.0f} km) from every station, where the posterior stays "
+                   f"near the prior mean whatever the route; this bounds how much any single route through the "
+                   f"channels can lower the weighted RMSE.")
         blocks.append(("p", f"The high-budget hierarchical route ({float(high) * km:.0f} km) has a weighted RMSE of "
                             f"{chk['high_weighted_rmse']:.4f}, {verdict} the low-budget route's "
                             f"{chk['low_weighted_rmse']:.4f} ({float(low) * km:.0f} km); the prior mean alone gives "
-                            f"{prior:.4f}.{why}"))
+                            f"{prior:.4f}.{why}{far}"))
     blocks.append(("h2", "Figures"))
     figs = plan.get("figures", {})
     order = ["importance", "truth"] + [k for k in figs if k.startswith("plan_")] + [
