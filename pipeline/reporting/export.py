@@ -100,7 +100,7 @@ def cruise_plan(route: dict, scenario: Scenario, *, speed_knots: float, departur
     Distances are geodesic on WGS 84 along the route's polyline (pyproj.Geod);
     each station (measurement) sits at its arc-length position along the
     route, which the route format defines (equal spacing, first at the start,
-    last at the goal).
+    last at the goal). ETAs are rounded to whole seconds.
     """
     from pyproj import Geod
 
@@ -122,7 +122,7 @@ def cruise_plan(route: dict, scenario: Scenario, *, speed_knots: float, departur
     kmh = float(speed_knots) * KNOT_KMH
     mll = lonlat(meas)
     stations = [{"index": i, "lat": float(mll[i, 1]), "lon": float(mll[i, 0]), "km": float(km[i]),
-                 "eta": t0 + timedelta(hours=float(km[i]) / kmh)} for i in range(n)]
+                 "eta": t0 + timedelta(seconds=round(3600.0 * float(km[i]) / kmh))} for i in range(n)]
     props = {k: route.get(k) for k in ("scenario", "method", "budget", "objective", "feasible", "status")}
     return CruisePlan(name=f"{route.get('scenario', scenario.name)} {route.get('method', '')}".strip(),
                       method=str(route.get("method", "")), path_lonlat=ll, stations=stations,

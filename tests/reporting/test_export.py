@@ -31,7 +31,8 @@ def test_cruise_plan_eta_and_distance(route_and_scenario):
     # geodesic vs projected length: within the stereographic scale error (a few %)
     assert cp.length_km == pytest.approx(route["length"] * sc.scale / 1e3, rel=0.05)
     t0 = datetime(2024, 8, 20, 6, tzinfo=timezone.utc)
-    assert st[-1]["eta"] == t0 + timedelta(hours=st[-1]["km"] / (10.0 * KNOT_KMH))
+    assert abs((st[-1]["eta"] - (t0 + timedelta(hours=st[-1]["km"] / (10.0 * KNOT_KMH)))).total_seconds()) <= 0.5
+    assert st[-1]["eta"].microsecond == 0
     assert np.all(np.diff([s["km"] for s in st]) > 0)
     with pytest.raises(RouteError, match="speed"):
         cruise_plan(route, sc, speed_knots=0.0, departure="2024-08-20T06:00:00Z")
