@@ -62,7 +62,11 @@ direct_ipopt:
   hessian: limited-memory
   backend: mx
   tol: 1.0e-06
-  max_nlp_gb: null        # refuse NLPs estimated above this (GiB); null: available memory
+  obstacle_form: softmin    # one smooth-minimum row per obstacle, as the refinement
+  softmin_sharpness: 300.0
+  prune: true               # only obstacles that may meet the start-goal ellipse E(s, g, B)
+  time_limit_s: 60.0        # IPOPT max_wall_time; a hit is reported in the route's status
+  max_nlp_gb: null          # refuse NLPs estimated above this (GiB); null: available memory
 cmaes:
   n_control: 14
   degree: 3
@@ -72,6 +76,8 @@ cmaes:
   n_dense: 400
   penalty: 1000.0
   clearance: 0.025
+  prune: true               # as direct_ipopt
+  time_limit_s: 60.0        # wall-clock cap of the CMA-ES loop
 
 benchmark_synthetic:
   map: data/scenarios/synthetic_cluttered.yaml
@@ -140,15 +146,47 @@ arctic:
 
 arctic_plan:
   scenario: data/processed/arctic/scenario.yaml
+  # every hierarchical* method of pipeline/planning/registry.py METHODS, then the baselines
   methods: [hierarchical, graph, direct_ipopt, cmaes]
+  budgets: [40, 65]         # planning units (100 km): the paper's 4,000 and 6,500 km
   n_jobs: 2
   backend: processes
   out_dir: data/processed/arctic/routes
   report_dir: reports/arctic
   metrics: metrics/arctic_plan.json
+  # the composed NLP (cached SX pieces) keeps direct IPOPT over all 341 pieces small
+  overrides: {direct_ipopt: {backend: composed}}
+  noise_seed: 0             # measurement noise of the simulated cruise
+  departure: '2024-08-20T00:00:00Z'   # cruise-plan ETAs (ship speed: vessel.speed_knots)
+
+arctic_sweep:               # hierarchical and graph over more budgets
+  scenario: data/processed/arctic/scenario.yaml
+  methods: [hierarchical, graph]
+  budgets: [25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0]
+  n_jobs: 2
+  backend: processes
+  scheduler: null
+  out_dir: data/processed/arctic/sweep
+  report_dir: reports/arctic_sweep
+  metrics: metrics/arctic_sweep.json
   overrides: {}
 
-vessel:                    # the ship (pipeline/arctic/vessel.py)
+report:                     # reports/report.md and .html from the metrics and figures
+  out_md: reports/report.md
+  out_html: reports/report.html
+  metrics: metrics/report.json
+  plan_metrics: metrics/arctic_plan.json
+  sweep_metrics: metrics/arctic_sweep.json
+  gp_metrics: metrics/gp.json
+  obstacles_metrics: metrics/obstacles.json
+  roadmap_metrics: metrics/roadmap.json
+  benchmark_metrics: metrics/benchmark_synthetic.json
+  benchmark_summary: reports/synthetic/summary.md
+  benchmark_boxplots: reports/synthetic/boxplots.png
+  resources_dir: metrics/resources
+  scenario: data/processed/arctic/scenario.yaml
+
+vessel:                    # the ship (pipeline/arctic/params.py VesselParams)
   max_concentration: 0.7   # highest sea-ice concentration it may enter; null when ice_class is given
   ice_class: null          # PC1..PC7 -> limit from a simplified table (IACS UR I1 / POLARIS-style)
   buffer_km: 10.0          # safety buffer around no-go ice

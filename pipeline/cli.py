@@ -4,7 +4,7 @@ Commands
 --------
 plan     --scenario S.yaml --method M --out R.json   plan and write a verified route
 verify   --scenario S.yaml --route R.json           re-check a route, print a JSON report
-export   --scenario S.yaml --route R.json --out R.geojson   route in lon/lat
+export   --scenario S.yaml --route R.json --out R.geojson [--format geojson|gpx|csv]   cruise plan in lon/lat
 ingest   --input PATH [--variable V] [--date D] --out OUT.nc
 stage    NAME                                        run one DVC stage with params.yaml
 replan   --scenario S.yaml --out-dir D [--report-dir R] [--stations-per-leg K] [--refit]
@@ -89,12 +89,15 @@ def _verified_route(args) -> tuple[dict, object, dict]:
     return route, scenario, report
 
 
-def _write_export(out: str, route: dict, scenario) -> None:
-    """Write the (verified) route in lon/lat; one place for further formats."""
-    from .core.io import write_json
-    from .reporting.export import route_to_geojson
+def _write_export(args, route: dict, scenario) -> None:
+    """Write the (verified) route in lon/lat as ``args.format`` (GeoJSON, GPX or CSV)."""
+    from .core.io import atomic_write_text
+    from .reporting.export import export_route
+    from .stages.arctic_plan import cruise_settings
+    from .stages.params import load_params
 
-    write_json(out, route_to_geojson(route, scenario))
+    speed, departure = cruise_settings(load_params(args.params))
+    atomic_write_text(args.out, export_route(route, scenario, args.format, speed_knots=speed, departure=departure))
 
 
 def _cmd_export(args) -> int:
@@ -105,7 +108,7 @@ def _cmd_export(args) -> int:
               f"({', '.join(report['violations'])}); not exported (--allow-infeasible exports it "
               f"with the verdict in its properties)", file=sys.stderr)
         return EXIT_INFEASIBLE
-    _write_export(args.out, route, scenario)
+    _write_export(args, route, scenario)
     if not report["ok"]:
         print(f"exported an infeasible route: {', '.join(report['violations'])}", file=sys.stderr)
         return EXIT_INFEASIBLE
@@ -181,10 +184,14 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--route", required=True)
     q.set_defaults(func=_cmd_verify)
 
-    q = sub.add_parser("export", parents=[common], help="write a route as lon/lat GeoJSON")
+    q = sub.add_parser("export", parents=[common], help="write a route as a lon/lat cruise plan (GeoJSON, GPX or CSV)")
     q.add_argument("--scenario", required=True)
     q.add_argument("--route", required=True)
-    q.add_argument("--out", required=True, help="OUT.geojson")
+    q.add_argument("--out", required=True, help="OUT.geojson | OUT.gpx | OUT.csv")
+    q.add_argument("--format", default="geojson", choices=["geojson", "gpx", "csv"],
+                   help="geojson (route + stations), gpx (GPX 1.1 route + waypoints), csv (station list); "
+                        "ship speed and departure from params arctic_plan")
+    q.add_argument("--params", default=None, help="params.yaml (default: the project's)")
     q.add_argument("--allow-infeasible", action="store_true",
                    help="export a route the verifier rejects (exit 3; verdict and violations in its properties)")
     q.set_defaults(func=_cmd_export)

@@ -54,6 +54,9 @@ def _plan_one(scenario_dict: dict, method: str, params: PlannerParams, route_pat
         row["traceback"] = traceback.format_exc()
         return row
     write_route(route_path, route)
+    import resource
+
+    row["worker_peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     row.update(objective=route["objective"], runtime_s=route["runtime_s"],
                build_s=solver_build_seconds(route["stages"]), length=route["length"],
                feasible=route["feasible"], status=route["status"],

@@ -102,6 +102,13 @@ class DirectIpoptParams(StrictModel):
     length_rtol: Float = Field(1e-7, ge=0, lt=0.1)
     hessian: Literal["limited-memory", "exact"] = "limited-memory"
     backend: Literal["mx", "sx", "composed"] = "mx"
+    #: ``softmin``: one smooth-minimum constraint per obstacle (as the refinement); ``samples``: one per sample.
+    obstacle_form: Literal["softmin", "samples"] = "softmin"
+    softmin_sharpness: Float = Field(300.0, gt=0)
+    #: drop obstacles outside the start-goal ellipse E(s, g, B) (no route of length <= B reaches them).
+    prune: bool = True
+    #: wall-clock limit of one run (s, IPOPT max_wall_time); the hit is reported in the status. null: none.
+    time_limit_s: Optional[Float] = Field(60.0, gt=0)
     tol: Float = Field(1e-6, gt=0)
     #: refuse to build an NLP estimated above this many GiB; null: the available memory.
     max_nlp_gb: Optional[Float] = Field(None, gt=0)
@@ -119,6 +126,10 @@ class CmaesParams(StrictModel):
     n_dense: Int = Field(400, ge=2, le=100_000)
     penalty: Float = Field(1000.0, gt=0)
     clearance: Float = Field(0.025, ge=0)
+    #: drop obstacles outside the start-goal ellipse E(s, g, B).
+    prune: bool = True
+    #: wall-clock limit of one run (s); the hit is reported in the status. null: none.
+    time_limit_s: Optional[Float] = Field(60.0, gt=0)
 
 
 class PlannerParams(StrictModel):

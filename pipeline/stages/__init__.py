@@ -39,7 +39,11 @@ STAGES: dict[str, tuple[str, tuple[str, ...]]] = {
     "arctic_scenario": ("pipeline.stages.arctic:run_scenario",
                         ("arctic.scenario", "arctic.frame", "arctic.roadmap.start", "arctic.roadmap.goal",
                          "arctic.out_dir", "arctic.metrics_dir")),
-    "arctic_plan": ("pipeline.stages.arctic_plan:run_arctic_plan", _PLANNER + _DATA + ("arctic_plan",)),
+    "arctic_plan": ("pipeline.stages.arctic_plan:run_arctic_plan",
+                    _PLANNER + _DATA + ("arctic_plan", "vessel.speed_knots")),
+    "arctic_sweep": ("pipeline.stages.arctic_sweep:run_arctic_sweep",
+                     _PLANNER + ("arctic_sweep", "arctic_plan.noise_seed")),
+    "report": ("pipeline.stages.report:run_report", ("report",)),
     "arctic_ice": ("pipeline.stages.arctic_ice:run_arctic_ice",
                    ("vessel", "arctic.obstacles.simplify_tol", "arctic.obstacles.buffer_factors", "arctic.roadmap",
                     "arctic.scenario", "arctic.seed", "arctic.out_dir", "arctic.metrics_dir",
@@ -55,10 +59,18 @@ def stage_params_keys(name: str) -> tuple[str, ...]:
     return STAGES[name][1]
 
 
-def run_stage(name: str, params):
+#: Where every stage's wall time and peak RSS go (``metrics/resources/<stage>.json``).
+RESOURCES_DIR = "metrics/resources"
+
+
+def run_stage(name: str, params, *, record: bool = True):
     """Run stage ``name`` with validated ``params`` (a :class:`~pipeline.stages.params.Params`),
-    seen through a view restricted to the keys the stage declares."""
+    seen through a view restricted to the keys the stage declares; with ``record``, write
+    its wall time and peak RSS (this process and its workers) to ``metrics/resources/<name>.json``."""
+    from ..core.io import write_json
+    from ..core.paths import project_path
     from .params import restrict
+    from .resources import measure_stage
 
     if name not in STAGES:
         from ..core.schema import did_you_mean
@@ -68,4 +80,9 @@ def run_stage(name: str, params):
         raise StageError(f"unknown stage {name!r}; {hint}choose one of {sorted(STAGES)}")
     target, keys = STAGES[name]
     mod, fn = target.split(":")
-    return getattr(importlib.import_module(mod), fn)(restrict(params, keys, name))
+    with measure_stage(name) as res:
+        out = getattr(importlib.import_module(mod), fn)(restrict(params, keys, name))
+    if record:
+        write_json(project_path(RESOURCES_DIR) / f"{name}.json", res)
+        print(f"{name}: {res['wall_s']:.1f} s, peak RSS {res['peak_rss_mb']:.0f} MiB")
+    return out

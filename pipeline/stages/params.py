@@ -15,10 +15,10 @@ and a test checks every declared key against ``dvc.yaml``.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Literal, Optional
+from typing import Annotated, Any, Literal, Optional
 
 import yaml
-from pydantic import Field, ValidationError
+from pydantic import Field, ValidationError, field_validator
 
 from ..arctic.params import ArcticParams
 from ..arctic.params import VesselParams
@@ -39,7 +39,6 @@ class ParamsError(PipelineError, ValueError):
 
 #: ``processes``: long-lived worker processes on this machine; ``dask``: a dask.distributed cluster.
 Backend = Literal["processes", "dask"]
-
 
 
 class BenchmarkSyntheticParams(StrictModel):
@@ -69,17 +68,75 @@ class BenchmarkSyntheticParams(StrictModel):
     overrides: dict[str, Any] = {}
 
 
+Budget = Annotated[Float, Field(gt=0)]
+
+
 class ArcticPlanParams(StrictModel):
-    """Stage ``arctic_plan``: every method on the Arctic scenario."""
+    """Stage ``arctic_plan``: every method on the Arctic scenario at every budget."""
 
     scenario: str = "data/processed/arctic/scenario.yaml"
+    #: the hierarchical variants and the baselines.
     methods: list[MethodName] = Field(["hierarchical", "graph", "direct_ipopt", "cmaes"], min_length=1)
+    #: planning units (100 km): the paper's 4,000 and 6,500 km.
+    budgets: list[Budget] = Field([40.0, 65.0], min_length=1, max_length=100)
     n_jobs: Int = Field(2, ge=1, le=64)
     backend: Backend = "processes"
     out_dir: str = "data/processed/arctic/routes"
     report_dir: str = "reports/arctic"
     metrics: str = "metrics/arctic_plan.json"
+    #: planner params for this stage only: the composed NLP (cached SX pieces) keeps direct
+    #: IPOPT over all 341 Arctic pieces small.
+    overrides: dict[str, Any] = {"direct_ipopt": {"backend": "composed"}}
+    #: seed of the simulated cruise's measurement noise.
+    noise_seed: Int = Field(0, ge=0)
+    #: departure of the cruise (ISO 8601, UTC) for the cruise-plan ETAs.
+    departure: str = "2024-08-20T00:00:00Z"
+
+    @field_validator("departure")
+    @classmethod
+    def _iso(cls, v: str) -> str:
+        from datetime import datetime
+
+        try:
+            datetime.fromisoformat(v.replace("Z", "+00:00"))
+        except ValueError:
+            raise ValueError(f"must be an ISO 8601 time such as 2024-08-20T00:00:00Z, got {v!r}") from None
+        return v
+
+
+class ArcticSweepParams(StrictModel):
+    """Stage ``arctic_sweep``: hierarchical and graph over a longer list of budgets."""
+
+    scenario: str = "data/processed/arctic/scenario.yaml"
+    methods: list[MethodName] = Field(["hierarchical", "graph"], min_length=1)
+    #: planning units (100 km).
+    budgets: list[Budget] = Field([25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0],
+                                  min_length=1, max_length=200)
+    n_jobs: Int = Field(2, ge=1, le=64)
+    backend: Backend = "processes"
+    scheduler: Optional[str] = None
+    out_dir: str = "data/processed/arctic/sweep"
+    report_dir: str = "reports/arctic_sweep"
+    metrics: str = "metrics/arctic_sweep.json"
     overrides: dict[str, Any] = {}
+
+
+class ReportParams(StrictModel):
+    """Stage ``report``: one Markdown + HTML report from the metrics and figures."""
+
+    out_md: str = "reports/report.md"
+    out_html: str = "reports/report.html"
+    metrics: str = "metrics/report.json"
+    plan_metrics: str = "metrics/arctic_plan.json"
+    sweep_metrics: str = "metrics/arctic_sweep.json"
+    gp_metrics: str = "metrics/gp.json"
+    obstacles_metrics: str = "metrics/obstacles.json"
+    roadmap_metrics: str = "metrics/roadmap.json"
+    benchmark_metrics: str = "metrics/benchmark_synthetic.json"
+    benchmark_summary: str = "reports/synthetic/summary.md"
+    benchmark_boxplots: str = "reports/synthetic/boxplots.png"
+    resources_dir: str = "metrics/resources"
+    scenario: str = "data/processed/arctic/scenario.yaml"
 
 
 class ArcticIceParams(StrictModel):
@@ -123,13 +180,15 @@ class Params(PlannerParams):
     benchmark_synthetic: BenchmarkSyntheticParams = BenchmarkSyntheticParams()
     arctic: ArcticParams = ArcticParams()
     arctic_plan: ArcticPlanParams = ArcticPlanParams()
+    arctic_sweep: ArcticSweepParams = ArcticSweepParams()
+    report: ReportParams = ReportParams()
     vessel: VesselParams = VesselParams()
     arctic_ice: ArcticIceParams = ArcticIceParams()
     replan: ReplanParams = ReplanParams()
 
 
 #: Sections whose ``overrides`` are planner params to validate at load time.
-_OVERRIDE_SECTIONS = ("benchmark_synthetic", "arctic_plan")
+_OVERRIDE_SECTIONS = ("benchmark_synthetic", "arctic_plan", "arctic_sweep")
 
 
 def _yaml_mapping(path: Path) -> dict:
