@@ -12,6 +12,7 @@ __all__ = ["STAGES", "StageError", "run_stage"]
 #: Stage name -> "module:function"; each function takes the params mapping.
 STAGES = {
     "benchmark_synthetic": "pipeline.stages.benchmark_synthetic:run_benchmark_synthetic",
+    "benchmark_random": "pipeline.stages.benchmark_random:run_benchmark_random",
     "arctic_era5": "pipeline.stages.arctic:run_era5",
     "arctic_ingest": "pipeline.stages.arctic:run_ingest",
     "arctic_frame": "pipeline.stages.arctic:run_frame",

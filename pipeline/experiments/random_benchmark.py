@@ -1,0 +1,131 @@
+"""The random-layout benchmark: instances over seeded layouts, and its targets.
+
+Two disjoint seed ranges: ``tuning_seed`` (every tuned parameter is chosen on
+these layouts only) and ``reporting_seed`` (the numbers the README reports).
+Layout ``j`` of kind ``k`` (``k``-th entry of ``kinds``) has seed
+``base + 100 k + j``; its instance ``i`` has seed ``1000 * layout_seed + i``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .layouts import random_layout
+from .synthetic import synthetic_instance, win_counts
+
+__all__ = ["DEFAULT_PARAMS", "random_instances", "unused_budget", "check_random_targets"]
+
+#: Defaults of the ``benchmark_random`` params section.
+DEFAULT_PARAMS: dict = {
+    "split": "reporting",            # reporting | tuning
+    "tuning_seed": 0,
+    "reporting_seed": 5000,
+    "kinds": {"cluttered": 3, "sparse": 2, "open": 2},   # layouts per kind
+    "instances_per_layout": 5,
+    "n_test_points": 35,
+    "n_measurements": 60,
+    "min_separation": 1.0,
+    "methods": ["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph", "direct_ipopt", "cmaes"],
+    "optional_methods": ["sgptools"],   # run when importable
+    "n_jobs": 2,
+    "backend": "loky",
+    "out_dir": "data/processed/random",
+    "report_dir": "reports/random",
+    "metrics": "metrics/benchmark_random.json",
+    "overrides": {},
+}
+
+
+def random_instances(bench: dict) -> list:
+    """All instances (scenarios) of the configured split, in a fixed order."""
+    base_seed = int(bench["tuning_seed"] if bench["split"] == "tuning" else bench["reporting_seed"])
+    out = []
+    for k, (kind, count) in enumerate(dict(bench["kinds"]).items()):
+        for j in range(int(count)):
+            lseed = base_seed + 100 * k + j
+            lay = random_layout(lseed, kind, n_measurements=int(bench["n_measurements"]))
+            for i in range(int(bench["instances_per_layout"])):
+                s = synthetic_instance(lay, 1000 * lseed + i, n_test_points=int(bench["n_test_points"]),
+                                       n_measurements=int(bench["n_measurements"]),
+                                       min_separation=float(bench["min_separation"]))
+                s.meta.update(layout_kind=kind, layout_seed=lseed)
+                out.append(s)
+    return out
+
+
+def unused_budget(route: dict) -> float:
+    """Budget left unused by a route, as a fraction of B."""
+    return max(0.0, 1.0 - float(route["length"]) / float(route["budget"]))
+
+
+def _median(x) -> float:
+    x = [v for v in x if np.isfinite(v)]
+    return float(np.median(x)) if x else math.nan
+
+
+def _win_rate(rows, ours, other) -> float:
+    w = win_counts(rows, ours, [ours, other]).get(other)
+    if not w:
+        return math.nan
+    n = w["wins"] + w["ties"] + w["losses"]
+    return w["wins"] / n if n else math.nan
+
+
+def _target(measured, op, goal) -> dict:
+    ok = bool(np.isfinite(measured) and (measured <= goal if op == "<=" else measured >= goal))
+    return {"measured": float(measured), "goal": f"{op} {goal:g}", "met": ok}
+
+
+def check_random_targets(rows: list[dict], kinds: dict) -> dict:
+    """The issue's targets on the benchmark rows (one row per instance and method).
+
+    ``kinds`` maps instance index -> layout kind. ``rows`` need ``unused_budget``
+    for ``hierarchical``. Returns a JSON-ready mapping with measured/goal/met.
+    """
+    methods = sorted({r["method"] for r in rows})
+    hier = [m for m in methods if m.startswith("hierarchical")]
+
+    def med(m, subset=None, key="objective", feasible=True):
+        return _median([r[key] for r in rows if r["method"] == m and (r["feasible"] or not feasible)
+                        and (subset is None or r["instance"] in subset)])
+
+    best = min(hier, key=lambda m: med(m)) if hier else None
+    out: dict = {"best_variant": best}
+    if best is None:
+        return out
+    t: dict = {}
+    if "graph" in methods:
+        t["best_median_J_over_graph"] = _target(med(best) / med("graph"), "<=", 0.65)
+        t["best_win_rate_vs_graph"] = _target(_win_rate(rows, best, "graph"), ">=", 0.95)
+    if "cmaes" in methods:
+        t["best_win_rate_vs_cmaes"] = _target(_win_rate(rows, best, "cmaes"), ">=", 0.80)
+        t["cmaes_runtime_over_best"] = _target(
+            med("cmaes", key="runtime_s", feasible=False) / med(best, key="runtime_s", feasible=False), ">=", 20.0)
+    if "hierarchical" in methods:
+        t["best_runtime_over_hierarchical"] = _target(
+            med(best, key="runtime_s", feasible=False) / med("hierarchical", key="runtime_s", feasible=False),
+            "<=", 3.0)
+        by = {(r["instance"], r["method"]): r for r in rows}
+        worse = [k for (k, m), r in by.items() if m == "hierarchical" and (k, "graph") in by
+                 and (not r["feasible"] or r["objective"] > by[(k, "graph")]["objective"] + 1e-9)]
+        t["hierarchical_instances_worse_than_graph"] = _target(float(len(worse)), "<=", 0)
+        out["hierarchical_worse_than_graph"] = sorted(worse)
+        t["hierarchical_median_unused_budget_fraction"] = _target(
+            med("hierarchical", key="unused_budget", feasible=False), "<=", 0.02)
+    open_set = {k for k, kind in kinds.items() if kind == "open"}
+    if open_set:
+        bo = min(hier, key=lambda m: med(m, open_set))
+        out["best_variant_open"] = bo
+        if "sgptools" in methods:
+            sub = [r for r in rows if r["instance"] in open_set]
+            t["open_best_median_J_over_sgptools"] = _target(med(bo, open_set) / med("sgptools", open_set), "<=", 1.0)
+            t["open_best_win_rate_vs_sgptools"] = _target(_win_rate(sub, bo, "sgptools"), ">=", 0.70)
+        else:
+            out["sgptools"] = "not installed: open-water targets against it not measured"
+        t["open_best_median_runtime_s"] = _target(med(bo, open_set, key="runtime_s", feasible=False), "<=", 1.0)
+    ours = [r for r in rows if r["method"] in hier + ["graph"]]
+    t["all_our_routes_verified"] = _target(float(sum(not r["feasible"] for r in ours)), "<=", 0)
+    out["targets"] = t
+    out["all_met"] = bool(all(v["met"] for v in t.values()))
+    return out
