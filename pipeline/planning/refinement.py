@@ -49,7 +49,8 @@ from .graph_stage import graph_stage, graph_stage_details
 from ..core.routes import PlanResult
 from ..core.geometry import CONTACT_TOL, Circle, Polygon, segments_collide
 from ..core.scenario import Scenario
-from .splines import SplineShape, get_spline_nlp, obstacle_shape, sample_slots
+from .splines import (SplineShape, conditioning_parameters, get_spline_nlp, greville_abscissae, obstacle_shape,
+                      padded_count, sample_slots)
 
 __all__ = [
     "SegmentResult",
@@ -92,10 +93,15 @@ class SegmentResult:
     n_obstacles_kept: int
     n_obstacles_total: int
     nlp_objective: float
+    control_points: np.ndarray | None = None
+    nlp_budget: float = float("nan")
+    retries: tuple = ()
 
     def summary(self) -> dict:
         d = asdict(self)
         d.pop("polyline")
+        d.pop("control_points")
+        d["retries"] = list(self.retries)
         d["n_points"] = int(len(self.polyline))
         return d
 
@@ -200,6 +206,46 @@ def _straight(index, u, v, budget, reason, status="", n_kept=0, n_total=0, n_sam
                          float("nan"))
 
 
+def bent_control_points(u, v, budget, test_points, weights, n_control, degree):
+    """An initial guess bent toward the most poorly covered test point that a curve of
+    length ``0.9 budget`` from ``u`` to ``v`` can reach (largest ``weights``); the
+    straight edge when none can. Control points (n_control, 2) on ``u -> p -> v``."""
+    u, v = np.asarray(u, float), np.asarray(v, float)
+    t = np.asarray(test_points, float)
+    reach = np.linalg.norm(t - u, axis=1) + np.linalg.norm(t - v, axis=1) <= 0.9 * budget
+    if not reach.any():
+        return None
+    p = t[np.flatnonzero(reach)[np.argmax(np.asarray(weights)[reach])]]
+    g = greville_abscissae(n_control, degree)
+    a, b = np.linalg.norm(p - u), np.linalg.norm(v - p)
+    s = g * (a + b)
+    out = np.where((s <= a)[:, None], u + (s / max(a, 1e-12))[:, None] * (p - u),
+                   p + ((s - a) / max(b, 1e-12))[:, None] * (v - p))
+    out[0], out[-1] = u, v
+    return out
+
+
+def _segment_shape(cfg, kept, n_samples, n_test, n_obs=None, n_cond=0, n_control=None):
+    n_circ, polys = obstacle_shape(kept)
+    return SplineShape(
+        n_control=int(n_control or cfg["n_control"]), degree=int(cfg["degree"]),
+        n_samples=sample_slots(n_samples), n_obs=int(n_obs or cfg["n_obs"]), n_length=int(cfg["n_length"]),
+        n_test=int(n_test), n_circles=n_circ, polygons=polys,
+        polygon_form=str(cfg["polygon_form"]), hessian=str(cfg["hessian"]),
+        length_form=str(cfg["length_form"]), obstacle_form=str(cfg["obstacle_form"]),
+        backend=str(cfg["backend"]), n_cond=int(n_cond),
+    )
+
+
+def segment_control_count(cfg: dict, u, v, budget: float) -> int:
+    """Control points of a segment: ``n_control``, plus ``extra_control_per_slack`` per unit
+    of ``budget / |u - v| - 1`` (a budget much longer than its edge gets a freer
+    curve), capped at ``max_control``."""
+    duv = max(float(np.linalg.norm(np.asarray(v) - np.asarray(u))), 1e-9)
+    extra = float(cfg.get("extra_control_per_slack", 0.0)) * max(0.0, budget / duv - 1.0)
+    return int(min(int(cfg.get("max_control", cfg["n_control"])), int(cfg["n_control"]) + int(np.floor(extra))))
+
+
 def refine_segment(
     index: int,
     u: np.ndarray,
@@ -208,12 +254,24 @@ def refine_segment(
     scenario: Scenario,
     n_samples: int,
     cfg: dict,
+    init_control_points: np.ndarray | None = None,
+    nlp_budget: float | None = None,
+    bend_weights: np.ndarray | None = None,
+    condition_points: np.ndarray | None = None,
 ) -> SegmentResult:
     """Refine edge ``u -> v`` (2,) into a spline of dense-polyline length ``<= budget``.
 
     ``cfg`` is ``params["refinement"]``. Pure apart from the per-process solver
     cache; falls back to the straight edge on any failure (see the module
-    docstring).
+    docstring). ``nlp_budget`` (default ``budget``) is the length bound given to
+    the NLP (the energy form under-uses it, so redistribution raises it); the
+    dense check is always against ``budget``. ``init_control_points`` warm-starts
+    the first attempt. When an attempt fails (collision, over length, solver),
+    it is retried with a finer obstacle check and more clearance, then from an
+    initial guess bent toward the test point of largest ``bend_weights``
+    (posterior variance), then with a 3% shorter NLP bound; every attempt is
+    listed in ``retries``. ``condition_points`` (k, 2): other segments' fixed
+    samples, conditioned on through the posterior kernel (coupled refinement).
     """
     u = np.asarray(u, float)
     v = np.asarray(v, float)
@@ -223,46 +281,66 @@ def refine_segment(
     if budget - duv <= float(cfg["min_slack"]) * max(1.0, duv):
         return _straight(index, u, v, budget, "no_slack", n_total=n_total)
     kept = prune_obstacles(obstacles, u, v, budget) if cfg["prune"] else obstacles
-    n_circ, polys = obstacle_shape(kept)
-    shape = SplineShape(
-        n_control=int(cfg["n_control"]), degree=int(cfg["degree"]), n_samples=sample_slots(n_samples),
-        n_obs=int(cfg["n_obs"]), n_length=int(cfg["n_length"]),
-        n_test=int(len(scenario.test_points)), n_circles=n_circ, polygons=polys,
-        polygon_form=str(cfg["polygon_form"]), hessian=str(cfg["hessian"]),
-        length_form=str(cfg["length_form"]), obstacle_form=str(cfg["obstacle_form"]),
-        backend=str(cfg["backend"]),
-    )
-    t0 = time.perf_counter()
-    ipopt = {"limited_memory_max_history": int(cfg["lbfgs_history"])} if shape.hessian == "limited-memory" else {}
-    nlp = get_spline_nlp(shape, int(cfg["max_iter"]), float(cfg["tol"]), ipopt)
-    build = time.perf_counter() - t0
+    n_test = int(len(scenario.test_points))
+    n_cond = 0
+    condition = None
+    if condition_points is not None and len(condition_points):
+        n_cond = max(8, padded_count(len(condition_points)))
+    n_ctrl = (len(init_control_points) if init_control_points is not None
+              else segment_control_count(cfg, u, v, budget))
+    ipopt = {"limited_memory_max_history": int(cfg["lbfgs_history"])} if cfg["hessian"] == "limited-memory" else {}
     beta = float(cfg["lse_sharpness"]) / scenario.kernel.lengthscale
     gamma = float(cfg["softmin_sharpness"]) / scenario.kernel.lengthscale
+    if n_cond:
+        condition = conditioning_parameters(scenario.kernel, condition_points, scenario.test_points, n_cond)
+    nb = float(budget if nlp_budget is None else min(nlp_budget, 1.25 * budget))
+    # attempts: (clearance, n_obs, init, nlp budget, label)
     clearance = float(cfg["clearance"])
-    solve_time, iters, reason = 0.0, 0, None
-    for attempt in range(1 + int(cfg["collision_retries"])):
-        sol = nlp.solve(u, v, budget, scenario.kernel, scenario.test_points, kept, scenario.domain,
-                        clearance=clearance, beta=beta, gamma=gamma, length_rtol=float(cfg["length_rtol"]),
-                        n_active=int(n_samples))
+    attempts = [(clearance, int(cfg["n_obs"]), init_control_points, nb, "first")]
+    fine = int(cfg["n_obs"]) * int(cfg.get("retry_obs_factor", 2))
+    for _ in range(int(cfg["collision_retries"])):
+        clearance *= float(cfg["retry_clearance_factor"])
+        attempts.append((clearance, fine, init_control_points, nb, "finer_obstacle_check"))
+    if int(cfg.get("bent_retries", 1)) and bend_weights is not None:
+        bent = bent_control_points(u, v, budget, scenario.test_points, bend_weights, n_ctrl, int(cfg["degree"]))
+        if bent is not None:
+            attempts.append((clearance, fine, bent, nb, "bent_initial_guess"))
+    attempts.append((clearance, fine, None, 0.97 * min(nb, budget), "shorter_bound"))
+    solve_time = build = 0.0
+    iters, reason, retries, common = 0, None, [], {}
+    for k, (clr, n_obs, init, nbud, label) in enumerate(attempts):
+        shape = _segment_shape(cfg, kept, n_samples, n_test, n_obs=n_obs, n_cond=n_cond, n_control=n_ctrl)
+        t0 = time.perf_counter()
+        nlp = get_spline_nlp(shape, int(cfg["max_iter"]), float(cfg["tol"]), ipopt)
+        build += time.perf_counter() - t0
+        sol = nlp.solve(u, v, nbud, scenario.kernel, scenario.test_points, kept, scenario.domain,
+                        clearance=clr, beta=beta, gamma=gamma, length_rtol=float(cfg["length_rtol"]),
+                        n_active=int(n_samples), init_control_points=init, condition=condition)
         solve_time += sol.solve_time_s
         iters += sol.iterations
         common = dict(status=sol.status, n_kept=len(kept), n_total=n_total, n_samples=int(n_samples),
                       iterations=iters, solve_time=solve_time, build_time=build)
+        if k:
+            retries.append(label)
         if not (sol.success or sol.status in USABLE_ITERATE_STATUSES):
-            return _straight(index, u, v, budget, f"solver:{sol.status}", **common)
+            reason = f"solver:{sol.status}"
+            continue
         poly = nlp.dense_polyline(sol.control_points)
         length = float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)))
         if length > budget:
-            return _straight(index, u, v, budget, "over_length", **common)
+            reason = "over_length"
+            continue
         if not np.all(scenario.domain.contains(poly)):
-            return _straight(index, u, v, budget, "outside_domain", **common)
+            reason = "outside_domain"
+            continue
         if not np.any(segments_collide(obstacles, poly[:-1], poly[1:], CONTACT_TOL)):
             return SegmentResult(index, poly, float(budget), length, True, None, sol.status, iters,
-                                 solve_time, build, int(n_samples), len(kept), n_total, sol.objective)
-        # a chord between obstacle samples cut an obstacle: retry with more clearance
+                                 solve_time, build, int(n_samples), len(kept), n_total, sol.objective,
+                                 sol.control_points, nbud, tuple(retries))
         reason = "collision"
-        clearance *= float(cfg["retry_clearance_factor"])
-    return _straight(index, u, v, budget, reason, **common)
+    out = _straight(index, u, v, budget, reason, **common)
+    out.retries = tuple(retries)
+    return out
 
 
 def _refine_worker(args):
@@ -286,17 +364,77 @@ def _run_segments(tasks: list, n_jobs: int) -> list[SegmentResult]:
 
 # --------------------------------------------------------------------------- method
 
-def refine_graph_path(scenario: Scenario, params: dict, vertex_path) -> PlanResult:
-    """Stages (ii) and (iii) for a graph path ``vertex_path`` (indices into the graph).
+def assemble(segs: list, scenario: Scenario) -> np.ndarray:
+    """The route polyline (k, 2) of consecutive segments, ends exact."""
+    pieces = [segs[0].polyline] + [s.polyline[1:] for s in segs[1:]]
+    path = np.vstack(pieces)
+    path[0], path[-1] = scenario.start, scenario.goal
+    return path
 
-    The first and last vertices are replaced by the scenario's exact start and
-    goal. Returns a :class:`PlanResult` whose ``stages`` hold ``allocation``
-    and ``refinement`` (per-segment summaries, fallbacks, timings).
+
+def route_objective(scenario: Scenario, path: np.ndarray) -> float:
+    """The common evaluator's J of ``path`` (the same function the verifier recomputes)."""
+    from ..core.evaluation import evaluate_path
+
+    return float(evaluate_path(scenario, path)[0])
+
+
+def straight_variances(scenario: Scenario, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Posterior variance (m,) at the test points given the evaluator's samples of the
+    straight graph path ``u[0], v[0], ..., v[-1]`` (weights of the bent initial guess)."""
+    from ..core.evaluation import arc_length_samples
+    from ..core.gp import posterior_covariance
+
+    path = np.vstack([u, v[-1:]])
+    meas = arc_length_samples(path, scenario.n_measurements)
+    return np.diag(posterior_covariance(scenario.kernel, meas, scenario.test_points)).copy()
+
+
+def redistribute(scenario: Scenario, rcfg: dict, segs: list, u, v, n_s, log: list) -> list:
+    """Hand the budget the segments did not use (``B - sum of achieved lengths``: the
+    energy bound's slack and the allocations of fallen-back segments) to the refined
+    segments in proportion to their allocations, and re-refine those warm-started with
+    a raised NLP bound; a round is kept only if the route's J drops. Appends one
+    record per round to ``log``."""
+    best_j = route_objective(scenario, assemble(segs, scenario))
+    for rnd in range(int(rcfg.get("redistribute_rounds", 0))):
+        used = float(sum(s.length for s in segs))
+        left = float(scenario.budget) * (1 - 1e-9) - used
+        recv = [s for s in segs if s.refined]
+        if left <= float(rcfg.get("redistribute_min_fraction", 1e-3)) * scenario.budget or not recv:
+            break
+        w = np.array([s.budget for s in recv])
+        share = left * w / w.sum()
+        new = list(segs)
+        moves = []
+        for s, add in zip(recv, share):
+            target = s.length + float(add)
+            ratio = (s.nlp_budget / s.length) if s.length > 0 and np.isfinite(s.nlp_budget) else 1.0
+            r = refine_segment(s.index, u[s.index], v[s.index], target, scenario, int(n_s[s.index]), rcfg,
+                               init_control_points=s.control_points, nlp_budget=target * ratio)
+            if r.refined:
+                new[s.index] = r
+            moves.append({"segment": int(s.index), "from": float(s.budget), "to": float(target),
+                          "refined": bool(r.refined), "length": float(r.length)})
+        j = route_objective(scenario, assemble(new, scenario))
+        accepted = j < best_j
+        log.append({"round": rnd, "unused_before": left, "moves": moves, "objective_before": best_j,
+                    "objective_after": j, "accepted": bool(accepted)})
+        if not accepted:
+            break
+        segs, best_j = new, j
+    return segs
+
+
+def refine_segments(scenario: Scenario, params: dict, vertex_path):
+    """Stages (ii) and (iii) with retries and redistribution.
+
+    Returns ``(segs, u, v, n_s, alloc, r_kernel, times, log)`` or None for a
+    trivial path.
     """
     acfg, rcfg = params["allocation"], params["refinement"]
-    if len(vertex_path) < 2:      # start and goal snapped to one vertex: nothing to refine
-        return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial",
-                          stages={"refinement": {"n_segments": 0, "fallbacks": {}}})
+    if len(vertex_path) < 2:
+        return None
     verts = np.asarray(scenario.graph.vertices, float)[np.asarray(vertex_path, int)].copy()
     verts[0], verts[-1] = scenario.start, scenario.goal
     u, v = verts[:-1], verts[1:]
@@ -308,31 +446,74 @@ def refine_graph_path(scenario: Scenario, params: dict, vertex_path) -> PlanResu
     t_alloc = time.perf_counter() - t0
 
     n_s = segment_sample_counts(alloc.lengths, scenario.n_measurements, rcfg)
-    tasks = [(i, u[i], v[i], float(alloc.lengths[i]), scenario, int(n_s[i]), rcfg) for i in range(len(u))]
+    weights = straight_variances(scenario, u, v)
+    tasks = [(i, u[i], v[i], float(alloc.lengths[i]), scenario, int(n_s[i]), rcfg, None, None, weights)
+             for i in range(len(u))]
     t1 = time.perf_counter()
     segs = _run_segments(tasks, int(rcfg["n_jobs"]))
     t_ref = time.perf_counter() - t1
+    log: list = []
+    t2 = time.perf_counter()
+    segs = redistribute(scenario, rcfg, segs, u, v, n_s, log)
+    t_red = time.perf_counter() - t2
+    times = {"allocation_s": t_alloc, "refinement_s": t_ref, "redistribution_s": t_red}
+    return segs, u, v, n_s, alloc, r_kernel, times, log
 
-    pieces = [segs[0].polyline] + [s.polyline[1:] for s in segs[1:]]
-    path = np.vstack(pieces)
-    path[0], path[-1] = scenario.start, scenario.goal
+
+def refinement_stages(segs, alloc, r_kernel, times, log) -> dict:
     fallbacks = {str(s.index): s.reason for s in segs if not s.refined}
     n_ref = sum(s.refined for s in segs)
-    status = "refined" if not fallbacks else f"refined_{n_ref}_of_{len(segs)}"
-    stages = {
+    return {
         "allocation": {**alloc.as_dict(), "r_kernel": r_kernel},
         "refinement": {
             "segments": [s.summary() for s in segs],
             "fallbacks": fallbacks,
+            "retried": {str(s.index): list(s.retries) for s in segs if s.retries},
             "n_refined": int(n_ref),
             "n_segments": len(segs),
             "obstacles_kept": [s.n_obstacles_kept for s in segs],
-            "runtime_s": t_ref,
+            "runtime_s": times["refinement_s"],
             "solve_time_s": [s.solve_time_s for s in segs],
         },
-        "timings": {"allocation_s": t_alloc, "refinement_s": t_ref},
+        "redistribution": log,
+        "timings": dict(times),
     }
-    return PlanResult(path=path, status=status, stages=stages)
+
+
+def refine_graph_path(scenario: Scenario, params: dict, vertex_path) -> PlanResult:
+    """Stages (ii) and (iii) for a graph path ``vertex_path`` (indices into the graph).
+
+    The first and last vertices are replaced by the scenario's exact start and
+    goal. Returns a :class:`PlanResult` whose ``stages`` hold ``allocation``,
+    ``refinement`` (per-segment summaries, retries, fallbacks, timings) and
+    ``redistribution`` (the budget moved after refinement, per round).
+    """
+    out = refine_segments(scenario, params, vertex_path)
+    if out is None:      # start and goal snapped to one vertex: nothing to refine
+        return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial",
+                          stages={"refinement": {"n_segments": 0, "fallbacks": {}}, "timings": {}})
+    segs, u, v, n_s, alloc, r_kernel, times, log = out
+    stages = refinement_stages(segs, alloc, r_kernel, times, log)
+    n_ref = stages["refinement"]["n_refined"]
+    status = "refined" if n_ref == len(segs) else f"refined_{n_ref}_of_{len(segs)}"
+    return PlanResult(path=assemble(segs, scenario), status=status, stages=stages)
+
+
+def best_of_graph(scenario: Scenario, params: dict, result: PlanResult) -> PlanResult:
+    """Keep ``result`` unless the graph-only route (optimal path within the full budget,
+    always feasible) scores a lower J; the choice is recorded in ``stages['selected']``."""
+    from .graph_stage import plan_graph
+
+    if not bool(params["refinement"].get("graph_safeguard", True)):
+        return result
+    g = plan_graph(scenario, params)
+    j_res, j_g = route_objective(scenario, result.path), route_objective(scenario, g.path)
+    if j_g < j_res:
+        result.stages["selected"] = {"route": "graph_full_budget", "objective_refined": j_res,
+                                     "objective_graph": j_g}
+        return PlanResult(path=g.path, status="graph_fallback", stages=result.stages)
+    result.stages["selected"] = {"route": "refined", "objective_refined": j_res, "objective_graph": j_g}
+    return result
 
 
 def plan_hierarchical(scenario: Scenario, params: dict) -> PlanResult:
@@ -347,5 +528,5 @@ def plan_hierarchical(scenario: Scenario, params: dict) -> PlanResult:
     t_graph = time.perf_counter() - t0
     out = refine_graph_path(scenario, params, res.path)
     out.stages = {"graph": graph_stage_details(res), **out.stages}
-    out.stages["timings"]["graph_s"] = t_graph
-    return out
+    out.stages.setdefault("timings", {})["graph_s"] = t_graph
+    return best_of_graph(scenario, params, out)

@@ -20,6 +20,8 @@ __all__ = ["METHODS", "PlanningError", "plan", "plan_result_to_route"]
 METHODS = {
     "graph": "pipeline.planning.graph_stage:plan_graph",
     "hierarchical": "pipeline.planning.refinement:plan_hierarchical",
+    "hierarchical_coupled": "pipeline.planning.coupled:plan_hierarchical_coupled",
+    "hierarchical_polish": "pipeline.planning.polish:plan_hierarchical_polish",
     "direct_ipopt": "pipeline.planning.baselines:plan_direct_ipopt",
     "cmaes": "pipeline.planning.baselines:plan_cmaes",
 }

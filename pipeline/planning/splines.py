@@ -79,6 +79,7 @@ __all__ = [
     "face_bucket",
     "sample_slots",
     "pack_obstacles",
+    "conditioning_parameters",
 ]
 
 #: Smoothing of ``sqrt`` in the polyline length, relative to the segment scale.
@@ -202,6 +203,10 @@ class SplineShape:
     length_form: str = "polyline"
     backend: str = "sx"
     obstacle_form: str = "samples"
+    #: conditioning slots: with ``n_cond > 0`` (composed backend only) the objective is
+    #: the posterior trace given the own samples *and* ``n_cond`` fixed points ``Z``
+    #: (other segments' samples), through the posterior kernel given ``Z``
+    n_cond: int = 0
 
 
 @dataclass
@@ -325,6 +330,52 @@ def _objective_function(ca, n_control, n_samples, n_test):
     return ca.Function("trace", [ctrl, kern, tp, w, bobj], [_objective_expr(ca, ctrl, kern, tp, w, bobj, None)])
 
 
+def _conditioned_objective_function(ca, n_control, n_samples, n_test, n_cond):
+    """SX function ``(ctrl, kern, T, w, B_obj, Z (M, 2), Linv (M, M), W_T (M, m)) -> trace``.
+
+    The posterior trace at ``T`` given fixed points ``Z`` and the active own samples
+    ``X = B_obj @ ctrl``: with ``A = K_ZZ + s_eps^2 I = L L^T``, ``Linv = L^-1`` and
+    ``W_T = Linv K_ZT`` (numeric), ``W_X = Linv K_ZX``, the Schur complement
+    ``S = K_XX + s_eps^2 I - W_X^T W_X`` and ``R = K_XT - W_X^T W_T``, the trace is
+    ``m s2 - |W_T|_F^2 - Tr(R^T S^-1 R)`` (block inversion; exact). Unused ``Z``
+    slots are far-away points (zero kernel), masked samples as in the plain objective.
+    """
+    ctrl = ca.SX.sym("ctrl", n_control, 2)
+    kern = ca.SX.sym("kern", 3)
+    tp = ca.SX.sym("T", n_test, 2)
+    w = ca.SX.sym("w", n_samples)
+    bobj = ca.SX.sym("Bobj", n_samples, n_control)
+    z = ca.SX.sym("Z", n_cond, 2)
+    linv = ca.SX.sym("Linv", n_cond, n_cond)
+    wt = ca.SX.sym("WT", n_cond, n_test)
+    x = ca.mtimes(bobj, ctrl)
+    ww = ca.mtimes(w, w.T)
+    kxx = ww * _kernel_sym(ca, x, x, kern[0], kern[1]) + ca.diag(w * kern[2] + (1 - w))
+    kxt = ca.repmat(w, 1, n_test) * _kernel_sym(ca, x, tp, kern[0], kern[1])
+    kzx = _kernel_sym(ca, z, x, kern[0], kern[1]) * ca.repmat(w.T, n_cond, 1)
+    wx = ca.mtimes(linv, kzx)                                          # (M, N)
+    s_mat = kxx - ca.mtimes(wx.T, wx)
+    r = kxt - ca.mtimes(wx.T, wt)
+    y = _forward_substitute(ca, _cholesky_sym(ca, s_mat), r)
+    f = n_test * kern[1] - ca.sumsqr(wt) - ca.sumsqr(y)
+    return ca.Function("trace_cond", [ctrl, kern, tp, w, bobj, z, linv, wt], [f])
+
+
+def conditioning_parameters(kernel, others: np.ndarray, test_points: np.ndarray, n_cond: int):
+    """Numeric ``(Z (M, 2), Linv (M, M), W_T (M, m))`` for fixed points ``others`` (k, 2), k <= M."""
+    others = np.asarray(others, float).reshape(-1, 2)
+    if len(others) > n_cond:
+        raise ValueError(f"{len(others)} conditioning points exceed {n_cond} slots")
+    z = np.full((n_cond, 2), 1e4)
+    z[:len(others)] = others
+    z[len(others):, 0] += 1e3 * np.arange(n_cond - len(others))   # far apart as well
+    a = kernel(z, z) + kernel.noise_variance * np.eye(n_cond)
+    low = np.linalg.cholesky(a)
+    linv = np.linalg.solve(low, np.eye(n_cond))
+    wt = linv @ kernel(z, test_points)
+    return z, linv, wt
+
+
 def _length_function(ca, n_control, d_len, form):
     """SX function ``(ctrl (n, 2), u (2,), v (2,)) -> length bound``."""
     ctrl = ca.SX.sym("ctrl", n_control, 2)
@@ -407,6 +458,11 @@ class SplineNLP:
             if value not in allowed:
                 raise ValueError(f"unknown {name} {value!r}; choose one of {allowed}")
         params = [u, v, kern, beta_all, ca.vec(tp), w, ca.vec(bobj), ca.vec(circ)] + [ca.vec(p) for p in polys]
+        if sh.n_cond:
+            if sh.backend != "composed":
+                raise ValueError("conditioning (n_cond > 0) needs the composed backend")
+            params += [ca.SX.sym("Z", sh.n_cond * 2), ca.SX.sym("Linv", sh.n_cond ** 2),
+                       ca.SX.sym("WT", sh.n_cond * sh.n_test)]
         sizes = np.cumsum([0] + [int(p.numel()) for p in params])
         if sh.backend == "composed":
             nlp = self._composed_nlp(ca, sizes, d_len)
@@ -466,9 +522,17 @@ class SplineNLP:
         part = [pm[int(sizes[i]):int(sizes[i + 1])] for i in range(len(sizes) - 1)]
         u, v, kern, beta_all = part[0], part[1], part[2], part[3]
         ctrl = ca.vertcat(u.T, ca.reshape(zm, 2, n_free).T, v.T)
-        f = _piece(("objective", n, sh.n_samples, sh.n_test), lambda: _objective_function(
-            ca, n, sh.n_samples, sh.n_test))(ctrl, kern, ca.reshape(part[4], sh.n_test, 2), part[5],
-                                             ca.reshape(part[6], sh.n_samples, n))
+        if sh.n_cond:
+            m_c = sh.n_cond
+            zc, lc, wc = part[-3], part[-2], part[-1]
+            f = _piece(("objective_cond", n, sh.n_samples, sh.n_test, m_c), lambda: _conditioned_objective_function(
+                ca, n, sh.n_samples, sh.n_test, m_c))(
+                ctrl, kern, ca.reshape(part[4], sh.n_test, 2), part[5], ca.reshape(part[6], sh.n_samples, n),
+                ca.reshape(zc, m_c, 2), ca.reshape(lc, m_c, m_c), ca.reshape(wc, m_c, sh.n_test))
+        else:
+            f = _piece(("objective", n, sh.n_samples, sh.n_test), lambda: _objective_function(
+                ca, n, sh.n_samples, sh.n_test))(ctrl, kern, ca.reshape(part[4], sh.n_test, 2), part[5],
+                                                 ca.reshape(part[6], sh.n_samples, n))
         g = [_piece(("length", n, d, sh.n_length, sh.length_form), lambda: _length_function(
             ca, n, d_len, sh.length_form))(ctrl, u, v)]
         groups = [("circle", 3, sh.n_circles, part[7])]
@@ -519,6 +583,7 @@ class SplineNLP:
         gamma: float | None = None,
         init_control_points: np.ndarray | None = None,
         n_active: int | None = None,
+        condition: tuple | None = None,
     ) -> SplineSolveResult:
         """Solve for the spline from ``u`` to ``v`` with polyline length <= ``budget``.
 
@@ -546,6 +611,10 @@ class SplineNLP:
              np.asarray(test_points, float).reshape(-1, 2).reshape(-1, order="F"), w,
              bobj.reshape(-1, order="F"), circ.reshape(-1, order="F")]
         p += [a.reshape(-1, order="F") for a in polys]
+        if sh.n_cond:
+            if condition is None:
+                condition = conditioning_parameters(kernel, np.zeros((0, 2)), test_points, sh.n_cond)
+            p += [np.asarray(a, float).reshape(-1, order="F") for a in condition]
         pvec = np.concatenate([np.ravel(a) for a in p])
         lbx = np.tile([domain.xmin, domain.ymin], n - 2)
         ubx = np.tile([domain.xmax, domain.ymax], n - 2)

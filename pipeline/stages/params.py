@@ -61,7 +61,18 @@ DEFAULTS: dict = {
         "max_iter": 200,
         "n_jobs": 1,
         "prune": True,
+        # no wasted budget (issue 11): retries before a straight-edge fallback and
+        # redistribution of unused budget after refinement
+        "retry_obs_factor": 2,         # finer obstacle check on a retry: n_obs * this
+        "bent_retries": 1,             # retry from a guess bent toward poorly covered test points
+        "redistribute_rounds": 1,
+        "redistribute_min_fraction": 0.001,
+        "graph_safeguard": True,       # never return a route worse than the graph-only one
+        "extra_control_per_slack": 0.0,   # extra control points per unit of L_e/|uv| - 1
+        "max_control": 5,
     },
+    # hierarchical_coupled: sweeps of conditioned segment NLPs (pipeline/planning/coupled.py)
+    "coupled": {"max_sweeps": 2, "rel_tol": 0.005, "n_max_samples": 16},
     "direct_ipopt": {
         "n_control": 14, "degree": 3, "max_iter": 1000, "n_samples": None, "n_obs": 200,
         "n_length": 600, "clearance": 0.025, "lse_sharpness": 30.0, "polygon_form": "lse",

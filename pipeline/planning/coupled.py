@@ -1,0 +1,108 @@
+"""``hierarchical_coupled``: the hierarchical method with segments refined in sweeps.
+
+Same graph stage, allocation, pruning, constraints, retries, redistribution and
+fallbacks as :func:`pipeline.planning.refinement.plan_hierarchical`. Then, in up
+to ``coupled.max_sweeps`` sweeps over the segments, segment ``e`` re-solves its
+spline NLP with the posterior trace given its own samples *and* the current
+samples of every other segment (the evaluator's arc-length measurements that
+fall on them), through the posterior kernel given those fixed samples
+(:func:`pipeline.planning.splines.conditioning_parameters`): the NLP keeps its
+size, only the objective's data change. Segment ``e``'s length bound is its
+current length plus the route's unused budget, so ``sum_e length_e <= B``
+holds after every step. A step is accepted only if the dense check passes and
+the evaluator's J of the whole route drops, so J never rises. Sweeps stop when
+one improves J by less than ``coupled.rel_tol`` (relative).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..core.evaluation import arc_length_samples
+from ..core.gp import posterior_covariance
+from ..core.routes import PlanResult
+from ..core.scenario import Scenario
+from .graph_stage import graph_stage, graph_stage_details
+from .refinement import assemble, best_of_graph, refine_segment, refine_segments, refinement_stages, route_objective
+
+__all__ = ["COUPLED_DEFAULTS", "own_and_other_samples", "coupled_sweeps", "plan_hierarchical_coupled"]
+
+COUPLED_DEFAULTS = {"max_sweeps": 2, "rel_tol": 0.005, "n_max_samples": 16}
+
+
+def own_and_other_samples(scenario: Scenario, segs: list, e: int) -> tuple[int, np.ndarray]:
+    """``(n_own, others (k, 2))``: how many of the evaluator's measurements lie on segment
+    ``e`` of the current route, and the measurements on all other segments."""
+    lengths = np.array([s.length for s in segs])
+    cum = np.concatenate([[0.0], np.cumsum(lengths)])
+    path = assemble(segs, scenario)
+    meas = arc_length_samples(path, scenario.n_measurements)
+    total = cum[-1]
+    pos = np.linspace(0.0, total, scenario.n_measurements)
+    own = (pos >= cum[e] - 1e-12) & (pos <= cum[e + 1] + 1e-12)
+    return int(own.sum()), meas[~own]
+
+
+def coupled_sweeps(scenario: Scenario, params: dict, segs: list, u, v, log: list) -> list:
+    """Coordinate sweeps of conditioned segment NLPs (see the module docstring)."""
+    rcfg = params["refinement"]
+    ccfg = {**COUPLED_DEFAULTS, **(params.get("coupled") or {})}
+    j_cur = route_objective(scenario, assemble(segs, scenario))
+    for sweep in range(int(ccfg["max_sweeps"])):
+        j_start = j_cur
+        steps = []
+        for e in range(len(segs)):
+            s = segs[e]
+            left = max(0.0, float(scenario.budget) * (1 - 1e-9) - float(sum(x.length for x in segs)))
+            budget = s.length + left
+            n_own, others = own_and_other_samples(scenario, segs, e)
+            n_own = int(np.clip(n_own, int(rcfg["n_min_samples"]), int(ccfg["n_max_samples"])))
+            weights = np.diag(posterior_covariance(scenario.kernel, others, scenario.test_points)).copy()
+            ratio = s.nlp_budget / s.length if s.refined and s.length > 0 and np.isfinite(s.nlp_budget) else 1.0
+            r = refine_segment(e, u[e], v[e], budget, scenario, n_own, rcfg,
+                               init_control_points=s.control_points if s.refined else None,
+                               nlp_budget=budget * ratio, bend_weights=weights, condition_points=others)
+            rec = {"segment": e, "refined": bool(r.refined), "reason": r.reason}
+            if r.refined:
+                cand = list(segs)
+                cand[e] = r
+                j = route_objective(scenario, assemble(cand, scenario))
+                rec["objective"] = j
+                if j < j_cur:
+                    segs, j_cur = cand, j
+                    rec["accepted"] = True
+            steps.append(rec)
+        log.append({"sweep": sweep, "objective_before": j_start, "objective_after": j_cur,
+                    "accepted": int(sum(x.get("accepted", False) for x in steps)), "steps": steps})
+        if j_start - j_cur < float(ccfg["rel_tol"]) * j_start:
+            break
+    return segs
+
+
+def coupled_route(scenario: Scenario, params: dict):
+    """Graph stage, allocation, refinement and coupled sweeps: ``(segs, u, v, stages)``."""
+    t0 = time.perf_counter()
+    res = graph_stage(scenario, params, budget_fraction=float(params["graph"]["budget_fraction"]))
+    t_graph = time.perf_counter() - t0
+    out = refine_segments(scenario, params, res.path)
+    if out is None:
+        return None, None, None, {"graph": graph_stage_details(res)}
+    segs, u, v, n_s, alloc, r_kernel, times, log = out
+    t1 = time.perf_counter()
+    sweeps: list = []
+    segs = coupled_sweeps(scenario, params, segs, u, v, sweeps)
+    times = {**times, "graph_s": t_graph, "coupled_s": time.perf_counter() - t1}
+    stages = {"graph": graph_stage_details(res), **refinement_stages(segs, alloc, r_kernel, times, log),
+              "coupled": sweeps}
+    return segs, u, v, stages
+
+
+def plan_hierarchical_coupled(scenario: Scenario, params: dict) -> PlanResult:
+    """The ``hierarchical_coupled`` method (see the module docstring)."""
+    segs, u, v, stages = coupled_route(scenario, params)
+    if segs is None:
+        return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial", stages=stages)
+    n_ref = sum(s.refined for s in segs)
+    status = "coupled" if n_ref == len(segs) else f"coupled_{n_ref}_of_{len(segs)}"
+    return best_of_graph(scenario, params, PlanResult(path=assemble(segs, scenario), status=status, stages=stages))
