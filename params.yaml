@@ -42,6 +42,24 @@ refinement:
   max_iter: 200
   n_jobs: 1
   prune: true
+  retry_obs_factor: 2
+  bent_retries: 1
+  shorter_retry: 1
+  redistribute_rounds: 1
+  redistribute_min_fraction: 0.001
+  graph_safeguard: true
+  extra_control_per_slack: 0.0
+  max_control: 5
+coupled:                  # hierarchical_coupled sweeps
+  max_sweeps: 2
+  rel_tol: 0.005
+  n_max_samples: 16
+  max_iter: 200
+polish:                   # hierarchical_polish joint NLP
+  n_samples: 32
+  margin: 0.3
+  max_iter: 150
+  tol: 1.0e-04
 direct_ipopt:
   n_control: 14
   degree: 3
@@ -77,6 +95,19 @@ benchmark_synthetic:
   methods: [hierarchical, graph, direct_ipopt, cmaes]
   n_jobs: 2
   speedup_targets: {direct_ipopt: 10.0, cmaes: 20.0}
+
+benchmark_random:         # random layouts; tune on split: tuning only, report on reporting
+  split: reporting
+  tuning_seed: 0          # tuning layouts: seeds 0.., 100.., 200.. (per kind)
+  reporting_seed: 5000    # reporting layouts: seeds 5000.., 5100.., 5200..
+  kinds: {cluttered: 2, sparse: 2, open: 2}
+  instances_per_layout: 5
+  n_test_points: 35
+  n_measurements: 60
+  min_separation: 1.0
+  methods: [hierarchical, hierarchical_coupled, hierarchical_polish, graph, direct_ipopt, cmaes]
+  optional_methods: [sgptools]
+  n_jobs: 2
 
 arctic:
   data_dir: null

@@ -21,7 +21,7 @@ DEFAULT_PARAMS: dict = {
     "split": "reporting",            # reporting | tuning
     "tuning_seed": 0,
     "reporting_seed": 5000,
-    "kinds": {"cluttered": 3, "sparse": 2, "open": 2},   # layouts per kind
+    "kinds": {"cluttered": 2, "sparse": 2, "open": 2},   # layouts per kind
     "instances_per_layout": 5,
     "n_test_points": 35,
     "n_measurements": 60,

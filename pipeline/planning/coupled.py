@@ -28,7 +28,7 @@ from .refinement import assemble, best_of_graph, refine_segment, refine_segments
 
 __all__ = ["COUPLED_DEFAULTS", "own_and_other_samples", "coupled_sweeps", "plan_hierarchical_coupled"]
 
-COUPLED_DEFAULTS = {"max_sweeps": 2, "rel_tol": 0.005, "n_max_samples": 16}
+COUPLED_DEFAULTS = {"max_sweeps": 2, "rel_tol": 0.005, "n_max_samples": 16, "max_iter": 200}
 
 
 def own_and_other_samples(scenario: Scenario, segs: list, e: int) -> tuple[int, np.ndarray]:
@@ -46,8 +46,9 @@ def own_and_other_samples(scenario: Scenario, segs: list, e: int) -> tuple[int, 
 
 def coupled_sweeps(scenario: Scenario, params: dict, segs: list, u, v, log: list) -> list:
     """Coordinate sweeps of conditioned segment NLPs (see the module docstring)."""
-    rcfg = params["refinement"]
     ccfg = {**COUPLED_DEFAULTS, **(params.get("coupled") or {})}
+    # the refinement's own retries (measured better than none on the tuning seeds)
+    rcfg = {**params["refinement"], "max_iter": int(ccfg["max_iter"])}
     j_cur = route_objective(scenario, assemble(segs, scenario))
     for sweep in range(int(ccfg["max_sweeps"])):
         j_start = j_cur

@@ -305,7 +305,8 @@ def refine_segment(
         bent = bent_control_points(u, v, budget, scenario.test_points, bend_weights, n_ctrl, int(cfg["degree"]))
         if bent is not None:
             attempts.append((clearance, fine, bent, nb, "bent_initial_guess"))
-    attempts.append((clearance, fine, None, 0.97 * min(nb, budget), "shorter_bound"))
+    if int(cfg.get("shorter_retry", 1)):
+        attempts.append((clearance, fine, None, 0.97 * min(nb, budget), "shorter_bound"))
     solve_time = build = 0.0
     iters, reason, retries, common = 0, None, [], {}
     for k, (clr, n_obs, init, nbud, label) in enumerate(attempts):

@@ -64,7 +64,8 @@ DEFAULTS: dict = {
         # no wasted budget (issue 11): retries before a straight-edge fallback and
         # redistribution of unused budget after refinement
         "retry_obs_factor": 2,         # finer obstacle check on a retry: n_obs * this
-        "bent_retries": 1,             # retry from a guess bent toward poorly covered test points
+        "bent_retries": 1,
+        "shorter_retry": 1,            # last retry with a 3% shorter NLP length bound             # retry from a guess bent toward poorly covered test points
         "redistribute_rounds": 1,
         "redistribute_min_fraction": 0.001,
         "graph_safeguard": True,       # never return a route worse than the graph-only one
@@ -72,7 +73,9 @@ DEFAULTS: dict = {
         "max_control": 5,
     },
     # hierarchical_coupled: sweeps of conditioned segment NLPs (pipeline/planning/coupled.py)
-    "coupled": {"max_sweeps": 2, "rel_tol": 0.005, "n_max_samples": 16},
+    "coupled": {"max_sweeps": 2, "rel_tol": 0.005, "n_max_samples": 16, "max_iter": 200},
+    # hierarchical_polish: one joint NLP over all segments (pipeline/planning/polish.py)
+    "polish": {"n_samples": 32, "margin": 0.3, "max_iter": 150, "tol": 1e-4},
     "direct_ipopt": {
         "n_control": 14, "degree": 3, "max_iter": 1000, "n_samples": None, "n_obs": 200,
         "n_length": 600, "clearance": 0.025, "lse_sharpness": 30.0, "polygon_form": "lse",
