@@ -50,6 +50,8 @@ refinement:
   graph_safeguard: true
   extra_control_per_slack: 0.0
   max_control: 5
+  near_lengthscales: 5.0
+  cond_slots: 32
 coupled:                  # hierarchical_coupled sweeps
   max_sweeps: 2
   rel_tol: 0.005

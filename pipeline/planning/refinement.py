@@ -284,15 +284,31 @@ def refine_segment(
     n_test = int(len(scenario.test_points))
     n_cond = 0
     condition = None
+    near = None
     if condition_points is not None and len(condition_points):
-        n_cond = max(8, padded_count(len(condition_points)))
+        # fixed points within near_lengthscales * l of the ellipse E(u, v, budget) (a point at
+        # distance d from E has focal sum <= budget + 2 d); at most cond_slots, nearest first
+        cp = np.asarray(condition_points, float)
+        focal = np.linalg.norm(cp - u, axis=1) + np.linalg.norm(cp - v, axis=1)
+        r_near = float(cfg.get("near_lengthscales", 5.0)) * scenario.kernel.lengthscale
+        near = focal <= budget + 2 * r_near
+        cap = int(cfg.get("cond_slots", 32))
+        if near.sum() > cap:
+            # too many: condition on the cap nearest only (a consistent, approximate
+            # model; zeroing the cross-covariance of dropped near points instead could
+            # make the Schur complement indefinite). The evaluator judges the step.
+            near[np.argsort(np.where(near, focal, np.inf))[cap:]] = False
+            cp = cp[near]
+            near = np.ones(len(cp), bool)
+        condition_points = cp
+        n_cond = max(8, padded_count(int(near.sum())))
     n_ctrl = (len(init_control_points) if init_control_points is not None
               else segment_control_count(cfg, u, v, budget))
     ipopt = {"limited_memory_max_history": int(cfg["lbfgs_history"])} if cfg["hessian"] == "limited-memory" else {}
     beta = float(cfg["lse_sharpness"]) / scenario.kernel.lengthscale
     gamma = float(cfg["softmin_sharpness"]) / scenario.kernel.lengthscale
     if n_cond:
-        condition = conditioning_parameters(scenario.kernel, condition_points, scenario.test_points, n_cond)
+        condition = conditioning_parameters(scenario.kernel, condition_points, scenario.test_points, n_cond, near)
     nb = float(budget if nlp_budget is None else min(nlp_budget, 1.25 * budget))
     # attempts: (clearance, n_obs, init, nlp budget, label)
     clearance = float(cfg["clearance"])

@@ -331,14 +331,17 @@ def _objective_function(ca, n_control, n_samples, n_test):
 
 
 def _conditioned_objective_function(ca, n_control, n_samples, n_test, n_cond):
-    """SX function ``(ctrl, kern, T, w, B_obj, Z (M, 2), Linv (M, M), W_T (M, m)) -> trace``.
+    """SX function ``(ctrl, kern, T, w, B_obj, Z (M, 2), P (M, M), Q (M, m), c) -> trace``.
 
-    The posterior trace at ``T`` given fixed points ``Z`` and the active own samples
-    ``X = B_obj @ ctrl``: with ``A = K_ZZ + s_eps^2 I = L L^T``, ``Linv = L^-1`` and
-    ``W_T = Linv K_ZT`` (numeric), ``W_X = Linv K_ZX``, the Schur complement
-    ``S = K_XX + s_eps^2 I - W_X^T W_X`` and ``R = K_XT - W_X^T W_T``, the trace is
-    ``m s2 - |W_T|_F^2 - Tr(R^T S^-1 R)`` (block inversion; exact). Unused ``Z``
-    slots are far-away points (zero kernel), masked samples as in the plain objective.
+    The posterior trace at ``T`` given fixed points ``Z_all`` and the active own
+    samples ``X = B_obj @ ctrl``, by block inversion with ``A = K_{Z_all Z_all} +
+    s_eps^2 I``: ``m s2 - c - Tr(R^T S^-1 R)`` with ``c = Tr(K_TZ A^-1 K_ZT)``,
+    ``S = K_XX + s_eps^2 I - K_XZ P K_ZX`` and ``R = K_XT - K_XZ Q``, where ``Z``
+    are the fixed points *near* the segment, ``P`` the block of ``A^-1`` on them
+    and ``Q`` the rows of ``A^-1 K_ZT`` on them (numeric; see
+    :func:`conditioning_parameters`). Exact when the far points' kernel with the
+    curve vanishes. Unused ``Z`` slots: far-away points with zero ``P`` and ``Q``
+    rows; masked samples as in the plain objective.
     """
     ctrl = ca.SX.sym("ctrl", n_control, 2)
     kern = ca.SX.sym("kern", 3)
@@ -346,34 +349,47 @@ def _conditioned_objective_function(ca, n_control, n_samples, n_test, n_cond):
     w = ca.SX.sym("w", n_samples)
     bobj = ca.SX.sym("Bobj", n_samples, n_control)
     z = ca.SX.sym("Z", n_cond, 2)
-    linv = ca.SX.sym("Linv", n_cond, n_cond)
-    wt = ca.SX.sym("WT", n_cond, n_test)
+    pm = ca.SX.sym("P", n_cond, n_cond)
+    qm = ca.SX.sym("Q", n_cond, n_test)
+    c = ca.SX.sym("c")
     x = ca.mtimes(bobj, ctrl)
     ww = ca.mtimes(w, w.T)
     kxx = ww * _kernel_sym(ca, x, x, kern[0], kern[1]) + ca.diag(w * kern[2] + (1 - w))
     kxt = ca.repmat(w, 1, n_test) * _kernel_sym(ca, x, tp, kern[0], kern[1])
-    kzx = _kernel_sym(ca, z, x, kern[0], kern[1]) * ca.repmat(w.T, n_cond, 1)
-    wx = ca.mtimes(linv, kzx)                                          # (M, N)
-    s_mat = kxx - ca.mtimes(wx.T, wx)
-    r = kxt - ca.mtimes(wx.T, wt)
+    kzx = _kernel_sym(ca, z, x, kern[0], kern[1]) * ca.repmat(w.T, n_cond, 1)     # (M, N)
+    s_mat = kxx - ca.mtimes(kzx.T, ca.mtimes(pm, kzx))
+    r = kxt - ca.mtimes(kzx.T, qm)
     y = _forward_substitute(ca, _cholesky_sym(ca, s_mat), r)
-    f = n_test * kern[1] - ca.sumsqr(wt) - ca.sumsqr(y)
-    return ca.Function("trace_cond", [ctrl, kern, tp, w, bobj, z, linv, wt], [f])
+    f = n_test * kern[1] - c - ca.sumsqr(y)
+    return ca.Function("trace_cond", [ctrl, kern, tp, w, bobj, z, pm, qm, c], [f])
 
 
-def conditioning_parameters(kernel, others: np.ndarray, test_points: np.ndarray, n_cond: int):
-    """Numeric ``(Z (M, 2), Linv (M, M), W_T (M, m))`` for fixed points ``others`` (k, 2), k <= M."""
+def conditioning_parameters(kernel, others: np.ndarray, test_points: np.ndarray, n_cond: int,
+                            near: np.ndarray | None = None):
+    """Numeric ``(Z (M, 2), P (M, M), Q (M, m), c)`` for fixed points ``others`` (k, 2).
+
+    ``near`` (k,) bool selects the points kept in ``Z`` (at most ``n_cond``; default
+    all); the others still count through ``c`` and the rows of ``A^-1``.
+    """
     others = np.asarray(others, float).reshape(-1, 2)
-    if len(others) > n_cond:
-        raise ValueError(f"{len(others)} conditioning points exceed {n_cond} slots")
-    z = np.full((n_cond, 2), 1e4)
-    z[:len(others)] = others
-    z[len(others):, 0] += 1e3 * np.arange(n_cond - len(others))   # far apart as well
-    a = kernel(z, z) + kernel.noise_variance * np.eye(n_cond)
-    low = np.linalg.cholesky(a)
-    linv = np.linalg.solve(low, np.eye(n_cond))
-    wt = linv @ kernel(z, test_points)
-    return z, linv, wt
+    t = np.asarray(test_points, float).reshape(-1, 2)
+    near = np.ones(len(others), bool) if near is None else np.asarray(near, bool)
+    idx = np.flatnonzero(near)
+    if len(idx) > n_cond:
+        raise ValueError(f"{len(idx)} conditioning points exceed {n_cond} slots")
+    z = np.stack([1e4 + 1e3 * np.arange(n_cond), np.full(n_cond, 1e4)], axis=1)
+    p = np.zeros((n_cond, n_cond))
+    q = np.zeros((n_cond, len(t)))
+    c = 0.0
+    if len(others):
+        a = kernel(others, others) + kernel.noise_variance * np.eye(len(others))
+        ainv = np.linalg.inv(a)
+        akt = ainv @ kernel(others, t)
+        c = float(np.sum(kernel(others, t) * akt))
+        z[:len(idx)] = others[idx]
+        p[:len(idx), :len(idx)] = ainv[np.ix_(idx, idx)]
+        q[:len(idx)] = akt[idx]
+    return z, p, q, np.array([c])
 
 
 def _length_function(ca, n_control, d_len, form):
@@ -461,8 +477,8 @@ class SplineNLP:
         if sh.n_cond:
             if sh.backend != "composed":
                 raise ValueError("conditioning (n_cond > 0) needs the composed backend")
-            params += [ca.SX.sym("Z", sh.n_cond * 2), ca.SX.sym("Linv", sh.n_cond ** 2),
-                       ca.SX.sym("WT", sh.n_cond * sh.n_test)]
+            params += [ca.SX.sym("Z", sh.n_cond * 2), ca.SX.sym("P", sh.n_cond ** 2),
+                       ca.SX.sym("Q", sh.n_cond * sh.n_test), ca.SX.sym("c", 1)]
         sizes = np.cumsum([0] + [int(p.numel()) for p in params])
         if sh.backend == "composed":
             nlp = self._composed_nlp(ca, sizes, d_len)
@@ -524,11 +540,11 @@ class SplineNLP:
         ctrl = ca.vertcat(u.T, ca.reshape(zm, 2, n_free).T, v.T)
         if sh.n_cond:
             m_c = sh.n_cond
-            zc, lc, wc = part[-3], part[-2], part[-1]
+            zc, pc, qc, cc = part[-4], part[-3], part[-2], part[-1]
             f = _piece(("objective_cond", n, sh.n_samples, sh.n_test, m_c), lambda: _conditioned_objective_function(
                 ca, n, sh.n_samples, sh.n_test, m_c))(
                 ctrl, kern, ca.reshape(part[4], sh.n_test, 2), part[5], ca.reshape(part[6], sh.n_samples, n),
-                ca.reshape(zc, m_c, 2), ca.reshape(lc, m_c, m_c), ca.reshape(wc, m_c, sh.n_test))
+                ca.reshape(zc, m_c, 2), ca.reshape(pc, m_c, m_c), ca.reshape(qc, m_c, sh.n_test), cc)
         else:
             f = _piece(("objective", n, sh.n_samples, sh.n_test), lambda: _objective_function(
                 ca, n, sh.n_samples, sh.n_test))(ctrl, kern, ca.reshape(part[4], sh.n_test, 2), part[5],

@@ -71,6 +71,8 @@ DEFAULTS: dict = {
         "graph_safeguard": True,       # never return a route worse than the graph-only one
         "extra_control_per_slack": 0.0,   # extra control points per unit of L_e/|uv| - 1
         "max_control": 5,
+        "near_lengthscales": 5.0,      # coupled: fixed samples within this many l of the ellipse enter the NLP
+        "cond_slots": 32,              # ... at most this many (nearest first); the rest only through constants
     },
     # hierarchical_coupled: sweeps of conditioned segment NLPs (pipeline/planning/coupled.py)
     "coupled": {"max_sweeps": 2, "rel_tol": 0.005, "n_max_samples": 16, "max_iter": 200},

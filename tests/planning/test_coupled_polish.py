@@ -17,8 +17,8 @@ def test_conditioned_objective_is_exact_posterior_trace(rng):
     b = np.zeros((n, 5))
     b[:n_act] = basis_matrix(5, 3, (np.arange(n_act) + 0.5) / n_act)
     f = _conditioned_objective_function(ca, 5, n, len(t), 16)
-    z, linv, wt = conditioning_parameters(k, others, t, 16)
-    got = float(f(ctrl, [0.35, 10.0, 0.1], t, w, b, z, linv, wt))
+    z, p, q, c = conditioning_parameters(k, others, t, 16)
+    got = float(f(ctrl, [0.35, 10.0, 0.1], t, w, b, z, p, q, c))
     assert abs(got - posterior_trace(k, np.vstack([others, b[:n_act] @ ctrl]), t)) < 1e-8
 
 
