@@ -12,7 +12,7 @@ stages:
     cmd: python -m pipeline stage benchmark_random
     deps: [pipeline/core, pipeline/planning, pipeline/experiments, pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py,
       pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/benchmark_random.py]
-    params: [seed, graph, allocation, refinement, coupled, polish, direct_ipopt, cmaes, benchmark_random]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, benchmark_random]
     outs: [data/processed/random, reports/random]
     metrics:
     - metrics/benchmark_random.json: {cache: false}

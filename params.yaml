@@ -62,6 +62,13 @@ polish:                   # hierarchical_polish joint NLP
   margin: 0.3
   max_iter: 150
   tol: 1.0e-04
+  attempts: 3             # collision: retry with clearance x refinement.retry_clearance_factor
+sgptools:                 # optional peer: pip install -e ".[peers]"
+  num_waypoints: 15
+  sampling_rate: 20
+  max_steps: 500
+  seed: 0
+  constraint_weight: 100.0
 direct_ipopt:
   n_control: 14
   degree: 3

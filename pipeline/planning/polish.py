@@ -31,7 +31,7 @@ from .splines import (_length_function, _objective_function, _obstacle_function,
 
 __all__ = ["POLISH_DEFAULTS", "polish_segments", "plan_hierarchical_polish"]
 
-POLISH_DEFAULTS = {"n_samples": 32, "margin": 0.3, "max_iter": 150, "tol": 1e-4}
+POLISH_DEFAULTS = {"n_samples": 32, "margin": 0.3, "max_iter": 150, "tol": 1e-4, "attempts": 3}
 
 
 def _obstacle_row(o) -> tuple:
@@ -93,7 +93,7 @@ def polish_segments(scenario: Scenario, params: dict, segs: list, u, v) -> tuple
             fun = _piece(key, lambda: _obstacle_function(ca, kind, b_obs, str(rc["polygon_form"]),
                                                          str(rc["obstacle_form"])))
             g.append(fun(ctrl, ca.DM(row), ca.DM([beta, gamma])))
-            lbg.append(float(rc["clearance"]))
+            lbg.append(-1.0)            # marks an obstacle row; set to the clearance per attempt
             ubg.append(np.inf)
         x0.append(s.control_points[1:-1].reshape(-1))
         dom = scenario.domain
@@ -122,12 +122,17 @@ def polish_segments(scenario: Scenario, params: dict, segs: list, u, v) -> tuple
     bound = min(e_start, avail * e_start / max(total - fixed_len, 1e-12))
     info = {"n_free_segments": len(free), "n_samples": n_real, "obstacles_kept": info_kept,
             "build_s": t_build, "objective_before": j_cur, "attempts": []}
-    for attempt in range(2):
-        sol = solver(x0=x0v, lbx=lbxv, ubx=ubxv, lbg=np.concatenate([[0.0], lbg]),
+    lbg = np.asarray(lbg, float)
+    obs_rows = lbg < 0
+    clearance = float(rc["clearance"])
+    for attempt in range(int(pc["attempts"])):
+        lbg_a = np.where(obs_rows, clearance, lbg)
+        sol = solver(x0=x0v, lbx=lbxv, ubx=ubxv, lbg=np.concatenate([[0.0], lbg_a]),
                      ubg=np.concatenate([[bound], ubg]))
         st = solver.stats()
         status = str(st.get("return_status"))
-        rec = {"status": status, "iterations": int(st.get("iter_count", -1)), "energy_bound": bound}
+        rec = {"status": status, "iterations": int(st.get("iter_count", -1)), "energy_bound": bound,
+               "clearance": clearance}
         info["attempts"].append(rec)
         if not (st.get("success") or status in ("Maximum_Iterations_Exceeded", "Solved_To_Acceptable_Level")):
             rec["reason"] = f"solver:{status}"
@@ -154,6 +159,9 @@ def polish_segments(scenario: Scenario, params: dict, segs: list, u, v) -> tuple
                 break
         if bad:
             rec["reason"] = bad
+            if bad == "collision":          # a chord cut an obstacle between samples: more clearance
+                clearance *= float(rc["retry_clearance_factor"])
+                continue
             break
         ln_total = float(sum(x.length for x in new))
         if ln_total > float(scenario.budget) * (1 - 1e-9):

@@ -24,6 +24,8 @@ METHODS = {
     "hierarchical_polish": "pipeline.planning.polish:plan_hierarchical_polish",
     "direct_ipopt": "pipeline.planning.baselines:plan_direct_ipopt",
     "cmaes": "pipeline.planning.baselines:plan_cmaes",
+    # optional extra [peers]; raises a PlanningError naming the extra when not installed
+    "sgptools": "pipeline.planning.peers:plan_sgptools",
 }
 
 

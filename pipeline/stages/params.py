@@ -77,7 +77,10 @@ DEFAULTS: dict = {
     # hierarchical_coupled: sweeps of conditioned segment NLPs (pipeline/planning/coupled.py)
     "coupled": {"max_sweeps": 2, "rel_tol": 0.005, "n_max_samples": 16, "max_iter": 200},
     # hierarchical_polish: one joint NLP over all segments (pipeline/planning/polish.py)
-    "polish": {"n_samples": 32, "margin": 0.3, "max_iter": 150, "tol": 1e-4},
+    "polish": {"n_samples": 32, "margin": 0.3, "max_iter": 150, "tol": 1e-4, "attempts": 3},
+    # optional peer (extra [peers]); constraint_weight 100: the smallest of 1/100/1000 whose
+    # routes kept the budget on the tuning split's open layouts (the tutorial's 1.0 overran it by 8-70%)
+    "sgptools": {"num_waypoints": 15, "sampling_rate": 20, "max_steps": 500, "seed": 0, "constraint_weight": 100.0},
     "direct_ipopt": {
         "n_control": 14, "degree": 3, "max_iter": 1000, "n_samples": None, "n_obs": 200,
         "n_length": 600, "clearance": 0.025, "lse_sharpness": 30.0, "polygon_form": "lse",
