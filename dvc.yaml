@@ -4,7 +4,7 @@ stages:
     deps: [data/scenarios/synthetic_cluttered.yaml, pipeline/core, pipeline/planning, pipeline/experiments, pipeline/reporting,
       pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
       pipeline/stages/params.py, pipeline/stages/benchmark_synthetic.py]
-    params: [seed, graph, allocation, refinement, direct_ipopt, cmaes, benchmark_synthetic]
+    params: [seed, graph, allocation, refinement, coupled, polish, direct_ipopt, cmaes, benchmark_synthetic]
     outs: [data/processed/synthetic, reports/synthetic]
     metrics:
     - metrics/benchmark_synthetic.json: {cache: false}
@@ -16,6 +16,7 @@ stages:
     outs: [data/processed/random, reports/random]
     metrics:
     - metrics/benchmark_random.json: {cache: false}
+  arctic_era5:
     cmd: python -m pipeline stage arctic_era5
     deps: [pipeline/core, pipeline/arctic, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py,
       pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/arctic.py]

@@ -45,8 +45,8 @@ refinement:
   retry_obs_factor: 2
   bent_retries: 1
   shorter_retry: 1
-  redistribute_rounds: 1
-  redistribute_min_fraction: 0.001
+  redistribute_rounds: 3
+  redistribute_min_fraction: 0.005
   graph_safeguard: true
   extra_control_per_slack: 0.0
   max_control: 5
@@ -101,7 +101,7 @@ benchmark_synthetic:
   n_test_points: 35
   n_measurements: 60
   min_separation: 1.0
-  methods: [hierarchical, graph, direct_ipopt, cmaes]
+  methods: [hierarchical, hierarchical_coupled, hierarchical_polish, graph, direct_ipopt, cmaes]
   n_jobs: 2
   speedup_targets: {direct_ipopt: 10.0, cmaes: 20.0}
 

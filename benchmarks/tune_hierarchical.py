@@ -10,6 +10,12 @@ table of median objective and verified count per setting.
 
 ``--override`` is a YAML mapping merged over params.yaml, e.g. to compare
 refinement settings on the same held-out seeds.
+
+``--random`` tunes on the random-layout benchmark's *tuning* split instead
+(``benchmark_random.tuning_seed``; never the reporting split), and
+``--method`` picks the variant (hierarchical, hierarchical_coupled, ...):
+
+    python benchmarks/tune_hierarchical.py --random --method hierarchical_coupled --fractions 1.0,0.8 --eps 0.01
 """
 from __future__ import annotations
 
@@ -36,16 +42,24 @@ def main() -> None:
     ap.add_argument("--fractions", default="1.0,0.9,0.8,0.7,0.6")
     ap.add_argument("--eps", default="0.1,0.01,0.001")
     ap.add_argument("--override", default="{}", help="YAML mapping merged over params.yaml")
+    ap.add_argument("--random", action="store_true", help="tune on the random layouts' tuning split")
+    ap.add_argument("--method", default="hierarchical")
     a = ap.parse_args()
-    base = load_scenario(PROJECT_ROOT / "data/scenarios/synthetic_cluttered.yaml")
     params = merge_params(load_params(), yaml.safe_load(a.override) or {})
-    insts = [synthetic_instance(base, a.first_seed + k) for k in range(a.seeds)]
+    if a.random:
+        from pipeline.experiments.random_benchmark import DEFAULT_PARAMS, random_instances
+
+        bench = merge_params(DEFAULT_PARAMS, params.get("benchmark_random", {}) or {})
+        insts = random_instances({**bench, "split": "tuning"})
+    else:
+        base = load_scenario(PROJECT_ROOT / "data/scenarios/synthetic_cluttered.yaml")
+        insts = [synthetic_instance(base, a.first_seed + k) for k in range(a.seeds)]
     graph_obj = np.median([plan(s, "graph", params)["objective"] for s in insts])
     print(f"graph-only median objective: {graph_obj:.2f}")
     print("budget_fraction  eps_rel  median_J  mean_J  verified  median_runtime_s")
     for frac, eps in itertools.product(map(float, a.fractions.split(",")), map(float, a.eps.split(","))):
         p = merge_params(params, {"graph": {"budget_fraction": frac}, "allocation": {"eps_rel": eps}})
-        routes = [plan(s, "hierarchical", p) for s in insts]
+        routes = [plan(s, a.method, p) for s in insts]
         j = np.array([r["objective"] for r in routes])
         print(f"{frac:15.2f}  {eps:7.3g}  {np.median(j):8.2f}  {j.mean():6.2f}  "
               f"{sum(r['feasible'] for r in routes):4d}/{len(routes)}  "

@@ -165,8 +165,11 @@ def polish_segments(scenario: Scenario, params: dict, segs: list, u, v) -> tuple
             break
         ln_total = float(sum(x.length for x in new))
         if ln_total > float(scenario.budget) * (1 - 1e-9):
+            # the energy bounds moved between segments: first rescale, then the bound
+            # that guarantees the budget (each polyline is no longer than its energy bound)
             rec["reason"] = "over_budget"
-            bound *= 0.999 * float(scenario.budget) / ln_total
+            n_over = sum(a.get("reason") == "over_budget" for a in info["attempts"])
+            bound = avail if n_over > 1 else min(bound * 0.999 * float(scenario.budget) / ln_total, bound)
             continue
         j = route_objective(scenario, assemble(new, scenario))
         rec["objective"] = j

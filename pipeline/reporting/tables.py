@@ -73,10 +73,11 @@ def ratios(summary: list[dict], ours: str = "hierarchical", paper: dict | None =
             "runtime_ratio": base["runtime_median_s"] / r["runtime_median_s"],
             "speedup": r["runtime_median_s"] / base["runtime_median_s"],
         }
-        if paper is not None and m in paper and ours in paper:
-            row["paper_objective_ratio"] = paper[ours]["objective"] / paper[m]["objective"]
-            row["paper_runtime_ratio"] = paper[ours]["runtime_s"] / paper[m]["runtime_s"]
-            row["paper_speedup"] = paper[m]["runtime_s"] / paper[ours]["runtime_s"]
+        if paper is not None:     # same keys on every row (nan where the paper has no number)
+            have = m in paper and ours in paper
+            row["paper_objective_ratio"] = paper[ours]["objective"] / paper[m]["objective"] if have else math.nan
+            row["paper_runtime_ratio"] = paper[ours]["runtime_s"] / paper[m]["runtime_s"] if have else math.nan
+            row["paper_speedup"] = paper[m]["runtime_s"] / paper[ours]["runtime_s"] if have else math.nan
         out.append(row)
     return out
 

@@ -66,8 +66,8 @@ DEFAULTS: dict = {
         "retry_obs_factor": 2,         # finer obstacle check on a retry: n_obs * this
         "bent_retries": 1,
         "shorter_retry": 1,            # last retry with a 3% shorter NLP length bound             # retry from a guess bent toward poorly covered test points
-        "redistribute_rounds": 1,
-        "redistribute_min_fraction": 0.001,
+        "redistribute_rounds": 3,        # tuned on benchmark_random tuning seeds (1/2/3)
+        "redistribute_min_fraction": 0.005,
         "graph_safeguard": True,       # never return a route worse than the graph-only one
         "extra_control_per_slack": 0.0,   # extra control points per unit of L_e/|uv| - 1
         "max_control": 5,
