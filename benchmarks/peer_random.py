@@ -6,7 +6,7 @@ Runs our graph-based methods and ``sgptools`` on the same reporting instances as
 their numbers are in ``reports/random``) and writes ``reports/random_peers/*`` and
 ``metrics/benchmark_random_peers.json``; routes go to ``--routes`` (not tracked).
 
-    python benchmarks/peer_random.py [--routes /tmp/random_peers]
+    PYTHONPATH=. python benchmarks/peer_random.py [--routes /tmp/random_peers]
 """
 from __future__ import annotations
 
