@@ -5,11 +5,21 @@ stages:
       pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
       pipeline/stages/params.py, pipeline/stages/benchmark_synthetic.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py,
       pipeline/stages/resources.py]
-    params: [seed, graph, allocation, refinement, direct_ipopt, cmaes, benchmark_synthetic]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, benchmark_synthetic]
     outs: [data/processed/synthetic, reports/synthetic]
     metrics:
     - metrics/benchmark_synthetic.json: {cache: false}
     - metrics/resources/benchmark_synthetic.json: {cache: false}
+  benchmark_random:
+    cmd: python -m pipeline stage benchmark_random
+    deps: [pipeline/core, pipeline/planning, pipeline/experiments, pipeline/reporting, pipeline/stages/__init__.py, pipeline/stages/errors.py,
+      pipeline/stages/params.py, pipeline/stages/benchmark_random.py, pipeline/__init__.py, pipeline/__main__.py, pipeline/arctic/__init__.py,
+      pipeline/arctic/params.py, pipeline/cli.py, pipeline/stages/resources.py]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, benchmark_random]
+    outs: [data/processed/random, reports/random]
+    metrics:
+    - metrics/benchmark_random.json: {cache: false}
+    - metrics/resources/benchmark_random.json: {cache: false}
   arctic_era5:
     cmd: python -m pipeline stage arctic_era5
     deps: [pipeline/core, pipeline/arctic, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py,
@@ -103,7 +113,8 @@ stages:
       pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
       pipeline/stages/params.py, pipeline/stages/arctic_plan.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py, data/processed/arctic/importance.nc,
       data/processed/arctic/land.geojson, ../shared/data/cartopy, pipeline/stages/resources.py]
-    params: [seed, graph, allocation, refinement, direct_ipopt, cmaes, data_dir, arctic.data_dir, arctic_plan, vessel.speed_knots]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, data_dir, arctic.data_dir,
+      arctic_plan, vessel.speed_knots]
     outs: [data/processed/arctic/routes, reports/arctic]
     metrics:
     - metrics/arctic_plan.json: {cache: false}
@@ -129,7 +140,7 @@ stages:
       pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
       pipeline/stages/params.py, pipeline/stages/arctic_ice_plan.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py,
       pipeline/stages/resources.py]
-    params: [seed, graph, allocation, refinement, direct_ipopt, cmaes, arctic_ice]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, arctic_ice]
     outs: [data/processed/arctic/ice_routes, reports/arctic_ice/ice_vs_land.csv, reports/arctic_ice/ice_vs_land.md, reports/arctic_ice/ice_vs_land.tex,
       reports/arctic_ice/ice_vs_land_map.pdf, reports/arctic_ice/ice_vs_land_map.png]
     metrics:
@@ -141,7 +152,7 @@ stages:
       pipeline/core, pipeline/planning, pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py,
       pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/arctic_replan.py, pipeline/arctic/__init__.py,
       pipeline/arctic/params.py, pipeline/stages/resources.py]
-    params: [seed, graph, allocation, refinement, direct_ipopt, cmaes, replan, vessel.speed_knots]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, replan, vessel.speed_knots]
     outs: [data/processed/arctic/replan, reports/replan]
     metrics:
     - metrics/replan.json: {cache: false}
@@ -152,7 +163,7 @@ stages:
       pipeline/core, pipeline/planning, pipeline/experiments, pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py,
       pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/resources.py,
       pipeline/stages/arctic_plan.py, pipeline/stages/arctic_sweep.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py]
-    params: [seed, graph, allocation, refinement, direct_ipopt, cmaes, arctic_sweep, arctic_plan.noise_seed]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, arctic_sweep, arctic_plan.noise_seed]
     outs: [data/processed/arctic/sweep, reports/arctic_sweep]
     metrics:
     - metrics/arctic_sweep.json: {cache: false}

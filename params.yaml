@@ -47,6 +47,33 @@ refinement:
   n_jobs: 1
   prune: true
   time_limit_s: null      # wall-clock limit of the refinement (s); null: none
+  retry_obs_factor: 2
+  bent_retries: 1
+  shorter_retry: 1
+  redistribute_rounds: 3
+  redistribute_min_fraction: 0.005
+  graph_safeguard: true
+  extra_control_per_slack: 0.0
+  max_control: 5
+  near_lengthscales: 5.0
+  cond_slots: 32
+coupled:                  # hierarchical_coupled sweeps
+  max_sweeps: 2
+  rel_tol: 0.005
+  n_max_samples: 16
+  max_iter: 200
+polish:                   # hierarchical_polish joint NLP
+  n_samples: 32
+  margin: 0.3
+  max_iter: 150
+  tol: 1.0e-04
+  attempts: 3             # collision: retry with clearance x refinement.retry_clearance_factor
+sgptools:                 # optional peer: pip install -e ".[peers]"
+  num_waypoints: 15
+  sampling_rate: 20
+  max_steps: 500
+  seed: 0
+  constraint_weight: 100.0
 direct_ipopt:
   n_control: 14
   degree: 3
@@ -86,7 +113,7 @@ benchmark_synthetic:
   n_test_points: 35
   n_measurements: 60
   min_separation: 1.0
-  methods: [hierarchical, graph, direct_ipopt, cmaes]
+  methods: [hierarchical, hierarchical_coupled, hierarchical_polish, graph, direct_ipopt, cmaes]
   n_jobs: 2
   backend: processes       # processes (worker processes here) | dask (needs 'distributed')
   scheduler: null          # dask scheduler address; null: a local cluster
@@ -97,6 +124,24 @@ benchmark_synthetic:
   direct_candidates: 4
   speedup_targets: {direct_ipopt: 10.0, cmaes: 20.0}
   overrides: {}            # planner params for this stage only
+
+benchmark_random:         # random layouts; tune on split: tuning only, report on reporting
+  split: reporting
+  tuning_seed: 0          # tuning layouts: seeds 0.., 100.., 200.. (per kind)
+  reporting_seed: 5000    # reporting layouts: seeds 5000.., 5100.., 5200..
+  kinds: {cluttered: 2, sparse: 2, open: 2}
+  instances_per_layout: 5
+  n_test_points: 35
+  n_measurements: 60
+  min_separation: 1.0
+  methods: [hierarchical, hierarchical_coupled, hierarchical_polish, graph, direct_ipopt, cmaes]
+  optional_methods: [sgptools]
+  n_jobs: 2
+  backend: processes
+  out_dir: data/processed/random
+  report_dir: reports/random
+  metrics: metrics/benchmark_random.json
+  overrides: {}
 
 arctic:
   data_dir: null
@@ -147,7 +192,7 @@ arctic:
 arctic_plan:
   scenario: data/processed/arctic/scenario.yaml
   # every hierarchical* method of pipeline/planning/registry.py METHODS, then the baselines
-  methods: [hierarchical, graph, direct_ipopt, cmaes]
+  methods: [hierarchical, hierarchical_coupled, hierarchical_polish, graph, direct_ipopt, cmaes]
   budgets: [40, 65]         # planning units (100 km): the paper's 4,000 and 6,500 km
   n_jobs: 2
   backend: processes

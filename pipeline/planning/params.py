@@ -14,11 +14,13 @@ from pydantic import Field
 
 from ..core.config import Float, Int, StrictModel
 
-__all__ = ["MethodName", "GraphParams", "AllocationParams", "RefinementParams", "DirectIpoptParams", "CmaesParams",
+__all__ = ["MethodName", "GraphParams", "AllocationParams", "RefinementParams", "CoupledParams", "PolishParams",
+           "SgptoolsParams", "DirectIpoptParams", "CmaesParams",
            "PlannerParams"]
 
 #: The planning methods (:data:`pipeline.planning.registry.METHODS` maps each to its function).
-MethodName = Literal["hierarchical", "graph", "direct_ipopt", "cmaes"]
+MethodName = Literal["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph", "direct_ipopt",
+                     "cmaes", "sgptools"]
 
 
 class GraphParams(StrictModel):
@@ -80,9 +82,62 @@ class RefinementParams(StrictModel):
     max_iter: Int = Field(200, ge=1)
     n_jobs: Int = Field(1, ge=1, le=64)
     prune: bool = True
+    # no wasted budget: retries before a straight-edge fallback, redistribution afterwards
+    #: a retry checks obstacles at n_obs * retry_obs_factor samples.
+    retry_obs_factor: Int = Field(2, ge=1, le=20)
+    #: retries from an initial guess bent toward poorly covered test points.
+    bent_retries: Int = Field(1, ge=0, le=10)
+    #: a last retry with a 3% shorter NLP length bound.
+    shorter_retry: Int = Field(1, ge=0, le=10)
+    #: rounds of handing unused budget to segments that can use it (tuned on the tuning split: 1/2/3).
+    redistribute_rounds: Int = Field(3, ge=0, le=20)
+    #: redistribute while more than this fraction of B is unused.
+    redistribute_min_fraction: Float = Field(0.005, ge=0, lt=1)
+    #: never return a route worse than the graph-only one.
+    graph_safeguard: bool = True
+    #: extra control points per unit of L_e / |u v| - 1 (0: the paper's fixed count).
+    extra_control_per_slack: Float = Field(0.0, ge=0)
+    max_control: Int = Field(5, ge=2, le=64)
+    #: coupled: other segments' samples within this many length scales of the ellipse enter the NLP.
+    near_lengthscales: Float = Field(5.0, gt=0)
+    #: ... at most this many (nearest first); the rest only through constants.
+    cond_slots: Int = Field(32, ge=1, le=1024)
     #: wall-clock limit of the whole refinement (s); segments not started by then keep
     #: their straight edge (reason ``time_limit``). null: no limit.
     time_limit_s: Optional[Float] = Field(None, ge=0)
+
+
+class CoupledParams(StrictModel):
+    """``hierarchical_coupled``: sweeps of segment NLPs conditioned on the other segments' samples."""
+
+    max_sweeps: Int = Field(2, ge=1, le=50)
+    #: stop when a sweep improves J by less than this fraction.
+    rel_tol: Float = Field(0.005, ge=0, lt=1)
+    n_max_samples: Int = Field(16, ge=1, le=10_000)
+    max_iter: Int = Field(200, ge=1)
+
+
+class PolishParams(StrictModel):
+    """``hierarchical_polish``: one joint NLP over all segments with the single budget."""
+
+    n_samples: Int = Field(32, ge=2, le=10_000)
+    #: each segment keeps the obstacles of the ellipse of its current length plus this margin.
+    margin: Float = Field(0.3, ge=0)
+    max_iter: Int = Field(150, ge=1)
+    tol: Float = Field(1e-4, gt=0)
+    #: on a collision, retry with clearance x refinement.retry_clearance_factor.
+    attempts: Int = Field(3, ge=1, le=20)
+
+
+class SgptoolsParams(StrictModel):
+    """Optional peer ``sgptools`` (pip install -e ".[peers]"): SGP-Tools' ContinuousSGP."""
+
+    num_waypoints: Int = Field(15, ge=2, le=1000)
+    sampling_rate: Int = Field(20, ge=2, le=1000)
+    max_steps: Int = Field(500, ge=1)
+    seed: Int = Field(0, ge=0)
+    #: budget-constraint weight (the tutorial's 1.0 overran the budget by 8-70% on the tuning split).
+    constraint_weight: Float = Field(100.0, gt=0)
 
 
 class DirectIpoptParams(StrictModel):
@@ -139,6 +194,9 @@ class PlannerParams(StrictModel):
     graph: GraphParams = GraphParams()
     allocation: AllocationParams = AllocationParams()
     refinement: RefinementParams = RefinementParams()
+    coupled: CoupledParams = CoupledParams()
+    polish: PolishParams = PolishParams()
+    sgptools: SgptoolsParams = SgptoolsParams()
     direct_ipopt: DirectIpoptParams = DirectIpoptParams()
     cmaes: CmaesParams = CmaesParams()
 

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Optional
 
 import yaml
-from pydantic import Field, ValidationError, field_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ..arctic.params import ArcticParams
 from ..arctic.params import VesselParams
@@ -51,7 +51,8 @@ class BenchmarkSyntheticParams(StrictModel):
     #: 60 samples over a 14 m budget are 0.23 m apart (0.67 kernel lengthscales).
     n_measurements: Int = Field(60, ge=2, le=5000)
     min_separation: Float = Field(1.0, ge=0)
-    methods: list[MethodName] = Field(["hierarchical", "graph", "direct_ipopt", "cmaes"], min_length=1)
+    methods: list[MethodName] = Field(["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph",
+                                       "direct_ipopt", "cmaes"], min_length=1)
     n_jobs: Int = Field(2, ge=1, le=64)
     backend: Backend = "processes"
     #: dask scheduler address; null: a local cluster.
@@ -76,7 +77,8 @@ class ArcticPlanParams(StrictModel):
 
     scenario: str = "data/processed/arctic/scenario.yaml"
     #: the hierarchical variants and the baselines.
-    methods: list[MethodName] = Field(["hierarchical", "graph", "direct_ipopt", "cmaes"], min_length=1)
+    methods: list[MethodName] = Field(["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph",
+                                       "direct_ipopt", "cmaes"], min_length=1)
     #: planning units (100 km): the paper's 4,000 and 6,500 km.
     budgets: list[Budget] = Field([40.0, 65.0], min_length=1, max_length=100)
     n_jobs: Int = Field(2, ge=1, le=64)
@@ -172,12 +174,53 @@ class ReplanParams(StrictModel):
     metrics: str = "metrics/replan.json"
 
 
+class BenchmarkRandomParams(StrictModel):
+    """Stage ``benchmark_random``: every method on instances of random layouts.
+
+    Two disjoint seed ranges: layouts of the ``tuning`` split (every tuned
+    parameter is chosen on these only) start at ``tuning_seed``, those of the
+    ``reporting`` split (the numbers the README reports) at ``reporting_seed``.
+    """
+
+    split: Literal["reporting", "tuning"] = "reporting"
+    tuning_seed: Int = Field(0, ge=0)
+    reporting_seed: Int = Field(5000, ge=0)
+    #: layouts per kind (cluttered: 12 obstacles, sparse: a few, open: none).
+    kinds: dict[Literal["cluttered", "sparse", "open"], Annotated[Int, Field(ge=0, le=100)]] = \
+        {"cluttered": 2, "sparse": 2, "open": 2}
+    instances_per_layout: Int = Field(5, ge=1, le=1000)
+    n_test_points: Int = Field(35, ge=1, le=5000)
+    n_measurements: Int = Field(60, ge=2, le=5000)
+    min_separation: Float = Field(1.0, ge=0)
+    methods: list[MethodName] = Field(["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph",
+                                       "direct_ipopt", "cmaes"], min_length=1)
+    #: run only when their package is importable (sgptools: pip install -e ".[peers]").
+    optional_methods: list[MethodName] = ["sgptools"]
+    n_jobs: Int = Field(2, ge=1, le=64)
+    backend: Backend = "processes"
+    out_dir: str = "data/processed/random"
+    report_dir: str = "reports/random"
+    metrics: str = "metrics/benchmark_random.json"
+    overrides: dict[str, Any] = {}
+
+    @model_validator(mode="after")
+    def _disjoint(self):
+        n = sum(self.kinds.values())
+        if n < 1:
+            raise ValueError("kinds must ask for at least one layout")
+        span = 100 * len(self.kinds)
+        if abs(self.tuning_seed - self.reporting_seed) < span:
+            raise ValueError(f"tuning_seed and reporting_seed must be >= {span} apart (disjoint layout seeds)")
+        return self
+
+
 class Params(PlannerParams):
     """The whole of params.yaml: the planner sections plus every stage's section."""
 
     #: null: $PIPELINE_DATA_DIR, else ../shared/data beside the project.
     data_dir: Optional[str] = None
     benchmark_synthetic: BenchmarkSyntheticParams = BenchmarkSyntheticParams()
+    benchmark_random: BenchmarkRandomParams = BenchmarkRandomParams()
     arctic: ArcticParams = ArcticParams()
     arctic_plan: ArcticPlanParams = ArcticPlanParams()
     arctic_sweep: ArcticSweepParams = ArcticSweepParams()
@@ -188,7 +231,7 @@ class Params(PlannerParams):
 
 
 #: Sections whose ``overrides`` are planner params to validate at load time.
-_OVERRIDE_SECTIONS = ("benchmark_synthetic", "arctic_plan", "arctic_sweep")
+_OVERRIDE_SECTIONS = ("benchmark_synthetic", "benchmark_random", "arctic_plan", "arctic_sweep")
 
 
 def _yaml_mapping(path: Path) -> dict:

@@ -73,7 +73,7 @@ def test_small_preset_outputs_complete_and_consistent(tmp_path):
             "out_dir": str(tmp_path / "out"), "report_dir": str(tmp_path / "rep"),
             "metrics": str(tmp_path / "metrics.json"),
             "overrides": {"cmaes": {"max_iter": 20}, "direct_ipopt": {"max_iter": 30}},
-            "direct_candidates": 1,
+            "direct_candidates": 1, "methods": ["hierarchical", "graph", "direct_ipopt", "cmaes"],
         },
     })
     result = run_benchmark_synthetic(params)
