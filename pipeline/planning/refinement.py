@@ -18,7 +18,8 @@ samples of its own curve (``samples: "proportional"``; rounded up to an even
 count and capped at ``n_max_samples``, default 8: the cost of the trace and
 its gradient grows with N^3, and on held-out synthetic seeds a cap of 8 scored
 as well as 16), or a fixed ``n_samples`` (``samples: "fixed"``). Other
-segments are not conditioned on.
+segments are not conditioned on here (``hierarchical_coupled`` does, see
+:mod:`pipeline.planning.coupled`).
 
 Speed (defaults): IPOPT with a limited-memory Hessian, one softmin
 constraint per kept obstacle rather than one per obstacle sample, and the
@@ -28,14 +29,19 @@ milliseconds instead of a new symbolic build.
 
 Safety: every refined segment is re-checked on its dense output polyline
 (polyline length <= ``L_e``, exact straight-piece collision test against *all*
-obstacles, domain). A collision (the curve cut an obstacle between two
-obstacle samples) is retried ``collision_retries`` times with the clearance
-multiplied by ``retry_clearance_factor``. A segment whose solve fails or whose check fails falls
+obstacles, domain). A failed attempt (solver failure, collision between two
+obstacle samples, over length) is retried (:func:`refine_segment`): with a
+finer obstacle check and the clearance multiplied by ``retry_clearance_factor``,
+from an initial guess bent toward the most poorly covered reachable test point,
+and with a 3% shorter NLP bound. A segment whose every attempt fails falls
 back to its straight graph edge, which is always feasible (an iterate
 stopped by ``max_iter`` is not a failure: it is checked like a converged
 one); ``stages`` lists
 which segments fell back and why. Since ``sum L_e <= B`` holds exactly, the
-assembled route always verifies.
+assembled route always verifies. Afterwards :func:`redistribute` hands the
+unused budget to the refined segments (re-refined warm-started, kept only if J
+drops), and :func:`best_of_graph` returns the graph-only route instead if it
+scores better.
 """
 from __future__ import annotations
 
