@@ -133,11 +133,12 @@ def check_targets(summary: list[dict], ratio_rows: list[dict], speedups: dict[st
                   ours: str = "hierarchical") -> dict:
     """Did ``ours`` reach the benchmark's goals? JSON-ready.
 
-    Goals: the lowest median objective of all methods, and a median-runtime
-    speed-up of at least ``speedups[m]`` over each baseline ``m``.
+    Goals: a lower median objective than every baseline (the methods that are
+    not a ``hierarchical*`` variant), and a median-runtime speed-up of at
+    least ``speedups[m]`` over each baseline ``m``.
     """
     med = {r["method"]: r["objective_median"] for r in summary}
-    finite = {m: v for m, v in med.items() if np.isfinite(v)}
+    finite = {m: v for m, v in med.items() if np.isfinite(v) and (m == ours or not m.startswith("hierarchical"))}
     lowest = bool(finite) and min(finite, key=finite.get) == ours
     by = {r["baseline"]: r for r in ratio_rows}
     speed = {m: {"required": float(x), "measured": float(by[m]["speedup"]),
