@@ -177,7 +177,8 @@ stages:
       metrics/resources/arctic_scenario.json, metrics/resources/arctic_plan.json, metrics/resources/arctic_sweep.json, pipeline/core,
       pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
       pipeline/stages/params.py, pipeline/stages/resources.py, pipeline/stages/report.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py,
-      pipeline/planning/__init__.py, pipeline/planning/params.py]
+      pipeline/planning/__init__.py, pipeline/planning/params.py, metrics/arctic_ice_plan.json, metrics/replan.json, reports/replan,
+      reports/arctic_ice/ice_map.png, reports/arctic_ice/ice_vs_land_map.png]
     params: [report]
     outs:
     - reports/report.md: {cache: false}

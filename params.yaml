@@ -230,6 +230,10 @@ report:                     # reports/report.md and .html from the metrics and f
   benchmark_boxplots: reports/synthetic/boxplots.png
   resources_dir: metrics/resources
   scenario: data/processed/arctic/scenario.yaml
+  ice_metrics: metrics/arctic_ice_plan.json
+  ice_figures_dir: reports/arctic_ice
+  replan_metrics: metrics/replan.json
+  replan_figures_dir: reports/replan
 
 vessel:                    # the ship (pipeline/arctic/params.py VesselParams)
   max_concentration: 0.7   # highest sea-ice concentration it may enter; null when ice_class is given

@@ -139,6 +139,10 @@ class ReportParams(StrictModel):
     benchmark_boxplots: str = "reports/synthetic/boxplots.png"
     resources_dir: str = "metrics/resources"
     scenario: str = "data/processed/arctic/scenario.yaml"
+    ice_metrics: str = "metrics/arctic_ice_plan.json"
+    ice_figures_dir: str = "reports/arctic_ice"
+    replan_metrics: str = "metrics/replan.json"
+    replan_figures_dir: str = "reports/replan"
 
 
 class ArcticIceParams(StrictModel):

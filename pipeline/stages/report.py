@@ -162,6 +162,40 @@ def build_report_blocks(cfg: ReportParams) -> tuple[list, dict]:
                   "J (posterior trace)": r["objective"], "verified": "yes" if r["feasible"] else "no"}
                  for b in sorted(sweep["budgets"], key=float) for r in sweep["budgets"][b].values()]
         blocks.append(("table", srows, "Budget sweep."))
+    ice_p, replan_p = _path(cfg.ice_metrics), _path(cfg.replan_metrics)
+    if ice_p.is_file():
+        ice = read_json(ice_p)
+        blocks.append(("h2", "Ice the ship cannot enter"))
+        blocks.append(("p", f"No-go ice: cells above the vessel's concentration limit {ice.get('limit')} (and cells "
+                            f"of unknown concentration), buffered and split into convex pieces like the land; the "
+                            f"verifier also checks every route against the raster itself."))
+        for stem, cap in (("ice_map", "No-go ice (buffered convex pieces) and the land, with the ice-limited roadmap."),
+                          ("ice_vs_land_map", "Hierarchical routes with and without the ice limit.")):
+            png = _path(cfg.ice_figures_dir) / f"{stem}.png"
+            if png.is_file():
+                blocks.append(("figure", str(png), cap))
+        irows = [{"budget (km)": r["budget_km"], "obstacles": r["variant"], "J (posterior trace)": r["objective"],
+                  "weighted RMSE": r.get("wrmse", math.nan), "length (km)": r["length_km"],
+                  "runtime (s)": r["runtime_s"], "verified": "yes" if r["verified"] else "no",
+                  "enters no-go ice": "yes" if r.get("enters_nogo_ice") else "no"} for r in ice.get("rows", [])]
+        if irows:
+            blocks.append(("table", irows, "Hierarchical with and without the ice limit (weighted RMSE here: "
+                                           "noise-free measurements)."))
+    if replan_p.is_file():
+        rp = read_json(replan_p)
+        blocks.append(("h2", "Replanning at sea"))
+        blocks.append(("p", f"The cruise simulated leg by leg ({rp.get('stations_per_leg')} stations per leg), "
+                            f"the rest replanned from the ship's position with the budget left after each leg. "
+                            f"Executed track {rp.get('executed_length_km', math.nan):.0f} km of "
+                            f"{rp.get('budget_km', math.nan):.0f} km, verified: "
+                            f"{'yes' if rp.get('executed_verified') else 'no'}; final J "
+                            f"{rp.get('J_stations_replanned', math.nan):.4f} replanned vs "
+                            f"{rp.get('J_nonadaptive', math.nan):.4f} non-adaptive; final weighted RMSE "
+                            f"{rp.get('final_wrmse_replanned', math.nan):.4f} vs "
+                            f"{rp.get('final_wrmse_nonadaptive', math.nan):.4f}."))
+        png = _path(cfg.replan_figures_dir) / "replan_rmse.png"
+        if png.is_file():
+            blocks.append(("figure", str(png), "Weighted RMSE after each leg, replanned and non-adaptive."))
     blocks.append(("h2", "Synthetic benchmark"))
     summ = _path(cfg.benchmark_summary)
     if summ.is_file():

@@ -73,7 +73,7 @@ def test_ice_plan_stage_budget_too_short_is_a_row_not_a_crash(tmp_path, scenario
         "scenario": str(tmp_path / "land.yaml"), "scenario_ice": str(tmp_path / "ice.yaml"), "budgets": [4.3, 9.0],
         "out_dir": str(tmp_path / "routes"), "report_dir": str(tmp_path / "rep"),
         "metrics": str(tmp_path / "m.json"), "methods": ["graph"]}})
-    res = run_stage("arctic_ice_plan", p)
+    res = run_stage("arctic_ice_plan", p, record=False)
     short = [r for r in res["rows"] if r["budget"] == 4.3]
     assert all(r["status"].startswith("error: no path within budget") for r in short)
     ok = [r for r in res["rows"] if r["budget"] == 9.0 and r["variant"] == "ice-limited"]
@@ -125,4 +125,4 @@ def test_ice_plan_stage_needs_an_ice_limited_scenario(tmp_path, scenario):
     save_scenario(scenario, tmp_path / "s.yaml")
     p = params_from_dict({"arctic_ice": {"scenario": str(tmp_path / "s.yaml"), "scenario_ice": str(tmp_path / "s.yaml")}})
     with pytest.raises(StageError, match="has no meta.ice_check; it is not an ice-limited scenario"):
-        run_stage("arctic_ice_plan", p)
+        run_stage("arctic_ice_plan", p, record=False)
