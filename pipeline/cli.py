@@ -127,7 +127,9 @@ def _cmd_stage(args) -> int:
     from .stages.params import load_params
     from .stages import run_stage
 
-    run_stage(args.name, load_params(args.params))
+    # the pipeline's resource metrics record DVC's runs (the project's params.yaml);
+    # a run with another params file is an experiment and leaves them alone
+    run_stage(args.name, load_params(args.params), record=args.params is None)
     return EXIT_OK
 
 

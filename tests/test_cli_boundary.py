@@ -149,7 +149,7 @@ def test_invalid_crs_is_one_error(tmp_path, scenario_dict, capsys):
 def test_stage_errors_go_through_the_boundary(tmp_path, capsys, monkeypatch):
     import pipeline.stages as st
 
-    monkeypatch.setattr(st, "run_stage", lambda name, params: (_ for _ in ()).throw(ValueError("bad thing")))
+    monkeypatch.setattr(st, "run_stage", lambda name, params, **kw: (_ for _ in ()).throw(ValueError("bad thing")))
     assert main(["stage", "benchmark_synthetic"]) == 4
     assert "internal error: ValueError: bad thing" in _one_error(capsys)
 

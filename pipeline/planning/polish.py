@@ -111,7 +111,7 @@ def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v)
     e_start = float(sum(float(s.nlp_budget) if np.isfinite(s.nlp_budget) else s.length for s in (segs[e] for e in free)))
     avail = float(scenario.budget) * (1 - 1e-9) - fixed_len
     nlp = {"x": ca.vertcat(*zs), "f": f, "g": ca.vertcat(ca.sum1(ca.vertcat(*lens)), *g)}
-    opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
+    opts = {"print_time": False, "show_eval_warnings": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
             "ipopt.max_iter": pc.max_iter, "ipopt.tol": pc.tol,
             "ipopt.constr_viol_tol": 1e-8, "ipopt.hessian_approximation": "limited-memory",
             "ipopt.limited_memory_max_history": rc.lbfgs_history, "ipopt.linear_solver": "mumps"}

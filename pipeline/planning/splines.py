@@ -508,6 +508,9 @@ class SplineNLP:
             self._n_g_obs *= sh.n_obs
         opts = {
             "print_time": False,
+            # a trial point where the objective is NaN is IPOPT's business (it backtracks);
+            # CasADi's per-evaluation warning would only flood the stage's log
+            "show_eval_warnings": False,
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
             "ipopt.max_iter": int(max_iter),

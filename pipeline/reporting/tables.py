@@ -32,6 +32,9 @@ PAPER_ARCTIC = {
 #: Method keys -> names a reader understands.
 METHOD_NAMES = {
     "hierarchical": "Hierarchical (ours)",
+    "hierarchical_coupled": "Hierarchical, coupled segments (ours)",
+    "hierarchical_polish": "Hierarchical, coupled + joint polish (ours)",
+    "sgptools": "SGP-Tools ContinuousSGP (peer)",
     "graph": "Graph only",
     "direct_ipopt": "CasADi-IPOPT (direct)",
     "cmaes": "CMA-ES",
