@@ -89,6 +89,22 @@ class NumberSafeLoader(yaml.SafeLoader):
         return super().compose_node(parent, index)
 
 
+def _int_or_text(loader, node):
+    """YAML 1.2 integers: ``12:00`` stays the text it looks like (YAML 1.1 reads base 60, 720)."""
+    if ":" in node.value:
+        return loader.construct_scalar(node)
+    return yaml.SafeLoader.construct_yaml_int(loader, node)
+
+
+def _float_or_text(loader, node):
+    if ":" in node.value:
+        return loader.construct_scalar(node)
+    return yaml.SafeLoader.construct_yaml_float(loader, node)
+
+
+NumberSafeLoader.add_constructor("tag:yaml.org,2002:int", _int_or_text)
+NumberSafeLoader.add_constructor("tag:yaml.org,2002:float", _float_or_text)
+
 NumberSafeLoader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
     re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?

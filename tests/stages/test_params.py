@@ -97,3 +97,10 @@ def test_bad_params_through_the_module_entry_point_has_no_traceback(tmp_path):
                           capture_output=True, text=True, cwd=PROJECT_ROOT)
     assert proc.returncode == 1
     assert "Traceback" not in proc.stderr and "did you mean 'n_control'" in proc.stderr
+
+
+def test_times_are_text_not_base_60(tmp_path):
+    # YAML 1.1 reads 12:00 as 720; DVC's `-S` rewrites params.yaml without the quotes
+    p = tmp_path / "params.yaml"
+    p.write_text("arctic:\n  era5:\n    times: [12:00, '18:00']\n")
+    assert load_params(p).arctic.era5.times == ["12:00", "18:00"]
