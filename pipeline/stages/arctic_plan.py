@@ -18,12 +18,30 @@ from ..core.paths import project_path as _path
 from .errors import StageError
 from .params import Params
 
-__all__ = ["run_arctic_plan", "cruise_settings", "load_fields", "evaluate_rows"]
+__all__ = ["run_arctic_plan", "cruise_settings", "load_budget_scenarios", "load_fields", "evaluate_rows"]
 
 
 def cruise_settings(params: Params) -> tuple[float, str]:
     """Ship speed (knots, ``vessel.speed_knots``) and departure (ISO 8601, ``arctic_plan.departure``)."""
     return params.vessel.speed_knots, params.arctic_plan.departure
+
+
+def load_budget_scenarios(stage: str, scenario_file: str, budgets) -> tuple:
+    """``(scenario, one copy per plannable budget, {budget: why skipped})`` for ``stage``;
+    a :class:`StageError` when the scenario file is missing or no budget can be planned."""
+    from ..core.scenario import load_scenario
+    from ..experiments.budgets import budget_scenarios
+
+    scen_path = _path(scenario_file)
+    if not scen_path.is_file():
+        raise StageError(f"{scen_path} not found; run the arctic stages first (dvc repro arctic_scenario)")
+    scenario = load_scenario(scen_path)
+    scens, skipped = budget_scenarios(scenario, list(budgets))
+    for b, msg in skipped.items():
+        print(f"{stage}: skipping budget {b}: {msg}")
+    if not scens:
+        raise StageError(f"no budget of {stage}.budgets can be planned: " + "; ".join(skipped.values()))
+    return scenario, scens, skipped
 
 
 def load_fields(scenario):
@@ -153,8 +171,7 @@ def _figures(scenario, scenarios, routes, recons, truth, importance, fig_dir: Pa
 
 def run_arctic_plan(params: Params) -> dict:
     """Stage ``arctic_plan`` (see the module docstring)."""
-    from ..core.scenario import load_scenario
-    from ..experiments.budgets import budget_label, budget_scenarios, plan_budgets
+    from ..experiments.budgets import budget_label, plan_budgets
     from ..reporting import tables as report
     from .params import data_dir
     from .resources import measure_stage
@@ -162,16 +179,7 @@ def run_arctic_plan(params: Params) -> dict:
     with measure_stage("arctic_plan") as res:
         cfg = params.arctic_plan
         planner = params.planner().with_overrides(cfg.overrides)
-        scen_path = _path(cfg.scenario)
-        if not scen_path.is_file():
-            raise StageError(f"{scen_path} not found; run the arctic stages first (dvc repro arctic_scenario)")
-        scenario = load_scenario(scen_path)
-        budgets = list(cfg.budgets)
-        scens, skipped = budget_scenarios(scenario, budgets)
-        for b, msg in skipped.items():
-            print(f"arctic_plan: skipping budget {b}: {msg}")
-        if not scens:
-            raise StageError("no budget of arctic_plan.budgets can be planned: " + "; ".join(skipped.values()))
+        scenario, scens, skipped = load_budget_scenarios("arctic_plan", cfg.scenario, cfg.budgets)
         truth, importance, attrs = load_fields(scenario)
         by_label = {budget_label(s.budget): s for s in scens}
         out_dir, rep_dir = _path(cfg.out_dir), _path(cfg.report_dir)

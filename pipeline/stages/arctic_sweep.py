@@ -15,7 +15,6 @@ import numpy as np
 
 from ..core.io import atomic_write_text, write_json
 from ..core.paths import project_path as _path
-from .errors import StageError
 from .params import Params
 
 __all__ = ["run_arctic_sweep", "SWEEP_FIELDS"]
@@ -27,25 +26,16 @@ SWEEP_FIELDS = ["budget", "budget_km", "method", "weighted_rmse", "rmse_test_poi
 
 def run_arctic_sweep(params: Params) -> dict:
     """Stage ``arctic_sweep`` (see the module docstring)."""
-    from ..core.scenario import load_scenario
-    from ..experiments.budgets import budget_label, budget_scenarios
+    from ..experiments.budgets import budget_label
     from ..experiments.runner import run_pairs
     from ..reporting.arctic_figures import sweep_figure
-    from .arctic_plan import evaluate_rows, load_fields
+    from .arctic_plan import evaluate_rows, load_budget_scenarios, load_fields
     from .resources import measure_stage
 
     with measure_stage("arctic_sweep") as res:
         cfg = params.arctic_sweep
         planner = params.planner().with_overrides(cfg.overrides)
-        scen_path = _path(cfg.scenario)
-        if not scen_path.is_file():
-            raise StageError(f"{scen_path} not found; run the arctic stages first (dvc repro arctic_scenario)")
-        scenario = load_scenario(scen_path)
-        scens, skipped = budget_scenarios(scenario, list(cfg.budgets))
-        for b, msg in skipped.items():
-            print(f"arctic_sweep: skipping budget {b}: {msg}")
-        if not scens:
-            raise StageError("no budget of arctic_sweep.budgets can be planned: " + "; ".join(skipped.values()))
+        scenario, scens, skipped = load_budget_scenarios("arctic_sweep", cfg.scenario, cfg.budgets)
         truth, importance, _ = load_fields(scenario)
         rows = run_pairs(scens, list(cfg.methods), planner, _path(cfg.out_dir), n_jobs=cfg.n_jobs,
                          backend=cfg.backend, scheduler=cfg.scheduler, desc="arctic_sweep")

@@ -17,13 +17,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Any, Literal, Optional
 
-import yaml
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ..arctic.params import ArcticParams
 from ..arctic.params import VesselParams
 from ..core.config import Float, Int, StrictModel, describe_validation_error
-from ..core.schema import NumberSafeLoader
+from ..core.schema import load_yaml
 from ..core.errors import PipelineError
 from ..core.paths import PROJECT_ROOT, resolve_data_dir
 from ..planning.params import MethodName, PlannerParams
@@ -239,16 +238,14 @@ _OVERRIDE_SECTIONS = ("benchmark_synthetic", "benchmark_random", "arctic_plan", 
 
 
 def _yaml_mapping(path: Path) -> dict:
+    """The parsed params file (:func:`pipeline.core.schema.load_yaml`: UTF-8, YAML 1.2 numbers,
+    no duplicate keys or aliases) as a mapping of sections."""
     try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise ParamsError(f"params file {path} is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+        user = load_yaml(path, "params file")
+    except ValueError as exc:
+        raise ParamsError(str(exc)) from None
     except OSError as exc:
         raise ParamsError(f"params file {path} cannot be read: {exc.strerror}") from None
-    try:
-        user = yaml.load(text, Loader=NumberSafeLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as exc:
-        raise ParamsError(f"params file {path} is not valid YAML: {' '.join(str(exc).split())}") from None
     if user is None:
         return {}
     if not isinstance(user, dict):
