@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from ..core.ice_check import nogo_cells
 from .coastline import _polygonal, check_decomposition, convex_decomposition, simplify_conservative
 from .params import ArcticError
 
@@ -58,19 +59,14 @@ def unknown_cells(field, frame, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
 
 def nogo_mask(sic: np.ndarray, water: np.ndarray, limit: float, unknown: np.ndarray | None = None,
               unknown_is_nogo: bool = True) -> np.ndarray:
-    """(ny, nx) bool: water cells above ``limit``, plus unknown cells if ``unknown_is_nogo``.
+    """(ny, nx) bool: water cells above ``limit``, plus unknown cells if ``unknown_is_nogo``
+    (the verifier's rule, :func:`pipeline.core.ice_check.nogo_cells`).
 
     A water cell whose concentration is NaN counts as unknown."""
     sic = np.asarray(sic, float)
     water = np.asarray(water, bool)
-    unk = ~np.isfinite(sic)
-    if unknown is not None:
-        unk = unk | np.asarray(unknown, bool)
-    with np.errstate(invalid="ignore"):
-        out = water & (sic > limit)
-    if unknown_is_nogo:
-        out |= water & unk
-    return out
+    unk = np.zeros(water.shape, bool) if unknown is None else np.asarray(unknown, bool)
+    return nogo_cells(sic, water, unk, limit, unknown_is_nogo)
 
 
 def ice_region(mask: np.ndarray, xs: np.ndarray, ys: np.ndarray, h: float, buffer: float):

@@ -27,19 +27,15 @@ def shortest_path_length(scenario: Scenario) -> float:
     g = scenario.graph
     if g is None:
         return straight
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import dijkstra
+    from ..core.graph import GraphError, shortest_path_lengths, snap_to_vertex
 
-    v, e = np.asarray(g.vertices, float), np.asarray(g.edges, int)
-    d = np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1)
-    n = len(v)
-    m = coo_matrix((np.concatenate([d, d]), (np.concatenate([e[:, 0], e[:, 1]]),
-                                            np.concatenate([e[:, 1], e[:, 0]]))), shape=(n, n)).tocsr()
-    si = np.flatnonzero(np.linalg.norm(v - scenario.start, axis=1) <= 1e-9 * max(1.0, np.abs(v).max()))
-    gi = np.flatnonzero(np.linalg.norm(v - scenario.goal, axis=1) <= 1e-9 * max(1.0, np.abs(v).max()))
-    if not len(si) or not len(gi):
+    v = np.asarray(g.vertices, float)
+    tol = 1e-9 * max(1.0, float(np.abs(v).max()))
+    try:
+        si, gi = snap_to_vertex(v, scenario.start, tol), snap_to_vertex(v, scenario.goal, tol)
+    except GraphError:
         return straight
-    dist = float(dijkstra(m, indices=int(si[0]))[int(gi[0])])
+    dist = float(shortest_path_lengths(g, si)[gi])
     return dist if np.isfinite(dist) else straight
 
 
