@@ -65,9 +65,21 @@ coupled:                  # hierarchical_coupled sweeps
 polish:                   # hierarchical_polish joint NLP
   n_samples: 32
   margin: 0.3
+  unused_share: 2.0       # a segment may also take 2x its share of the unused budget
   max_iter: 150
   tol: 1.0e-04
   attempts: 3             # collision: retry with clearance x refinement.retry_clearance_factor
+  start: hierarchical     # polish the hierarchical route (coupled: the hierarchical_coupled one)
+  free_junctions: true    # the path's inner vertices move, within junction_step lengthscales
+  junction_step: 1.0
+  control_spacing: 1.0    # one control interval per lengthscale of segment length ...
+  max_control: 12         # ... at most this many control points per segment
+  rounds: 2               # re-prune and re-solve while J drops by rel_tol
+  rel_tol: 0.01
+  bound: budget           # energy bounds' sum <= budget left (start: warm start's, rescaled)
+  density_noise: true     # noise x n_samples / n_measurements
+  redistribute: true      # the refinement redistribution runs before the polish
+  warm_retry: true        # collision retries start from the colliding solution
 sgptools:                 # optional peer: pip install -e ".[peers]"
   num_waypoints: 15
   sampling_rate: 20

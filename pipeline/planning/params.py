@@ -123,10 +123,36 @@ class PolishParams(StrictModel):
     n_samples: Int = Field(32, ge=2, le=10_000)
     #: each segment keeps the obstacles of the ellipse of its current length plus this margin.
     margin: Float = Field(0.3, ge=0)
+    #: ... plus unused_share times its length's share of the budget the route leaves unused.
+    unused_share: Float = Field(2.0, ge=0)
     max_iter: Int = Field(150, ge=1)
     tol: Float = Field(1e-4, gt=0)
     #: on a collision, retry with clearance x refinement.retry_clearance_factor.
     attempts: Int = Field(3, ge=1, le=20)
+    #: route polished: ``coupled`` (the hierarchical_coupled sweeps first) or ``hierarchical``.
+    start: Literal["coupled", "hierarchical"] = "hierarchical"
+    #: the path's inner vertices (segment junctions) become variables, each in a box of
+    #: half-width junction_step kernel lengthscales around its vertex (pruning stays exact).
+    free_junctions: bool = True
+    junction_step: Float = Field(1.0, ge=0)
+    #: one control interval per control_spacing lengthscales of segment length (0: keep the
+    #: refinement's control points), at most max_control points per segment.
+    control_spacing: Float = Field(1.0, ge=0)
+    max_control: Int = Field(12, ge=4, le=64)
+    #: rebuild (re-prune around the new lengths) and re-solve while a round lowers J by
+    #: at least rel_tol, at most rounds times.
+    rounds: Int = Field(2, ge=1, le=20)
+    rel_tol: Float = Field(0.01, ge=0)
+    #: ``budget``: the energy bounds' sum is held below the budget left (always within B);
+    #: ``start``: begin at the warm start's energy bounds, rescale after an overrun.
+    bound: Literal["budget", "start"] = "budget"
+    #: fewer objective samples than measurements: scale the noise variance by
+    #: n_samples / n_measurements (each sample stands for that many measurements).
+    density_noise: bool = True
+    #: start ``hierarchical``: run the refinement's budget redistribution before the polish.
+    redistribute: bool = True
+    #: a collision retry starts from the colliding solution instead of the warm start.
+    warm_retry: bool = True
 
 
 class SgptoolsParams(StrictModel):

@@ -1,18 +1,30 @@
-"""``hierarchical_polish``: one joint NLP over all refined segments, from the coupled route.
+"""``hierarchical_polish``: one joint NLP over all segments of a hierarchical route.
 
-Decision variables: the interior control points of every refined segment of the
-``hierarchical_coupled`` solution (warm start). Objective: the posterior trace
-at the test points given ``polish.n_samples`` samples spread over the whole
-route in proportion to segment length (refined segments sampled on their
-splines, the straight fallen-back segments fixed). Constraints: the single
-budget ``sum_e length_e <= B - (fixed lengths)`` (smooth energy bound of each
-dense polyline, as in refinement; budget may move between segments), per
-segment ``length_e <= current length + polish.margin`` (so each segment stays
-in the ellipse of that length and the obstacles pruned for it are all it can
-meet, paper Lemma 2), and the smooth obstacle constraints of those obstacles.
-The result is accepted only if every dense segment passes the exact collision,
-length and domain checks and the evaluator's J of the route drops; otherwise
-the coupled route is kept and ``stages['polish']`` says why.
+Start (``polish.start``): the plain ``hierarchical`` segments (default: graph
+stage, allocation, refinement with its retries and redistribution) or the
+``hierarchical_coupled`` ones. Decision variables: every segment's interior
+control points (a fallen-back straight segment becomes a straight spline, a
+segment longer than ``control_spacing`` lengthscales per interval is refitted
+to more control points, up to ``max_control``) and, with ``free_junctions``,
+the path's inner vertices, each in a box of half-width ``junction_step``
+lengthscales around its vertex (the route may leave the graph's vertices where
+the information is). Objective: the posterior trace at the test points given
+``polish.n_samples`` samples spread over the route in proportion to segment
+length, each standing for ``n_measurements / n_samples`` measurements
+(``density_noise``: noise variance scaled by the inverse). Constraints: the
+single budget ``sum_e energy_e <= B`` (each dense polyline is no longer than
+its energy bound; budget moves between segments), per segment ``length_e <=
+current length + margin_e`` with ``margin_e = margin + unused_share x`` its
+share of the unused budget, and the smooth obstacle constraints of the
+obstacles that may meet the ellipse of the *old* junctions with major axis
+``length_e + margin_e + 2 sqrt(2) h`` (``h`` the junction box half-width): a
+point whose focal sum to the moved ends is at most ``length_e + margin_e`` has
+at most that to the old ends, so no obstacle the segment can reach is pruned
+(paper Lemma 2, widened). A round is accepted only if every dense segment
+passes the exact collision, length and domain checks and the evaluator's J of
+the route drops; up to ``rounds`` rounds re-prune around the new route while J
+drops by ``rel_tol``. Otherwise the start route is kept and
+``stages['polish']`` says why.
 """
 from __future__ import annotations
 
@@ -25,10 +37,12 @@ from ..core.geometry import CONTACT_TOL, Circle, segments_collide
 from ..core.routes import PlanResult
 from ..core.scenario import Scenario
 from .coupled import coupled_route
-from .refinement import SegmentResult, assemble, best_of_graph, prune_obstacles, route_objective
-from .params import PlannerParams
+from .graph_stage import graph_stage, graph_stage_details
+from .refinement import (SegmentResult, assemble, best_of_graph, prune_obstacles, refine_segments,
+                         refinement_stages, route_objective)
+from .params import PlannerParams, PolishParams
 from .splines import (_length_function, _objective_function, _obstacle_function, _piece, basis_matrix,
-                      face_bucket)
+                      face_bucket, straight_control_points)
 
 __all__ = ["polish_segments", "plan_hierarchical_polish"]
 
@@ -44,14 +58,70 @@ def _obstacle_row(o) -> tuple:
     return k, np.concatenate([o.normals[idx, 0], o.normals[idx, 1], o.offsets[idx]])
 
 
+def _warm_controls(seg, u, v, n_target: int, n_default: int, degree: int) -> np.ndarray:
+    """Control points (n, 2) of segment ``seg`` from ``u`` to ``v`` as the polish's warm start.
+
+    A refined segment keeps its spline, a fallen-back one becomes the straight
+    spline of ``n_default`` points; with ``n_target`` more points the curve is
+    refitted (least squares on 200 parameters, ends fixed).
+    """
+    if seg.refined and seg.control_points is not None:
+        cp = np.asarray(seg.control_points, float)
+    else:
+        cp = straight_control_points(u, v, n_default, degree)
+    n = len(cp)
+    if n_target <= n:
+        return cp
+    s = np.linspace(0.0, 1.0, 200)
+    y = basis_matrix(n, degree, s) @ cp
+    b = basis_matrix(n_target, degree, s)
+    rhs = y - np.outer(b[:, 0], cp[0]) - np.outer(b[:, -1], cp[-1])
+    inner = np.linalg.lstsq(b[:, 1:-1], rhs, rcond=None)[0]
+    return np.vstack([cp[0], inner, cp[-1]])
+
+
+def polish_control_count(pc: PolishParams, length: float, n_current: int, lengthscale: float) -> int:
+    """Control points of a segment of ``length`` in the polish: one interval per
+    ``pc.control_spacing`` kernel lengthscales of length (0: keep ``n_current``), at
+    least ``n_current``, at most ``pc.max_control``."""
+    if pc.control_spacing <= 0:
+        return n_current
+    want = int(np.ceil(length / (pc.control_spacing * lengthscale))) + 1
+    return int(max(n_current, min(pc.max_control, want)))
+
+
 def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v) -> tuple[list | None, dict]:
-    """The joint NLP (module docstring). Returns ``(new segments or None, info)``."""
+    """The joint NLP (module docstring), repeated for up to ``polish.rounds`` rounds while
+    each round lowers J by at least ``polish.rel_tol``. Returns ``(new segments or None, info)``."""
+    pc = params.polish
+    t0 = time.perf_counter()
+    info = {"rounds": [], "objective_before": route_objective(scenario, assemble(segs, scenario))}
+    cur, u_cur, v_cur, accepted = segs, np.asarray(u, float), np.asarray(v, float), False
+    for _ in range(pc.rounds):
+        new, rec = _polish_round(scenario, params, cur, u_cur, v_cur)
+        info["rounds"].append(rec)
+        if new is None:
+            break
+        j_old = rec["objective_before"]
+        cur, accepted = new, True
+        u_cur = np.array([s.polyline[0] for s in cur])
+        v_cur = np.array([s.polyline[-1] for s in cur])
+        if j_old - rec["objective"] < pc.rel_tol * j_old:
+            break
+    info.update(accepted=accepted, runtime_s=time.perf_counter() - t0,
+                objective_after=route_objective(scenario, assemble(cur, scenario)))
+    return (cur if accepted else None), info
+
+
+def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v) -> tuple[list | None, dict]:
+    """One build and solve of the joint NLP from ``segs`` (junctions ``u[e], v[e]``)."""
     import casadi as ca
 
     pc = params.polish
     rc = params.refinement
     t0 = time.perf_counter()
-    free = [e for e, s in enumerate(segs) if s.refined and s.control_points is not None]
+    n_seg = len(segs)
+    free = [e for e, s in enumerate(segs) if pc.free_junctions or (s.refined and s.control_points is not None)]
     if not free:
         return None, {"accepted": False, "reason": "no refined segment"}
     lengths = np.array([s.length for s in segs])
@@ -61,23 +131,50 @@ def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v)
     while n_e.sum() > n_slots:
         n_e[np.argmax(n_e)] -= 1
     fixed_pts = [arc_length_samples(segs[e].polyline, int(n_e[e]) + 2)[1:-1]
-                 for e in range(len(segs)) if e not in free]
-    kern = [scenario.kernel.lengthscale, scenario.kernel.variance, scenario.kernel.noise_variance]
-    beta = rc.lse_sharpness / scenario.kernel.lengthscale
-    gamma = rc.softmin_sharpness / scenario.kernel.lengthscale
+                 for e in range(n_seg) if e not in free]
+    ell = scenario.kernel.lengthscale
+    # n_slots objective samples stand for the route's n_measurements: each then carries
+    # n_measurements / n_slots measurements' worth of noise averaging (pc.density_noise)
+    noise = scenario.kernel.noise_variance
+    if pc.density_noise and scenario.n_measurements > n_slots:
+        noise = noise * n_slots / scenario.n_measurements
+    kern = [ell, scenario.kernel.variance, noise]
+    beta = rc.lse_sharpness / ell
+    gamma = rc.softmin_sharpness / ell
     d, n_obs, n_len = rc.degree, rc.n_obs, rc.n_length
     form = rc.length_form
-    zs, x_parts, g, lbg, ubg, x0, lbx, ubx, lens, info_kept = [], [], [], [], [], [], [], [], [], []
-    margin = pc.margin
+    dom = scenario.domain
+    # junction e (between segments e-1 and e, 1 <= e < n_seg) as variables in a box of
+    # half-width h around its vertex: a point of segment e then has focal sum w.r.t. the
+    # old ends at most length + 2 sqrt(2) h, so the pruning below stays exact
+    h = pc.junction_step * ell if pc.free_junctions else 0.0
+    jvars, jx0, jlb, jub = {}, [], [], []
+    if h > 0:
+        for e in range(1, n_seg):
+            jvars[e] = ca.MX.sym(f"j{e}", 2)
+            p = np.asarray(u[e], float)
+            jx0.append(p)
+            jlb.append(np.maximum(p - h, [dom.xmin, dom.ymin]))
+            jub.append(np.minimum(p + h, [dom.xmax, dom.ymax]))
+    grow = 2.0 * np.sqrt(2.0) * h
+    zs, x_parts, g, lbg, ubg, x0, lbx, ubx, lens, info_kept, shapes = [], [], [], [], [], [], [], [], [], [], []
+    # segment e may grow by margin plus unused_share times its share of the unused budget
+    unused = max(0.0, float(scenario.budget) - total)
+    margins = pc.margin + pc.unused_share * unused * lengths / max(total, 1e-12)
     for e in free:
         s = segs[e]
-        n = len(s.control_points)
+        margin = float(margins[e])
+        n_cur = len(s.control_points) if (s.refined and s.control_points is not None) else rc.n_control
+        n = polish_control_count(pc, s.length + margin, n_cur, ell)
+        cp = _warm_controls(s, u[e], v[e], n, rc.n_control, d)
+        shapes.append(n)
         z = ca.MX.sym(f"z{e}", 2 * (n - 2))
         zs.append(z)
-        ctrl = ca.vertcat(ca.DM(u[e]).T, ca.reshape(z, 2, n - 2).T, ca.DM(v[e]).T)
+        a = jvars.get(e, ca.DM(u[e]).T)
+        b = jvars.get(e + 1, ca.DM(v[e]).T)
+        ctrl = ca.vertcat(ca.reshape(a, 1, 2), ca.reshape(z, 2, n - 2).T, ca.reshape(b, 1, 2))
         x_parts.append(ca.mtimes(ca.DM(basis_matrix(n, d, (np.arange(n_e[e]) + 0.5) / n_e[e])), ctrl))
-        s_dense = np.linspace(0.0, 1.0, n_len + 1)
-        d_len = np.diff(basis_matrix(n, d, s_dense), axis=0)
+        d_len = np.diff(basis_matrix(n, d, np.linspace(0.0, 1.0, n_len + 1)), axis=0)
         le = _piece(("length", n, d, n_len, form), lambda: _length_function(ca, n, d_len, form))(
             ctrl, ca.DM(u[e]), ca.DM(v[e]))
         lens.append(le)
@@ -85,7 +182,7 @@ def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v)
         lbg.append(0.0)
         ubg.append(s.length + margin)
         b_obs = basis_matrix(n, d, (np.arange(n_obs) + 0.5) / n_obs)
-        kept = prune_obstacles(scenario.obstacles, u[e], v[e], s.length + margin)
+        kept = prune_obstacles(scenario.obstacles, u[e], v[e], s.length + margin + grow)
         info_kept.append(len(kept))
         for o in kept:
             kind, row = _obstacle_row(o)
@@ -95,8 +192,7 @@ def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v)
             g.append(fun(ctrl, ca.DM(row), ca.DM([beta, gamma])))
             lbg.append(-1.0)            # marks an obstacle row; set to the clearance per attempt
             ubg.append(np.inf)
-        x0.append(s.control_points[1:-1].reshape(-1))
-        dom = scenario.domain
+        x0.append(cp[1:-1].reshape(-1))
         lbx.append(np.tile([dom.xmin, dom.ymin], n - 2))
         ubx.append(np.tile([dom.xmax, dom.ymax], n - 2))
     n_real = int(sum(n_e[e] for e in free) + sum(len(p) for p in fixed_pts))
@@ -107,10 +203,11 @@ def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v)
     obj = _piece(("objective", n_slots, n_slots, len(scenario.test_points)),
                  lambda: _objective_function(ca, n_slots, n_slots, len(scenario.test_points)))
     f = obj(xall, ca.DM(kern), ca.DM(scenario.test_points), ca.DM(w), ca.DM(np.eye(n_slots)))
-    fixed_len = float(sum(lengths[e] for e in range(len(segs)) if e not in free))
+    fixed_len = float(sum(lengths[e] for e in range(n_seg) if e not in free))
     e_start = float(sum(float(s.nlp_budget) if np.isfinite(s.nlp_budget) else s.length for s in (segs[e] for e in free)))
     avail = float(scenario.budget) * (1 - 1e-9) - fixed_len
-    nlp = {"x": ca.vertcat(*zs), "f": f, "g": ca.vertcat(ca.sum1(ca.vertcat(*lens)), *g)}
+    xs = zs + [jvars[e] for e in sorted(jvars)]
+    nlp = {"x": ca.vertcat(*xs), "f": f, "g": ca.vertcat(ca.sum1(ca.vertcat(*lens)), *g)}
     opts = {"print_time": False, "show_eval_warnings": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
             "ipopt.max_iter": pc.max_iter, "ipopt.tol": pc.tol,
             "ipopt.constr_viol_tol": 1e-8, "ipopt.hessian_approximation": "limited-memory",
@@ -118,13 +215,21 @@ def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v)
     solver = ca.nlpsol("polish", "ipopt", nlp, opts)
     t_build = time.perf_counter() - t0
     j_cur = route_objective(scenario, assemble(segs, scenario))
-    x0v, lbxv, ubxv = np.concatenate(x0), np.concatenate(lbx), np.concatenate(ubx)
-    bound = min(e_start, avail * e_start / max(total - fixed_len, 1e-12))
+    x0v = np.concatenate(x0 + jx0)
+    lbxv, ubxv = np.concatenate(lbx + jlb), np.concatenate(ubx + jub)
+    # the energy bound of a warm start is at least its polyline length; start from the sum of
+    # the segments' energy bounds when that fits the budget (refitted segments: their length)
+    # sum of energy bounds <= avail keeps every polyline within the budget (a polyline is
+    # no longer than its energy bound); pc.bound == "start" begins at the warm start's
+    # energy bounds and rescales on an overrun instead
+    bound = avail if pc.bound == "budget" else min(e_start, avail * e_start / max(total - fixed_len, 1e-12))
     info = {"n_free_segments": len(free), "n_samples": n_real, "obstacles_kept": info_kept,
-            "build_s": t_build, "objective_before": j_cur, "attempts": []}
+            "n_control": shapes, "free_junctions": len(jvars), "build_s": t_build,
+            "objective_before": j_cur, "attempts": []}
     lbg = np.asarray(lbg, float)
     obs_rows = lbg < 0
     clearance = rc.clearance
+    n_junction_vars = 2 * len(jvars)
     for attempt in range(pc.attempts):
         lbg_a = np.where(obs_rows, clearance, lbg)
         sol = solver(x0=x0v, lbx=lbxv, ubx=ubxv, lbg=np.concatenate([[0.0], lbg_a]),
@@ -137,17 +242,20 @@ def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v)
         if not (st.get("success") or status in ("Maximum_Iterations_Exceeded", "Solved_To_Acceptable_Level")):
             rec["reason"] = f"solver:{status}"
             break
-        z = np.clip(np.asarray(sol["x"]).reshape(-1), lbxv, ubxv)
+        xv = np.clip(np.asarray(sol["x"]).reshape(-1), lbxv, ubxv)
+        jpos = xv[len(xv) - n_junction_vars:].reshape(-1, 2) if n_junction_vars else np.zeros((0, 2))
+        junction = {e: jpos[i] for i, e in enumerate(sorted(jvars))}
         new, k, bad = list(segs), 0, None
-        for e in free:
+        for e, n in zip(free, shapes):
             s = segs[e]
-            n = len(s.control_points)
-            ctrl = np.vstack([u[e], z[k:k + 2 * (n - 2)].reshape(n - 2, 2), v[e]])
+            a = junction.get(e, np.asarray(u[e], float))
+            b = junction.get(e + 1, np.asarray(v[e], float))
+            ctrl = np.vstack([a, xv[k:k + 2 * (n - 2)].reshape(n - 2, 2), b])
             k += 2 * (n - 2)
             poly = basis_matrix(n, d, np.linspace(0.0, 1.0, n_len + 1)) @ ctrl
-            poly[0], poly[-1] = u[e], v[e]
+            poly[0], poly[-1] = a, b
             ln = float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)))
-            if ln > s.length + margin:
+            if ln > s.length + margins[e]:
                 bad = "segment_over_margin"
             elif not np.all(scenario.domain.contains(poly)):
                 bad = "outside_domain"
@@ -161,6 +269,8 @@ def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v)
             rec["reason"] = bad
             if bad == "collision":          # a chord cut an obstacle between samples: more clearance
                 clearance *= rc.retry_clearance_factor
+                if pc.warm_retry:           # from the colliding solution, which is close
+                    x0v = xv
                 continue
             break
         ln_total = float(sum(x.length for x in new))
@@ -174,7 +284,7 @@ def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v)
         j = route_objective(scenario, assemble(new, scenario))
         rec["objective"] = j
         if j < j_cur:
-            info.update(accepted=True, objective_after=j, runtime_s=time.perf_counter() - t0)
+            info.update(accepted=True, objective=j, runtime_s=time.perf_counter() - t0)
             return new, info
         rec["reason"] = "no_improvement"
         break
@@ -182,13 +292,32 @@ def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v)
     return None, info
 
 
+def _hierarchical_route(scenario: Scenario, params: PlannerParams):
+    """Graph stage, allocation and refinement (no sweeps): ``(segs, u, v, stages)``."""
+    t0 = time.perf_counter()
+    res = graph_stage(scenario, params, budget_fraction=params.graph.budget_fraction)
+    t_graph = time.perf_counter() - t0
+    if not params.polish.redistribute:    # the joint polish moves budget between segments itself
+        params = params.model_copy(update={"refinement": params.refinement.model_copy(
+            update={"redistribute_rounds": 0})})
+    out = refine_segments(scenario, params, res.path)
+    if out is None:
+        return None, None, None, {"graph": graph_stage_details(res)}
+    segs, u, v, n_s, alloc, r_kernel, times, log = out
+    stages = {"graph": graph_stage_details(res),
+              **refinement_stages(segs, alloc, r_kernel, {**times, "graph_s": t_graph}, log)}
+    return segs, u, v, stages
+
+
 def plan_hierarchical_polish(scenario: Scenario, params: PlannerParams) -> PlanResult:
-    """The ``hierarchical_polish`` method: ``hierarchical_coupled``, then the joint polish."""
-    segs, u, v, stages = coupled_route(scenario, params)
+    """The ``hierarchical_polish`` method: the ``polish.start`` route (``hierarchical_coupled``
+    or plain ``hierarchical`` segments), then the joint polish."""
+    route = coupled_route if params.polish.start == "coupled" else _hierarchical_route
+    segs, u, v, stages = route(scenario, params)
     if segs is None:
         return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial", stages=stages)
     new, info = polish_segments(scenario, params, segs, u, v)
     stages["polish"] = info
-    status = "polished" if new is not None else "coupled_unpolished"
+    status = "polished" if new is not None else "unpolished"
     return best_of_graph(scenario, params, PlanResult(path=assemble(new or segs, scenario), status=status,
                                                       stages=stages))

@@ -34,4 +34,73 @@ def test_new_methods_verified_and_not_worse(scenario):
         assert r["objective"] <= graph["objective"] + 1e-9
     assert "redistribution" in hier["stages"] and "selected" in hier["stages"]
     assert "coupled" in coupled["stages"] and "polish" in polish["stages"]
+
+
+def test_polish_from_hierarchical_never_worse_than_hierarchical(scenario):
+    hier = plan(scenario, "hierarchical", DEFAULTS)
+    polish = plan(scenario, "hierarchical_polish", DEFAULTS)
+    assert polish["feasible"] and polish["objective"] <= hier["objective"] + 1e-9
+
+
+def test_polish_from_coupled_start(scenario):
+    p = DEFAULTS.with_overrides({"polish": {"start": "coupled"}})
+    coupled = plan(scenario, "hierarchical_coupled", p)
+    polish = plan(scenario, "hierarchical_polish", p)
+    assert "coupled" in polish["stages"] and polish["feasible"]
     assert polish["objective"] <= coupled["objective"] + 1e-9
+
+
+def test_refit_keeps_ends_and_curve():
+    from pipeline.planning.polish import _warm_controls
+    from pipeline.planning.refinement import SegmentResult
+    from pipeline.planning.splines import evaluate_spline
+
+    cp = np.array([[0, 0], [0.5, 1.0], [1.5, 1.2], [2.5, 0.4], [3, 0]], float)
+    seg = SegmentResult(0, cp, 4.0, 4.0, True, None, "", 0, 0.0, 0.0, 4, 0, 0, 0.0, cp)
+    new = _warm_controls(seg, cp[0], cp[-1], 9, 5, 3)
+    assert new.shape == (9, 2) and np.allclose(new[[0, -1]], cp[[0, -1]])
+    s = np.linspace(0, 1, 101)
+    assert np.max(np.abs(evaluate_spline(new, 3, s) - evaluate_spline(cp, 3, s))) < 0.02
+    straight = SegmentResult(0, cp[[0, -1]], 3.0, 3.0, False, "collision", "", 0, 0.0, 0.0, 4, 0, 0, np.nan)
+    line = _warm_controls(straight, cp[0], cp[-1], 5, 5, 3)
+    assert np.allclose(line[:, 1], 0.0)
+
+
+def test_polish_control_count():
+    from pipeline.planning.polish import polish_control_count
+    from pipeline.planning.params import PolishParams
+
+    pc = PolishParams(control_spacing=1.0, max_control=12)
+    assert polish_control_count(pc, 0.5, 5, 0.35) == 5          # never fewer than the refinement's
+    assert polish_control_count(pc, 2.0, 5, 0.35) == 7          # ceil(2.0 / 0.35) + 1
+    assert polish_control_count(pc, 100.0, 5, 0.35) == 12       # capped
+    assert polish_control_count(PolishParams(control_spacing=0.0), 9.0, 5, 0.35) == 5
+
+
+def test_free_junctions_move_within_their_box_and_route_verifies():
+    from pipeline.experiments.layouts import random_layout
+    from pipeline.experiments.synthetic import synthetic_instance
+
+    scen = synthetic_instance(random_layout(7, "open", n_measurements=60), 7000, n_test_points=35,
+                              n_measurements=60, min_separation=1.0)
+    r = plan(scen, "hierarchical_polish", DEFAULTS)
+    pol = r["stages"]["polish"]
+    assert r["feasible"] and pol["accepted"] and r["length"] <= scen.budget * (1 + 1e-9)
+    assert pol["objective_after"] < pol["objective_before"]
+    verts = np.asarray(scen.graph.vertices, float)
+    path = np.asarray(r["path"], float)
+    h = DEFAULTS.polish.junction_step * scen.kernel.lengthscale * DEFAULTS.polish.rounds
+    vertex_path = r["stages"]["graph"]["path_vertices"]
+    inner = verts[np.asarray(vertex_path[1:-1], int)]
+    # each inner graph vertex has a route point within the rounds' junction boxes
+    for p in inner:
+        assert np.min(np.max(np.abs(path - p), axis=1)) <= h + 1e-9
+    assert pol["rounds"][0]["free_junctions"] == len(inner)
+
+
+def test_polish_without_freedom_keeps_junctions(scenario):
+    p = DEFAULTS.with_overrides({"polish": {"free_junctions": False, "control_spacing": 0.0, "rounds": 1}})
+    r = plan(scenario, "hierarchical_polish", p)
+    assert r["feasible"]
+    rec = r["stages"]["polish"]["rounds"][0]
+    assert rec.get("free_junctions", 0) == 0
