@@ -188,3 +188,21 @@ def test_export_allow_infeasible_odd_routes(tmp_path, scenario_dict, capsys, cha
 def test_device_output_refused(tmp_path, scen_file, capsys):
     assert _plan(scen_file, "/dev/null") == 1
     assert "not a regular file" in _one_error(capsys)
+
+
+def test_sigterm_is_an_interrupt_exit_130_and_no_output(tmp_path, scen_file):
+    import signal
+    import time
+
+    params = tmp_path / "params.yaml"
+    params.write_text("cmaes: {max_iter: 10000000, time_limit_s: 60.0}\n")
+    out = tmp_path / "r.json"
+    proc = subprocess.Popen([sys.executable, "-m", "pipeline", "plan", "--scenario", str(scen_file),
+                             "--method", "cmaes", "--params", str(params), "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(4.0)                      # imported and planning
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines()[-1] == "error: interrupted"
+    assert not out.exists()

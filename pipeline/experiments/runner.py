@@ -36,6 +36,32 @@ def solver_build_seconds(stages: dict) -> float:
     return total
 
 
+def die_with_parent() -> None:
+    """Worker initializer: on Linux, ask the kernel to send this process SIGTERM when its
+    parent dies (even by SIGKILL), so no worker outlives its stage; elsewhere a no-op."""
+    import ctypes
+    import signal
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGTERM))   # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
+def stop_workers(pool) -> None:
+    """Cancel queued jobs and terminate the worker processes of a ``ProcessPoolExecutor``."""
+    procs = list(getattr(pool, "_processes", {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in procs:
+        proc.join(timeout=5)
+
+
 def _plan_one(scenario_dict: dict, method: str, params: PlannerParams, route_path: str, instance: int) -> dict:
     """Worker: plan one (instance, method), write its route, return its CSV row."""
     from ..planning.registry import plan
@@ -103,11 +129,19 @@ def run_pairs(instances: list[Scenario], methods: list[str], params: PlannerPara
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
-        with ProcessPoolExecutor(max_workers=n_jobs, mp_context=mp.get_context("spawn")) as pool:
+        pool = ProcessPoolExecutor(max_workers=n_jobs, mp_context=mp.get_context("spawn"),
+                                   initializer=die_with_parent)
+        try:
             futures = {pool.submit(_plan_one, *job): i for i, job in enumerate(jobs)}
             for fut in as_completed(futures):
                 rows[futures[fut]] = fut.result()
                 bar.update()
+        except BaseException:
+            # interrupted (Ctrl-C, SIGTERM) or failed: stop the workers now instead of
+            # letting them finish the queue behind a dead parent
+            stop_workers(pool)
+            raise
+        pool.shutdown(wait=True)
     bar.close()
     return rows
 

@@ -1,0 +1,94 @@
+"""Worker processes never outlive the process that runs the benchmark."""
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux-only")
+
+SCRIPT = textwrap.dedent('''
+    import sys
+    from pathlib import Path
+    from pipeline.core.scenario import load_scenario
+    from pipeline.experiments.runner import run_pairs
+    from pipeline.planning.params import PlannerParams
+
+    if __name__ == "__main__":
+        s = load_scenario(sys.argv[1])
+        # every job runs for its whole 60 s cap, far longer than the test waits
+        slow = PlannerParams().with_overrides({"cmaes": {"max_iter": 10**7, "time_limit_s": 60.0}})
+        run_pairs([s] * 6, ["cmaes"], slow, Path(sys.argv[2]), n_jobs=2)
+''')
+
+
+def _workers(pid: int) -> list[int]:
+    try:
+        kids = open(f"/proc/{pid}/task/{pid}/children").read().split()
+    except OSError:
+        return []
+    out = []
+    for k in kids:
+        try:
+            if b"spawn_main" in open(f"/proc/{k}/cmdline", "rb").read():
+                out.append(int(k))
+        except OSError:
+            pass
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = [ln for ln in open(f"/proc/{pid}/status") if ln.startswith("State:")][0]
+    except (OSError, IndexError):
+        return False
+    return "Z" not in state.split()[1]
+
+
+def _start(tmp_path, scenario_dict):
+    from pipeline.core.scenario import save_scenario, scenario_from_dict
+
+    path = tmp_path / "s.yaml"
+    save_scenario(scenario_from_dict(scenario_dict), path)
+    script = tmp_path / "run.py"
+    script.write_text(SCRIPT)
+    proc = subprocess.Popen([sys.executable, str(script), str(path), str(tmp_path / "out")],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    kids: list[int] = []
+    while time.time() < deadline and len(kids) < 2:
+        time.sleep(0.2)
+        kids = _workers(proc.pid)
+    assert len(kids) == 2, "the pool did not start its two workers"
+    time.sleep(3.0)                       # let the workers pass their initializer
+    return proc, kids
+
+
+def _wait_gone(kids, seconds=30.0) -> list[int]:
+    deadline = time.time() + seconds
+    while time.time() < deadline and any(_alive(k) for k in kids):
+        time.sleep(0.2)
+    return [k for k in kids if _alive(k)]
+
+
+def test_workers_die_when_their_parent_is_killed(tmp_path, scenario_dict):
+    proc, kids = _start(tmp_path, scenario_dict)
+    proc.kill()                           # SIGKILL: no handler in the parent can run
+    proc.wait()
+    left = _wait_gone(kids, 10.0)
+    for k in left:
+        os.kill(k, signal.SIGKILL)
+    assert not left, f"workers {left} outlived their killed parent"
+
+
+def test_interrupt_stops_the_workers(tmp_path, scenario_dict):
+    proc, kids = _start(tmp_path, scenario_dict)
+    proc.send_signal(signal.SIGINT)      # KeyboardInterrupt in the parent: stop_workers
+    proc.wait(timeout=60)
+    left = _wait_gone(kids, 10.0)
+    for k in left:
+        os.kill(k, signal.SIGKILL)
+    assert not left
