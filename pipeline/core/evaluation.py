@@ -20,7 +20,6 @@ __all__ = [
     "arc_length_samples_batch",
     "evaluate_path",
     "verify_route",
-    "reconstruction_errors",
     "load_land",
     "land_crossing",
     "LAND_META_KEY",
@@ -279,32 +278,3 @@ def _verify(scenario: Scenario, route: dict, tol: float, land=None) -> dict:
         checks["land"]["ok"] = checks["land"]["n_crossing_segments"] == 0
     violations = [k for k, v in checks.items() if not v["ok"]]
     return {"ok": not violations, "checks": checks, "violations": violations}
-
-
-def reconstruction_errors(scenario: Scenario, measurements: np.ndarray, field_xy: np.ndarray,
-                          field_values: np.ndarray, prior_mean: float) -> dict:
-    """How well a route's measurements reconstruct a gridded truth field.
-
-    The truth at each measurement is the value of the nearest water cell of
-    the field (cell centres ``field_xy`` (g, 2), values (g,), planning units);
-    the GP posterior mean (constant ``prior_mean``) is then compared with the
-    truth at the test points and over all water cells.
-
-    Returns RMSE and mean posterior standard deviation at the test points and
-    over the grid, in field units (fraction of sea-ice cover).
-    """
-    from scipy.spatial import cKDTree
-
-    from .gp import posterior_mean_var
-
-    ok = np.isfinite(field_values)
-    xy, val = np.asarray(field_xy)[ok], np.asarray(field_values)[ok]
-    tree = cKDTree(xy)
-    y = val[tree.query(measurements)[1]]
-    out = {}
-    for name, pts in (("test_points", scenario.test_points), ("grid", xy)):
-        truth = val[tree.query(pts)[1]]
-        mean, var = posterior_mean_var(scenario.kernel, measurements, y, pts, prior_mean=prior_mean)
-        out[f"rmse_{name}"] = float(np.sqrt(np.mean((mean - truth) ** 2)))
-        out[f"mean_std_{name}"] = float(np.mean(np.sqrt(var)))
-    return out

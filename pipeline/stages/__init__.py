@@ -13,7 +13,7 @@ import importlib
 
 from .errors import StageError
 
-__all__ = ["STAGES", "StageError", "run_stage", "stage_params_keys"]
+__all__ = ["STAGES", "StageError", "run_stage"]
 
 _PLANNER = ("seed", "graph", "allocation", "refinement", "coupled", "polish", "sgptools", "direct_ipopt", "cmaes")
 _DATA = ("data_dir", "arctic.data_dir")
@@ -53,11 +53,6 @@ STAGES: dict[str, tuple[str, tuple[str, ...]]] = {
     "arctic_replan": ("pipeline.stages.arctic_replan:run_arctic_replan",
                       _PLANNER + ("replan", "vessel.speed_knots")),
 }
-
-
-def stage_params_keys(name: str) -> tuple[str, ...]:
-    """The params keys stage ``name`` declares (dotted)."""
-    return STAGES[name][1]
 
 
 #: Where every stage's wall time and peak RSS go (``metrics/resources/<stage>.json``).

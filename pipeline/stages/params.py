@@ -314,10 +314,6 @@ class RestrictedParams:
     def __setattr__(self, name, value):
         raise AttributeError("params are read-only")
 
-    def unwrap(self):
-        """The underlying model (for passing a fully allowed section on)."""
-        return self._obj
-
 
 def restrict(params: Params, allowed, stage: str) -> RestrictedParams:
     """``params`` as seen by ``stage``, which declared the keys ``allowed``."""

@@ -106,23 +106,6 @@ def test_geojson_export_round_trips_projection(scenario):
     np.testing.assert_allclose(back, route["path"], atol=1e-9)
     assert len(fc["features"]) == 1 + scenario.n_measurements
 
-
-def test_reconstruction_errors(scenario):
-    from pipeline.core.evaluation import reconstruction_errors
-
-    gx, gy = np.meshgrid(np.linspace(0.05, 3.95, 40), np.linspace(0.05, 3.95, 40))
-    xy = np.column_stack([gx.ravel(), gy.ravel()])
-    flat = np.full(len(xy), 0.3)
-    flat[::7] = np.nan                                   # masked cells are ignored
-    e = reconstruction_errors(scenario, np.array([[0.5, 0.5], [1.0, 2.0]]), xy, flat, prior_mean=0.3)
-    assert e["rmse_grid"] < 1e-12 and e["rmse_test_points"] < 1e-12
-    ramp = xy[:, 0] / 4.0
-    few = reconstruction_errors(scenario, arc_length_samples(np.array(good_path(scenario)), 4), xy, ramp, 0.5)
-    many = reconstruction_errors(scenario, arc_length_samples(np.array(good_path(scenario)), 40), xy, ramp, 0.5)
-    assert many["mean_std_grid"] < few["mean_std_grid"]
-    assert 0 < many["rmse_grid"] < 0.5
-
-
 def test_batched_arc_samples_equal_single():
     from pipeline.core.evaluation import arc_length_samples_batch
 
