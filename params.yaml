@@ -78,7 +78,7 @@ polish:                   # hierarchical_polish joint NLP
   rel_tol: 0.01
   bound: budget           # energy bounds' sum <= budget left (start: warm start's, rescaled)
   density_noise: true     # noise x n_samples / n_measurements
-  redistribute: true      # the refinement redistribution runs before the polish
+  redistribute_rounds: null  # redistribution rounds before the polish (null: refinement's)
   warm_retry: true        # collision retries start from the colliding solution
 sgptools:                 # optional peer: pip install -e ".[peers]"
   num_waypoints: 15

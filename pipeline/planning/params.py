@@ -149,8 +149,9 @@ class PolishParams(StrictModel):
     #: fewer objective samples than measurements: scale the noise variance by
     #: n_samples / n_measurements (each sample stands for that many measurements).
     density_noise: bool = True
-    #: start ``hierarchical``: run the refinement's budget redistribution before the polish.
-    redistribute: bool = True
+    #: start ``hierarchical``: rounds of the refinement's budget redistribution before the
+    #: polish (null: refinement.redistribute_rounds).
+    redistribute_rounds: Optional[Int] = Field(None, ge=0, le=20)
     #: a collision retry starts from the colliding solution instead of the warm start.
     warm_retry: bool = True
 

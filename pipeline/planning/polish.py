@@ -297,9 +297,10 @@ def _hierarchical_route(scenario: Scenario, params: PlannerParams):
     t0 = time.perf_counter()
     res = graph_stage(scenario, params, budget_fraction=params.graph.budget_fraction)
     t_graph = time.perf_counter() - t0
-    if not params.polish.redistribute:    # the joint polish moves budget between segments itself
+    rounds = params.polish.redistribute_rounds
+    if rounds is not None:                # the joint polish moves budget between segments itself
         params = params.model_copy(update={"refinement": params.refinement.model_copy(
-            update={"redistribute_rounds": 0})})
+            update={"redistribute_rounds": rounds})})
     out = refine_segments(scenario, params, res.path)
     if out is None:
         return None, None, None, {"graph": graph_stage_details(res)}
