@@ -78,7 +78,7 @@ polish:                   # hierarchical_polish joint NLP
   rel_tol: 0.01
   bound: budget           # energy bounds' sum <= budget left (start: warm start's, rescaled)
   density_noise: true     # noise x n_samples / n_measurements
-  redistribute_rounds: null  # redistribution rounds before the polish (null: refinement's)
+  redistribute_rounds: 1  # redistribution rounds before the polish (null: refinement's)
   warm_retry: true        # collision retries start from the colliding solution
 sgptools:                 # optional peer: pip install -e ".[peers]"
   num_waypoints: 15
@@ -211,8 +211,10 @@ arctic_plan:
   out_dir: data/processed/arctic/routes
   report_dir: reports/arctic
   metrics: metrics/arctic_plan.json
-  # the composed NLP (cached SX pieces) keeps direct IPOPT over all 341 pieces small
-  overrides: {direct_ipopt: {backend: composed}}
+  # the composed NLP (cached SX pieces) keeps direct IPOPT over all 341 pieces small;
+  # the polish starts from the coupled route here (the issue's order: never worse than
+  # hierarchical_coupled); the random benchmark uses the faster hierarchical start
+  overrides: {direct_ipopt: {backend: composed}, polish: {start: coupled}}
   noise_seed: 0             # measurement noise of the simulated cruise
   departure: '2024-08-20T00:00:00Z'   # cruise-plan ETAs (ship speed: vessel.speed_knots)
 

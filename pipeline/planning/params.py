@@ -151,7 +151,7 @@ class PolishParams(StrictModel):
     density_noise: bool = True
     #: start ``hierarchical``: rounds of the refinement's budget redistribution before the
     #: polish (null: refinement.redistribute_rounds).
-    redistribute_rounds: Optional[Int] = Field(None, ge=0, le=20)
+    redistribute_rounds: Optional[Int] = Field(1, ge=0, le=20)
     #: a collision retry starts from the colliding solution instead of the warm start.
     warm_retry: bool = True
 

@@ -86,8 +86,8 @@ class ArcticPlanParams(StrictModel):
     report_dir: str = "reports/arctic"
     metrics: str = "metrics/arctic_plan.json"
     #: planner params for this stage only: the composed NLP (cached SX pieces) keeps direct
-    #: IPOPT over all 341 Arctic pieces small.
-    overrides: dict[str, Any] = {"direct_ipopt": {"backend": "composed"}}
+    #: IPOPT over all 341 Arctic pieces small; the polish starts from the coupled route.
+    overrides: dict[str, Any] = {"direct_ipopt": {"backend": "composed"}, "polish": {"start": "coupled"}}
     #: seed of the simulated cruise's measurement noise.
     noise_seed: Int = Field(0, ge=0)
     #: departure of the cruise (ISO 8601, UTC) for the cruise-plan ETAs.
