@@ -33,7 +33,7 @@ PAPER_ARCTIC = {
 METHOD_NAMES = {
     "hierarchical": "Hierarchical (ours)",
     "hierarchical_coupled": "Hierarchical, coupled segments (ours)",
-    "hierarchical_polish": "Hierarchical, coupled + joint polish (ours)",
+    "hierarchical_polish": "Hierarchical + joint polish (ours)",
     "sgptools": "SGP-Tools ContinuousSGP (peer)",
     "graph": "Graph only",
     "direct_ipopt": "CasADi-IPOPT (direct)",
