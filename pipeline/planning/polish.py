@@ -126,8 +126,8 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v) -
         return None, {"accepted": False, "reason": "no refined segment"}
     lengths = np.array([s.length for s in segs])
     total = float(lengths.sum())
-    n_slots = pc.n_samples
-    n_e = np.maximum(1, np.floor(n_slots * lengths / total).astype(int))
+    n_slots = max(pc.n_samples, n_seg)          # at least one objective sample per segment
+    n_e = np.maximum(1, np.floor(n_slots * lengths / max(total, 1e-12)).astype(int))
     while n_e.sum() > n_slots:
         n_e[np.argmax(n_e)] -= 1
     fixed_pts = [arc_length_samples(segs[e].polyline, int(n_e[e]) + 2)[1:-1]

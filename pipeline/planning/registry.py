@@ -63,11 +63,13 @@ def _straight_line(scenario: Scenario, params: PlannerParams) -> PlanResult:
 
 
 #: What a method degrades to when it raises a solver error or its route fails the
-#: verifier: the graph-only route for the graph-based hierarchical method, the
+#: verifier: the graph-only route for the graph-based hierarchical methods, the
 #: straight start->goal line for the continuous baselines. Only a fallback that
 #: verifies is used.
 FALLBACKS = {
     "hierarchical": ("graph", "pipeline.planning.graph_stage:plan_graph"),
+    "hierarchical_coupled": ("graph", "pipeline.planning.graph_stage:plan_graph"),
+    "hierarchical_polish": ("graph", "pipeline.planning.graph_stage:plan_graph"),
     "direct_ipopt": ("straight_line", _straight_line),
     "cmaes": ("straight_line", _straight_line),
 }

@@ -181,3 +181,33 @@ def test_refinement_time_limit_in_parallel(scenario):
     tasks = [(i, u, v, 2.0, scenario, 4, cfg) for i in range(3)]
     segs = _run_segments(tasks, 2, time_limit_s=0.0)
     assert [s.reason for s in segs] == ["time_limit"] * 3 and not any(s.refined for s in segs)
+
+
+@pytest.mark.parametrize("case", sorted(DEGENERATE))
+@pytest.mark.parametrize("method", ["hierarchical_coupled", "hierarchical_polish"])
+def test_degenerate_cases_new_variants(case, method):
+    r = plan(_scen(**DEGENERATE[case]), method, FAST, fallback=False)
+    assert r["feasible"], (case, method, r["status"], r["verification"]["violations"], r["stages"].get("fault"))
+
+
+@pytest.mark.parametrize("n_samples", [2, 3])
+def test_polish_with_fewer_samples_than_segments(scenario, n_samples):
+    r = plan(scenario, "hierarchical_polish", FAST.with_overrides({"polish": {"n_samples": n_samples}}),
+             fallback=False)
+    assert r["feasible"] and "fault" not in r["stages"]
+
+
+@pytest.mark.parametrize("method", ["hierarchical_coupled", "hierarchical_polish"])
+def test_new_variants_fall_back_to_the_graph_route(monkeypatch, scenario, method):
+    import pipeline.planning.coupled as co
+    import pipeline.planning.polish as po
+
+    def boom(*a, **k):
+        raise RuntimeError("injected")
+
+    monkeypatch.setattr(co, "coupled_sweeps", boom)
+    monkeypatch.setattr(po, "polish_segments", boom)
+    monkeypatch.setattr(po, "coupled_route", boom)
+    r = plan(scenario, method, FAST.with_overrides({"polish": {"start": "coupled"}}))
+    assert r["feasible"] and r["status"] == "fallback_graph"
+    assert "RuntimeError" in r["stages"]["fallback"]["reason"]
