@@ -81,8 +81,9 @@ def coupled_sweeps(scenario: Scenario, params: PlannerParams, segs: list, u, v, 
     return segs
 
 
-def coupled_route(scenario: Scenario, params: PlannerParams):
-    """Graph stage, allocation, refinement and coupled sweeps: ``(segs, u, v, stages)``."""
+def coupled_route(scenario: Scenario, params: PlannerParams, *, sweeps: bool = True):
+    """Graph stage, allocation, refinement and (``sweeps``) the coupled sweeps:
+    ``(segs, u, v, stages)``; ``segs`` is None for a trivial path."""
     t0 = time.perf_counter()
     res = graph_stage(scenario, params, budget_fraction=params.graph.budget_fraction)
     t_graph = time.perf_counter() - t0
@@ -90,12 +91,15 @@ def coupled_route(scenario: Scenario, params: PlannerParams):
     if out is None:
         return None, None, None, {"graph": graph_stage_details(res)}
     segs, u, v, n_s, alloc, r_kernel, times, log = out
-    t1 = time.perf_counter()
-    sweeps: list = []
-    segs = coupled_sweeps(scenario, params, segs, u, v, sweeps)
-    times = {**times, "graph_s": t_graph, "coupled_s": time.perf_counter() - t1}
-    stages = {"graph": graph_stage_details(res), **refinement_stages(segs, alloc, r_kernel, times, log),
-              "coupled": sweeps}
+    times = {**times, "graph_s": t_graph}
+    log_sweeps: list = []
+    if sweeps:
+        t1 = time.perf_counter()
+        segs = coupled_sweeps(scenario, params, segs, u, v, log_sweeps)
+        times["coupled_s"] = time.perf_counter() - t1
+    stages = {"graph": graph_stage_details(res), **refinement_stages(segs, alloc, r_kernel, times, log)}
+    if sweeps:
+        stages["coupled"] = log_sweeps
     return segs, u, v, stages
 
 

@@ -37,9 +37,7 @@ from ..core.geometry import CONTACT_TOL, Circle, segments_collide
 from ..core.routes import PlanResult
 from ..core.scenario import Scenario
 from .coupled import coupled_route
-from .graph_stage import graph_stage, graph_stage_details
-from .refinement import (SegmentResult, assemble, best_of_graph, prune_obstacles, refine_segments,
-                         refinement_stages, route_objective)
+from .refinement import SegmentResult, assemble, best_of_graph, prune_obstacles, route_objective
 from .params import PlannerParams, PolishParams
 from .splines import (_length_function, _objective_function, _obstacle_function, _piece, basis_matrix,
                       face_bucket, straight_control_points)
@@ -95,26 +93,27 @@ def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v)
     each round lowers J by at least ``polish.rel_tol``. Returns ``(new segments or None, info)``."""
     pc = params.polish
     t0 = time.perf_counter()
-    info = {"rounds": [], "objective_before": route_objective(scenario, assemble(segs, scenario))}
+    j_cur = route_objective(scenario, assemble(segs, scenario))
+    info = {"rounds": [], "objective_before": j_cur}
     cur, u_cur, v_cur, accepted = segs, np.asarray(u, float), np.asarray(v, float), False
     for _ in range(pc.rounds):
-        new, rec = _polish_round(scenario, params, cur, u_cur, v_cur)
+        new, rec = _polish_round(scenario, params, cur, u_cur, v_cur, j_cur)
         info["rounds"].append(rec)
         if new is None:
             break
-        j_old = rec["objective_before"]
+        j_old, j_cur = j_cur, rec["objective"]
         cur, accepted = new, True
         u_cur = np.array([s.polyline[0] for s in cur])
         v_cur = np.array([s.polyline[-1] for s in cur])
-        if j_old - rec["objective"] < pc.rel_tol * j_old:
+        if j_old - j_cur < pc.rel_tol * j_old:
             break
-    info.update(accepted=accepted, runtime_s=time.perf_counter() - t0,
-                objective_after=route_objective(scenario, assemble(cur, scenario)))
+    info.update(accepted=accepted, runtime_s=time.perf_counter() - t0, objective_after=j_cur)
     return (cur if accepted else None), info
 
 
-def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v) -> tuple[list | None, dict]:
-    """One build and solve of the joint NLP from ``segs`` (junctions ``u[e], v[e]``)."""
+def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
+                  j_cur: float) -> tuple[list | None, dict]:
+    """One build and solve of the joint NLP from ``segs`` (junctions ``u[e], v[e]``, route J ``j_cur``)."""
     import casadi as ca
 
     pc = params.polish
@@ -214,7 +213,6 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v) -
             "ipopt.limited_memory_max_history": rc.lbfgs_history, "ipopt.linear_solver": "mumps"}
     solver = ca.nlpsol("polish", "ipopt", nlp, opts)
     t_build = time.perf_counter() - t0
-    j_cur = route_objective(scenario, assemble(segs, scenario))
     x0v = np.concatenate(x0 + jx0)
     lbxv, ubxv = np.concatenate(lbx + jlb), np.concatenate(ubx + jub)
     # the energy bound of a warm start is at least its polyline length; start from the sum of
@@ -292,29 +290,15 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v) -
     return None, info
 
 
-def _hierarchical_route(scenario: Scenario, params: PlannerParams):
-    """Graph stage, allocation and refinement (no sweeps): ``(segs, u, v, stages)``."""
-    t0 = time.perf_counter()
-    res = graph_stage(scenario, params, budget_fraction=params.graph.budget_fraction)
-    t_graph = time.perf_counter() - t0
-    rounds = params.polish.redistribute_rounds
-    if rounds is not None:                # the joint polish moves budget between segments itself
-        params = params.model_copy(update={"refinement": params.refinement.model_copy(
-            update={"redistribute_rounds": rounds})})
-    out = refine_segments(scenario, params, res.path)
-    if out is None:
-        return None, None, None, {"graph": graph_stage_details(res)}
-    segs, u, v, n_s, alloc, r_kernel, times, log = out
-    stages = {"graph": graph_stage_details(res),
-              **refinement_stages(segs, alloc, r_kernel, {**times, "graph_s": t_graph}, log)}
-    return segs, u, v, stages
-
-
 def plan_hierarchical_polish(scenario: Scenario, params: PlannerParams) -> PlanResult:
     """The ``hierarchical_polish`` method: the ``polish.start`` route (``hierarchical_coupled``
     or plain ``hierarchical`` segments), then the joint polish."""
-    route = coupled_route if params.polish.start == "coupled" else _hierarchical_route
-    segs, u, v, stages = route(scenario, params)
+    from_coupled = params.polish.start == "coupled"
+    rounds = params.polish.redistribute_rounds
+    if not from_coupled and rounds is not None:   # the joint polish moves budget between segments itself
+        params = params.model_copy(update={"refinement": params.refinement.model_copy(
+            update={"redistribute_rounds": rounds})})
+    segs, u, v, stages = coupled_route(scenario, params, sweeps=from_coupled)
     if segs is None:
         return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial", stages=stages)
     new, info = polish_segments(scenario, params, segs, u, v)
