@@ -2,7 +2,11 @@
 
 Measurement model: a ship at constant speed sampling at a constant rate, so the
 ``n`` measurements lie equally spaced by arc length along the whole route,
-the first at the start and the last at the goal. :func:`evaluate_path` scores
+the first at the start and the last at the goal. ``n`` is the scenario's fixed
+``n_measurements``, or with underway sampling (``measurement_spacing``) follows
+the route's length (:func:`pipeline.core.scenario.measurement_count`). The
+objective is the posterior variance summed over the test points, each weighted
+by the scenario's ``test_weights`` when it has them. :func:`evaluate_path` scores
 every method with it; :func:`verify_route` re-derives everything a route file
 claims from the scenario alone.
 """
@@ -12,13 +16,14 @@ import numpy as np
 
 from .gp import posterior_trace
 from .geometry import CONTACT_TOL, segments_collide
-from .scenario import Scenario, scenario_hash
+from .scenario import Scenario, measurement_count, scenario_hash
 
 __all__ = [
     "polyline_length",
     "arc_length_samples",
     "arc_length_samples_batch",
     "evaluate_path",
+    "objective",
     "verify_route",
     "load_land",
     "land_crossing",
@@ -152,12 +157,18 @@ def arc_length_samples_batch(dense: np.ndarray, n: int) -> np.ndarray:
 def evaluate_path(scenario: Scenario, path: np.ndarray) -> tuple[float, np.ndarray]:
     """Score a route: returns ``(J, measurements)``.
 
-    ``measurements`` (n_measurements, 2) are arc-length-equispaced along
-    ``path``; ``J`` is the posterior-covariance trace at the scenario's test
-    points given them.
+    ``measurements`` (n, 2) are arc-length-equispaced along ``path``, ``n`` from
+    :func:`~pipeline.core.scenario.measurement_count`; ``J`` is the (weighted)
+    posterior-covariance trace at the scenario's test points given them.
     """
-    meas = arc_length_samples(path, scenario.n_measurements)
-    return posterior_trace(scenario.kernel, meas, scenario.test_points), meas
+    meas = arc_length_samples(path, measurement_count(scenario, polyline_length(path)))
+    return objective(scenario, meas), meas
+
+
+def objective(scenario: Scenario, measurements: np.ndarray) -> float:
+    """The planning objective J of ``measurements`` (n, 2): the posterior variance summed over
+    the scenario's test points, weighted by ``test_weights`` when it has them."""
+    return posterior_trace(scenario.kernel, measurements, scenario.test_points, scenario.test_weights)
 
 
 def verify_route(scenario: Scenario, route: dict, *, tol: float = CONTACT_TOL, land=None) -> dict:
@@ -244,17 +255,18 @@ def _verify(scenario: Scenario, route: dict, tol: float, land=None) -> dict:
         "start_error": float(np.linalg.norm(path[0] - scenario.start)),
         "goal_error": float(np.linalg.norm(path[-1] - scenario.goal)),
     }
-    expected = arc_length_samples(path, scenario.n_measurements)
-    count_ok = meas.shape[0] == scenario.n_measurements
+    n_expected = measurement_count(scenario, length)
+    expected = arc_length_samples(path, n_expected)
+    count_ok = meas.shape[0] == n_expected
     spacing_err = float(np.max(np.linalg.norm(meas - expected, axis=1))) if count_ok else float("inf")
     checks["measurements"] = {
         "ok": bool(count_ok and spacing_err <= 1e-7 * max(1.0, length)),
         "count": int(meas.shape[0]),
-        "expected_count": int(scenario.n_measurements),
+        "expected_count": int(n_expected),
         "max_spacing_error": spacing_err,
     }
     try:
-        j = posterior_trace(scenario.kernel, meas, scenario.test_points) if len(meas) else float("nan")
+        j = objective(scenario, meas) if len(meas) else float("nan")
     except (np.linalg.LinAlgError, ValueError, FloatingPointError):
         j = float("nan")
     checks["objective"] = {

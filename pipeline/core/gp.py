@@ -75,36 +75,53 @@ def _noisy_cholesky(kernel: SEKernel, x: np.ndarray):
     return cho_factor(kxx, lower=True, check_finite=False)
 
 
-def posterior_trace(kernel: SEKernel, x: np.ndarray, t: np.ndarray) -> float:
-    """Trace of the posterior covariance at ``t`` (m, 2) given measurements at ``x`` (n, 2).
+def _weights(t: np.ndarray, weights) -> np.ndarray | None:
+    """``weights`` as an (m,) float array matching ``t`` (m, 2), or None (all ones)."""
+    if weights is None:
+        return None
+    w = np.asarray(weights, dtype=float).reshape(-1)
+    if w.shape[0] != t.shape[0]:
+        raise ValueError(f"{w.shape[0]} test weights for {t.shape[0]} test points")
+    return w
 
-    ``Tr(K_TT - K_TX (K_XX + s_eps^2 I)^-1 K_XT)``; with no measurements this is
-    ``m * s2``. Cost O(n^3 + n^2 m).
+
+def posterior_trace(kernel: SEKernel, x: np.ndarray, t: np.ndarray, weights=None) -> float:
+    """Weighted trace of the posterior covariance at ``t`` (m, 2) given measurements at ``x`` (n, 2).
+
+    ``sum_j w_j (K_TT - K_TX (K_XX + s_eps^2 I)^-1 K_XT)_jj`` with test weights
+    ``w`` (m,) (``None``: all ones, the plain trace); with no measurements this is
+    ``s2 sum_j w_j``. Cost O(n^3 + n^2 m).
     """
     t = np.asarray(t, dtype=float).reshape(-1, 2)
-    prior = t.shape[0] * kernel.variance
+    w_t = _weights(t, weights)
+    prior = (t.shape[0] if w_t is None else float(np.sum(w_t))) * kernel.variance
     x = np.asarray(x, dtype=float).reshape(-1, 2)
     if x.shape[0] == 0:
         return float(prior)
     c, lower = _noisy_cholesky(kernel, x)
     w = solve_triangular(c, kernel(x, t), lower=lower, check_finite=False)
-    return float(prior - np.sum(w * w))
+    red = np.sum(w * w, axis=0)
+    return float(prior - (np.sum(red) if w_t is None else red @ w_t))
 
 
-def posterior_trace_batch(kernel: SEKernel, x: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Posterior traces (b,) at ``t`` (m, 2) for ``b`` measurement sets ``x`` (b, n, 2) at once
-    (as :func:`posterior_trace`, batched through numpy's stacked Cholesky)."""
+def posterior_trace_batch(kernel: SEKernel, x: np.ndarray, t: np.ndarray, weights=None) -> np.ndarray:
+    """Weighted posterior traces (b,) at ``t`` (m, 2) for ``b`` measurement sets ``x`` (b, n, 2)
+    at once (as :func:`posterior_trace`, batched through numpy's stacked Cholesky)."""
     def k(a, c):
         d2 = (np.sum(a * a, axis=-1)[..., :, None] + np.sum(c * c, axis=-1)[..., None, :]
               - 2.0 * a @ np.swapaxes(c, -1, -2))
         return kernel.variance * np.exp(-0.5 * np.maximum(d2, 0.0) / kernel.lengthscale**2)
 
+    t = np.asarray(t, dtype=float).reshape(-1, 2)
+    w_t = _weights(t, weights)
     kxx = k(x, x) + kernel.noise_variance * np.eye(x.shape[1])
     kxt = k(x, t[None])
     chol = np.linalg.cholesky(kxx)
-    # trace reduction = sum(kxt * kxx^-1 kxt) = |L^-1 kxt|_F^2
+    # trace reduction = sum(kxt * kxx^-1 kxt) = |L^-1 kxt|_F^2 (columns weighted by w)
     w = np.linalg.solve(chol, kxt)
-    return len(t) * kernel.variance - np.sum(w * w, axis=(1, 2))
+    if w_t is None:
+        return len(t) * kernel.variance - np.sum(w * w, axis=(1, 2))
+    return float(np.sum(w_t)) * kernel.variance - np.sum(w * w, axis=1) @ w_t
 
 
 def posterior_covariance(kernel: SEKernel, x: np.ndarray, t: np.ndarray) -> np.ndarray:

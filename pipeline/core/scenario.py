@@ -40,6 +40,8 @@ __all__ = [
     "scenario_to_dict",
     "scenario_hash",
     "LIMITS",
+    "measurement_count",
+    "spacing_count",
     "points_in_free_space",
     "segments_collide",
 ]
@@ -66,6 +68,38 @@ class Scenario:
     crs: str | None = None
     scale: float = 1.0
     meta: dict = field(default_factory=dict)
+    #: underway sampling: one measurement every ``measurement_spacing`` planning units along
+    #: the route (see :func:`measurement_count`); ``n_measurements`` is then the count at the
+    #: full budget, recomputed whenever the budget changes (``dataclasses.replace``).
+    measurement_spacing: float | None = None
+    #: per-test-point weights (m,) of the objective ``sum_j w_j var_post(t_j)``; None: all ones
+    #: (the plain posterior trace).
+    test_weights: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.measurement_spacing is not None:
+            object.__setattr__(self, "n_measurements", spacing_count(self.budget, self.measurement_spacing))
+
+
+def spacing_count(length: float, spacing: float) -> int:
+    """Measurements along a route of ``length`` sampled every ``spacing`` (planning units):
+    ``floor(length / spacing) + 1``, at least 2 (the start and the goal)."""
+    return max(2, int(math.floor(float(length) / float(spacing) * (1.0 + 1e-12))) + 1)
+
+
+def measurement_count(scenario: Scenario, length: float) -> int:
+    """Number of measurements a route of polyline ``length`` takes in ``scenario``.
+
+    Fixed count (``n_measurements``) unless the scenario samples underway
+    (``measurement_spacing``), where the count follows the length
+    (:func:`spacing_count`). The measurements are always equally spaced by arc
+    length, the first at the start and the last at the goal, so with underway
+    sampling their spacing is ``length / floor(length / spacing)``: never
+    closer than ``spacing``, the instrument's rate.
+    """
+    if scenario.measurement_spacing is None:
+        return int(scenario.n_measurements)
+    return spacing_count(length, scenario.measurement_spacing)
 
 
 def points_in_free_space(scenario: Scenario, p: np.ndarray, tol: float = CONTACT_TOL) -> np.ndarray:
@@ -80,9 +114,10 @@ def points_in_free_space(scenario: Scenario, p: np.ndarray, tol: float = CONTACT
 # --------------------------------------------------------------------------- loading
 
 #: Keys a scenario file may hold, per mapping; anything else is rejected with a suggestion.
-TOP_KEYS = ("name", "domain", "obstacles", "graph", "kernel", "test_points", "start", "goal",
-            "budget", "n_measurements", "crs", "scale", "meta")
-REQUIRED_KEYS = ("name", "domain", "kernel", "test_points", "start", "goal", "budget", "n_measurements")
+TOP_KEYS = ("name", "domain", "obstacles", "graph", "kernel", "test_points", "test_weights", "start", "goal",
+            "budget", "n_measurements", "measurement_spacing", "crs", "scale", "meta")
+#: ``n_measurements`` or ``measurement_spacing`` (exactly one) is required as well.
+REQUIRED_KEYS = ("name", "domain", "kernel", "test_points", "start", "goal", "budget")
 DOMAIN_KEYS = ("xmin", "xmax", "ymin", "ymax")
 KERNEL_KEYS = ("lengthscale", "variance", "noise_variance")
 CIRCLE_KEYS = ("type", "center", "radius")
@@ -356,7 +391,8 @@ def scenario_from_dict(d: Any) -> Scenario:
     if budget < float(np.linalg.norm(goal - start)):
         _fail("budget", f"is shorter than the straight-line distance "
                         f"{float(np.linalg.norm(goal - start)):.6g} from start to goal", budget)
-    nm = _integer(d.get("n_measurements"), "n_measurements", 2, LIMITS["n_measurements"])
+    nm, spacing = _sampling(d, budget)
+    weights = _test_weights(d.get("test_weights"), len(test_points))
     graph = _graph(d["graph"], obstacles, domain) if d.get("graph") is not None else None
     crs = _crs(d.get("crs"))
     scale = _number(d, "scale", "scale", positive=True) if d.get("scale") is not None else 1.0
@@ -366,8 +402,42 @@ def scenario_from_dict(d: Any) -> Scenario:
     return Scenario(
         name=name, domain=domain, obstacles=obstacles, kernel=kernel, test_points=test_points,
         start=start, goal=goal, budget=budget, n_measurements=nm, graph=graph, crs=crs,
-        scale=scale, meta=meta,
+        scale=scale, meta=meta, measurement_spacing=spacing, test_weights=weights,
     )
+
+
+def _sampling(d: dict, budget: float) -> tuple[int, float | None]:
+    """``(n_measurements, measurement_spacing)`` from the file: a fixed count or underway
+    sampling, exactly one of the two."""
+    has_n, has_s = d.get("n_measurements") is not None, d.get("measurement_spacing") is not None
+    if has_n == has_s:
+        _fail("n_measurements", "give exactly one of n_measurements (a fixed count) and "
+                                "measurement_spacing (one measurement every spacing along the route)")
+    if has_n:
+        return _integer(d.get("n_measurements"), "n_measurements", 2, LIMITS["n_measurements"]), None
+    spacing = _number(d, "measurement_spacing", "measurement_spacing", positive=True)
+    n = spacing_count(budget, spacing)
+    if n > LIMITS["n_measurements"]:
+        _fail("measurement_spacing", f"gives {n} measurements along the budget {budget:g}; at most "
+                                     f"{LIMITS['n_measurements']} are allowed", spacing)
+    return n, spacing
+
+
+def _test_weights(v: Any, m: int) -> np.ndarray | None:
+    """Positive finite weights (m,) of the test points, or None."""
+    if v is None:
+        return None
+    if not isinstance(v, (list, tuple)) or any(isinstance(q, (bool, str, bytes)) for q in v):
+        _fail("test_weights", "must be a list of positive numbers, one per test point", v)
+    try:
+        w = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        _fail("test_weights", "must be a list of positive numbers, one per test point", v)
+    if w.ndim != 1 or len(w) != m:
+        _fail("test_weights", f"needs one weight per test point ({m}), got shape {w.shape}")
+    if not np.all(np.isfinite(w)) or np.any(w <= 0) or np.any(w > LIMITS["coordinate"]):
+        _fail("test_weights", f"weights must be finite, > 0 and <= {LIMITS['coordinate']:g}")
+    return w
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -418,6 +488,11 @@ def scenario_to_dict(s: Scenario) -> dict:
         "crs": s.crs,
         "scale": float(s.scale),
     }
+    if s.measurement_spacing is not None:       # the count follows the length: not stored
+        del d["n_measurements"]
+        d["measurement_spacing"] = float(s.measurement_spacing)
+    if s.test_weights is not None:
+        d["test_weights"] = [float(w) for w in s.test_weights]
     if s.graph is not None:
         d["graph"] = s.graph.as_dict()
     if s.meta:
