@@ -22,167 +22,578 @@ stages:
     - metrics/resources/benchmark_random.json: {cache: false}
   arctic_era5:
     cmd: python -m pipeline stage arctic_era5
-    deps: [pipeline/core, pipeline/arctic, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py,
-      pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/arctic.py, pipeline/planning/__init__.py, pipeline/planning/params.py,
-      pipeline/stages/resources.py]
-    params: [arctic.ingest.source, arctic.era5, arctic.frame]
+    deps:
+    - pipeline/core
+    - pipeline/arctic
+    - pipeline/stages/arctic.py
+    - pipeline/planning/__init__.py
+    - pipeline/planning/params.py
+    - pipeline/__init__.py
+    - pipeline/__main__.py
+    - pipeline/cli.py
+    - pipeline/stages/__init__.py
+    - pipeline/stages/errors.py
+    - pipeline/stages/params.py
+    - pipeline/stages/resources.py
+    - pipeline/stages/arctic_paths.py
+    params:
+    - arctic.cases
+    - arctic.era5
+    - arctic.frame
     outs:
     - data/raw/era5: {persist: true}
     metrics:
     - metrics/resources/arctic_era5.json: {cache: false}
-  arctic_ingest:
-    cmd: python -m pipeline stage arctic_ingest
-    deps: [../shared/data/seaice, data/raw/era5, pipeline/core, pipeline/arctic, pipeline/__init__.py, pipeline/__main__.py,
-      pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/arctic.py,
-      pipeline/planning/__init__.py, pipeline/planning/params.py, pipeline/stages/resources.py]
-    params: [data_dir, arctic.data_dir, arctic.ingest, arctic.era5, arctic.out_dir]
-    outs: [data/processed/arctic/seaice.nc]
-    metrics:
-    - metrics/resources/arctic_ingest.json: {cache: false}
   arctic_frame:
     cmd: python -m pipeline stage arctic_frame
-    deps: [pipeline/core, pipeline/arctic, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py,
-      pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/arctic.py, pipeline/planning/__init__.py, pipeline/planning/params.py,
-      pipeline/stages/resources.py]
-    params: [arctic.frame, arctic.out_dir]
-    outs: [data/processed/arctic/frame.json]
+    deps:
+    - pipeline/core
+    - pipeline/arctic
+    - pipeline/stages/arctic.py
+    - pipeline/planning/__init__.py
+    - pipeline/planning/params.py
+    - pipeline/__init__.py
+    - pipeline/__main__.py
+    - pipeline/cli.py
+    - pipeline/stages/__init__.py
+    - pipeline/stages/errors.py
+    - pipeline/stages/params.py
+    - pipeline/stages/resources.py
+    - pipeline/stages/arctic_paths.py
+    params:
+    - arctic.frame
+    - arctic.out_dir
+    outs:
+    - data/processed/arctic/frame.json
     metrics:
     - metrics/resources/arctic_frame.json: {cache: false}
   arctic_obstacles:
     cmd: python -m pipeline stage arctic_obstacles
-    deps: [data/processed/arctic/frame.json, ../shared/data/cartopy, pipeline/core, pipeline/arctic, pipeline/__init__.py,
-      pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py, pipeline/stages/params.py,
-      pipeline/stages/arctic.py, pipeline/planning/__init__.py, pipeline/planning/params.py, pipeline/stages/resources.py]
-    params: [data_dir, arctic.data_dir, arctic.obstacles, arctic.out_dir, arctic.metrics_dir]
-    outs: [data/processed/arctic/obstacles.json, data/processed/arctic/obstacles.geojson, data/processed/arctic/land.geojson]
+    deps:
+    - data/processed/arctic/frame.json
+    - ../shared/data/cartopy
+    - pipeline/core
+    - pipeline/arctic
+    - pipeline/stages/arctic.py
+    - pipeline/planning/__init__.py
+    - pipeline/planning/params.py
+    - pipeline/__init__.py
+    - pipeline/__main__.py
+    - pipeline/cli.py
+    - pipeline/stages/__init__.py
+    - pipeline/stages/errors.py
+    - pipeline/stages/params.py
+    - pipeline/stages/resources.py
+    - pipeline/stages/arctic_paths.py
+    params:
+    - data_dir
+    - arctic.data_dir
+    - arctic.obstacles
+    - arctic.out_dir
+    - arctic.metrics_dir
+    outs:
+    - data/processed/arctic/obstacles.json
+    - data/processed/arctic/obstacles.geojson
+    - data/processed/arctic/land.geojson
     metrics:
-    - metrics/obstacles.json: {cache: false}
+    - metrics/arctic/obstacles.json: {cache: false}
     - metrics/resources/arctic_obstacles.json: {cache: false}
   arctic_roadmap:
     cmd: python -m pipeline stage arctic_roadmap
-    deps: [data/processed/arctic/frame.json, data/processed/arctic/obstacles.json, ../shared/data/cartopy, pipeline/core,
-      pipeline/arctic, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
-      pipeline/stages/params.py, pipeline/stages/arctic.py, pipeline/planning/__init__.py, pipeline/planning/params.py, pipeline/stages/resources.py]
-    params: [data_dir, arctic.data_dir, arctic.obstacles.cartopy_dir, arctic.obstacles.resolution, arctic.roadmap, arctic.seed,
-      arctic.out_dir, arctic.metrics_dir]
-    outs: [data/processed/arctic/roadmap.json]
+    deps:
+    - data/processed/arctic/frame.json
+    - data/processed/arctic/obstacles.json
+    - ../shared/data/cartopy
+    - pipeline/core
+    - pipeline/arctic
+    - pipeline/stages/arctic.py
+    - pipeline/planning/__init__.py
+    - pipeline/planning/params.py
+    - pipeline/__init__.py
+    - pipeline/__main__.py
+    - pipeline/cli.py
+    - pipeline/stages/__init__.py
+    - pipeline/stages/errors.py
+    - pipeline/stages/params.py
+    - pipeline/stages/resources.py
+    - pipeline/stages/arctic_paths.py
+    params:
+    - data_dir
+    - arctic.data_dir
+    - arctic.obstacles.cartopy_dir
+    - arctic.obstacles.resolution
+    - arctic.roadmap
+    - arctic.seed
+    - arctic.out_dir
+    - arctic.metrics_dir
+    outs:
+    - data/processed/arctic/roadmap.json
     metrics:
-    - metrics/roadmap.json: {cache: false}
+    - metrics/arctic/roadmap.json: {cache: false}
     - metrics/resources/arctic_roadmap.json: {cache: false}
-  arctic_truth:
-    cmd: python -m pipeline stage arctic_truth
-    deps: [data/processed/arctic/seaice.nc, data/processed/arctic/frame.json, data/processed/arctic/obstacles.json, data/processed/arctic/roadmap.json,
-      pipeline/core, pipeline/arctic, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py,
-      pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/arctic.py, pipeline/planning/__init__.py, pipeline/planning/params.py,
-      pipeline/stages/resources.py]
-    outs: [data/processed/arctic/truth.nc]
-    params: [arctic.out_dir]
-    metrics:
-    - metrics/resources/arctic_truth.json: {cache: false}
-  arctic_gp:
-    cmd: python -m pipeline stage arctic_gp
-    deps: [data/processed/arctic/seaice.nc, data/processed/arctic/frame.json, data/processed/arctic/obstacles.json, pipeline/core,
-      pipeline/arctic, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
-      pipeline/stages/params.py, pipeline/stages/arctic.py, pipeline/planning/__init__.py, pipeline/planning/params.py, pipeline/stages/resources.py]
-    params: [arctic.gp, arctic.seed, arctic.out_dir, arctic.metrics_dir]
-    metrics:
-    - metrics/gp.json: {cache: false}
-    - metrics/resources/arctic_gp.json: {cache: false}
   arctic_importance:
     cmd: python -m pipeline stage arctic_importance
-    deps: [data/processed/arctic/frame.json, data/processed/arctic/obstacles.json, data/processed/arctic/roadmap.json, pipeline/core,
-      pipeline/arctic, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
-      pipeline/stages/params.py, pipeline/stages/arctic.py, pipeline/planning/__init__.py, pipeline/planning/params.py, pipeline/stages/resources.py]
-    params: [data_dir, arctic.data_dir, arctic.importance, arctic.seed, arctic.out_dir]
-    outs: [data/processed/arctic/importance.nc, data/processed/arctic/test_points.json]
+    deps:
+    - data/processed/arctic/frame.json
+    - data/processed/arctic/obstacles.json
+    - data/processed/arctic/roadmap.json
+    - pipeline/core
+    - pipeline/arctic
+    - pipeline/stages/arctic.py
+    - pipeline/planning/__init__.py
+    - pipeline/planning/params.py
+    - pipeline/__init__.py
+    - pipeline/__main__.py
+    - pipeline/cli.py
+    - pipeline/stages/__init__.py
+    - pipeline/stages/errors.py
+    - pipeline/stages/params.py
+    - pipeline/stages/resources.py
+    - pipeline/stages/arctic_paths.py
+    params:
+    - data_dir
+    - arctic.data_dir
+    - arctic.importance
+    - arctic.objective
+    - arctic.seed
+    - arctic.out_dir
+    outs:
+    - data/processed/arctic/importance.nc
+    - data/processed/arctic/test_points.json
+    - data/processed/arctic/objective_nodes.json
     metrics:
     - metrics/resources/arctic_importance.json: {cache: false}
+  arctic_ingest:
+    foreach: ${arctic.cases}
+    do:
+      cmd: python -m pipeline stage arctic_ingest@${key}
+      deps:
+      - ../shared/data/seaice
+      - data/raw/era5
+      - pipeline/core
+      - pipeline/arctic
+      - pipeline/stages/arctic.py
+      - pipeline/planning/__init__.py
+      - pipeline/planning/params.py
+      - pipeline/__init__.py
+      - pipeline/__main__.py
+      - pipeline/cli.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/errors.py
+      - pipeline/stages/params.py
+      - pipeline/stages/resources.py
+      - pipeline/stages/arctic_paths.py
+      params:
+      - data_dir
+      - arctic.data_dir
+      - 'arctic.cases.${key}'
+      - arctic.era5
+      - arctic.out_dir
+      outs:
+      - 'data/processed/arctic/cases/${key}/seaice.nc'
+      metrics:
+      - 'metrics/resources/arctic_ingest@${key}.json': {cache: false}
+  arctic_truth:
+    foreach: ${arctic.cases}
+    do:
+      cmd: python -m pipeline stage arctic_truth@${key}
+      deps:
+      - 'data/processed/arctic/cases/${key}/seaice.nc'
+      - data/processed/arctic/frame.json
+      - data/processed/arctic/obstacles.json
+      - data/processed/arctic/roadmap.json
+      - pipeline/core
+      - pipeline/arctic
+      - pipeline/stages/arctic.py
+      - pipeline/planning/__init__.py
+      - pipeline/planning/params.py
+      - pipeline/__init__.py
+      - pipeline/__main__.py
+      - pipeline/cli.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/errors.py
+      - pipeline/stages/params.py
+      - pipeline/stages/resources.py
+      - pipeline/stages/arctic_paths.py
+      params:
+      - arctic.out_dir
+      outs:
+      - 'data/processed/arctic/cases/${key}/truth.nc'
+      metrics:
+      - 'metrics/resources/arctic_truth@${key}.json': {cache: false}
+  arctic_gp:
+    foreach: ${arctic.cases}
+    do:
+      cmd: python -m pipeline stage arctic_gp@${key}
+      deps:
+      - 'data/processed/arctic/cases/${key}/seaice.nc'
+      - data/processed/arctic/frame.json
+      - data/processed/arctic/obstacles.json
+      - pipeline/core
+      - pipeline/arctic
+      - pipeline/stages/arctic.py
+      - pipeline/planning/__init__.py
+      - pipeline/planning/params.py
+      - pipeline/__init__.py
+      - pipeline/__main__.py
+      - pipeline/cli.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/errors.py
+      - pipeline/stages/params.py
+      - pipeline/stages/resources.py
+      - pipeline/stages/arctic_paths.py
+      params:
+      - arctic.gp
+      - arctic.seed
+      - arctic.out_dir
+      - arctic.metrics_dir
+      metrics:
+      - 'metrics/arctic/gp/${key}.json': {cache: false}
+      - 'metrics/resources/arctic_gp@${key}.json': {cache: false}
   arctic_scenario:
-    cmd: python -m pipeline stage arctic_scenario
-    deps: [data/processed/arctic/frame.json, data/processed/arctic/obstacles.json, data/processed/arctic/roadmap.json, data/processed/arctic/test_points.json,
-      metrics/gp.json, pipeline/core, pipeline/arctic, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py,
-      pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/arctic.py, pipeline/planning/__init__.py, pipeline/planning/params.py,
-      pipeline/stages/resources.py]
-    params: [arctic.scenario, arctic.frame, arctic.roadmap.start, arctic.roadmap.goal, arctic.out_dir, arctic.metrics_dir]
-    outs: [data/processed/arctic/scenario.yaml]
-    metrics:
-    - metrics/resources/arctic_scenario.json: {cache: false}
+    foreach: ${arctic.cases}
+    do:
+      cmd: python -m pipeline stage arctic_scenario@${key}
+      deps:
+      - data/processed/arctic/frame.json
+      - data/processed/arctic/obstacles.json
+      - data/processed/arctic/roadmap.json
+      - data/processed/arctic/test_points.json
+      - data/processed/arctic/objective_nodes.json
+      - 'data/processed/arctic/cases/${key}/truth.nc'
+      - 'metrics/arctic/gp/${key}.json'
+      - pipeline/core
+      - pipeline/arctic
+      - pipeline/stages/arctic.py
+      - pipeline/planning/__init__.py
+      - pipeline/planning/params.py
+      - pipeline/__init__.py
+      - pipeline/__main__.py
+      - pipeline/cli.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/errors.py
+      - pipeline/stages/params.py
+      - pipeline/stages/resources.py
+      - pipeline/stages/arctic_paths.py
+      params:
+      - 'arctic.cases.${key}'
+      - arctic.settings
+      - arctic.scenario
+      - arctic.frame
+      - arctic.roadmap.start
+      - arctic.roadmap.goal
+      - arctic.out_dir
+      - arctic.metrics_dir
+      outs:
+      - 'data/processed/arctic/cases/${key}/scenarios'
+      metrics:
+      - 'metrics/arctic/scenarios/${key}.json': {cache: false}
+      - 'metrics/resources/arctic_scenario@${key}.json': {cache: false}
   arctic_plan:
-    cmd: python -m pipeline stage arctic_plan
-    deps: [data/processed/arctic/scenario.yaml, data/processed/arctic/truth.nc, pipeline/core, pipeline/planning, pipeline/experiments,
-      pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
-      pipeline/stages/params.py, pipeline/stages/arctic_plan.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py, data/processed/arctic/importance.nc,
-      data/processed/arctic/land.geojson, ../shared/data/cartopy, pipeline/stages/resources.py]
-    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, data_dir, arctic.data_dir,
-      arctic_plan, vessel.speed_knots]
-    outs: [data/processed/arctic/routes, reports/arctic]
+    foreach: ${arctic.cases}
+    do:
+      cmd: python -m pipeline stage arctic_plan@${key}
+      deps:
+      - 'data/processed/arctic/cases/${key}/scenarios'
+      - 'data/processed/arctic/cases/${key}/truth.nc'
+      - data/processed/arctic/importance.nc
+      - data/processed/arctic/test_points.json
+      - data/processed/arctic/land.geojson
+      - ../shared/data/cartopy
+      - pipeline/core
+      - pipeline/planning
+      - pipeline/experiments
+      - pipeline/reporting
+      - pipeline/arctic/__init__.py
+      - pipeline/arctic/params.py
+      - pipeline/__init__.py
+      - pipeline/__main__.py
+      - pipeline/cli.py
+      - pipeline/stages/__init__.py
+      - pipeline/stages/errors.py
+      - pipeline/stages/params.py
+      - pipeline/stages/resources.py
+      - pipeline/stages/arctic_paths.py
+      - pipeline/stages/arctic_plan.py
+      params:
+      - seed
+      - graph
+      - allocation
+      - refinement
+      - coupled
+      - polish
+      - sgptools
+      - direct_ipopt
+      - cmaes
+      - data_dir
+      - arctic.data_dir
+      - 'arctic.cases.${key}'
+      - arctic.settings
+      - arctic.out_dir
+      - arctic_plan
+      - vessel.speed_knots
+      outs:
+      - 'data/processed/arctic/plans/${key}'
+      - 'reports/arctic/${key}'
+      metrics:
+      - 'metrics/arctic/plans/${key}.json': {cache: false}
+      - 'metrics/resources/arctic_plan@${key}.json': {cache: false}
+  arctic_summary:
+    cmd: python -m pipeline stage arctic_summary
+    deps:
+    - metrics/arctic/plans
+    - pipeline/core
+    - pipeline/planning
+    - pipeline/experiments
+    - pipeline/reporting
+    - pipeline/arctic/__init__.py
+    - pipeline/arctic/params.py
+    - pipeline/__init__.py
+    - pipeline/__main__.py
+    - pipeline/cli.py
+    - pipeline/stages/__init__.py
+    - pipeline/stages/errors.py
+    - pipeline/stages/params.py
+    - pipeline/stages/resources.py
+    - pipeline/stages/arctic_paths.py
+    - pipeline/stages/arctic_summary.py
+    params:
+    - arctic.cases
+    - arctic.settings
+    - arctic_plan
+    - arctic_summary
+    outs:
+    - reports/arctic/summary
     metrics:
-    - metrics/arctic_plan.json: {cache: false}
-    - metrics/resources/arctic_plan.json: {cache: false}
+    - metrics/arctic/summary.json: {cache: false}
+    - metrics/resources/arctic_summary.json: {cache: false}
+  arctic_sweep:
+    cmd: python -m pipeline stage arctic_sweep
+    deps:
+    - 'data/processed/arctic/cases/${arctic_sweep.case}/scenarios'
+    - 'data/processed/arctic/cases/${arctic_sweep.case}/truth.nc'
+    - data/processed/arctic/importance.nc
+    - data/processed/arctic/test_points.json
+    - data/processed/arctic/land.geojson
+    - pipeline/core
+    - pipeline/planning
+    - pipeline/experiments
+    - pipeline/reporting
+    - pipeline/arctic/__init__.py
+    - pipeline/arctic/params.py
+    - pipeline/__init__.py
+    - pipeline/__main__.py
+    - pipeline/cli.py
+    - pipeline/stages/__init__.py
+    - pipeline/stages/errors.py
+    - pipeline/stages/params.py
+    - pipeline/stages/resources.py
+    - pipeline/stages/arctic_paths.py
+    - pipeline/stages/arctic_plan.py
+    - pipeline/stages/arctic_sweep.py
+    params:
+    - seed
+    - graph
+    - allocation
+    - refinement
+    - coupled
+    - polish
+    - sgptools
+    - direct_ipopt
+    - cmaes
+    - arctic.settings
+    - arctic.out_dir
+    - arctic_sweep
+    - arctic_plan.n_cruises
+    - arctic_plan.noise_seed
+    outs:
+    - data/processed/arctic/sweep
+    - reports/arctic_sweep
+    metrics:
+    - metrics/arctic_sweep.json: {cache: false}
+    - metrics/resources/arctic_sweep.json: {cache: false}
   arctic_ice:
     cmd: python -m pipeline stage arctic_ice
-    deps: [data/processed/arctic/frame.json, data/processed/arctic/obstacles.json, data/processed/arctic/roadmap.json, data/processed/arctic/truth.nc,
-      data/processed/arctic/seaice.nc, data/processed/arctic/test_points.json, metrics/gp.json, pipeline/core, pipeline/arctic,
-      pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
-      pipeline/stages/params.py, pipeline/stages/arctic.py, pipeline/stages/arctic_ice.py, pipeline/planning/__init__.py,
-      pipeline/planning/params.py, pipeline/stages/resources.py]
-    params: [vessel, arctic.obstacles.simplify_tol, arctic.obstacles.buffer_factors, arctic.roadmap, arctic.scenario, arctic.seed,
-      arctic.out_dir, arctic.metrics_dir, arctic_ice.report_dir]
-    outs: [data/processed/arctic/ice_nogo.nc, data/processed/arctic/obstacles_ice.json, data/processed/arctic/roadmap_ice.json,
-      data/processed/arctic/scenario_ice.yaml, reports/arctic_ice/ice_map.pdf, reports/arctic_ice/ice_map.png]
+    deps:
+    - data/processed/arctic/frame.json
+    - data/processed/arctic/obstacles.json
+    - data/processed/arctic/roadmap.json
+    - 'data/processed/arctic/cases/${arctic_ice.case}/truth.nc'
+    - 'data/processed/arctic/cases/${arctic_ice.case}/seaice.nc'
+    - 'data/processed/arctic/cases/${arctic_ice.case}/scenarios'
+    - pipeline/core
+    - pipeline/arctic
+    - pipeline/stages/arctic.py
+    - pipeline/planning/__init__.py
+    - pipeline/planning/params.py
+    - pipeline/reporting
+    - pipeline/__init__.py
+    - pipeline/__main__.py
+    - pipeline/cli.py
+    - pipeline/stages/__init__.py
+    - pipeline/stages/errors.py
+    - pipeline/stages/params.py
+    - pipeline/stages/resources.py
+    - pipeline/stages/arctic_paths.py
+    - pipeline/stages/arctic_ice.py
+    params:
+    - vessel
+    - arctic.obstacles.simplify_tol
+    - arctic.obstacles.buffer_factors
+    - arctic.roadmap
+    - arctic.scenario
+    - arctic.settings
+    - arctic.seed
+    - arctic.out_dir
+    - arctic.metrics_dir
+    - arctic_ice
+    outs:
+    - data/processed/arctic/ice
+    - reports/arctic_ice/ice_map.pdf
+    - reports/arctic_ice/ice_map.png
     metrics:
     - metrics/arctic_ice.json: {cache: false}
     - metrics/resources/arctic_ice.json: {cache: false}
   arctic_ice_plan:
     cmd: python -m pipeline stage arctic_ice_plan
-    deps: [data/processed/arctic/scenario.yaml, data/processed/arctic/scenario_ice.yaml, data/processed/arctic/ice_nogo.nc,
-      data/processed/arctic/truth.nc, data/processed/arctic/importance.nc, pipeline/core, pipeline/planning, pipeline/reporting,
-      pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
-      pipeline/stages/params.py, pipeline/stages/arctic_ice_plan.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py,
-      pipeline/stages/resources.py]
-    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, arctic_ice]
-    outs: [data/processed/arctic/ice_routes, reports/arctic_ice/ice_vs_land.csv, reports/arctic_ice/ice_vs_land.md, reports/arctic_ice/ice_vs_land.tex,
-      reports/arctic_ice/ice_vs_land_map.pdf, reports/arctic_ice/ice_vs_land_map.png]
+    deps:
+    - data/processed/arctic/ice
+    - 'data/processed/arctic/cases/${arctic_ice.case}/scenarios'
+    - 'data/processed/arctic/cases/${arctic_ice.case}/truth.nc'
+    - data/processed/arctic/importance.nc
+    - pipeline/core
+    - pipeline/planning
+    - pipeline/experiments
+    - pipeline/reporting
+    - pipeline/arctic/__init__.py
+    - pipeline/arctic/params.py
+    - pipeline/__init__.py
+    - pipeline/__main__.py
+    - pipeline/cli.py
+    - pipeline/stages/__init__.py
+    - pipeline/stages/errors.py
+    - pipeline/stages/params.py
+    - pipeline/stages/resources.py
+    - pipeline/stages/arctic_paths.py
+    - pipeline/stages/arctic_plan.py
+    - pipeline/stages/arctic_ice_plan.py
+    params:
+    - seed
+    - graph
+    - allocation
+    - refinement
+    - coupled
+    - polish
+    - sgptools
+    - direct_ipopt
+    - cmaes
+    - arctic.out_dir
+    - arctic_ice
+    - arctic_plan.n_cruises
+    - arctic_plan.noise_seed
+    outs:
+    - data/processed/arctic/ice_routes
+    - reports/arctic_ice/ice_vs_land.csv
+    - reports/arctic_ice/ice_vs_land.md
+    - reports/arctic_ice/ice_vs_land.tex
+    - reports/arctic_ice/ice_vs_land_map.pdf
+    - reports/arctic_ice/ice_vs_land_map.png
     metrics:
     - metrics/arctic_ice_plan.json: {cache: false}
     - metrics/resources/arctic_ice_plan.json: {cache: false}
   arctic_replan:
     cmd: python -m pipeline stage arctic_replan
-    deps: [data/processed/arctic/scenario_ice.yaml, data/processed/arctic/ice_nogo.nc, data/processed/arctic/truth.nc, data/processed/arctic/importance.nc,
-      pipeline/core, pipeline/planning, pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py,
-      pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/arctic_replan.py, pipeline/arctic/__init__.py,
-      pipeline/arctic/params.py, pipeline/stages/resources.py]
-    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, replan, vessel.speed_knots]
-    outs: [data/processed/arctic/replan, reports/replan]
+    deps:
+    - data/processed/arctic/ice
+    - 'data/processed/arctic/cases/${arctic_ice.case}/truth.nc'
+    - data/processed/arctic/importance.nc
+    - pipeline/core
+    - pipeline/planning
+    - pipeline/experiments
+    - pipeline/reporting
+    - pipeline/arctic/__init__.py
+    - pipeline/arctic/params.py
+    - pipeline/__init__.py
+    - pipeline/__main__.py
+    - pipeline/cli.py
+    - pipeline/stages/__init__.py
+    - pipeline/stages/errors.py
+    - pipeline/stages/params.py
+    - pipeline/stages/resources.py
+    - pipeline/stages/arctic_paths.py
+    - pipeline/stages/arctic_plan.py
+    - pipeline/stages/arctic_replan.py
+    params:
+    - seed
+    - graph
+    - allocation
+    - refinement
+    - coupled
+    - polish
+    - sgptools
+    - direct_ipopt
+    - cmaes
+    - replan
+    - vessel.speed_knots
+    outs:
+    - data/processed/arctic/replan
+    - reports/replan
     metrics:
     - metrics/replan.json: {cache: false}
     - metrics/resources/arctic_replan.json: {cache: false}
-  arctic_sweep:
-    cmd: python -m pipeline stage arctic_sweep
-    deps: [data/processed/arctic/scenario.yaml, data/processed/arctic/truth.nc, data/processed/arctic/importance.nc, data/processed/arctic/land.geojson,
-      pipeline/core, pipeline/planning, pipeline/experiments, pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py,
-      pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/resources.py,
-      pipeline/stages/arctic_plan.py, pipeline/stages/arctic_sweep.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py]
-    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, arctic_sweep, arctic_plan.noise_seed]
-    outs: [data/processed/arctic/sweep, reports/arctic_sweep]
-    metrics:
-    - metrics/arctic_sweep.json: {cache: false}
-    - metrics/resources/arctic_sweep.json: {cache: false}
   report:
     cmd: python -m pipeline stage report
-    deps: [data/processed/arctic/scenario.yaml, metrics/arctic_plan.json, metrics/arctic_sweep.json, metrics/gp.json, metrics/obstacles.json,
-      metrics/roadmap.json, metrics/benchmark_synthetic.json, reports/arctic, reports/arctic_sweep, reports/synthetic, metrics/resources/benchmark_synthetic.json,
-      metrics/resources/arctic_era5.json, metrics/resources/arctic_ingest.json, metrics/resources/arctic_frame.json, metrics/resources/arctic_obstacles.json,
-      metrics/resources/arctic_roadmap.json, metrics/resources/arctic_truth.json, metrics/resources/arctic_gp.json, metrics/resources/arctic_importance.json,
-      metrics/resources/arctic_scenario.json, metrics/resources/arctic_plan.json, metrics/resources/arctic_sweep.json, pipeline/core,
-      pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
-      pipeline/stages/params.py, pipeline/stages/resources.py, pipeline/stages/report.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py,
-      pipeline/planning/__init__.py, pipeline/planning/params.py, metrics/arctic_ice_plan.json, metrics/replan.json, reports/replan,
-      reports/arctic_ice/ice_map.png, reports/arctic_ice/ice_vs_land_map.png]
-    params: [report]
+    deps:
+    - metrics/arctic
+    - reports/arctic
+    - reports/arctic_sweep
+    - reports/arctic_ice
+    - reports/replan
+    - reports/synthetic
+    - reports/random
+    - metrics/arctic_sweep.json
+    - metrics/arctic_ice.json
+    - metrics/arctic_ice_plan.json
+    - metrics/replan.json
+    - metrics/benchmark_synthetic.json
+    - metrics/benchmark_random.json
+    - pipeline/core
+    - pipeline/reporting
+    - pipeline/arctic/__init__.py
+    - pipeline/arctic/params.py
+    - pipeline/planning/__init__.py
+    - pipeline/planning/params.py
+    - pipeline/__init__.py
+    - pipeline/__main__.py
+    - pipeline/cli.py
+    - pipeline/stages/__init__.py
+    - pipeline/stages/errors.py
+    - pipeline/stages/params.py
+    - pipeline/stages/resources.py
+    - pipeline/stages/arctic_paths.py
+    - pipeline/stages/report.py
+    params:
+    - report
+    - arctic.cases
+    - arctic.settings
+    - arctic.frame
+    - arctic.metrics_dir
+    - arctic_plan.metrics_dir
+    - arctic_summary.metrics
+    - arctic_sweep.metrics
+    - arctic_ice.report_dir
+    - arctic_ice.ice_metrics
+    - arctic_ice.metrics
+    - replan.report_dir
+    - replan.metrics
+    - benchmark_synthetic.metrics
+    - benchmark_synthetic.report_dir
+    - benchmark_random.metrics
+    - benchmark_random.report_dir
     outs:
     - reports/report.md: {cache: false}
     - reports/report.html: {cache: false}
+    - docs/results.md: {cache: false}
     metrics:
     - metrics/report.json: {cache: false}
     - metrics/resources/report.json: {cache: false}

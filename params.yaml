@@ -155,12 +155,11 @@ benchmark_random:         # random layouts; tune on split: tuning only, report o
   metrics: metrics/benchmark_random.json
   overrides: {}
 
-arctic:
+arctic:                    # the Arctic chain (pipeline/arctic/params.py)
   data_dir: null
-  out_dir: data/processed/arctic
-  metrics_dir: metrics
+  out_dir: data/processed/arctic       # shared outputs; each case's in cases/<case>/
+  metrics_dir: metrics/arctic
   seed: 0
-  ingest: {source: preset, preset: nsidc0081_2024-08-20, input: null, variable: null, date: null, layout: null}
   era5:
     dataset: reanalysis-era5-single-levels
     dates: ['2024-08-20', '2024-08-20']
@@ -199,27 +198,62 @@ arctic:
     - [M'Clintock Channel, 71.8, -102.0, 150.0, 0.6]
     - [Amundsen Gulf, 70.6, -122.0, 150.0, 0.8]
     n_test_points: 30
-  scenario: {name: arctic_caa, budget_factor: 1.5, n_measurements: 60}
+  objective: {n_nodes: 150}           # weighted_variance: quadrature nodes over the water cells
+  scenario: {name: arctic_caa, budget_factor: 1.5}
+  cases:                    # one entry per season of real ice; DVC runs the per-case stages once each
+    summer:
+      label: 'summer: NSIDC-0081, 2024-08-20'
+      kind: observations
+      ingest: {source: preset, preset: nsidc0081_2024-08-20, input: null, variable: null, date: null, layout: null}
+    winter:
+      label: 'winter: G02202 CDR, 2021-12-31'
+      kind: observations
+      ingest: {source: preset, preset: g02202_2021-12-31, input: null, variable: null, date: null, layout: null}
+    april:
+      label: 'April: CMIP6 CanESM5 ssp245, 2020-04'
+      kind: model output
+      ingest: {source: preset, preset: cmip6_2020-04, input: null, variable: null, date: null, layout: null}
+  settings:                 # sampling model and objective every case is planned with
+    paper:
+      n_measurements: 60
+      measurement_spacing: null
+      objective: trace
+      label: 60 measurements, trace at the test points (the paper's)
+    underway:
+      n_measurements: null
+      measurement_spacing: 0.25       # planning units: one measurement every 25 km
+      objective: weighted_variance
+      label: underway every 25 km, importance-weighted variance of the map
 
-arctic_plan:
-  scenario: data/processed/arctic/scenario.yaml
-  # every hierarchical* method of pipeline/planning/registry.py METHODS, then the baselines
-  methods: [hierarchical, hierarchical_coupled, hierarchical_polish, graph, direct_ipopt, cmaes]
-  budgets: [40, 65]         # planning units (100 km): the paper's 4,000 and 6,500 km
+arctic_plan:                # every method on each case and setting, each route sailed n_cruises times
+  methods: [hierarchical, hierarchical_coupled, hierarchical_polish, graph]
+  baselines: [direct_ipopt, cmaes]   # on baseline_case with baseline_setting only
+  baseline_case: april
+  baseline_setting: paper
+  budgets: [40.0, 65.0]     # planning units (100 km): the paper's 4,000 and 6,500 km
+  n_cruises: 30             # noise seeds noise_seed .. noise_seed + n_cruises - 1
+  noise_seed: 0
+  n_boot: 2000              # bootstrap resamples of the intervals
   n_jobs: 2
   backend: processes
-  out_dir: data/processed/arctic/routes
+  out_dir: data/processed/arctic/plans
   report_dir: reports/arctic
-  metrics: metrics/arctic_plan.json
+  metrics_dir: metrics/arctic/plans
   # the composed NLP (cached SX pieces) keeps direct IPOPT over all 341 pieces small;
-  # the polish starts from the coupled route here (the issue's order: never worse than
-  # hierarchical_coupled); the random benchmark uses the faster hierarchical start
+  # the polish starts from the coupled route here (never worse than hierarchical_coupled)
   overrides: {direct_ipopt: {backend: composed}, polish: {start: coupled}}
-  noise_seed: 0             # measurement noise of the simulated cruise
   departure: '2024-08-20T00:00:00Z'   # cruise-plan ETAs (ship speed: vessel.speed_knots)
 
-arctic_sweep:               # hierarchical and graph over more budgets
-  scenario: data/processed/arctic/scenario.yaml
+arctic_summary:             # one table and figure across the cases; the Arctic targets
+  report_dir: reports/arctic/summary
+  metrics: metrics/arctic/summary.json
+  target_case: april
+  min_below_graph: 0.15
+  min_below_prior: 0.25
+
+arctic_sweep:               # hierarchical and graph on one case and setting over more budgets
+  case: april
+  setting: paper
   methods: [hierarchical, graph]
   budgets: [25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0]
   n_jobs: 2
@@ -230,24 +264,11 @@ arctic_sweep:               # hierarchical and graph over more budgets
   metrics: metrics/arctic_sweep.json
   overrides: {}
 
-report:                     # reports/report.md and .html from the metrics and figures
+report:                     # reports/report.md and .html, docs/results.md, from the stages' outputs
   out_md: reports/report.md
   out_html: reports/report.html
+  results_md: docs/results.md
   metrics: metrics/report.json
-  plan_metrics: metrics/arctic_plan.json
-  sweep_metrics: metrics/arctic_sweep.json
-  gp_metrics: metrics/gp.json
-  obstacles_metrics: metrics/obstacles.json
-  roadmap_metrics: metrics/roadmap.json
-  benchmark_metrics: metrics/benchmark_synthetic.json
-  benchmark_summary: reports/synthetic/summary.md
-  benchmark_boxplots: reports/synthetic/boxplots.png
-  resources_dir: metrics/resources
-  scenario: data/processed/arctic/scenario.yaml
-  ice_metrics: metrics/arctic_ice_plan.json
-  ice_figures_dir: reports/arctic_ice
-  replan_metrics: metrics/replan.json
-  replan_figures_dir: reports/replan
 
 vessel:                    # the ship (pipeline/arctic/params.py VesselParams)
   max_concentration: 0.7   # highest sea-ice concentration it may enter; null when ice_class is given
@@ -257,16 +278,18 @@ vessel:                    # the ship (pipeline/arctic/params.py VesselParams)
   unknown_is_nogo: true    # cells of unknown concentration (pole hole, missing) are no-go
 
 arctic_ice:                # ice-limited scenario and the with/without-ice comparison
-  scenario: data/processed/arctic/scenario.yaml
-  scenario_ice: data/processed/arctic/scenario_ice.yaml
+  case: summer              # the case whose ice the vessel meets
+  setting: paper
   budgets: [40.0, 65.0]    # planning units (100 km)
   methods: [hierarchical]
+  ice_dir: data/processed/arctic/ice
   out_dir: data/processed/arctic/ice_routes
   report_dir: reports/arctic_ice
   metrics: metrics/arctic_ice_plan.json
+  ice_metrics: metrics/arctic_ice.json
 
 replan:                    # receding-horizon replanning at sea
-  scenario: data/processed/arctic/scenario_ice.yaml
+  scenario: data/processed/arctic/ice/scenario_ice.yaml
   method: hierarchical
   stations_per_leg: 10
   refit: false

@@ -1,4 +1,4 @@
-"""Assembly of the Arctic scenario from the frame, land pieces, roadmap, GP fit and test points (pure)."""
+"""Assembly of an Arctic scenario from the frame, land pieces, roadmap, GP fit and test points (pure)."""
 from __future__ import annotations
 
 import numpy as np
@@ -11,11 +11,15 @@ __all__ = ["build_scenario"]
 
 
 def build_scenario(frame: PlanningFrame, pieces, roadmap: dict, gp: dict, test_points: np.ndarray,
-                   sp: ScenarioAssemblyParams, meta: dict):
-    """Assemble and validate the Arctic :class:`~pipeline.scenario.Scenario`.
+                   sp: ScenarioAssemblyParams, meta: dict, *, sampling: dict, name: str,
+                   test_weights: np.ndarray | None = None):
+    """Assemble and validate the Arctic :class:`~pipeline.core.scenario.Scenario`.
 
     ``roadmap`` is the roadmap.json mapping (vertices, edges; start 0, goal
     1); the budget is ``budget_factor`` x the shortest roadmap path.
+    ``sampling`` is ``{"n_measurements": n}`` or ``{"measurement_spacing": s}``;
+    ``test_weights`` (m,) weight the test points in the objective (None: the
+    plain trace).
     """
     from ..core.scenario import scenario_from_dict
 
@@ -28,7 +32,7 @@ def build_scenario(frame: PlanningFrame, pieces, roadmap: dict, gp: dict, test_p
         raise ArcticError(f"arctic.scenario.budget_factor must be >= 1, got {factor}")
     x0, y0, x1, y1 = frame.rect
     d = {
-        "name": sp.name,
+        "name": name,
         "domain": {"xmin": x0, "xmax": x1, "ymin": y0, "ymax": y1},
         "obstacles": [{"type": "polygon", "vertices": np.asarray(p, float).tolist()} for p in pieces],
         "graph": {"vertices": v.tolist(), "edges": e.tolist()},
@@ -38,7 +42,8 @@ def build_scenario(frame: PlanningFrame, pieces, roadmap: dict, gp: dict, test_p
         "start": v[0].tolist(),
         "goal": v[1].tolist(),
         "budget": float(factor * length),
-        "n_measurements": sp.n_measurements,
+        **sampling,
+        **({} if test_weights is None else {"test_weights": np.asarray(test_weights, float).tolist()}),
         "crs": frame.proj4(),
         "scale": float(frame.scale),
         "meta": {**meta, "shortest_path_length": length, "budget_factor": factor,

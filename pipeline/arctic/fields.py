@@ -11,7 +11,8 @@ from .frame import PlanningFrame
 from .params import ArcticError, ImportanceParams
 from .roadmap import land_union
 
-__all__ = ["build_truth", "build_gp_fit", "build_importance", "draw_test_points", "source_points"]
+__all__ = ["build_truth", "build_gp_fit", "build_importance", "draw_test_points", "source_points",
+           "objective_nodes"]
 
 
 def source_points(field, frame: PlanningFrame):
@@ -183,3 +184,38 @@ def draw_test_points(density: np.ndarray, xs: np.ndarray, ys: np.ndarray, h: flo
         if len(out) >= m:
             return np.array(out[:m])
     raise ArcticError("could not draw test points in free space")
+
+
+def objective_nodes(xy: np.ndarray, weights: np.ndarray, n_nodes: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Quadrature nodes of an importance-weighted sum over grid cells (pure).
+
+    ``xy`` (g, 2) are the cell centres, ``weights`` (g,) their non-negative
+    importance. The cells are grouped into ``n_nodes`` clusters by weighted
+    k-means (scikit-learn, seeded); returns the clusters' weighted centroids
+    (k, 2) and their weights (k,), normalised to a mean of one (so an objective
+    ``sum_j w_j v(node_j)`` has the size of a trace over ``k`` points and
+    ``sum_j w_j v(node_j) / k`` approximates ``sum_cells I~ v(cell)``). Empty
+    or zero-weight clusters are dropped, so ``k <= n_nodes``.
+    """
+    from sklearn.cluster import KMeans
+
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    w = np.asarray(weights, float).reshape(-1)
+    keep = np.isfinite(w) & (w > 0)
+    xy, w = xy[keep], w[keep]
+    if len(xy) == 0:
+        raise ArcticError("the importance field is zero on every water cell; no objective nodes")
+    k = int(min(n_nodes, len(xy)))
+    km = KMeans(n_clusters=k, n_init=3, random_state=int(seed)).fit(xy, sample_weight=w)
+    mass = np.bincount(km.labels_, weights=w, minlength=k)
+    cx = np.bincount(km.labels_, weights=w * xy[:, 0], minlength=k)
+    cy = np.bincount(km.labels_, weights=w * xy[:, 1], minlength=k)
+    ok = np.flatnonzero(mass > 0)
+    centroid = np.column_stack([cx[ok] / mass[ok], cy[ok] / mass[ok]])
+    # the member cell nearest each weighted centroid (a centroid may fall on land)
+    nodes = np.empty_like(centroid)
+    for i, c in enumerate(ok):
+        members = xy[km.labels_ == c]
+        nodes[i] = members[np.argmin(np.sum((members - centroid[i]) ** 2, axis=1))]
+    wn = mass[ok] / mass[ok].sum() * len(ok)
+    return nodes, wn

@@ -15,7 +15,8 @@ from ..core.config import Float, Int, StrictModel
 from ..core.errors import PipelineError
 
 __all__ = ["ArcticError", "ArcticParams", "IngestParams", "Era5Params", "FrameParams", "ObstacleParams",
-           "RoadmapParams", "GpFitParams", "ImportanceParams", "ScenarioAssemblyParams", "VesselParams",
+           "RoadmapParams", "GpFitParams", "ImportanceParams", "ScenarioAssemblyParams", "CaseParams",
+           "SettingParams", "ObjectiveParams", "CASE_NAME_PATTERN", "VesselParams",
            "ICE_CLASS_LIMITS", "ICE_CLASS_SOURCE", "IceClass", "KNOT_KM_H"]
 
 
@@ -148,26 +149,124 @@ class ImportanceParams(StrictModel):
 
 
 class ScenarioAssemblyParams(StrictModel):
+    #: scenario files are named ``<name>_<case>_<setting>``.
     name: str = "arctic_caa"
     #: budget = budget_factor x the shortest roadmap path from start to goal.
     budget_factor: Float = Field(1.5, ge=1)
-    n_measurements: Int = Field(60, ge=2, le=5000)
+
+
+class SettingParams(StrictModel):
+    """A sampling model and an objective the Arctic scenarios are planned with.
+
+    Sampling: a fixed ``n_measurements`` whatever the route's length, or
+    underway sampling, one measurement every ``measurement_spacing`` planning
+    units (0.25 = 25 km) so that the count follows the length. Objective:
+    ``trace`` (the paper's: the posterior trace at the test points drawn from
+    the importance density) or ``weighted_variance`` (the importance-weighted
+    posterior variance over the water cells of the grid, on the quadrature
+    nodes of ``arctic.objective``).
+    """
+
+    n_measurements: Optional[Int] = Field(None, ge=2, le=2000)
+    measurement_spacing: Optional[Float] = Field(None, gt=0)
+    objective: Literal["trace", "weighted_variance"] = "trace"
+    #: one line for tables and the report.
+    label: str = ""
+
+    @model_validator(mode="after")
+    def _one_sampling(self):
+        if (self.n_measurements is None) == (self.measurement_spacing is None):
+            raise ValueError("give exactly one of n_measurements (a fixed count) and measurement_spacing "
+                             "(underway sampling, planning units)")
+        return self
+
+
+class ObjectiveParams(StrictModel):
+    """The ``weighted_variance`` objective's quadrature of the water cells.
+
+    The water cells reachable from the start are grouped into ``n_nodes``
+    clusters by importance-weighted k-means (seeded by ``arctic.seed``); a
+    node sits at its cluster's weighted centroid and carries the cluster's
+    share of the importance, so ``sum_j w_j var(node_j)`` approximates
+    ``sum_cells I~ var(cell)``. The nodes are dense where the importance is
+    high; the approximation error on the graph route is in the scenario
+    stage's metrics.
+    """
+
+    n_nodes: Int = Field(150, ge=1, le=2000)
+
+
+#: A case name becomes part of file and stage names (``arctic_plan@april``).
+CASE_NAME_PATTERN = r"^[a-z][a-z0-9_]{0,31}$"
+
+
+class CaseParams(StrictModel):
+    """One ice case of the Arctic chain: its own sea-ice field, GP fit, scenarios, plans and maps."""
+
+    #: shown in tables and figures.
+    label: str
+    #: what the field is, stated next to every result of the case.
+    kind: Literal["observations", "model output", "reanalysis"] = "observations"
+    ingest: IngestParams = IngestParams()
+
+
+def _default_cases() -> dict:
+    return {
+        "summer": CaseParams(label="summer: NSIDC-0081, 2024-08-20", kind="observations",
+                             ingest=IngestParams(preset="nsidc0081_2024-08-20")),
+        "winter": CaseParams(label="winter: G02202 CDR, 2021-12-31", kind="observations",
+                             ingest=IngestParams(preset="g02202_2021-12-31")),
+        "april": CaseParams(label="April: CMIP6 CanESM5 ssp245, 2020-04", kind="model output",
+                            ingest=IngestParams(preset="cmip6_2020-04")),
+    }
+
+
+def _default_settings() -> dict:
+    return {
+        "paper": SettingParams(n_measurements=60, objective="trace",
+                               label="60 measurements, trace at the test points (the paper's)"),
+        "underway": SettingParams(measurement_spacing=0.25, objective="weighted_variance",
+                                  label="underway every 25 km, importance-weighted variance of the map"),
+    }
 
 
 class ArcticParams(StrictModel):
     #: null: the top-level data_dir, else $PIPELINE_DATA_DIR, else ../shared/data.
     data_dir: Optional[str] = None
+    #: shared outputs (frame, land, roadmap, importance) here, each case's in ``cases/<case>/``.
     out_dir: str = "data/processed/arctic"
-    metrics_dir: str = "metrics"
+    #: shared metrics here, each case's in ``<case>/``.
+    metrics_dir: str = "metrics/arctic"
     seed: Int = Field(0, ge=0)
-    ingest: IngestParams = IngestParams()
     era5: Era5Params = Era5Params()
     frame: FrameParams = FrameParams()
     obstacles: ObstacleParams = ObstacleParams()
     roadmap: RoadmapParams = RoadmapParams()
     gp: GpFitParams = GpFitParams()
     importance: ImportanceParams = ImportanceParams()
+    objective: ObjectiveParams = ObjectiveParams()
     scenario: ScenarioAssemblyParams = ScenarioAssemblyParams()
+    #: the ice cases, each with its own field; DVC runs the per-case stages once per entry.
+    cases: dict[str, CaseParams] = Field(default_factory=_default_cases, min_length=1, max_length=20)
+    #: the sampling models and objectives every case is planned with.
+    settings: dict[str, SettingParams] = Field(default_factory=_default_settings, min_length=1, max_length=10)
+
+    @field_validator("cases", "settings")
+    @classmethod
+    def _names(cls, v: dict) -> dict:
+        import re
+
+        for name in v:
+            if not re.match(CASE_NAME_PATTERN, name):
+                raise ValueError(f"name {name!r} must be lower-case letters, digits and '_', starting with a "
+                                 f"letter, at most 32 characters (it becomes part of file and stage names)")
+        return v
+
+    def case(self, name: str) -> CaseParams:
+        """The case ``name``; :class:`ArcticError` naming the cases when there is none."""
+        if name not in self.cases:
+            raise ArcticError(f"unknown case {name!r}; arctic.cases has {sorted(self.cases)}")
+        return self.cases[name]
 
 
 # --------------------------------------------------------------------------- the vessel (params ``vessel:``)

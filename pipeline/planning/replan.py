@@ -43,14 +43,14 @@ from scipy.linalg import cho_factor, cho_solve
 from ..core.errors import PipelineError
 from ..core.evaluation import arc_length_samples, polyline_length
 from ..core.geometry import segments_collide
-from ..core.gp import SEKernel, fit_hyperparameters, posterior_mean_var, posterior_trace
+from ..core.gp import SEKernel, fit_hyperparameters, posterior_trace
 from ..core.graph import Graph
 from ..core.routes import PlanResult, finish_route
 from ..core.scenario import Scenario
 from .params import PlannerParams
 
 __all__ = ["ReplanError", "PosteriorKernel", "conditioned_trace", "augment_graph", "cut_polyline",
-           "bilinear_sampler", "weighted_rmse", "ReplanLeg", "ReplanResult", "replan_cruise"]
+           "ReplanLeg", "ReplanResult", "replan_cruise"]
 
 
 class ReplanError(PipelineError, ValueError):
@@ -86,10 +86,11 @@ class PosteriorKernel:
         return k - kap @ cho_solve(self._chol, kpb)
 
 
-def conditioned_trace(kernel: SEKernel, past: np.ndarray, future: np.ndarray, test_points: np.ndarray) -> float:
-    """Posterior trace at ``test_points`` given ``past`` and ``future`` measurement points."""
+def conditioned_trace(kernel: SEKernel, past: np.ndarray, future: np.ndarray, test_points: np.ndarray,
+                      weights: np.ndarray | None = None) -> float:
+    """(Weighted) posterior trace at ``test_points`` given ``past`` and ``future`` measurement points."""
     x = np.vstack([np.asarray(past, float).reshape(-1, 2), np.asarray(future, float).reshape(-1, 2)])
-    return posterior_trace(kernel, x, test_points)
+    return posterior_trace(kernel, x, test_points, weights)
 
 
 def augment_graph(graph: Graph, point: np.ndarray, obstacles, max_length: float,
@@ -137,34 +138,6 @@ def cut_polyline(path: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
         tail = tail[1:]
         tail[0] = q
     return head, tail
-
-
-def bilinear_sampler(xs: np.ndarray, ys: np.ndarray, values: np.ndarray):
-    """``f(points (n, 2)) -> (n,)``: bilinear interpolation of a field on cell centres
-    ``xs`` (nx,), ``ys`` (ny,) (``values`` (ny, nx)); NaN cells (land) are first filled
-    with the nearest finite value so that stations near the coast read water."""
-    from scipy.interpolate import RegularGridInterpolator
-    from scipy.spatial import cKDTree
-
-    vals = np.asarray(values, float).copy()
-    bad = ~np.isfinite(vals)
-    if bad.any():
-        gx, gy = np.meshgrid(xs, ys)
-        tree = cKDTree(np.column_stack([gx[~bad], gy[~bad]]))
-        _, j = tree.query(np.column_stack([gx[bad], gy[bad]]))
-        vals[bad] = vals[~bad][j]
-    f = RegularGridInterpolator((np.asarray(ys, float), np.asarray(xs, float)), vals, method="linear",
-                                bounds_error=False, fill_value=None)
-    return lambda p: f(np.asarray(p, float).reshape(-1, 2)[:, ::-1])
-
-
-def weighted_rmse(kernel: SEKernel, x: np.ndarray, y: np.ndarray, grid_xy: np.ndarray, truth: np.ndarray,
-                  weights: np.ndarray, prior_mean: float) -> float:
-    """``sqrt(sum_j w_j (mu(x_j) - f(x_j))^2)`` over grid cells, ``w`` normalised to sum 1."""
-    w = np.asarray(weights, float)
-    w = w / w.sum()
-    mean, _ = posterior_mean_var(kernel, x, y, grid_xy, prior_mean=prior_mean)
-    return float(np.sqrt(np.sum(w * (mean - truth) ** 2)))
 
 
 @dataclass
@@ -251,7 +224,7 @@ def replan_cruise(scenario: Scenario, params: PlannerParams, measure, *, method:
     """
     from .registry import plan
 
-    n_total, budget = int(scenario.n_measurements), float(scenario.budget)
+    budget = float(scenario.budget)
     if stations_per_leg < 1:
         raise ReplanError(f"stations_per_leg must be >= 1, got {stations_per_leg}")
     if scenario.graph is None:
@@ -263,17 +236,18 @@ def replan_cruise(scenario: Scenario, params: PlannerParams, measure, *, method:
     stations, values, track = np.zeros((0, 2)), np.zeros(0), [np.asarray(scenario.start, float)[None]]
     executed, legs, kernels, first_leg = 0.0, [], [], True
     leg = 0
-    while len(stations) < n_total:
+    while True:
         path = np.asarray(current["path"], float)
         meas = np.asarray(current["measurements"], float)
-        new = meas if first_leg else meas[1:]
-        k = min(stations_per_leg, n_total - len(stations))
+        new = meas if first_leg else meas[1:]          # a replanned route's first station is the ship
+        last = len(new) <= stations_per_leg             # the plan in force has one leg left: sail to the goal
+        k = len(new) if last else stations_per_leg
         leg_st = new[:k]
         n_cur = len(meas)
         idx_last = (k - 1) if first_leg else k            # index of the leg's last station in ``meas``
         s_end = polyline_length(path) * idx_last / (n_cur - 1) if n_cur > 1 else 0.0
         head, tail = cut_polyline(path, s_end)
-        if len(stations) + k == n_total:                 # last leg: sail to the goal
+        if last:
             head, tail = path, path[-1:]
             s_end = polyline_length(path)
         track.append(head[1:])
@@ -284,22 +258,23 @@ def replan_cruise(scenario: Scenario, params: PlannerParams, measure, *, method:
         if refit and len(stations) >= refit_min_points:
             kernel, _ = fit_hyperparameters(stations, values, n_restarts=1, seed=seed)
         kernels.append(kernel.as_dict())
-        if len(stations) >= n_total:
+        if last:
             legs.append(ReplanLeg(leg, len(stations), executed, budget - executed, leg_st[-1].tolist(),
                                   "arrived", {}, 0.0, kernel.as_dict()))
             break
         # ---- replan from the ship's position with the budget left
         pos = head[-1]
         rem = budget - executed
-        n_rem = n_total - len(stations)
         t0 = time.perf_counter()
         cands, failed = {}, {}
         try:
             graph, _ = augment_graph(scenario.graph, pos, scenario.obstacles, connect_max_length)
         except ReplanError as exc:
             graph, failed["replanned"] = None, str(exc)
-        sub = dataclasses.replace(scenario, start=pos, budget=rem, n_measurements=n_rem + 1,
-                                  graph=graph, kernel=kernel)
+        # the rest of the cruise: a fixed count keeps the stations still to take (plus the ship's
+        # position); underway sampling follows the remaining length by itself
+        n_sub = scenario.n_measurements if scenario.measurement_spacing is not None else len(new) - k + 1
+        sub = dataclasses.replace(scenario, start=pos, budget=rem, n_measurements=n_sub, graph=graph, kernel=kernel)
         if graph is not None:
             cands, failed = _plan_sub(sub, stations, method, params)
         cands["sail_on"] = _route_from_path(sub, tail, "sail_on", "rest of the plan in force", 0.0)
@@ -307,7 +282,7 @@ def replan_cruise(scenario: Scenario, params: PlannerParams, measure, *, method:
         for name, r in cands.items():
             if r["feasible"]:
                 scores[name] = conditioned_trace(kernel, stations, np.asarray(r["measurements"])[1:],
-                                                 scenario.test_points)
+                                                 scenario.test_points, scenario.test_weights)
         chosen = min(scores, key=scores.get)
         current = cands[chosen]
         current["objective_conditioned"] = scores[chosen]

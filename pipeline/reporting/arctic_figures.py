@@ -18,7 +18,7 @@ from ..core.scenario import Scenario
 from .figures import METHOD_STYLE, _cartopy_projection, save_figure, styled
 
 __all__ = ["importance_map", "truth_map", "plan_map", "error_maps", "decomposition_map", "roadmap_map",
-           "baselines_map", "sweep_figure", "FIELD_CMAP", "IMPORTANCE_CMAP", "ERROR_CMAP"]
+           "baselines_map", "sweep_figure", "summary_figure", "FIELD_CMAP", "IMPORTANCE_CMAP", "ERROR_CMAP"]
 
 FIELD_CMAP = "cividis"
 IMPORTANCE_CMAP = "viridis"
@@ -281,5 +281,53 @@ def sweep_figure(rows: list[dict], stem: str | Path, *, methods: list[str] | Non
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
     axes[0].legend(frameon=False)
+    fig.tight_layout()
+    return save_figure(fig, stem)
+
+
+@styled
+def summary_figure(case_results: dict, stem: str | Path) -> list[Path]:
+    """Weighted RMSE per case and setting: the prior-only map, graph-only and the best hierarchical
+    variant at the low and the high budget, with the 95% intervals over the simulated cruises.
+
+    ``case_results`` maps a case to its ``arctic_plan`` metrics. One panel per case (the scales of
+    the cases differ by an order of magnitude).
+    """
+    import matplotlib.pyplot as plt
+
+    from .arctic_tables import best_variant
+
+    cases = list(case_results)
+    fig, axes = plt.subplots(1, len(cases), figsize=(TWO_COLUMN[0], 2.9), squeeze=False)
+    for ax, case in zip(axes[0], cases):
+        res = case_results[case]
+        settings = list(res["settings"])
+        ax.axhline(res["prior_weighted_rmse"], color="0.4", lw=1.0, ls=":", label="prior-only map")
+        width = 0.8 / 4
+        for i, st in enumerate(settings):
+            for j, (b, level) in enumerate(((res["low_budget"], "low"), (res["high_budget"], "high"))):
+                plans = res["settings"][st]["plans"].get(b, {})
+                best = best_variant(plans)
+                for k, m in enumerate(("graph", best)):
+                    r = plans.get(m) if m else None
+                    if not r or "cruises" not in r:
+                        continue
+                    c = r["cruises"]
+                    x = i + (2 * j + k - 1.5) * width
+                    sty = _style(m)
+                    ax.errorbar([x], [c["weighted_rmse"]],
+                                yerr=[[c["weighted_rmse"] - c["weighted_rmse_ci_low"]],
+                                      [c["weighted_rmse_ci_high"] - c["weighted_rmse"]]],
+                                fmt="o" if level == "high" else "s", color=sty["color"], ms=4, capsize=2,
+                                mfc=sty["color"] if level == "high" else "white",
+                                label=f"{'graph only' if m == 'graph' else 'best hierarchical'}, {level} budget"
+                                if i == 0 else None)
+        ax.set_xticks(range(len(settings)))
+        ax.set_xticklabels(settings)
+        ax.set_title(res["label"], fontsize=7.5)
+        ax.set_ylabel("weighted RMSE (fraction)" if ax is axes[0][0] else "")
+        ax.grid(alpha=0.3, axis="y")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, frameon=False, fontsize=7, bbox_to_anchor=(0.5, -0.08))
     fig.tight_layout()
     return save_figure(fig, stem)

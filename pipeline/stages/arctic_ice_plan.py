@@ -1,10 +1,11 @@
 """Stage ``arctic_ice_plan``: the same budgets with and without the vessel's ice limit.
 
 For every budget of ``arctic_ice.budgets`` (planning units, 100 km) and method,
-plans on the land-only scenario and on the ice-limited one (``scenario_ice.yaml``),
-and reports J, the importance-weighted RMSE of the GP mean over the water cells
-(``wrmse``, measurements = truth bilinear at the stations, no noise), length, runtime
-and the verifier's verdict; every route, with or
+plans on the land-only scenario of ``arctic_ice.case`` / ``setting`` and on the
+ice-limited one (``<ice_dir>/scenario_ice.yaml``), and reports J, the
+importance-weighted RMSE of the GP map (mean over the ``arctic_plan.n_cruises``
+simulated cruises of :mod:`pipeline.core.reconstruction`, the one reconstruction),
+length, runtime and the verifier's verdict; every route, with or
 without ice, is also checked against the no-go ice raster, so the table says
 whether the land-only route would have entered ice the ship may not enter.
 Writes the routes with the scenario of each budget (``scenario__B40__ice.yaml``, so
@@ -31,14 +32,19 @@ __all__ = ["run_arctic_ice_plan"]
 def run_arctic_ice_plan(params: Params) -> dict:
     from ..core.ice_check import route_ice_check
     from ..core.routes import write_route
+    from ..experiments.cruises import cruise_seeds
     from ..core.scenario import load_scenario, save_scenario
     from ..planning.registry import plan
     from ..reporting import tables
     from ..reporting.ice_map import ice_map_figure
 
+    from .arctic_paths import scenario_path
+    from .arctic_plan import load_map_setup
+
     cfg = params.arctic_ice
     planner = params.planner()
-    paths = {"land only": _path(cfg.scenario), "ice-limited": _path(cfg.scenario_ice)}
+    paths = {"land only": scenario_path(params.arctic, cfg.case, cfg.setting),
+             "ice-limited": _path(cfg.ice_dir) / "scenario_ice.yaml"}
     for p in paths.values():
         if not p.is_file():
             raise StageError(f"{p} not found; run the arctic stages first (dvc repro arctic_ice)")
@@ -47,7 +53,8 @@ def run_arctic_ice_plan(params: Params) -> dict:
     if spec is None:
         raise StageError(f"{paths['ice-limited']} has no meta.ice_check; it is not an ice-limited scenario")
     out_dir = _path(cfg.out_dir)
-    wrmse = _wrmse_fn(scen["land only"])
+    wrmse = _wrmse_fn(scen["land only"], load_map_setup(scen["land only"])[0],
+                      cruise_seeds(params.arctic_plan.noise_seed, params.arctic_plan.n_cruises))
     rows, routes = [], {}
     km = scen["land only"].scale / 1e3
     for budget in cfg.budgets:
@@ -96,32 +103,17 @@ def run_arctic_ice_plan(params: Params) -> dict:
                    (xs, ys, sic, nogo_cells(sic, water, unknown, lim, spec.get("unknown_is_nogo", True))),
                    rep / "ice_vs_land_map", routes=routes,
                    title=f"Hierarchical routes, land only (dashed) vs ice-limited (solid), limit {lim:g}")
-    result = {"limit": lim, "rows": rows}
+    result = {"limit": lim, "case": cfg.case, "setting": cfg.setting, "n_cruises": params.arctic_plan.n_cruises,
+              "rows": rows}
     write_json(_path(cfg.metrics), result)
     return result
 
 
-def _wrmse_fn(sc):
-    """Importance-weighted RMSE of the GP mean over the water cells given noise-free measurements
-    (truth bilinear at the stations), or NaN when the scenario names no truth/importance fields."""
-    import xarray as xr
+def _wrmse_fn(sc, setup, seeds):
+    """Mean importance-weighted RMSE over the simulated cruises of a route's measurements (n, 2)."""
+    from ..core.reconstruction import repeated_cruises
 
-    from ..planning.replan import bilinear_sampler, weighted_rmse
-
-    tp, ip = sc.meta.get("truth_field"), sc.meta.get("importance_field")
-    if not tp or not ip or not _path(tp).is_file() or not _path(ip).is_file():
-        return lambda m: math.nan
-    with xr.open_dataset(_path(tp)) as ds:
-        xs, ys = ds["x"].values, ds["y"].values
-        truth, water = ds["sic"].values.astype(float), ds["water"].values.astype(bool)
-    with xr.open_dataset(_path(ip)) as ds:
-        imp = ds["importance"].values.astype(float)
-    cells = water & np.isfinite(truth) & np.isfinite(imp)
-    gx, gy = np.meshgrid(xs, ys)
-    grid = np.column_stack([gx[cells], gy[cells]])
-    f = bilinear_sampler(xs, ys, truth)
-    prior = float(sc.meta.get("gp_prior_mean", np.nanmean(truth[water])))
-    return lambda m: weighted_rmse(sc.kernel, m, np.clip(f(m), 0, 1), grid, truth[cells], imp[cells], prior)
+    return lambda m: float(repeated_cruises(setup, sc.kernel, m, sc.test_points, seeds).weighted_rmse.mean())
 
 
 def _raster(spec):

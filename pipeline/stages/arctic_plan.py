@@ -1,10 +1,15 @@
-"""Stage ``arctic_plan``: every method on the Arctic scenario at every budget of ``arctic_plan.budgets``.
+"""Stage ``arctic_plan@CASE``: every method on each setting's scenario of the case at every budget.
 
-Per budget and method: the verified route (JSON and lon/lat GeoJSON), the
-simulated cruise and its errors (RMSE at the test points, importance-weighted
-RMSE over the grid, posterior trace, length, runtime, verified), cruise-plan
-files (GeoJSON, GPX, CSV) for every verified route; then the estimation table,
-the maps and ``metrics/arctic_plan.json`` keyed by budget and method.
+For each setting of ``arctic.settings`` (a sampling model and an objective) and
+each budget of ``arctic_plan.budgets``: the methods of ``arctic_plan.methods``
+(plus the whole-route baselines on ``baseline_case`` with ``baseline_setting``),
+each route verified and written (JSON and lon/lat GeoJSON), then sailed
+``n_cruises`` times (:mod:`pipeline.experiments.cruises`): mean weighted RMSE
+with its interval, paired changes against graph-only and from the low to the
+high budget, the error within two length scales of the stations and beyond,
+and the bound on what no route of the budget can see. Cruise-plan files for
+every verified route, the case's tables (CSV, Markdown, LaTeX), maps, and
+``<metrics_dir>/<case>.json``.
 """
 from __future__ import annotations
 
@@ -13,12 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.io import atomic_write_text, write_json
+from ..core.io import write_json
 from ..core.paths import project_path as _path
+from .arctic_paths import scenario_path, shared_path
 from .errors import StageError
 from .params import Params
 
-__all__ = ["run_arctic_plan", "cruise_settings", "load_budget_scenarios", "load_fields", "evaluate_rows"]
+__all__ = ["run_arctic_plan", "cruise_settings", "load_budget_scenarios", "load_map_setup"]
 
 
 def cruise_settings(params: Params) -> tuple[float, str]:
@@ -26,7 +32,7 @@ def cruise_settings(params: Params) -> tuple[float, str]:
     return params.vessel.speed_knots, params.arctic_plan.departure
 
 
-def load_budget_scenarios(stage: str, scenario_file: str, budgets) -> tuple:
+def load_budget_scenarios(stage: str, scenario_file, budgets) -> tuple:
     """``(scenario, one copy per plannable budget, {budget: why skipped})`` for ``stage``;
     a :class:`StageError` when the scenario file is missing or no budget can be planned."""
     from ..core.scenario import load_scenario
@@ -44,14 +50,15 @@ def load_budget_scenarios(stage: str, scenario_file: str, budgets) -> tuple:
     return scenario, scens, skipped
 
 
-def load_fields(scenario):
-    """The truth field (:class:`GridField`) and the importance array on its grid."""
+def load_map_setup(scenario):
+    """The scenario's :class:`~pipeline.core.reconstruction.MapSetup` (truth, importance weights,
+    prior mean from ``meta``) and the truth file's attributes."""
     import xarray as xr
 
-    from ..core.reconstruction import GridField
+    from ..core.reconstruction import GridField, MapSetup
 
-    truth_path = _path(scenario.meta.get("truth_field", "data/processed/arctic/truth.nc"))
-    imp_path = _path(scenario.meta.get("importance_field", "data/processed/arctic/importance.nc"))
+    truth_path = _path(scenario.meta.get("truth_field", ""))
+    imp_path = _path(scenario.meta.get("importance_field", ""))
     for p, st in ((truth_path, "arctic_truth"), (imp_path, "arctic_importance")):
         if not p.is_file():
             raise StageError(f"{p} not found; run the {st} stage first")
@@ -63,174 +70,227 @@ def load_fields(scenario):
         if not (np.allclose(ds["x"].values, truth.x) and np.allclose(ds["y"].values, truth.y)):
             raise StageError(f"{imp_path} is not on the grid of {truth_path}")
         importance = ds["importance"].values.astype(float)
-    return truth, importance, attrs
+    if "gp_prior_mean" not in scenario.meta:
+        raise StageError(f"scenario {scenario.name} has no meta.gp_prior_mean (the prior-mean rule)")
+    return MapSetup.from_fields(truth, importance, float(scenario.meta["gp_prior_mean"])), attrs
 
 
-def evaluate_rows(rows: list[dict], scenarios: dict, truth, importance, *, prior_mean: float,
-                  noise_seed: int) -> tuple[dict, dict, dict]:
-    """Metrics per (budget, method), routes and reconstructions, from the planner rows.
+def _mean_interval(x: np.ndarray, seed: int, n_boot: int) -> tuple[float, float]:
+    """95% percentile-bootstrap interval of the mean of ``x`` (c,)."""
+    rng = np.random.default_rng(int(seed))
+    boot = np.asarray(x, float)[rng.integers(0, len(x), size=(int(n_boot), len(x)))].mean(axis=1)
+    return float(np.percentile(boot, 2.5)), float(np.percentile(boot, 97.5))
 
-    Returns ``(results, routes, recons)`` keyed ``[budget_label][method]``.
-    """
-    from ..core.reconstruction import evaluate_reconstruction
+
+def _plan_rows(params: Params, case: str, out_dir: Path) -> tuple[dict, dict, list, dict]:
+    """Plan every (setting, budget, method) of the case; returns the scenarios, the budget
+    scenarios by key, the runner rows and the skipped budgets."""
+    from ..experiments.budgets import budget_label, plan_budgets
+
+    cfg = params.arctic_plan
+    planner = params.planner().with_overrides(cfg.overrides)
+    base, by_key, rows, skipped = {}, {}, [], {}
+    for setting in params.arctic.settings:
+        sc, scens, sk = load_budget_scenarios(f"arctic_plan@{case}", scenario_path(params.arctic, case, setting),
+                                              cfg.budgets)
+        base[setting], skipped[setting] = sc, sk
+        groups = [list(cfg.methods)]
+        if case == cfg.baseline_case and setting == cfg.baseline_setting and cfg.baselines:
+            groups.append([m for m in cfg.baselines if m not in cfg.methods])
+        for methods in groups:
+            if not methods:
+                continue
+            got = plan_budgets(scens, methods, planner, out_dir, n_jobs=cfg.n_jobs, backend=cfg.backend,
+                               desc=f"arctic_plan@{case} {setting}")
+            for r in got:
+                r["setting"] = setting
+            rows += got
+        for s in scens:
+            by_key[(setting, budget_label(s.budget))] = s
+    return base, by_key, rows, skipped
+
+
+def _evaluate(params: Params, case: str, base: dict, by_key: dict, rows: list) -> tuple[dict, dict, dict, object]:
+    """Route metrics, repeated cruises and comparisons, keyed ``[setting][budget][method]``."""
+    from ..core.reconstruction import NEAR_LENGTHSCALES, error_split, untouchable_error_bound
     from ..core.routes import read_route
+    from ..experiments.cruises import comparisons, cruise_seeds, evaluate_routes
 
-    results: dict = {}
-    routes: dict = {}
-    recons: dict = {}
+    cfg = params.arctic_plan
+    first = next(iter(base.values()))
+    setup, attrs = load_map_setup(first)
+    seeds = cruise_seeds(cfg.noise_seed, cfg.n_cruises)
+    routes, metrics = {}, {}
     for r in rows:
-        b, m = r["budget_label"], r["method"]
-        sc = scenarios[b]
-        row = {"budget": float(sc.budget), "budget_km": sc.budget * sc.scale / 1e3, "method": m,
+        key = (r["setting"], r["budget_label"], r["method"])
+        sc = by_key[key[:2]]
+        row = {"budget": float(sc.budget), "budget_km": sc.budget * sc.scale / 1e3, "method": r["method"],
                "objective": r["objective"], "runtime_s": r["runtime_s"],
                "length_km": r["length"] * sc.scale / 1e3 if np.isfinite(r["length"]) else math.nan,
                "feasible": bool(r["feasible"]), "status": r["status"], "violations": r.get("violations", ""),
-               "worker_peak_rss_mb": r.get("worker_peak_rss_mb", math.nan)}
+               "worker_peak_rss_mb": r.get("worker_peak_rss_mb", math.nan), "route_file": r["route_file"]}
         if r["route_file"]:
-            route = read_route(r["route_file"])
-            routes.setdefault(b, {})[m] = route
-            rec = evaluate_reconstruction(sc.kernel, np.asarray(route["measurements"]), sc.test_points, truth,
-                                          importance, prior_mean=prior_mean, seed=noise_seed)
-            recons.setdefault(b, {})[m] = rec
-            row.update(rec.metrics)
-            row.update(_far_field_shares(rec, np.asarray(route["measurements"]), 2.0 * sc.kernel.lengthscale))
-        results.setdefault(b, {})[m] = row
-    return results, routes, recons
+            routes[key] = read_route(r["route_file"])
+        metrics[key] = row
+    tp_file = shared_path(params.arctic, "test_points.json")
+    if not tp_file.is_file():
+        raise StageError(f"{tp_file} not found; run the arctic_importance stage first")
+    from ..core.io import read_json
+
+    test_points = np.asarray(read_json(tp_file)["points"], float)     # the paper's test points, every setting
+    errors = evaluate_routes(routes, {k: by_key[k[:2]].kernel for k in routes},
+                             {k: test_points for k in routes}, setup, seeds)
+    labels = sorted({k[1] for k in metrics}, key=float)
+    low, high = labels[0], labels[-1]
+    comp = comparisons(errors, reference="graph", low=low, high=high, seed=cfg.noise_seed, n_boot=cfg.n_boot)
+    out: dict = {}
+    for key, row in metrics.items():
+        st, b, m = key
+        if key in errors:
+            e = errors[key]
+            lo, hi = _mean_interval(e.weighted_rmse, cfg.noise_seed, cfg.n_boot)
+            row["cruises"] = {**e.summary(), "weighted_rmse_ci_low": lo, "weighted_rmse_ci_high": hi}
+            sc = by_key[key[:2]]
+            row["error_split"] = error_split(e.first, np.asarray(routes[key]["measurements"]),
+                                             NEAR_LENGTHSCALES * sc.kernel.lengthscale)
+            w = sc.test_weights
+            # the objective approximates n x the GP-expected weighted squared error (weighted_variance)
+            row["objective_per_weight"] = float(row["objective"] / (np.sum(w) if w is not None else
+                                                                   len(sc.test_points)))
+        if key in comp["vs_reference"]:
+            row["vs_graph"] = comp["vs_reference"][key]
+        if key in comp["vs_prior"]:
+            row["vs_prior"] = comp["vs_prior"][key]
+        out.setdefault(st, {}).setdefault(b, {})[m] = row
+    high_low = {}
+    for (st, m), d in comp["high_vs_low"].items():
+        high_low.setdefault(st, {})[m] = d
+    bounds = {}
+    for (st, b), sc in by_key.items():
+        bounds.setdefault(st, {})[b] = untouchable_error_bound(setup, sc.budget,
+                                                               NEAR_LENGTHSCALES * sc.kernel.lengthscale,
+                                                               sc.start, sc.goal)
+    return out, high_low, bounds, (setup, attrs, routes, errors, low, high)
 
 
-def _far_field_shares(rec, measurements: np.ndarray, radius: float) -> dict:
-    """Shares of the importance weight and of the weighted squared error on water cells farther
-    than ``radius`` (planning units) from every measurement: what no route of this kernel sees."""
-    from scipy.spatial import cKDTree
-
-    far = cKDTree(measurements).query(rec.grid_xy)[0] > radius
-    err = rec.weighted_sq_error
-    return {"far_radius": float(radius), "far_weight_share": float(rec.weights[far].sum()),
-            "far_error_share": float(err[far].sum() / err.sum()) if err.sum() > 0 else 0.0}
-
-
-def _write_cruise_files(routes: dict, scenarios: dict, cruise_dir: Path, speed: float, departure: str) -> list[str]:
+def _write_cruise_files(routes: dict, by_key: dict, cruise_dir: Path, speed: float, departure: str) -> list[str]:
+    from ..core.io import atomic_write_text
     from ..reporting.export import EXPORT_FORMATS, export_route
 
     files = []
-    for b, by_method in routes.items():
-        for m, route in by_method.items():
-            if not route["feasible"]:
-                continue
-            for fmt, ext in EXPORT_FORMATS.items():
-                p = cruise_dir / f"{scenarios[b].name}__{m}{ext}"
-                atomic_write_text(p, export_route(route, scenarios[b], fmt, speed_knots=speed, departure=departure))
-                files.append(str(p.relative_to(_path("."))) if p.is_relative_to(_path(".")) else str(p))
+    for (st, b, m), route in routes.items():
+        if not route["feasible"]:
+            continue
+        sc = by_key[(st, b)]
+        for fmt, ext in EXPORT_FORMATS.items():
+            p = cruise_dir / f"{sc.name}__{m}{ext}"
+            atomic_write_text(p, export_route(route, sc, fmt, speed_knots=speed, departure=departure))
+            files.append(str(p.relative_to(_path("."))) if p.is_relative_to(_path(".")) else str(p))
     return files
 
 
-def _figures(scenario, scenarios, routes, recons, truth, importance, fig_dir: Path, cartopy_dir,
-             low: str, high: str, attrs: dict) -> dict:
+def _figures(case: str, label: str, by_key: dict, results: dict, ctx, fig_dir: Path, cartopy_dir) -> dict:
     from ..reporting import arctic_figures as af
+    from ..reporting.arctic_tables import best_variant
 
-    figs: dict = {}
+    setup, attrs, routes, errors, low, high = ctx
+    truth = setup.truth
     x, y = truth.x, truth.y
-    km = scenario.scale / 1e3
-    imp = np.where(truth.water, importance, np.nan)
-    figs["importance"] = af.importance_map(scenario, x, y, imp, fig_dir / "importance", cartopy_dir=cartopy_dir)
-    product = attrs.get("source", scenario.meta.get("field_source", ""))
-    date = attrs.get("date", scenario.meta.get("field_date", ""))
-    figs["truth"] = af.truth_map(scenario, x, y, np.where(truth.water, truth.values, np.nan), fig_dir / "truth",
-                                 cartopy_dir=cartopy_dir, title=f"Truth: {product.split('_')[0]} sea ice, {date}")
-    figs["decomposition"] = af.decomposition_map(scenario, fig_dir / "decomposition", cartopy_dir=cartopy_dir,
-                                                 paper_count=scenario.meta.get("paper_piece_count"))
-    graph_route = routes.get(low, {}).get("graph")
-    figs["roadmap"] = af.roadmap_map(scenarios.get(low, scenario), graph_route, fig_dir / "roadmap",
-                                     cartopy_dir=cartopy_dir,
-                                     title=f"Roadmap and optimal graph path (budget {float(low) * km:.0f} km)")
-    hier = [m for m in dict.fromkeys(m for b in routes.values() for m in b) if m.startswith("hierarchical")]
-    err_panels = []
-    for b, level in ((low, "low"), (high, "high")):
-        for m in hier:
-            rec, route = recons.get(b, {}).get(m), routes.get(b, {}).get(m)
-            if rec is None:
-                continue
-            sc = scenarios[b]
-            figs[f"plan_B{b}_{m}"] = af.plan_map(
-                sc, route, x, y, rec.to_grid(rec.mean, truth), fig_dir / f"plan_B{b}_{m}", cartopy_dir=cartopy_dir,
-                title=f"{m}, {level} budget {sc.budget * km:.0f} km: wRMSE {rec.metrics['weighted_rmse']:.3f}")
-            if m == "hierarchical":
-                err_panels.append((f"{level} budget {sc.budget * km:.0f} km (wRMSE "
-                                   f"{rec.metrics['weighted_rmse']:.3f})", rec.to_grid(rec.weighted_sq_error, truth)))
-        if b == high:
-            break
-    if err_panels:
-        figs["error_maps"] = af.error_maps(scenario, x, y, err_panels, fig_dir / "error_maps", cartopy_dir=cartopy_dir)
-    base = [(f"budget {scenarios[b].budget * km:.0f} km", {m: r for m, r in rs.items() if not m.startswith("hierarchical")})
-            for b, rs in routes.items()]
-    base = [(t, rs) for t, rs in base if rs]
+    any_sc = next(iter(by_key.values()))
+    km = any_sc.scale / 1e3
+    figs = {"truth": af.truth_map(any_sc, x, y, truth.to_grid(setup.truth_values), fig_dir / "truth",
+                                  cartopy_dir=cartopy_dir, title=f"Truth: {label}")}
+    for st, by_b in results.items():
+        panels = []
+        for b in (low, high):
+            plans = by_b.get(b, {})
+            best = best_variant(plans)
+            for m in dict.fromkeys(q for q in ("graph", best) if q):
+                key = (st, b, m)
+                if key not in errors:
+                    continue
+                e = errors[key]
+                sc = by_key[(st, b)]
+                figs[f"plan_{st}_B{b}_{m}"] = af.plan_map(
+                    sc, routes[key], x, y, e.first.to_grid(e.first.mean), fig_dir / f"plan_{st}_B{b}_{m}",
+                    cartopy_dir=cartopy_dir,
+                    title=f"{m}, {st}, {sc.budget * km:.0f} km: wRMSE {e.weighted_rmse.mean():.4f}")
+                panels.append((f"{m}, {sc.budget * km:.0f} km (wRMSE {e.weighted_rmse.mean():.4f})",
+                               e.first.to_grid(e.first.weighted_sq_error)))
+        if panels:
+            figs[f"error_maps_{st}"] = af.error_maps(any_sc, x, y, panels, fig_dir / f"error_maps_{st}",
+                                                     cartopy_dir=cartopy_dir)
+    base = [(f"{st}, budget {by_key[(st, b)].budget * km:.0f} km",
+             {m: routes[(st, b, m)] for m in plans if not m.startswith("hierarchical") and (st, b, m) in routes})
+            for st, by_b in results.items() for b, plans in by_b.items()]
+    base = [(t, rs) for t, rs in base if any(m != "graph" for m in rs)]
     if base:
-        figs["baselines"] = af.baselines_map(scenario, base, fig_dir / "baselines", cartopy_dir=cartopy_dir)
+        figs["baselines"] = af.baselines_map(any_sc, base, fig_dir / "baselines", cartopy_dir=cartopy_dir)
     return {k: [str(p) for p in v] for k, v in figs.items()}
 
 
-def run_arctic_plan(params: Params) -> dict:
-    """Stage ``arctic_plan`` (see the module docstring)."""
-    from ..experiments.budgets import budget_label, plan_budgets
+def run_arctic_plan(params: Params, case: str) -> dict:
+    """Stage ``arctic_plan@CASE`` (see the module docstring)."""
+    from ..core.scenario import save_scenario
     from ..reporting import tables as report
+    from ..reporting.arctic_tables import error_rows, estimation_rows
+    from ..reporting.export import route_to_geojson
     from .params import data_dir
-    from .resources import measure_stage
 
-    with measure_stage("arctic_plan") as res:
-        cfg = params.arctic_plan
-        planner = params.planner().with_overrides(cfg.overrides)
-        scenario, scens, skipped = load_budget_scenarios("arctic_plan", cfg.scenario, cfg.budgets)
-        truth, importance, attrs = load_fields(scenario)
-        by_label = {budget_label(s.budget): s for s in scens}
-        out_dir, rep_dir = _path(cfg.out_dir), _path(cfg.report_dir)
-        methods = list(cfg.methods)
-        rows = plan_budgets(scens, methods, planner, out_dir, n_jobs=cfg.n_jobs,
-                            backend=cfg.backend, desc="arctic_plan")
-        prior = float(scenario.meta.get("gp_prior_mean", np.nanmean(truth.values[truth.water])))
-        results, routes, recons = evaluate_rows(rows, by_label, truth, importance, prior_mean=prior,
-                                                noise_seed=cfg.noise_seed)
-        from ..reporting.export import route_to_geojson
-
-        from ..core.scenario import save_scenario
-
-        for b, sc in by_label.items():      # each budget's scenario, so `pipeline verify/export` can re-check
-            save_scenario(sc, out_dir / "scenarios" / f"{sc.name}.yaml")
-        for b, rs in routes.items():
-            for m, route in rs.items():
-                write_json(out_dir / "routes" / f"{by_label[b].name}__{m}.geojson", route_to_geojson(route, by_label[b]))
-        speed, departure = cruise_settings(params)
-        cruise = _write_cruise_files(routes, by_label, rep_dir / "cruise_plans", speed, departure)
-        labels = sorted(by_label, key=float)
-        low, high = labels[0], labels[-1]
-        levels = {low: "low", high: "high"} if len(labels) > 1 else {low: "low"}
-        table = report.arctic_estimation_rows(results, levels)
-        product = attrs.get("source", scenario.meta.get("field_source", ""))
-        date = attrs.get("date", scenario.meta.get("field_date", ""))
-        caption = (f"Arctic estimation performance per budget and method. Ours: {product} sea-ice concentration "
-                   f"of {date}, GP prior mean {prior:.3f} (constant). Paper: ERA5 sea ice, April 2025, at 4,000 "
-                   f"and 6,500 km (hierarchical only). The fields differ (product, season, grid), so only the "
-                   f"trends are comparable.")
-        tables = [str(p) for p in report.write_table(table, rep_dir / "estimation", caption=caption)]
-        cdir = data_dir(params) / "cartopy"
-        figs = _figures(scenario, by_label, routes, recons, truth, importance, rep_dir / "figures",
-                        cdir if cdir.is_dir() else None, low, high, attrs)
-        hier = results.get(high, {}).get("hierarchical", {}), results.get(low, {}).get("hierarchical", {})
-        check = None
-        if len(labels) > 1 and "weighted_rmse" in hier[0] and "weighted_rmse" in hier[1]:
-            check = {"low_budget": low, "high_budget": high, "low_weighted_rmse": hier[1]["weighted_rmse"],
-                     "high_weighted_rmse": hier[0]["weighted_rmse"],
-                     "high_lower": bool(hier[0]["weighted_rmse"] < hier[1]["weighted_rmse"])}
+    cfg = params.arctic_plan
+    cp = params.arctic.cases[case]
+    out_dir, rep_dir = _path(cfg.out_dir) / case, _path(cfg.report_dir) / case
+    base, by_key, rows, skipped = _plan_rows(params, case, out_dir)
+    results, high_low, bounds, ctx = _evaluate(params, case, base, by_key, rows)
+    setup, attrs, routes, errors, low, high = ctx
+    for (st, b), sc in by_key.items():      # each budget's scenario, so `pipeline verify/export` can re-check
+        save_scenario(sc, out_dir / "scenarios" / f"{sc.name}.yaml")
+    for (st, b, m), route in routes.items():
+        write_json(out_dir / "routes" / f"{by_key[(st, b)].name}__{m}.geojson", route_to_geojson(route, by_key[(st, b)]))
+    speed, departure = cruise_settings(params)
+    cruise = _write_cruise_files(routes, by_key, rep_dir / "cruise_plans", speed, departure)
+    first = next(iter(base.values()))
     result = {
-        "scenario": scenario.name, "budgets": results, "skipped_budgets": skipped,
-        "budget_unit_km": scenario.scale / 1e3, "low_budget": low, "high_budget": high,
-        "hierarchical_high_vs_low": check, "prior_mean": prior, "noise_seed": cfg.noise_seed,
-        "ship_speed_knots": speed, "departure": departure, "field_source": product, "field_date": date,
-        "tables": tables, "figures": figs, "cruise_plans": cruise, "resources": res,
+        "case": case, "label": cp.label, "kind": cp.kind,
+        "field_source": attrs.get("source", first.meta.get("field_source", "")),
+        "field_date": attrs.get("date", first.meta.get("field_date", "")),
+        "kernel": first.kernel.as_dict(), "prior_mean": setup.prior_mean,
+        "prior_weighted_rmse": setup.prior_weighted_rmse, "n_water_cells": int(len(setup.xy)),
+        "budget_unit_km": first.scale / 1e3, "budgets": sorted({b for (_, b) in by_key}, key=float),
+        "low_budget": low, "high_budget": high, "skipped_budgets": skipped,
+        "n_cruises": cfg.n_cruises, "noise_seed": cfg.noise_seed, "n_boot": cfg.n_boot,
+        "ship_speed_knots": speed, "departure": departure,
+        "settings": {st: {"label": base[st].meta.get("setting_label", ""), "objective": base[st].meta.get("objective"),
+                          "sampling": ({"measurement_spacing": base[st].measurement_spacing}
+                                       if base[st].measurement_spacing is not None
+                                       else {"n_measurements": base[st].n_measurements}),
+                          "n_test_points": int(len(base[st].test_points)),
+                          "plans": results.get(st, {}), "high_vs_low": high_low.get(st, {}),
+                          "bound": bounds.get(st, {})} for st in base},
     }
-    write_json(_path(cfg.metrics), result)
-    for b in labels:
-        for m, r in results[b].items():
-            print(f"arctic_plan: B={b} {m:14s} J={r['objective']:.4f} wRMSE={r.get('weighted_rmse', math.nan):.4f} "
-                  f"RMSE(test)={r.get('rmse_test_points', math.nan):.4f} {r['runtime_s']:.1f}s "
-                  f"{'verified' if r['feasible'] else 'INFEASIBLE ' + str(r['violations'])}")
+    caption = (f"Arctic estimation, {cp.label} ({cp.kind}): importance-weighted RMSE of the GP map over "
+               f"{cfg.n_cruises} simulated cruises (mean, 95% bootstrap interval over noise seeds) and its paired "
+               f"change against graph-only on the same seeds; prior-only map {setup.prior_weighted_rmse:.4f}. "
+               f"Paper: ERA5 sea ice, April 2025, at 4,000 and 6,500 km (its method only). The fields differ "
+               f"(product, season, grid), so only the trends are comparable.")
+    tables = [str(p) for p in report.write_table(estimation_rows(result), rep_dir / "estimation", caption=caption)]
+    tables += [str(p) for p in report.write_table(
+        error_rows(result), rep_dir / "where_the_error_is",
+        caption=(f"Where the error is, {cp.label}: share of the weighted squared error of the first cruise's map "
+                 f"within two kernel length scales of the stations and beyond, and a bound on the share of the "
+                 f"prior map's weighted squared error that no route of the budget can bring within two length "
+                 f"scales (a band four length scales wide along a route of length B)."))]
+    cdir = data_dir(params) / "cartopy"
+    figs = _figures(case, cp.label, by_key, results, ctx, rep_dir / "figures", cdir if cdir.is_dir() else None)
+    result.update({"tables": tables, "figures": figs, "cruise_plans": cruise})
+    write_json(_path(cfg.metrics_dir) / f"{case}.json", result)
+    for st, by_b in results.items():
+        for b in sorted(by_b, key=float):
+            for m, r in by_b[b].items():
+                c = r.get("cruises", {})
+                vs = r.get("vs_graph")
+                rel = "" if not vs else f" ({100 * vs['relative']:+.1f}% vs graph)"
+                print(f"arctic_plan@{case}: {st} B={b} {m:22s} J={r['objective']:.4f} "
+                      f"wRMSE={c.get('weighted_rmse', math.nan):.4f}{rel} {r['runtime_s']:.1f}s "
+                      f"{'verified' if r['feasible'] else 'INFEASIBLE ' + str(r['violations'])}")
     return result

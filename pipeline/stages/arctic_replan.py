@@ -1,12 +1,12 @@
 """Stage ``arctic_replan`` (and command ``replan``): the cruise simulated leg by leg with
 replanning from the ship's position as measurements come in.
 
-Measurements are the truth field (``truth.nc``) bilinear-interpolated at the stations
-plus seeded Gaussian noise of the kernel's noise variance. After each leg the table
-compares the importance-weighted RMSE of the GP posterior mean over the water cells
-of the planning grid (``sqrt(sum_j I~_j (mu_j - f_j)^2)``, ``I~ = I / sum I`` from
-``importance.nc``) of the replanned cruise with the non-adaptive plan's after the
-same number of stations.
+Measurements, maps and errors come from the one reconstruction
+(:mod:`pipeline.core.reconstruction`): the truth sampled at the stations plus the
+noise draws of seed ``replan.seed``, in the order the stations are taken. After each
+leg the table compares the importance-weighted RMSE of the GP map over the water
+cells of the replanned cruise with the non-adaptive plan's after the same number of
+stations (both with the same noise draws).
 
 Outputs: ``<out_dir>/plans/plan_NN.json`` (every plan in force; plan_00 is the
 non-adaptive plan) with ``scenario_NN.yaml``, the problem it solved (start at the
@@ -38,15 +38,15 @@ def run_arctic_replan(params: Params) -> dict:
 
 def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Path, metrics: Path | None,
                speed_knots: float = 12.0) -> dict:
-    import xarray as xr
-
     from ..core.evaluation import polyline_length, verify_route
     from ..core.gp import SEKernel, fit_hyperparameters
+    from ..core.reconstruction import bilinear_water, cruise_noise, reconstruct
     from ..core.routes import PlanResult, finish_route, write_route
     from ..core.scenario import load_scenario
-    from ..planning.replan import bilinear_sampler, replan_cruise, weighted_rmse
+    from ..planning.replan import replan_cruise
     from ..reporting import tables
     from ..reporting.replan_figures import replan_curve, replan_map
+    from .arctic_plan import load_map_setup
 
     t_start = time.perf_counter()
     if not scenario_path.is_file():
@@ -55,35 +55,19 @@ def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Pat
     for key in ("truth_field", "importance_field"):
         if key not in sc.meta:
             raise StageError(f"scenario {scenario_path} has no meta.{key}; replanning needs the Arctic fields")
-    tp, ip = _path(sc.meta["truth_field"]), _path(sc.meta["importance_field"])
-    for p in (tp, ip):
-        if not p.is_file():
-            raise StageError(f"{p} not found; run the arctic_truth and arctic_importance stages first")
-    with xr.open_dataset(tp) as ds:
-        xs, ys = ds["x"].values, ds["y"].values
-        truth, water = ds["sic"].values.astype(float), ds["water"].values.astype(bool)
-    with xr.open_dataset(ip) as ds:
-        imp = ds["importance"].values.astype(float)
-    cells = water & np.isfinite(truth) & np.isfinite(imp)
-    if not cells.any() or imp[cells].sum() <= 0:
-        raise StageError(f"{ip}: no water cell with positive importance")
-    gx, gy = np.meshgrid(xs, ys)
-    grid = np.column_stack([gx[cells], gy[cells]])
-    f_grid, w_grid = truth[cells], imp[cells]
-    prior = float(sc.meta.get("gp_prior_mean", np.nanmean(truth[water])))
-    f = bilinear_sampler(xs, ys, truth)
-    n = sc.n_measurements
-    noise = np.random.default_rng(cfg.seed).normal(0.0, np.sqrt(sc.kernel.noise_variance), n)
+    setup, _ = load_map_setup(sc)
+    # the noise of the i-th station taken; the count at the full budget bounds any cruise's count
+    noise = cruise_noise(sc.n_measurements + 1, sc.kernel.noise_variance, cfg.seed)
     count = {"i": 0}
 
     def measure(p):
         k = len(p)
-        out = np.clip(f(p), 0.0, 1.0) + noise[count["i"]:count["i"] + k]
+        out = bilinear_water(setup.truth, p) + noise[count["i"]:count["i"] + k]
         count["i"] += k
         return out
 
     def progress(leg):
-        print(f"replan: leg {leg.index + 1}: {leg.n_stations_total}/{n} stations, sailed "
+        print(f"replan: leg {leg.index + 1}: {leg.n_stations_total} stations, sailed "
               f"{leg.executed_length * sc.scale / 1e3:.0f} km, {leg.remaining_budget * sc.scale / 1e3:.0f} km left; "
               f"kept {leg.chosen} ({leg.plan_runtime_s:.1f} s)", flush=True)
 
@@ -93,11 +77,11 @@ def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Pat
     # the executed track as one route file, verified against the original scenario
     track_route = finish_route(sc, f"replanned_{cfg.method}", PlanResult(
         path=res.track, status="executed", stages={"legs": [vars(l) for l in res.legs]}), 0.0)
-    from ..core.gp import posterior_trace
+    from ..core.evaluation import objective
 
     track_route["stations"] = res.stations.tolist()
     track_route["station_values"] = res.values.tolist()
-    track_route["objective_stations"] = posterior_trace(sc.kernel, res.stations, sc.test_points)
+    track_route["objective_stations"] = objective(sc, res.stations)
     track_route["plan_runtime_s"] = float(sum(l.plan_runtime_s for l in res.legs))
     # ETAs at the cruising speed: hours from departure to each station along the executed track
     seg = np.linalg.norm(np.diff(res.track, axis=0), axis=1)
@@ -123,7 +107,7 @@ def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Pat
         raise StageError(f"the executed track does not verify: {', '.join(rep['violations'])}")
     # weighted RMSE after each leg, replanned vs non-adaptive (same noise draws, same kernel rule)
     base = np.asarray(res.initial["measurements"], float)
-    base_y = np.clip(f(base), 0.0, 1.0) + noise[:len(base)]
+    base_y = bilinear_water(setup.truth, base) + noise[:len(base)]
     rows = []
     for leg, kd in zip(res.legs, res.kernels):
         m = leg.n_stations_total
@@ -134,10 +118,10 @@ def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Pat
         rows.append({
             "leg": leg.index + 1, "stations": m,
             "sailed_km": leg.executed_length * sc.scale / 1e3,
-            "wrmse_replanned": weighted_rmse(k_ad, res.stations[:m], res.values[:m], grid, f_grid, w_grid, prior),
-            "wrmse_nonadaptive": weighted_rmse(k_na, base[:m], base_y[:m], grid, f_grid, w_grid, prior),
-            "J_replanned": posterior_trace(sc.kernel, res.stations[:m], sc.test_points),
-            "J_nonadaptive": posterior_trace(sc.kernel, base[:m], sc.test_points),
+            "wrmse_replanned": reconstruct(setup, k_ad, res.stations[:m], res.values[:m]).metrics["weighted_rmse"],
+            "wrmse_nonadaptive": reconstruct(setup, k_na, base[:m], base_y[:m]).metrics["weighted_rmse"],
+            "J_replanned": objective(sc, res.stations[:m]),
+            "J_nonadaptive": objective(sc, base[:m]),
             "plan_kept": leg.chosen,
         })
     tables.write_table(rows, report_dir / "replan_rmse",

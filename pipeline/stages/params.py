@@ -27,7 +27,8 @@ from ..core.errors import PipelineError
 from ..core.paths import PROJECT_ROOT, resolve_data_dir
 from ..planning.params import MethodName, PlannerParams
 
-__all__ = ["ParamsError", "Params", "BenchmarkSyntheticParams", "ArcticPlanParams", "ArcticIceParams",
+__all__ = ["ParamsError", "Params", "BenchmarkSyntheticParams", "ArcticPlanParams", "ArcticSummaryParams",
+           "ArcticSweepParams", "ArcticIceParams",
            "ReplanParams", "load_params",
            "params_from_dict", "data_dir", "restrict"]
 
@@ -72,24 +73,33 @@ Budget = Annotated[Float, Field(gt=0)]
 
 
 class ArcticPlanParams(StrictModel):
-    """Stage ``arctic_plan``: every method on the Arctic scenario at every budget."""
+    """Stage ``arctic_plan@CASE``: every method on each setting's scenario of the case at every budget,
+    each route sailed ``n_cruises`` times."""
 
-    scenario: str = "data/processed/arctic/scenario.yaml"
-    #: the hierarchical variants and the baselines.
-    methods: list[MethodName] = Field(["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph",
-                                       "direct_ipopt", "cmaes"], min_length=1)
+    #: planned on every case and setting: the hierarchical variants and graph-only (the reference).
+    methods: list[MethodName] = Field(["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph"],
+                                      min_length=1)
+    #: the slow whole-route baselines, planned on ``baseline_case`` with ``baseline_setting`` only.
+    baselines: list[MethodName] = ["direct_ipopt", "cmaes"]
+    baseline_case: str = "april"
+    baseline_setting: str = "paper"
     #: planning units (100 km): the paper's 4,000 and 6,500 km.
     budgets: list[Budget] = Field([40.0, 65.0], min_length=1, max_length=100)
+    #: simulated cruises per route (noise seeds noise_seed .. noise_seed + n_cruises - 1).
+    n_cruises: Int = Field(30, ge=2, le=10_000)
+    noise_seed: Int = Field(0, ge=0)
+    #: bootstrap resamples of the paired intervals (seeded by noise_seed).
+    n_boot: Int = Field(2000, ge=100, le=1_000_000)
     n_jobs: Int = Field(2, ge=1, le=64)
     backend: Backend = "processes"
-    out_dir: str = "data/processed/arctic/routes"
+    #: routes in ``<out_dir>/<case>``, tables and figures in ``<report_dir>/<case>``, metrics in
+    #: ``<metrics_dir>/<case>.json``.
+    out_dir: str = "data/processed/arctic/plans"
     report_dir: str = "reports/arctic"
-    metrics: str = "metrics/arctic_plan.json"
+    metrics_dir: str = "metrics/arctic/plans"
     #: planner params for this stage only: the composed NLP (cached SX pieces) keeps direct
     #: IPOPT over all 341 Arctic pieces small; the polish starts from the coupled route.
     overrides: dict[str, Any] = {"direct_ipopt": {"backend": "composed"}, "polish": {"start": "coupled"}}
-    #: seed of the simulated cruise's measurement noise.
-    noise_seed: Int = Field(0, ge=0)
     #: departure of the cruise (ISO 8601, UTC) for the cruise-plan ETAs.
     departure: str = "2024-08-20T00:00:00Z"
 
@@ -104,11 +114,30 @@ class ArcticPlanParams(StrictModel):
             raise ValueError(f"must be an ISO 8601 time such as 2024-08-20T00:00:00Z, got {v!r}") from None
         return v
 
+    @model_validator(mode="after")
+    def _graph_reference(self):
+        if "graph" not in self.methods:
+            raise ValueError("methods must include 'graph' (every method is compared with graph-only)")
+        return self
+
+
+class ArcticSummaryParams(StrictModel):
+    """Stage ``arctic_summary``: one table and figure across the cases."""
+
+    report_dir: str = "reports/arctic/summary"
+    metrics: str = "metrics/arctic/summary.json"
+    #: targets: on ``target_case`` the best variant's weighted RMSE at least ``min_below_graph`` (a fraction)
+    #: below graph-only's and, at the high budget, ``min_below_prior`` below the prior-only map's.
+    target_case: str = "april"
+    min_below_graph: Float = Field(0.15, ge=0, le=1)
+    min_below_prior: Float = Field(0.25, ge=0, le=1)
+
 
 class ArcticSweepParams(StrictModel):
-    """Stage ``arctic_sweep``: hierarchical and graph over a longer list of budgets."""
+    """Stage ``arctic_sweep``: hierarchical and graph on one case and setting over more budgets."""
 
-    scenario: str = "data/processed/arctic/scenario.yaml"
+    case: str = "april"
+    setting: str = "paper"
     methods: list[MethodName] = Field(["hierarchical", "graph"], min_length=1)
     #: planning units (100 km).
     budgets: list[Budget] = Field([25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0],
@@ -123,44 +152,43 @@ class ArcticSweepParams(StrictModel):
 
 
 class ReportParams(StrictModel):
-    """Stage ``report``: one Markdown + HTML report from the metrics and figures."""
+    """Stage ``report``: the cruise report (Markdown + self-contained HTML) and ``docs/results.md``.
+
+    Its inputs are the other stages' outputs, found through their own params
+    sections (``arctic_plan.metrics_dir``, ``benchmark_random.metrics``, ...), never
+    repeated here.
+    """
 
     out_md: str = "reports/report.md"
     out_html: str = "reports/report.html"
+    #: the results page of the documentation, written from the metrics on every run.
+    results_md: str = "docs/results.md"
     metrics: str = "metrics/report.json"
-    plan_metrics: str = "metrics/arctic_plan.json"
-    sweep_metrics: str = "metrics/arctic_sweep.json"
-    gp_metrics: str = "metrics/gp.json"
-    obstacles_metrics: str = "metrics/obstacles.json"
-    roadmap_metrics: str = "metrics/roadmap.json"
-    benchmark_metrics: str = "metrics/benchmark_synthetic.json"
-    benchmark_summary: str = "reports/synthetic/summary.md"
-    benchmark_boxplots: str = "reports/synthetic/boxplots.png"
-    resources_dir: str = "metrics/resources"
-    scenario: str = "data/processed/arctic/scenario.yaml"
-    ice_metrics: str = "metrics/arctic_ice_plan.json"
-    ice_figures_dir: str = "reports/arctic_ice"
-    replan_metrics: str = "metrics/replan.json"
-    replan_figures_dir: str = "reports/replan"
 
 
 class ArcticIceParams(StrictModel):
-    """Stages ``arctic_ice`` (its map) and ``arctic_ice_plan``: with vs without the ice limit."""
+    """Stages ``arctic_ice`` (no-go ice, the ice-limited scenario and its map) and ``arctic_ice_plan``
+    (with vs without the ice limit), on one case and setting."""
 
-    scenario: str = "data/processed/arctic/scenario.yaml"
-    scenario_ice: str = "data/processed/arctic/scenario_ice.yaml"
+    #: the case whose ice the vessel meets (summer: the only season a ship sails the passage).
+    case: str = "summer"
+    setting: str = "paper"
     #: route budgets compared (planning units, 100 km); each replaces the scenario's budget.
     budgets: list[Float] = Field([40.0, 65.0], min_length=1)
     methods: list[MethodName] = Field(["hierarchical"], min_length=1)
+    #: the ice-limited scenario and its inputs: ``<out_dir>/scenario_ice.yaml``, ...
+    ice_dir: str = "data/processed/arctic/ice"
     out_dir: str = "data/processed/arctic/ice_routes"
     report_dir: str = "reports/arctic_ice"
     metrics: str = "metrics/arctic_ice_plan.json"
+    #: metrics of the arctic_ice stage (no-go cells, pieces, roadmap).
+    ice_metrics: str = "metrics/arctic_ice.json"
 
 
 class ReplanParams(StrictModel):
     """Stage ``arctic_replan`` / command ``replan``: receding-horizon replanning at sea."""
 
-    scenario: str = "data/processed/arctic/scenario_ice.yaml"
+    scenario: str = "data/processed/arctic/ice/scenario_ice.yaml"
     method: MethodName = "hierarchical"
     #: stations executed per leg before replanning.
     stations_per_leg: Int = Field(10, ge=1, le=10_000)
@@ -220,12 +248,33 @@ class BenchmarkRandomParams(StrictModel):
 class Params(PlannerParams):
     """The whole of params.yaml: the planner sections plus every stage's section."""
 
+    @model_validator(mode="after")
+    def _cases_and_settings_exist(self):
+        """Every stage that names a case or a setting names one of ``arctic.cases`` / ``arctic.settings``."""
+        from ..core.schema import did_you_mean
+
+        cases, settings = self.arctic.cases, self.arctic.settings
+        for where, name, known, what in (
+                ("arctic_plan.baseline_case", self.arctic_plan.baseline_case, cases, "arctic.cases"),
+                ("arctic_plan.baseline_setting", self.arctic_plan.baseline_setting, settings, "arctic.settings"),
+                ("arctic_sweep.case", self.arctic_sweep.case, cases, "arctic.cases"),
+                ("arctic_sweep.setting", self.arctic_sweep.setting, settings, "arctic.settings"),
+                ("arctic_ice.case", self.arctic_ice.case, cases, "arctic.cases"),
+                ("arctic_ice.setting", self.arctic_ice.setting, settings, "arctic.settings"),
+                ("arctic_summary.target_case", self.arctic_summary.target_case, cases, "arctic.cases")):
+            if name not in known:
+                guess = did_you_mean(name, known)
+                hint = f"; did you mean {guess!r}?" if guess else ""
+                raise ValueError(f"{where} = {name!r} is not one of {what} {sorted(known)}{hint}")
+        return self
+
     #: null: $PIPELINE_DATA_DIR, else ../shared/data beside the project.
     data_dir: Optional[str] = None
     benchmark_synthetic: BenchmarkSyntheticParams = BenchmarkSyntheticParams()
     benchmark_random: BenchmarkRandomParams = BenchmarkRandomParams()
     arctic: ArcticParams = ArcticParams()
     arctic_plan: ArcticPlanParams = ArcticPlanParams()
+    arctic_summary: ArcticSummaryParams = ArcticSummaryParams()
     arctic_sweep: ArcticSweepParams = ArcticSweepParams()
     report: ReportParams = ReportParams()
     vessel: VesselParams = VesselParams()
@@ -301,8 +350,12 @@ class RestrictedParams:
         object.__setattr__(self, "_stage", stage)
 
     def __getattr__(self, name: str):
+        if isinstance(self._obj, dict):
+            raise AttributeError(name)
+        return self._child(name, getattr(self._obj, name))
+
+    def _child(self, name: str, value):
         key = f"{self._prefix}{name}"
-        value = getattr(self._obj, name)
         if key in self._allowed or any(key.startswith(a + ".") for a in self._allowed):
             return value
         if any(a.startswith(key + ".") for a in self._allowed):
@@ -310,6 +363,13 @@ class RestrictedParams:
         if name in ("planner", "with_overrides") and all(k in self._allowed for k in PlannerParams.model_fields):
             return value
         raise ParamsError(f"stage {self._stage!r} reads params key '{key}' that it does not declare")
+
+    # a mapping section (``arctic.cases``) is read entry by entry: ``cases["april"]``
+    def __getitem__(self, name: str):
+        return self._child(name, self._obj[name])
+
+    def __contains__(self, name) -> bool:
+        return name in self._obj
 
     def __setattr__(self, name, value):
         raise AttributeError("params are read-only")

@@ -1,6 +1,9 @@
-"""arctic_plan at several budgets, arctic_sweep and report on a tiny georeferenced project."""
+"""arctic_plan@CASE at several budgets and settings, arctic_summary, arctic_sweep and report on a tiny
+georeferenced project."""
 import json
+import math
 
+import numpy as np
 import pytest
 
 from pipeline.stages.arctic_plan import run_arctic_plan
@@ -8,38 +11,72 @@ from pipeline.stages.errors import StageError
 from pipeline.stages.report import run_report
 
 
-def test_plan_metrics_keyed_by_budget_and_method(tiny_outputs):
+def test_plan_metrics_keyed_by_setting_budget_and_method(tiny_outputs):
     root, params, res = tiny_outputs
-    m = json.loads((root / "metrics" / "arctic_plan.json").read_text())
-    assert sorted(m["budgets"]) == ["6.5", "9"] and "2" in m["skipped_budgets"]
-    assert "shorter than the shortest" in m["skipped_budgets"]["2"]
-    for b in ("6.5", "9"):
-        for meth in ("hierarchical", "graph"):
-            r = m["budgets"][b][meth]
-            assert r["feasible"] and r["budget"] == float(b)
-            for k in ("rmse_test_points", "weighted_rmse", "posterior_trace", "length_km", "runtime_s"):
-                assert r[k] == r[k]                      # finite, not NaN
-            assert r["posterior_trace"] == pytest.approx(r["objective"])
-    assert m["resources"]["wall_s"] > 0 and m["resources"]["peak_rss_mb"] > 0
-    routes = root / "data" / "processed" / "arctic" / "routes" / "routes"
-    assert (routes / "tiny_arctic_B9__hierarchical.json").is_file()
-    cruise = root / "reports" / "arctic" / "cruise_plans"
+    m = json.loads((root / "metrics" / "arctic" / "plans" / "tiny.json").read_text())
+    assert set(m["settings"]) == {"paper", "underway"} and m["n_cruises"] == 5
+    for st in ("paper", "underway"):
+        s = m["settings"][st]
+        assert sorted(s["plans"]) == ["6.5", "9"]
+        assert "2" in m["skipped_budgets"][st] and "shorter than the shortest" in m["skipped_budgets"][st]["2"]
+        for b in ("6.5", "9"):
+            for meth in ("hierarchical", "graph"):
+                r = s["plans"][b][meth]
+                assert r["feasible"] and r["budget"] == float(b)
+                c = r["cruises"]
+                for k in ("weighted_rmse", "weighted_rmse_ci_low", "weighted_rmse_ci_high", "rmse_test_points",
+                          "expected_weighted_rmse", "prior_weighted_rmse"):
+                    assert math.isfinite(c[k]) and c[k] >= 0, (st, b, meth, k)
+                assert c["weighted_rmse_ci_low"] <= c["weighted_rmse"] <= c["weighted_rmse_ci_high"]
+                assert c["n_cruises"] == 5
+                assert 0 <= r["error_split"]["far_error_share"] <= 1
+            vs = s["plans"][b]["hierarchical"]["vs_graph"]
+            assert vs["n_cruises"] == 5 and vs["ci_low"] <= vs["mean_difference"] <= vs["ci_high"]
+            assert "vs_graph" not in s["plans"][b]["graph"]
+            bound = s["bound"][b]
+            assert 0 <= bound["untouchable_share"] <= 1 and 0 < bound["max_weight_share_seen"] <= 1
+        assert "hierarchical" in s["high_vs_low"]
+    # underway sampling: the count follows the length; fixed count: always 12
+    und = m["settings"]["underway"]["plans"]["9"]["graph"]
+    assert und["cruises"]["n_measurements"] == int(np.floor(und["length_km"] / 50 + 1e-9)) + 1
+    assert m["settings"]["paper"]["plans"]["9"]["graph"]["cruises"]["n_measurements"] == 12
+    routes = root / "data" / "processed" / "arctic" / "plans" / "tiny" / "routes"
+    assert (routes / "tiny_arctic_tiny_paper_B9__hierarchical.json").is_file()
+    cruise = root / "reports" / "arctic" / "tiny" / "cruise_plans"
     for ext in ("geojson", "gpx", "csv"):
-        assert (cruise / f"tiny_arctic_B6.5__graph.{ext}").is_file()
-    for k in ("importance", "truth", "error_maps", "decomposition", "roadmap", "plan_B9_hierarchical"):
+        assert (cruise / f"tiny_arctic_tiny_underway_B6.5__graph.{ext}").is_file()
+    for k in ("truth", "error_maps_paper", "plan_paper_B9_graph"):
         assert any(p.endswith(".png") for p in m["figures"][k]), k
-    md = (root / "reports" / "arctic" / "estimation.md").read_text()
-    assert "RMSE at test points" in md and "paper: weighted RMSE" in md and "0.521" in md
-    assert "\\toprule" in (root / "reports" / "arctic" / "estimation.tex").read_text()
+    md = (root / "reports" / "arctic" / "tiny" / "estimation.md").read_text()
+    assert "weighted RMSE, mean [95% CI]" in md and "paper: weighted RMSE" in md and "0.521" in md
+    assert "\\toprule" in (root / "reports" / "arctic" / "tiny" / "estimation.tex").read_text()
+    assert (root / "reports" / "arctic" / "tiny" / "where_the_error_is.csv").is_file()
 
 
-def test_budget_override_and_all_too_short(tiny_outputs, tmp_path):
+def test_paper_values_only_on_the_paper_method(tiny_outputs):
+    root, _, _ = tiny_outputs
+    rows = (root / "reports" / "arctic" / "tiny" / "estimation.csv").read_text().splitlines()[1:]
+    with_paper = [r for r in rows if "0.521" in r or "0.381" in r]
+    assert with_paper and all(r.startswith("paper,") and "Hierarchical (ours)" in r for r in with_paper)
+
+
+def test_summary_and_targets(tiny_outputs):
+    root, _, _ = tiny_outputs
+    s = json.loads((root / "metrics" / "arctic" / "summary.json").read_text())
+    assert {r["setting"] for r in s["rows"]} == {"paper", "underway"}
+    t = s["targets"]
+    assert t["target_case"] == "tiny" and isinstance(t["below_graph_by_goal"]["met"], bool)
+    assert "tiny" in t["every_case_below_graph"]
+    assert (root / "reports" / "arctic" / "summary" / "summary.png").is_file()
+
+
+def test_all_budgets_too_short_is_an_error(tmp_path):
     from tests.conftest import make_tiny_arctic, tiny_params
 
     make_tiny_arctic(tmp_path)
     p = tiny_params(tmp_path, budgets=[1.0, 2.0], methods=["graph"])
     with pytest.raises(StageError, match="no budget .* can be planned"):
-        run_arctic_plan(p)
+        run_arctic_plan(p, "tiny")
 
 
 def test_sweep_outputs(tiny_outputs):
@@ -51,12 +88,15 @@ def test_sweep_outputs(tiny_outputs):
     assert wide[0] == "budget_km,graph_weighted_rmse,graph_J" and len(wide) == 4
 
 
-def test_report_markdown_and_html(tiny_outputs):
+def test_report_markdown_html_and_results(tiny_outputs):
     root, params, _ = tiny_outputs
     out = run_report(params)
     md = (root / "reports" / "report.md").read_text()
     html = (root / "reports" / "report.html").read_text()
-    assert "RMSE at test points" in md and "TINY_TEST_FIELD" in md and "Budget sweep" in md
-    assert "figures/truth.png" in md and "tiny_arctic_B9__hierarchical.gpx" in md
-    assert html.count("data:image/png;base64,") == out["n_figures"] >= 6
+    assert "What the plan buys for the map" in md and "TINY_TEST_FIELD" in md and "Budget sweep" in md
+    assert "Where the error is" in md and "Targets" in md
+    assert "tiny_arctic_tiny_paper_B9__hierarchical.gpx" in md
+    assert html.count("data:image/png;base64,") == out["n_figures"] >= 4
     assert "missing figure" not in html and "<table>" in html
+    res = (root / "docs" / "results.md").read_text()
+    assert res.startswith("# Results") and "do not edit by hand" in res and "](" not in res   # no images

@@ -20,12 +20,17 @@ needs_data = pytest.mark.skipif(not (DATA / "seaice").is_dir() or not (DATA / "c
                                 reason="shared data dir not available")
 
 
+#: one case of the chain, the summer field (the tests run the chain once, not three times)
+CASES = {"summer": {"label": "summer", "ingest": {"source": "preset", "preset": "nsidc0081_2024-08-20"}}}
+
+
 def _params(tmp_path, **over):
     a = {"out_dir": str(tmp_path / "arctic"), "metrics_dir": str(tmp_path / "metrics"),
-         "gp": {"n_points": 80, "n_restarts": 0}}
+         "gp": {"n_points": 80, "n_restarts": 0}, "cases": CASES}
     for k, v in over.items():
-        a[k] = {**a.get(k, {}), **v} if isinstance(v, dict) else v
-    return params_from_dict({"arctic": a})
+        a[k] = {**a.get(k, {}), **v} if isinstance(v, dict) and k != "cases" else v
+    return params_from_dict({"arctic": a, "arctic_plan": {"baseline_case": "summer"},
+                             "arctic_sweep": {"case": "summer"}, "arctic_summary": {"target_case": "summer"}})
 
 
 @pytest.fixture(scope="module")
@@ -36,6 +41,10 @@ def chain(tmp_path_factory):
     p = _params(tmp)
     times = arctic_stages.run_all(p)
     return tmp, p, times
+
+
+def _scenario(tmp, setting="paper"):
+    return load_scenario(tmp / "arctic" / "cases" / "summer" / "scenarios" / f"{setting}.yaml")
 
 
 def test_frame_round_trip():
@@ -58,14 +67,16 @@ def test_params_validation():
         params_from_dict({"arctic": {"roadmap": {"n_vertex": 3}}})
     with pytest.raises(arctic_params_mod.ArcticError, match="projected"):
         frame_mod.build_frame(arctic_params_mod.FrameParams(crs="EPSG:4326"))
-    with pytest.raises(ParamsError, match="arctic.ingest.preset must be one of"):
-        params_from_dict({"arctic": {"ingest": {"preset": "nope"}}})
+    with pytest.raises(ParamsError, match=r"arctic.cases.summer.ingest.preset must be one of"):
+        params_from_dict({"arctic": {"cases": {"summer": {"label": "x", "ingest": {"preset": "nope"}}}},
+                          "arctic_plan": {"baseline_case": "summer"}, "arctic_sweep": {"case": "summer"},
+                          "arctic_summary": {"target_case": "summer"}, "arctic_ice": {"case": "summer"}})
 
 
 @needs_data
 def test_chain_outputs(chain):
     tmp, p, times = chain
-    sc = load_scenario(tmp / "arctic" / "scenario.yaml")            # validates graph collision-freeness
+    sc = _scenario(tmp)                                              # validates graph collision-freeness
     assert sc.scale == 1e5 and "stere" in sc.crs
     assert 25 <= len(sc.graph.vertices) <= 45
     v, e = sc.graph.vertices, sc.graph.edges
@@ -79,18 +90,23 @@ def test_chain_outputs(chain):
     assert obs["union_rel_area_difference"] <= 1e-9 and obs["true_land_uncovered_area"] <= 1e-9 * obs["true_land_area"]
     rmm = json.loads((tmp / "metrics" / "roadmap.json").read_text())
     assert sc.budget == pytest.approx(1.5 * rmm["shortest_path_length"])
-    gp = json.loads((tmp / "metrics" / "gp.json").read_text())
+    gp = json.loads((tmp / "metrics" / "gp" / "summer.json").read_text())
     assert gp["n_points"] == 80 and gp["paper"]["lengthscale"] == 1.8
     assert sc.kernel.lengthscale == pytest.approx(gp["lengthscale"])
     gj = json.loads((tmp / "arctic" / "obstacles.geojson").read_text())
     assert len(gj["features"]) == len(sc.obstacles)
-    truth = xr.open_dataset(tmp / "arctic" / "truth.nc")
+    truth = xr.open_dataset(tmp / "arctic" / "cases" / "summer" / "truth.nc")
     s = truth["sic"].values
     assert np.all(np.isfinite(s[truth["water"].values == 1])) and np.nanmax(s) <= 1 and np.nanmin(s) >= 0
     imp = xr.open_dataset(tmp / "arctic" / "importance.nc")
     dens = imp["density"].values
     assert np.nansum(dens) * (0.25 ** 2) == pytest.approx(1.0, rel=1e-5)
     assert sc.meta["truth_field"].endswith("truth.nc") and sc.meta["piece_count"] == len(sc.obstacles)
+    # the map setting: underway sampling, the weighted variance at the quadrature nodes
+    und = _scenario(tmp, "underway")
+    assert und.measurement_spacing == 0.25 and und.test_weights is not None
+    assert und.test_weights.mean() == pytest.approx(1.0) and len(und.test_points) <= 150
+    assert und.n_measurements == int(np.floor(und.budget / 0.25)) + 1
 
 
 @needs_data
@@ -108,7 +124,7 @@ def test_start_on_land_is_clear_error(chain):
 def test_all_masked_region_is_clear_error(chain):
     tmp, p, _ = chain
     ap = p.arctic
-    frame, pieces = arctic_stages._load_frame(ap), arctic_stages._load_pieces(ap)
+    frame, pieces = arctic_stages.load_frame(ap), arctic_stages.load_pieces(ap)
     lat, lon = np.meshgrid(np.linspace(60, 85, 40), np.linspace(-140, -50, 50), indexing="ij")
     field = xr.Dataset({"sic": (("y", "x"), np.full(lat.shape, np.nan, np.float32))},
                        coords={"lat": (("y", "x"), lat), "lon": (("y", "x"), lon)})
@@ -141,30 +157,34 @@ def test_arctic_plan_stage_writes_verified_routes(chain):
     from pipeline.stages.arctic_plan import run_arctic_plan
 
     tmp, p, _ = chain
-    params = params_from_dict({"arctic": p.arctic.model_dump(), "data_dir": str(tmp / "no_data"), "arctic_plan": {
-        "scenario": str(tmp / "arctic" / "scenario.yaml"), "methods": ["graph", "hierarchical"], "budgets": [30],
-        "n_jobs": 1, "out_dir": str(tmp / "plan"), "report_dir": str(tmp / "rep"),
-        "metrics": str(tmp / "metrics" / "arctic_plan.json")}})
-    sc = load_scenario(tmp / "arctic" / "scenario.yaml")
+    d = p.model_dump()
+    d["arctic"]["settings"] = {"paper": d["arctic"]["settings"]["paper"]}
+    d.update(data_dir=str(tmp / "no_data"), arctic_plan={
+        "methods": ["graph", "hierarchical"], "baselines": [], "baseline_case": "summer", "budgets": [30],
+        "n_cruises": 3, "n_boot": 100, "n_jobs": 1, "out_dir": str(tmp / "plan"), "report_dir": str(tmp / "rep"),
+        "metrics_dir": str(tmp / "metrics" / "plans")})
+    params = params_from_dict(d)
+    sc = _scenario(tmp)
     assert sc.meta["land_geojson"].endswith("land.geojson")          # the verifier checks the true coastline
-    result = run_arctic_plan(params)
-    res = result["budgets"]["30"]
+    result = run_arctic_plan(params, "summer")
+    res = result["settings"]["paper"]["plans"]["30"]
     for m in ("graph", "hierarchical"):
-        route = read_route(tmp / "plan" / "routes" / f"{sc.name}_B30__{m}.json")
+        route = read_route(tmp / "plan" / "summer" / "routes" / f"{sc.name}_B30__{m}.json")
         # each budget's scenario is written beside the routes, so a user can re-check them
-        sc_b = load_scenario(tmp / "plan" / "scenarios" / f"{sc.name}_B30.yaml")
+        sc_b = load_scenario(tmp / "plan" / "summer" / "scenarios" / f"{sc.name}_B30.yaml")
         assert sc_b.budget == 30.0
         rep = verify_route(sc_b, route)
         assert rep["ok"] and "land" in rep["checks"] and res[m]["feasible"]
-        gj = json.loads((tmp / "plan" / "routes" / f"{sc.name}_B30__{m}.geojson").read_text())
+        gj = json.loads((tmp / "plan" / "summer" / "routes" / f"{sc.name}_B30__{m}.geojson").read_text())
         lon, lat = np.array(gj["features"][0]["geometry"]["coordinates"])[[0, -1]].T
         np.testing.assert_allclose(lat, [74.3, 70.8], atol=0.3)          # Lancaster Sound -> Amundsen Gulf
-        assert 0 <= res[m]["rmse_test_points"] < 1 and 0 <= res[m]["weighted_rmse"] < 1
+        c = res[m]["cruises"]
+        assert 0 <= c["rmse_test_points"] < 1 and 0 <= c["weighted_rmse"] < 1
     assert res["hierarchical"]["objective"] <= res["graph"]["objective"] * 1.05
     for ext in ("csv", "md", "tex"):
-        assert (tmp / "rep" / f"estimation.{ext}").stat().st_size > 0
+        assert (tmp / "rep" / "summer" / f"estimation.{ext}").stat().st_size > 0
     for ext in ("pdf", "png"):
-        assert (tmp / "rep" / "figures" / f"plan_B30_hierarchical.{ext}").stat().st_size > 10_000
+        assert (tmp / "rep" / "summer" / "figures" / f"plan_paper_B30_graph.{ext}").stat().st_size > 10_000
 
 
 def test_era5_stage_manifest_and_missing_credentials(tmp_path, monkeypatch):
@@ -181,7 +201,8 @@ def test_era5_stage_manifest_and_missing_credentials(tmp_path, monkeypatch):
     assert req["variable"] == ["sea_ice_cover"] and req["data_format"] == "netcdf"
     n, w, s, e = req["area"]
     assert n > s and w < e
-    sel = _params(tmp_path, era5={"download_dir": str(tmp_path / "era5b")}, ingest={"source": "era5"})
+    sel = _params(tmp_path, era5={"download_dir": str(tmp_path / "era5b")},
+                  cases={"summer": {"label": "summer", "ingest": {"source": "era5"}}})
     with pytest.raises(Era5Error, match="credentials"):
         arctic_stages.run_era5(sel)
     assert not (tmp_path / "era5b" / "requests.json").exists()

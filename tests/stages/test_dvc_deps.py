@@ -13,7 +13,47 @@ from pipeline.core.paths import PROJECT_ROOT
 from pipeline.stages import STAGES
 from pipeline.stages.params import ParamsError, params_from_dict, restrict
 
-DVC = yaml.safe_load((PROJECT_ROOT / "dvc.yaml").read_text())["stages"]
+_RAW = yaml.safe_load((PROJECT_ROOT / "dvc.yaml").read_text())["stages"]
+_PARAMS = yaml.safe_load((PROJECT_ROOT / "params.yaml").read_text())
+
+
+def _lookup(dotted: str):
+    v = _PARAMS
+    for k in dotted.split("."):
+        v = v[k]
+    return v
+
+
+def _expand(obj, key: str | None):
+    """``obj`` with DVC's ``${key}`` (the foreach key) and ``${a.b}`` (params.yaml) filled in."""
+    if isinstance(obj, str):
+        if key is not None:
+            obj = obj.replace("${key}", key)
+        return re.sub(r"\$\{([\w.]+)\}", lambda m: str(_lookup(m.group(1))), obj)
+    if isinstance(obj, list):
+        return [_expand(x, key) for x in obj]
+    if isinstance(obj, dict):
+        return {_expand(k, key): _expand(v, key) for k, v in obj.items()}
+    return obj
+
+
+def _stage_defs() -> dict:
+    """Stage name -> its definition, a ``foreach`` stage by its first item (every item has the same shape)."""
+    out = {}
+    for name, st in _RAW.items():
+        if "foreach" in st:
+            fe = st["foreach"]
+            m = re.fullmatch(r"\$\{([\w.]+)\}", fe) if isinstance(fe, str) else None
+            items = _lookup(m.group(1)) if m else fe
+            assert isinstance(items, dict) and items, f"foreach of {name} must be a non-empty mapping"
+            out[name] = _expand(st["do"], next(iter(items)))
+            out[name]["foreach_keys"] = list(items)
+        else:
+            out[name] = _expand(st, None)
+    return out
+
+
+DVC = _stage_defs()
 PKG = PROJECT_ROOT / "pipeline"
 #: Modules every ``python -m pipeline stage NAME`` runs through; only their
 #: module-level imports count (their functions serve other commands).
@@ -107,16 +147,27 @@ def test_every_imported_module_is_a_dependency(stage):
 
 @pytest.mark.parametrize("stage", sorted(STAGES))
 def test_every_declared_params_key_is_listed(stage):
+    from pipeline.stages import stage_keys
+
     listed = [p if isinstance(p, str) else next(iter(p)) for p in DVC[stage].get("params", [])]
-    for key in STAGES[stage][1]:
+    case = DVC[stage].get("foreach_keys", [None])[0]
+    for key in stage_keys(stage, case):
         assert any(key == k or key.startswith(k + ".") for k in listed), \
             f"dvc.yaml stage {stage} reads params key {key!r} but does not list it"
 
 
 def test_dvc_stages_are_the_registry():
+    from pipeline.stages import CASE_STAGES
+
     assert set(DVC) == set(STAGES)
     for name, (target, _) in STAGES.items():
-        assert DVC[name]["cmd"] == f"python -m pipeline stage {name}"
+        if name in CASE_STAGES:
+            case = DVC[name]["foreach_keys"][0]
+            assert DVC[name]["cmd"] == f"python -m pipeline stage {name}@{case}"
+            assert DVC[name]["foreach_keys"] == list(_PARAMS["arctic"]["cases"])
+        else:
+            assert "foreach_keys" not in DVC[name], name
+            assert DVC[name]["cmd"] == f"python -m pipeline stage {name}"
 
 
 def test_closure_sees_lazy_imports():

@@ -1,0 +1,312 @@
+"""The content of the cruise report and of ``docs/results.md``, as blocks built from the stages' metrics.
+
+:func:`report_blocks` gives the cruise report (with figures); :func:`results_blocks`
+the results page of the documentation (tables and generated sentences only, no
+figures: it lives in the repository while the figures are pipeline outputs).
+Every number comes from an input mapping; nothing is typed by hand. Blocks are
+those of :mod:`pipeline.reporting.report`.
+
+``inputs`` holds the parsed metrics: ``cases`` (case -> its ``arctic_plan``
+metrics), ``gp`` (case -> GP fit), ``obstacles``, ``roadmap``, ``summary``
+(``arctic_summary``), ``sweep``, ``ice`` / ``ice_plan``, ``replan``,
+``benchmarks`` (name -> metrics), ``benchmark_tables`` (name -> Markdown text),
+``resources`` (rows per stage), ``figures`` (name -> PNG path) and ``settings``
+(setting -> params).
+"""
+from __future__ import annotations
+
+import math
+
+from .arctic_tables import best_variant, error_rows, estimation_rows, fmt_interval, fmt_percent, summary_rows
+from .tables import METHOD_NAMES
+
+__all__ = ["report_blocks", "results_blocks", "target_rows", "resource_rows"]
+
+
+def _lat(v) -> str:
+    v = float(v)
+    return f"{abs(v):g} {'N' if v >= 0 else 'S'}"
+
+
+def _lon(v) -> str:
+    v = float(v)
+    return f"{abs(v):g} {'E' if v >= 0 else 'W'}"
+
+
+def _yes(b) -> str:
+    return "met" if b else "missed"
+
+
+def target_rows(targets: dict) -> list[dict]:
+    """Rows ``target, goal, measured, verdict`` from a metrics ``targets`` mapping whose entries
+    carry ``goal``/``measured``/``met`` (benchmarks) or the Arctic summary's form."""
+    rows = []
+    for name, t in targets.items():
+        if not isinstance(t, dict) or "met" not in t:
+            continue
+        measured = t.get("measured", t.get("best_measured"))
+        if isinstance(measured, list):
+            measured = ", ".join("--" if v is None else f"{v:.4g}" for v in measured)
+        elif isinstance(measured, float):
+            measured = f"{measured:.4g}"
+        goal = t.get("goal", t.get("required", ""))
+        rows.append({"target": name.replace("_", " "), "goal": goal if not isinstance(goal, float) else f"{goal:g}",
+                     "measured": "--" if measured is None else measured, "verdict": _yes(t["met"])})
+    return rows
+
+
+def resource_rows(resources: list[dict]) -> tuple[list[dict], float]:
+    """Per-stage wall time, CPU time, peak RSS and load (last run of each), and the total wall time."""
+    rows = [{"stage": r.get("stage", "?"), "wall time (s)": f"{r.get('wall_s', math.nan):.1f}",
+             "CPU time (s)": f"{r.get('cpu_s', math.nan):.1f}",
+             "peak RSS (MiB)": f"{r.get('peak_rss_mb', math.nan):.0f}",
+             "load average": f"{r.get('load_average_1min', math.nan):.2f}"} for r in resources]
+    total = float(sum(r.get("wall_s", 0.0) for r in resources))
+    return rows, total
+
+
+def _arctic_targets(summary: dict) -> list[str]:
+    """Sentences for the Arctic targets, with the numbers, met or missed."""
+    t = summary.get("targets", {})
+    case = t.get("target_case", "?")
+    out = []
+    bg = t.get("below_graph_by_goal")
+    if bg:
+        best = bg.get("best_measured")
+        out.append(f"{case}: best hierarchical variant at least {100 * -bg['goal']:.0f}% below graph-only with the "
+                   f"interval excluding zero: {_yes(bg['met'])} (best paired change "
+                   f"{fmt_percent(best) if best is not None else '--'}).")
+    hl = t.get("high_below_low")
+    if hl:
+        meas = ", ".join(fmt_percent(v) for v in hl.get("measured", []) if v is not None) or "--"
+        out.append(f"{case}: high budget below the low budget, interval excluding zero: {_yes(hl['met'])} "
+                   f"(paired change per setting: {meas}).")
+    bp = t.get("below_prior_at_high")
+    if bp:
+        best = bp.get("best_measured")
+        out.append(f"{case}: at the high budget at least {100 * bp['goal']:.0f}% below the prior-only map: "
+                   f"{_yes(bp['met'])} (best {100 * best:.1f}% below)." if best is not None else
+                   f"{case}: at the high budget below the prior-only map: no verified route.")
+    for c, v in t.get("every_case_below_graph", {}).items():
+        out.append(f"{c}: best variant below graph-only at the high budget (interval excluding zero): "
+                   f"{_yes(v['met'])}.")
+    return out
+
+
+def _case_sentences(res: dict) -> list[str]:
+    """What the case's numbers say: the best variant per setting at the high budget against graph-only,
+    the budget change and the error no route of the budget can see."""
+    out = []
+    km = res["budget_unit_km"]
+    high, low = res["high_budget"], res["low_budget"]
+    for st, sres in res["settings"].items():
+        plans = sres["plans"].get(high, {})
+        best = best_variant(plans)
+        g = plans.get("graph")
+        if not best or not g or "cruises" not in g:
+            out.append(f"{st}: no verified hierarchical and graph-only route at {float(high) * km:.0f} km.")
+            continue
+        r = plans[best]
+        vs, bound = r["vs_graph"], sres["bound"][high]
+        hl = sres.get("high_vs_low", {}).get(best)
+        es = r.get("error_split", {})
+        out.append(
+            f"{st} ({sres.get('label', '')}), {float(high) * km:.0f} km: the best variant, "
+            f"{METHOD_NAMES.get(best, best)}, has a weighted RMSE of {r['cruises']['weighted_rmse']:.4f} against "
+            f"graph-only's {g['cruises']['weighted_rmse']:.4f} "
+            f"({fmt_percent(vs['relative'], vs['relative_ci_low'], vs['relative_ci_high'])}, "
+            f"{vs['n_cruises']} paired cruises, Wilcoxon p = {vs['wilcoxon_p']:.2g}) and the prior-only map's "
+            f"{r['cruises']['prior_weighted_rmse']:.4f}"
+            + (f"; against its own {float(low) * km:.0f} km route "
+               f"{fmt_percent(hl['relative'], hl['relative_ci_low'], hl['relative_ci_high'])}" if hl else "")
+            + f". {100 * es.get('far_error_share', math.nan):.0f}% of its map's weighted squared error lies farther "
+              f"than two length scales from every station; no route of {float(high) * km:.0f} km can bring more "
+              f"than {100 * bound['max_weight_share_seen']:.0f}% of the importance weight within that distance, "
+              f"and at least {100 * bound['untouchable_share']:.0f}% of the prior map's weighted squared error "
+              f"stays out of its reach.")
+    return out
+
+
+def _arctic_blocks(inputs: dict, with_figures: bool) -> list:
+    blocks: list = []
+    summary = inputs.get("summary")
+    cases = inputs["cases"]
+    figs = inputs.get("figures", {})
+    blocks.append(("h2", "What the plan buys for the map"))
+    first = next(iter(cases.values()))
+    n = first["n_cruises"]
+    blocks.append(("p", f"Every route is sailed {n} times in simulation (one noise seed each, the same seeds for "
+                        f"every route): the truth field sampled at the stations plus Gaussian noise of the fitted "
+                        f"noise variance, then the GP map over every water cell. Tables give the mean "
+                        f"importance-weighted RMSE with its 95% bootstrap interval over the cruises, and every "
+                        f"method's paired change against graph-only on the same seeds. The intervals cover the "
+                        f"measurement noise only: each case is one real field."))
+    if summary:
+        blocks.append(("table", summary["rows"], "All cases at the high budget (best hierarchical variant per "
+                                                 "case and setting)."))
+        if with_figures and figs.get("summary"):
+            blocks.append(("figure", figs["summary"], "Weighted RMSE per case and setting: prior-only map (dotted), "
+                                                      "graph-only and the best hierarchical variant at the low "
+                                                      "(open) and high (filled) budget, with 95% intervals."))
+        blocks.append(("h3", "Targets"))
+        blocks.append(("ul", _arctic_targets(summary)))
+    for case, res in cases.items():
+        blocks.append(("h3", f"Case {case}: {res['label']} ({res['kind']})"))
+        gp = inputs.get("gp", {}).get(case, {})
+        k = res["kernel"]
+        km = res["budget_unit_km"]
+        blocks.append(("p", f"Field {res.get('field_source')} of {res.get('field_date')}; GP fit by marginal "
+                            f"likelihood: length scale {k['lengthscale'] * km:.0f} km, signal variance "
+                            f"{k['variance']:.3g}, noise variance {k['noise_variance']:.2g}, constant prior mean "
+                            f"{res['prior_mean']:.3f} (the mean of the {gp.get('n_points', '?')} ocean cells of the "
+                            f"fit); {res['n_water_cells']} water cells; prior-only weighted RMSE "
+                            f"{res['prior_weighted_rmse']:.4f}."))
+        blocks.append(("ul", _case_sentences(res)))
+        blocks.append(("table", estimation_rows(res), f"Estimation, {res['label']}."))
+        blocks.append(("table", error_rows(res), f"Where the error is, {res['label']}."))
+        if with_figures:
+            for key, png in figs.get(f"case:{case}", {}).items():
+                blocks.append(("figure", png, _figure_caption(key, res)))
+    return blocks
+
+
+def _figure_caption(key: str, res: dict) -> str:
+    if key == "truth":
+        return f"Truth field: {res['label']} sea-ice concentration on the planning grid."
+    if key.startswith("error_maps_"):
+        return (f"Importance-weighted squared error of the first cruise's map, setting {key[len('error_maps_'):]}: "
+                f"graph-only and the best variant at both budgets, one colour scale.")
+    if key.startswith("plan_"):
+        return f"{key[len('plan_'):]}: route, stations and GP posterior mean of the first cruise."
+    if key == "baselines":
+        return "Whole-route baselines; infeasible routes dashed, with the verifier's reason."
+    return key
+
+
+def _benchmark_blocks(inputs: dict) -> list:
+    blocks: list = []
+    for name, m in inputs.get("benchmarks", {}).items():
+        blocks.append(("h2", f"Benchmark: {name}"))
+        md = inputs.get("benchmark_tables", {}).get(name)
+        if md:
+            blocks.append(("raw_md", md))
+        rows = target_rows(m.get("targets", {}))
+        if rows:
+            blocks.append(("table", rows, f"Targets of {name}, as the stage measured them."))
+    return blocks
+
+
+def _ice_replan_blocks(inputs: dict, with_figures: bool) -> list:
+    blocks: list = []
+    ice, ip = inputs.get("ice"), inputs.get("ice_plan")
+    figs = inputs.get("figures", {})
+    if ip:
+        blocks.append(("h2", "Ice the ship cannot enter"))
+        blocks.append(("p", f"Case {ip.get('case')}, setting {ip.get('setting')}: no-go ice = cells above the "
+                            f"vessel's concentration limit {ip.get('limit')} (and cells of unknown concentration), "
+                            f"buffered by {ice.get('buffer_km', '?') if ice else '?'} km and split into convex pieces "
+                            f"like the land; every route is also checked against the raster itself. Weighted RMSE "
+                            f"is the mean over {ip.get('n_cruises')} simulated cruises."))
+        rows = [{"budget (km)": f"{r['budget_km']:.0f}", "obstacles": r["variant"], "J": r["objective"],
+                 "weighted RMSE": r.get("wrmse", math.nan),
+                 "length (km)": f"{r['length_km']:.0f}" if math.isfinite(r["length_km"]) else "--",
+                 "runtime (s)": f"{r['runtime_s']:.1f}" if math.isfinite(r["runtime_s"]) else "--",
+                 "verified": "yes" if r["verified"] else "no",
+                 "enters no-go ice": "yes" if r.get("enters_nogo_ice") else "no"} for r in ip.get("rows", [])]
+        if rows:
+            blocks.append(("table", rows, "Hierarchical with and without the ice limit."))
+        if with_figures:
+            for key, cap in (("ice_map", "No-go ice (buffered convex pieces) and the land."),
+                             ("ice_vs_land_map", "Routes with (solid) and without (dashed) the ice limit.")):
+                if figs.get(key):
+                    blocks.append(("figure", figs[key], cap))
+    rp = inputs.get("replan")
+    if rp:
+        blocks.append(("h2", "Replanning at sea"))
+        rel_j = (rp["J_stations_replanned"] - rp["J_nonadaptive"]) / rp["J_nonadaptive"] if rp.get("J_nonadaptive") else math.nan
+        rel_w = ((rp["final_wrmse_replanned"] - rp["final_wrmse_nonadaptive"]) / rp["final_wrmse_nonadaptive"]
+                 if rp.get("final_wrmse_nonadaptive") else math.nan)
+        blocks.append(("p", f"The cruise simulated leg by leg ({rp.get('stations_per_leg')} stations per leg), the "
+                            f"rest replanned from the ship's position with the budget left after each leg: executed "
+                            f"track {rp.get('executed_length_km', math.nan):.0f} km of "
+                            f"{rp.get('budget_km', math.nan):.0f} km, verified "
+                            f"{'yes' if rp.get('executed_verified') else 'no'}; J "
+                            f"{rp.get('J_stations_replanned', math.nan):.4f} replanned against "
+                            f"{rp.get('J_nonadaptive', math.nan):.4f} non-adaptive ({fmt_percent(rel_j)}); final "
+                            f"weighted RMSE {rp.get('final_wrmse_replanned', math.nan):.4f} against "
+                            f"{rp.get('final_wrmse_nonadaptive', math.nan):.4f} ({fmt_percent(rel_w)}), one noise "
+                            f"seed."))
+        if with_figures and figs.get("replan_rmse"):
+            blocks.append(("figure", figs["replan_rmse"], "Weighted RMSE after each leg, replanned and non-adaptive."))
+    sw = inputs.get("sweep")
+    if sw:
+        blocks.append(("h2", "Budget sweep"))
+        rows = [{"budget (km)": f"{r['budget_km']:.0f}", "method": METHOD_NAMES.get(r["method"], r["method"]),
+                 "weighted RMSE": r.get("weighted_rmse", math.nan), "J": r["objective"],
+                 "verified": "yes" if r["feasible"] else "no"}
+                for b in sorted(sw["budgets"], key=float) for r in sw["budgets"][b].values()]
+        blocks.append(("table", rows, f"Case {sw.get('case')}, setting {sw.get('setting')}: weighted RMSE (mean over "
+                                      f"{sw.get('n_cruises')} cruises) and J against the budget."))
+        if with_figures and figs.get("sweep"):
+            blocks.append(("figure", figs["sweep"], "Weighted RMSE and J against the budget."))
+    return blocks
+
+
+def _setup_blocks(inputs: dict) -> list:
+    obs, rm = inputs.get("obstacles", {}), inputs.get("roadmap", {})
+    first = next(iter(inputs["cases"].values()))
+    km = first["budget_unit_km"]
+    region = inputs.get("region", {})
+    items = []
+    if region:
+        items.append(f"Region {_lat(region['lat_min'])} to {_lat(region['lat_max'])}, {_lon(region['lon_min'])} to "
+                     f"{_lon(region['lon_max'])}; 1 planning unit = {km:g} km.")
+    items.append("Budgets: " + ", ".join(f"{float(b) * km:.0f} km" for b in first["budgets"]) + ".")
+    for st, sp in inputs.get("settings", {}).items():
+        items.append(f"Setting {st}: {sp.get('label', '')}.")
+    items.append(f"Land: {obs.get('piece_count', '?')} convex pieces (paper: {obs.get('paper_piece_count', 90)}) "
+                 f"from Natural Earth {obs.get('resolution', '?')}; routes are also verified against the "
+                 f"unsimplified land. Roadmap: {rm.get('n_vertices', '?')} vertices, {rm.get('n_edges', '?')} edges.")
+    items.append(f"Cases: " + "; ".join(f"{c} = {r['label']} ({r['kind']})" for c, r in inputs["cases"].items()) + ".")
+    return [("h2", "Set-up"), ("ul", items)]
+
+
+def report_blocks(inputs: dict) -> list:
+    """The cruise report: set-up, what the plan buys for the map (all cases), ice, replanning, the
+    sweep, the benchmarks, the cruise-plan files, time and memory, how to reproduce."""
+    blocks = [("h1", "Arctic cruise report: informative sea-ice sampling in the Canadian Arctic Archipelago"),
+              ("p", "Generated by the `report` stage from the pipeline's metrics and figure files; reproduce it "
+                    "with `dvc repro`.")]
+    blocks += _setup_blocks(inputs)
+    blocks += _arctic_blocks(inputs, with_figures=True)
+    blocks += _ice_replan_blocks(inputs, with_figures=True)
+    blocks += _benchmark_blocks(inputs)
+    files = inputs.get("cruise_files", [])
+    blocks.append(("h2", "Cruise-plan files"))
+    blocks.append(("table", files, "Files for the bridge, the cruise office and the GIS (every verified route).")
+                  if files else ("p", "(no verified route)"))
+    rows, total = resource_rows(inputs.get("resources", []))
+    if rows:
+        blocks.append(("h2", "Time and memory"))
+        blocks.append(("table", rows, f"Wall time, CPU time and peak resident memory per stage (last run of each, "
+                                      f"{inputs.get('machine', 'this machine')}); total {total:.0f} s of wall time."))
+    blocks.append(("h2", "Reproduce"))
+    blocks.append(("code", "python -m pip install -e . && dvc repro"))
+    return blocks
+
+
+def results_blocks(inputs: dict) -> list:
+    """``docs/results.md``: the results of the last ``dvc repro``, tables and sentences only."""
+    blocks = [("h1", "Results"),
+              ("p", "Written by the `report` stage of `dvc repro` from the metrics in `metrics/`; do not edit by "
+                    "hand. Figures: `reports/report.html`.")]
+    blocks += _setup_blocks(inputs)
+    blocks += _arctic_blocks(inputs, with_figures=False)
+    blocks += _ice_replan_blocks(inputs, with_figures=False)
+    blocks += _benchmark_blocks(inputs)
+    rows, total = resource_rows(inputs.get("resources", []))
+    if rows:
+        blocks.append(("h2", "Time and memory"))
+        blocks.append(("table", rows, f"Per stage, last run of each ({inputs.get('machine', 'this machine')}); "
+                                      f"total {total:.0f} s of wall time."))
+    return blocks
