@@ -114,7 +114,7 @@ stages:
       pipeline/stages/params.py, pipeline/stages/arctic_plan.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py, data/processed/arctic/importance.nc,
       data/processed/arctic/land.geojson, ../shared/data/cartopy, pipeline/stages/resources.py]
     params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, data_dir, arctic.data_dir,
-      arctic_plan, vessel.speed_knots]
+      arctic_plan, vessel.speed_knots, vessel.name, vessel.portside_xtd_nm, vessel.starboard_xtd_nm]
     outs: [data/processed/arctic/routes, reports/arctic]
     metrics:
     - metrics/arctic_plan.json: {cache: false}

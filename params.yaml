@@ -254,6 +254,9 @@ vessel:                    # the ship (pipeline/arctic/params.py VesselParams)
   ice_class: null          # PC1..PC7 -> limit from a simplified table (IACS UR I1 / POLARIS-style)
   buffer_km: 10.0          # safety buffer around no-go ice
   speed_knots: 12.0        # cruising speed for ETAs
+  name: Research vessel    # written into the route files (RTZ vesselName, GPX, KML)
+  portside_xtd_nm: 0.5     # cross-track limits of every route leg (NM, < 10); the route files'
+  starboard_xtd_nm: 0.5    #   legs stay within the smaller one of the verified route
   unknown_is_nogo: true    # cells of unknown concentration (pole hole, missing) are no-go
 
 arctic_ice:                # ice-limited scenario and the with/without-ice comparison

@@ -216,7 +216,7 @@ KNOT_KM_H = 1.852
 
 
 class VesselParams(StrictModel):
-    """The ``vessel:`` section: the ice the ship may enter, buffer and speed.
+    """The ``vessel:`` section: the ice the ship may enter, buffer, speed, name and cross-track limits.
 
     ``ice_class`` maps a Polar Class (IACS Unified Requirements UR I1, "Polar Class
     Descriptions and Application") to a concentration limit through
@@ -236,8 +236,22 @@ class VesselParams(StrictModel):
     buffer_km: Float = Field(10.0, ge=0, le=500)
     #: cruising speed (knots) for the cruise plan's ETAs.
     speed_knots: Float = Field(12.0, gt=0, le=40)
+    #: the ship's name, written into the route files (RTZ ``vesselName``, GPX and KML names).
+    name: str = "Research vessel"
+    #: cross-track limits of every route leg (nautical miles; RTZ ``portsideXTD``/``starboardXTD``,
+    #: below 10 NM by the RTZ schema); route files keep their legs within the smaller one of the
+    #: verified route.
+    portside_xtd_nm: Float = Field(0.5, gt=0, lt=10)
+    starboard_xtd_nm: Float = Field(0.5, gt=0, lt=10)
     #: treat cells of unknown concentration (pole hole, missing data) as no-go.
     unknown_is_nogo: bool = True
+
+    @field_validator("name")
+    @classmethod
+    def _one_line(cls, v: str) -> str:
+        if not v.strip() or len(v) > 100 or any(ord(c) < 32 or ord(c) == 127 for c in v):
+            raise ValueError(f"{v!r} must be 1-100 characters of one line of text (no control characters)")
+        return v
 
     @model_validator(mode="after")
     def _one_limit(self):
