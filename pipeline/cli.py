@@ -4,7 +4,7 @@ Commands
 --------
 plan     --scenario S.yaml --method M --out R.json   plan and write a verified route
 verify   --scenario S.yaml --route R.json           re-check a route, print a JSON report
-export   --scenario S.yaml --route R.json --out R.geojson [--format geojson|gpx|csv]   cruise plan in lon/lat
+export   --scenario S.yaml --route R.json --out R.rtz [--format rtz|gpx|kml|geojson|csv|tex]   cruise-plan file
 ingest   --input PATH [--variable V] [--date D] --out OUT.nc
 stage    NAME                                        run one DVC stage with params.yaml
 replan   --scenario S.yaml --out-dir D [--report-dir R] [--stations-per-leg K] [--refit]
@@ -74,43 +74,27 @@ def _cmd_verify(args) -> int:
     return EXIT_OK if report["ok"] else EXIT_INFEASIBLE
 
 
-def _verified_route(args) -> tuple[dict, object, dict]:
-    """Read route and scenario and verify the one against the other (export's first step)."""
-    from .core.evaluation import verify_route
+def _cmd_export(args) -> int:
     from .core.routes import read_route
     from .core.scenario import load_scenario
-
-    scenario = load_scenario(args.scenario)
-    route = read_route(args.route)
-    report = verify_route(scenario, route)
-    # the exported verdict is the verifier's, never the file's claim
-    route = {**route, "feasible": bool(report["ok"]),
-             "verification": {"ok": bool(report["ok"]), "violations": report["violations"]}}
-    return route, scenario, report
-
-
-def _write_export(args, route: dict, scenario) -> None:
-    """Write the (verified) route in lon/lat as ``args.format`` (GeoJSON, GPX or CSV)."""
-    from .core.io import atomic_write_text
-    from .reporting.export import export_route
-    from .stages.arctic_plan import cruise_settings
+    from .reporting.export import CruiseSettings, format_for_path, verify_for_export, write_export
     from .stages.params import load_params
 
-    speed, departure = cruise_settings(load_params(args.params))
-    atomic_write_text(args.out, export_route(route, scenario, args.format, speed_knots=speed, departure=departure))
-
-
-def _cmd_export(args) -> int:
+    fmt = format_for_path(args.out, args.format)      # --format gpx --out x.geojson: refused before any work
     _check_output(args.out, [args.scenario, args.route])
-    route, scenario, report = _verified_route(args)
-    if not report["ok"] and not args.allow_infeasible:
+    params = load_params(args.params)
+    settings = CruiseSettings.from_vessel(params.vessel, params.arctic_plan.departure)
+    # the one export path: the verifier's verdict and certified fields, never the file's claims
+    scenario = load_scenario(args.scenario)
+    verified = verify_for_export(read_route(args.route), scenario)
+    if not verified.ok and not args.allow_infeasible:
         print(f"error: route {args.route} is rejected by the verifier against {args.scenario} "
-              f"({', '.join(report['violations'])}); not exported (--allow-infeasible exports it "
+              f"({', '.join(verified.violations)}); not exported (--allow-infeasible exports it "
               f"with the verdict in its properties)", file=sys.stderr)
         return EXIT_INFEASIBLE
-    _write_export(args, route, scenario)
-    if not report["ok"]:
-        print(f"exported an infeasible route: {', '.join(report['violations'])}", file=sys.stderr)
+    write_export(verified, settings, fmt, args.out)
+    if not verified.ok:
+        print(f"exported an infeasible route: {', '.join(verified.violations)}", file=sys.stderr)
         return EXIT_INFEASIBLE
     return EXIT_OK
 
@@ -186,13 +170,15 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--route", required=True)
     q.set_defaults(func=_cmd_verify)
 
-    q = sub.add_parser("export", parents=[common], help="write a route as a lon/lat cruise plan (GeoJSON, GPX or CSV)")
+    q = sub.add_parser("export", parents=[common],
+                       help="write a verified route as a cruise-plan file (RTZ, GPX, KML, GeoJSON, CSV, LaTeX)")
     q.add_argument("--scenario", required=True)
     q.add_argument("--route", required=True)
-    q.add_argument("--out", required=True, help="OUT.geojson | OUT.gpx | OUT.csv")
-    q.add_argument("--format", default="geojson", choices=["geojson", "gpx", "csv"],
-                   help="geojson (route + stations), gpx (GPX 1.1 route + waypoints), csv (station list); "
-                        "ship speed and departure from params arctic_plan")
+    q.add_argument("--out", required=True, help="OUT.rtz | OUT.gpx | OUT.kml | OUT.geojson | OUT.csv | OUT.tex")
+    q.add_argument("--format", default=None, choices=["rtz", "gpx", "kml", "geojson", "csv", "tex"],
+                   help="rtz (ECDIS), gpx (OpenCPN / chart plotter), kml (Google Earth), geojson (GIS), "
+                        "csv (station schedule), tex (LaTeX station table); default: from the suffix of --out, "
+                        "which must match; ship from params vessel, departure from arctic_plan.departure")
     q.add_argument("--params", default=None, help="params.yaml (default: the project's)")
     q.add_argument("--allow-infeasible", action="store_true",
                    help="export a route the verifier rejects (exit 3; verdict and violations in its properties)")

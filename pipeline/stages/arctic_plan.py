@@ -3,7 +3,7 @@
 Per budget and method: the verified route (JSON and lon/lat GeoJSON), the
 simulated cruise and its errors (RMSE at the test points, importance-weighted
 RMSE over the grid, posterior trace, length, runtime, verified), cruise-plan
-files (GeoJSON, GPX, CSV) for every verified route; then the estimation table,
+files (RTZ, GPX, KML, GeoJSON, schedule CSV and LaTeX) for every verified route; then the estimation table,
 the maps and ``metrics/arctic_plan.json`` keyed by budget and method.
 """
 from __future__ import annotations
@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.io import atomic_write_text, write_json
+from ..core.io import write_json
 from ..core.paths import project_path as _path
 from .errors import StageError
 from .params import Params
@@ -109,17 +109,19 @@ def _far_field_shares(rec, measurements: np.ndarray, radius: float) -> dict:
             "far_error_share": float(err[far].sum() / err.sum()) if err.sum() > 0 else 0.0}
 
 
-def _write_cruise_files(routes: dict, scenarios: dict, cruise_dir: Path, speed: float, departure: str) -> list[str]:
-    from ..reporting.export import EXPORT_FORMATS, export_route
+def _write_cruise_files(routes: dict, scenarios: dict, cruise_dir: Path, params: Params) -> list[str]:
+    """Every verified route's cruise-plan files (:data:`pipeline.reporting.export.FORMATS`), through the one
+    export path that verifies first; ``scenario__method.<suffix>`` in ``cruise_dir``."""
+    from ..reporting.export import CruiseSettings, verify_for_export, write_route_files
 
+    settings = CruiseSettings.from_vessel(params.vessel, params.arctic_plan.departure)
     files = []
     for b, by_method in routes.items():
         for m, route in by_method.items():
-            if not route["feasible"]:
+            verified = verify_for_export(route, scenarios[b])
+            if not verified.ok:
                 continue
-            for fmt, ext in EXPORT_FORMATS.items():
-                p = cruise_dir / f"{scenarios[b].name}__{m}{ext}"
-                atomic_write_text(p, export_route(route, scenarios[b], fmt, speed_knots=speed, departure=departure))
+            for p in write_route_files(verified, settings, cruise_dir / f"{scenarios[b].name}__{m}"):
                 files.append(str(p.relative_to(_path("."))) if p.is_relative_to(_path(".")) else str(p))
     return files
 
@@ -199,7 +201,7 @@ def run_arctic_plan(params: Params) -> dict:
             for m, route in rs.items():
                 write_json(out_dir / "routes" / f"{by_label[b].name}__{m}.geojson", route_to_geojson(route, by_label[b]))
         speed, departure = cruise_settings(params)
-        cruise = _write_cruise_files(routes, by_label, rep_dir / "cruise_plans", speed, departure)
+        cruise = _write_cruise_files(routes, by_label, rep_dir / "cruise_plans", params)
         labels = sorted(by_label, key=float)
         low, high = labels[0], labels[-1]
         levels = {low: "low", high: "high"} if len(labels) > 1 else {low: "low"}
