@@ -84,7 +84,7 @@ def test_gpx_schema_valid_opencpn_extensions_gpxpy_and_gdal(plan, tmp_path):
     assert pyogrio.read_info(p, layer="route_points", force_feature_count=True)["features"] == len(plan.waypoints)
 
 
-def test_kml_reads_back(plan):
+def test_kml_reads_back(plan, tmp_path):
     text = render(plan, "kml")
     root = ET.fromstring(text.encode("utf-8"))
     ns = {"k": "http://www.opengis.net/kml/2.2"}
@@ -100,6 +100,12 @@ def test_kml_reads_back(plan):
         assert float(data["posterior_sd"]) == pytest.approx(s.posterior_sd, rel=1e-5)
         lon, lat = (float(v) for v in m.find(".//k:Point/k:coordinates", ns).text.split(",")[:2])
         assert abs(lon - s.lon) < 1e-9 and abs(lat - s.lat) < 1e-9
+    p = tmp_path / "r.kml"
+    p.write_text(text)
+    pyogrio = pytest.importorskip("pyogrio")          # GDAL's KML drivers (QGIS reads it the same way)
+    assert {name for name, _ in pyogrio.list_layers(p)} == {"route", "stations"}
+    info = pyogrio.read_info(p, layer="stations", force_feature_count=True)
+    assert info["features"] == len(plan.stations) and "posterior_sd" in list(info["fields"])
 
 
 def _strict(text):

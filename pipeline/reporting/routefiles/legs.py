@@ -9,9 +9,10 @@ segments are straight in the scenario's projection, not loxodromes. So:
    at least every ``spacing`` and inserts the stations at their arc-length
    positions; every polyline vertex is kept.
 2. :func:`thin_to_legs` keeps the mandatory points (start, stations, goal)
-   and, between each consecutive pair, the fewest Douglas-Peucker points such
-   that every dense track point lies within ``tolerance`` metres of the
-   loxodrome legs. Distances are measured on the ellipsoidal (WGS 84)
+   and, between each consecutive pair, adds Douglas-Peucker points (the
+   farthest track point from the leg, recursively; few, not provably the
+   fewest) until every dense track point lies within ``tolerance`` metres of
+   the loxodrome legs. Distances are measured on the ellipsoidal (WGS 84)
    Mercator plane, divided by the Mercator scale factor at the point
    (``k = sqrt(1 - e^2 sin^2 lat) / cos lat``): exact for the conformal
    projection to first order; at 1 NM from a leg at 75 N the error is below

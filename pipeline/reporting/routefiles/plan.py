@@ -13,8 +13,8 @@ and computes, once, everything the route files share:
   (whole seconds, UTC) and the GP posterior standard deviation of the field
   there given all the route's measurements (the scenario's kernel; the
   variance does not depend on the measured values);
-* the *waypoints*: the stations plus the fewest turning points that keep the
-  loxodrome legs within the smaller cross-track limit of the track
+* the *waypoints*: the stations plus the Douglas-Peucker turning points that
+  keep the loxodrome legs within the smaller cross-track limit of the track
   (:mod:`.legs`, with a 2 % margin), numbered from 1 in route order.
 
 Distances and times follow the track; an ECDIS recomputing them along the
