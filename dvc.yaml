@@ -332,6 +332,9 @@ stages:
       - arctic.out_dir
       - arctic_plan
       - vessel.speed_knots
+      - vessel.name
+      - vessel.portside_xtd_nm
+      - vessel.starboard_xtd_nm
       outs:
       - 'data/processed/arctic/plans/${key}'
       - 'reports/arctic/${key}'

@@ -173,19 +173,40 @@ def _evaluate(params: Params, case: str, base: dict, by_key: dict, rows: list) -
     return out, high_low, bounds, (setup, attrs, routes, errors, low, high)
 
 
-def _write_cruise_files(routes: dict, by_key: dict, cruise_dir: Path, speed: float, departure: str) -> list[str]:
-    from ..core.io import atomic_write_text
-    from ..reporting.export import EXPORT_FORMATS, export_route
+def _write_cruise_files(routes: dict, by_key: dict, cruise_dir: Path, params: Params) -> list[str]:
+    """Every verified route's cruise-plan files (:data:`pipeline.reporting.export.FORMATS`), through the one
+    export path that verifies first; ``<scenario>__<method>.<suffix>`` in ``cruise_dir``."""
+    from ..reporting.export import CruiseSettings, verify_for_export, write_route_files
 
+    settings = CruiseSettings.from_vessel(params.vessel, params.arctic_plan.departure)
     files = []
     for (st, b, m), route in routes.items():
-        if not route["feasible"]:
-            continue
         sc = by_key[(st, b)]
-        for fmt, ext in EXPORT_FORMATS.items():
-            p = cruise_dir / f"{sc.name}__{m}{ext}"
-            atomic_write_text(p, export_route(route, sc, fmt, speed_knots=speed, departure=departure))
+        verified = verify_for_export(route, sc)
+        if not verified.ok:
+            continue
+        for p in write_route_files(verified, settings, cruise_dir / f"{sc.name}__{m}"):
             files.append(str(p.relative_to(_path("."))) if p.is_relative_to(_path(".")) else str(p))
+    return files
+
+
+def _write_maps(errors: dict, by_key: dict, setup, map_dir: Path) -> list[str]:
+    """The GP maps of every route's first cruise as CF-1.8 NetCDF (posterior mean, posterior standard
+    deviation, importance-weighted squared error): ``<scenario>__<method>.nc`` in ``map_dir``."""
+    from ..reporting.routefiles import write_map_netcdf
+
+    truth = setup.truth
+    files = []
+    for (st, b, m), e in errors.items():
+        sc = by_key[(st, b)]
+        rec = e.first
+        p = map_dir / f"{sc.name}__{m}.nc"
+        write_map_netcdf(p, x=truth.x, y=truth.y, water=truth.water, crs=sc.crs, scale=sc.scale,
+                         layers={"posterior_mean": rec.mean, "posterior_std": np.sqrt(rec.var),
+                                 "weighted_sq_error": rec.weighted_sq_error},
+                         attrs={"title": f"GP map of {m} at {sc.budget * sc.scale / 1e3:.0f} km ({sc.name})",
+                                "noise_seed": int(e.seeds[0])})
+        files.append(str(p.relative_to(_path("."))) if p.is_relative_to(_path(".")) else str(p))
     return files
 
 
@@ -248,7 +269,8 @@ def run_arctic_plan(params: Params, case: str) -> dict:
     for (st, b, m), route in routes.items():
         write_json(out_dir / "routes" / f"{by_key[(st, b)].name}__{m}.geojson", route_to_geojson(route, by_key[(st, b)]))
     speed, departure = cruise_settings(params)
-    cruise = _write_cruise_files(routes, by_key, rep_dir / "cruise_plans", speed, departure)
+    cruise = _write_cruise_files(routes, by_key, rep_dir / "cruise_plans", params)
+    cruise += _write_maps(errors, by_key, setup, rep_dir / "maps")
     first = next(iter(base.values()))
     result = {
         "case": case, "label": cp.label, "kind": cp.kind,
