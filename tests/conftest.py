@@ -58,7 +58,7 @@ def make_tiny_arctic(root, case: str = "tiny"):
     """A small georeferenced project (EPSG:3413, 100 km units) laid out under ``root`` as the Arctic
     stages write it: shared files in ``data/processed/arctic`` (importance, test points, land, objective
     nodes), the case's truth and one scenario per setting of :data:`TINY_SETTINGS` in
-    ``cases/<case>/``, and the shared metrics. Returns the directory of the case's scenarios."""
+    ``cases/<case>/``, and the shared metrics. Returns the path of the ``paper`` setting's scenario."""
     import json
 
     import xarray as xr
@@ -117,7 +117,7 @@ def make_tiny_arctic(root, case: str = "tiny"):
     (met / "obstacles.json").write_text(json.dumps({"piece_count": 1, "paper_piece_count": 90,
                                                     "resolution": "50m", "simplify_tol": 0.075}))
     (met / "roadmap.json").write_text(json.dumps({"n_vertices": 5, "n_edges": 6}))
-    return cdir / "scenarios"
+    return cdir / "scenarios" / "paper.yaml"
 
 
 @pytest.fixture

@@ -11,15 +11,16 @@ from pipeline.reporting.routefiles import MapError, write_map_netcdf
 @pytest.fixture
 def maps(route_and_scenario, tmp_path):
     """A plan's maps from the simulated cruise on the tiny Arctic scenario, written to NetCDF."""
-    from pipeline.core.reconstruction import GridField, evaluate_reconstruction
+    from pipeline.core.reconstruction import GridField, MapSetup, reconstruct, simulate_measurements
 
     route, sc = route_and_scenario
     with xr.open_dataset(sc.meta["truth_field"]) as ds:
         truth = GridField.from_arrays(ds["x"].values, ds["y"].values, ds["sic"].values, ds["water"].values == 1)
     with xr.open_dataset(sc.meta["importance_field"]) as ds:
         imp = ds["importance"].values
-    rec = evaluate_reconstruction(sc.kernel, np.asarray(route["measurements"]), sc.test_points, truth, imp,
-                                  prior_mean=0.5, seed=0)
+    meas = np.asarray(route["measurements"])
+    rec = reconstruct(MapSetup.from_fields(truth, imp, 0.5), sc.kernel, meas,
+                      simulate_measurements(truth, meas, sc.kernel.noise_variance, seed=0))
     layers = {"posterior_mean": rec.mean, "posterior_std": np.sqrt(rec.var),
               "weighted_sq_error": rec.weighted_sq_error}
     path = write_map_netcdf(tmp_path / "maps.nc", x=truth.x, y=truth.y, water=truth.water, crs=sc.crs,
