@@ -73,10 +73,10 @@ def collect_inputs(params: Params) -> dict:
             md = _path(cfg.report_dir) / "summary.md"
             if md.is_file():
                 bench_tables[name] = md.read_text()
-    cruise_files = []
-    for c, res in cases.items():
-        for f in res.get("cruise_plans", []):
-            cruise_files.append({"case": c, "file": f"`{f}`", "format": Path(f).suffix.lstrip(".")})
+    from ..reporting.export import describe_files
+
+    cruise_files = [{"case": c, "file": f"`{path}`", "format": fmt, "for": purpose}
+                    for c, res in cases.items() for path, fmt, purpose in describe_files(res.get("cruise_plans", []))]
     return {
         "cases": cases, "summary": summary, "sweep": sweep,
         "gp": {c: _optional(case_metrics(ap, c, "gp")) or {} for c in ap.cases},
