@@ -10,7 +10,7 @@ import shapely
 
 from .params import ArcticError, FrameParams
 
-__all__ = ["PlanningFrame", "build_frame"]
+__all__ = ["PlanningFrame", "build_frame", "grid_dataset"]
 
 
 @dataclass(frozen=True)
@@ -112,3 +112,25 @@ def build_frame(fp: FrameParams) -> PlanningFrame:
     x0, y0, x1, y1 = poly.bounds
     rect = (np.floor(x0 / h) * h, np.floor(y0 / h) * h, np.ceil(x1 / h) * h, np.ceil(y1 / h) * h)
     return PlanningFrame(fp.crs, scale, tuple(float(v) for v in rect), h, (s, n, w, e))
+
+
+def grid_dataset(frame: PlanningFrame, xs: np.ndarray, ys: np.ndarray, data: dict, attrs: dict):
+    """An :class:`xarray.Dataset` of fields on the planning grid ``xs`` (nx,), ``ys`` (ny,).
+
+    ``data`` maps a variable name to ``(values (ny, nx), attributes)``. Coordinates:
+    ``x``, ``y`` (planning units) and the cell centres' ``lat``, ``lon`` (degrees,
+    (ny, nx)); dataset attributes: the planning CRS (``crs``, proj string), ``scale``
+    (m per planning unit) and ``attrs``.
+    """
+    import xarray as xr
+
+    gx, gy = np.meshgrid(xs, ys)
+    lon, lat = frame.to_lonlat(gx.ravel(), gy.ravel())
+    return xr.Dataset(
+        {k: (("y", "x"), v, a) for k, (v, a) in data.items()},
+        coords={"x": ("x", xs, {"units": f"planning units ({frame.scale:g} m)"}),
+                "y": ("y", ys, {"units": f"planning units ({frame.scale:g} m)"}),
+                "lat": (("y", "x"), lat.reshape(gx.shape), {"units": "degrees_north"}),
+                "lon": (("y", "x"), lon.reshape(gx.shape), {"units": "degrees_east"})},
+        attrs={"crs": frame.proj4(), "scale": frame.scale, **attrs},
+    )

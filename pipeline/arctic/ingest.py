@@ -576,11 +576,9 @@ def read_sea_ice(
 
 def write_field(ds: xr.Dataset, out: str | os.PathLike) -> None:
     """Write a normalised field to netCDF atomically (compressed, float32 NaN fill)."""
-    from ..core.io import atomic_path
+    from ..core.io import write_netcdf
 
-    enc = {"sic": {"zlib": True, "_FillValue": np.float32(np.nan)}, "mask": {"zlib": True}}
-    with atomic_path(out) as tmp:
-        ds.to_netcdf(tmp, encoding=enc, engine="netcdf4")
+    write_netcdf(ds, out, {"sic": {"zlib": True, "_FillValue": np.float32(np.nan)}, "mask": {"zlib": True}})
 
 
 def open_field(path: str | os.PathLike) -> xr.Dataset:

@@ -8,7 +8,8 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["atomic_write_text", "atomic_path", "write_json", "read_json", "umask_mode", "check_output_path"]
+__all__ = ["atomic_write_text", "atomic_path", "write_json", "read_json", "write_netcdf", "umask_mode",
+           "check_output_path"]
 
 
 def umask_mode() -> int:
@@ -70,6 +71,13 @@ def write_json(path: str | Path, obj) -> None:
 
 def read_json(path: str | Path):
     return json.loads(Path(path).read_text(encoding="utf-8"))
+
+
+def write_netcdf(ds, path: str | Path, encoding: dict | None = None) -> None:
+    """Write the :class:`xarray.Dataset` ``ds`` to netCDF-4 at ``path`` atomically
+    (``encoding``: per-variable netCDF encoding, as :meth:`xarray.Dataset.to_netcdf` takes)."""
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, encoding=encoding, engine="netcdf4")
 
 
 def _same_file(a: Path, b: Path) -> bool:

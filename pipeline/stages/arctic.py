@@ -31,34 +31,39 @@ from ..arctic import ingest as _ingest
 from ..arctic.assembly import build_scenario
 from ..arctic.coastline import build_obstacles
 from ..arctic.fields import build_gp_fit, build_importance, build_truth, draw_test_points
-from ..arctic.frame import PlanningFrame, build_frame
+from ..arctic.frame import PlanningFrame, build_frame, grid_dataset
 from ..arctic.params import ArcticError, ArcticParams
 from ..arctic.roadmap import build_arctic_roadmap, land_union, reachable_water
-from ..core.io import atomic_path, read_json, write_json
+from ..core.io import read_json, write_json, write_netcdf
 from ..core.paths import project_path as _path
 from .params import Params, data_dir
 
-__all__ = ["run_era5", "run_ingest", "run_frame", "run_obstacles", "run_roadmap", "run_truth", "run_gp",
+__all__ = ["output_path", "metrics_path", "load_frame", "load_pieces", "run_era5", "run_ingest", "run_frame", "run_obstacles", "run_roadmap", "run_truth", "run_gp",
            "run_importance", "run_scenario", "run_all"]
 
 
-def _out(ap: ArcticParams, name: str) -> Path:
+def output_path(ap: ArcticParams, name: str) -> Path:
+    """The Arctic output file ``name`` (e.g. ``"frame.json"``): ``<arctic.out_dir>/name``."""
     return _path(ap.out_dir) / name
 
 
-def _metrics(ap: ArcticParams, name: str) -> Path:
+def metrics_path(ap: ArcticParams, name: str) -> Path:
+    """The Arctic metrics file ``name`` (e.g. ``"gp.json"``): ``<arctic.metrics_dir>/name``."""
     return _path(ap.metrics_dir) / name
 
 
-def _load_frame(ap: ArcticParams) -> PlanningFrame:
-    p = _out(ap, "frame.json")
+def load_frame(ap: ArcticParams) -> PlanningFrame:
+    """The planning frame of the frame stage (``frame.json``); :class:`ArcticError` when missing."""
+    p = output_path(ap, "frame.json")
     if not p.is_file():
         raise ArcticError(f"{p} not found; run the arctic frame stage first")
     return PlanningFrame.from_dict(read_json(p))
 
 
-def _load_pieces(ap: ArcticParams) -> list[np.ndarray]:
-    p = _out(ap, "obstacles.json")
+def load_pieces(ap: ArcticParams) -> list[np.ndarray]:
+    """The convex land pieces of the obstacles stage (``obstacles.json``), each a (k, 2)
+    vertex array in planning units; :class:`ArcticError` when missing."""
+    p = output_path(ap, "obstacles.json")
     if not p.is_file():
         raise ArcticError(f"{p} not found; run the arctic obstacles stage first")
     return [np.asarray(v, float) for v in read_json(p)["pieces"]]
@@ -112,7 +117,7 @@ def run_ingest(params: Params) -> None:
     """Stage ingest: normalised sea-ice field -> ``<out_dir>/seaice.nc``."""
     ap = params.arctic
     spec = _ingest_spec(ap)
-    out = _out(ap, "seaice.nc")
+    out = output_path(ap, "seaice.nc")
     ds = _ingest.ingest_file(spec["input"], spec["variable"], spec["date"], out,
                              layout=spec["layout"], data_dir=data_dir(params))
     print(f"ingest: {ds.attrs['source']} {ds.attrs['variable']} {ds.attrs['date']} -> {out}")
@@ -122,7 +127,7 @@ def run_frame(params: Params) -> None:
     """Stage frame: planning CRS, scale and domain rectangle -> ``frame.json``."""
     ap = params.arctic
     frame = build_frame(ap.frame)
-    write_json(_out(ap, "frame.json"), frame.as_dict())
+    write_json(output_path(ap, "frame.json"), frame.as_dict())
     print(f"frame: {frame.crs} scale {frame.scale:g}, rect {np.round(frame.rect, 3).tolist()}")
 
 
@@ -134,17 +139,17 @@ def _cartopy_dir(params) -> Path:
 def run_obstacles(params: Params) -> None:
     """Stage obstacles: convex land pieces -> ``obstacles.json``, ``obstacles.geojson``, metrics."""
     ap = params.arctic
-    frame = _load_frame(ap)
+    frame = load_frame(ap)
     op = ap.obstacles
     try:
         land = _obs.load_natural_earth_land(_cartopy_dir(params), op.resolution)
         pieces, report, geojson = build_obstacles(frame, land, op)
     except _obs.ObstacleError as exc:
         raise ArcticError(str(exc)) from None
-    write_json(_out(ap, "obstacles.json"), {"pieces": [p.tolist() for p in pieces], "report": report})
-    write_json(_out(ap, "obstacles.geojson"), geojson)
-    write_json(_out(ap, "land.geojson"), _true_land_geojson(frame, land, op))
-    write_json(_metrics(ap, "obstacles.json"), report)
+    write_json(output_path(ap, "obstacles.json"), {"pieces": [p.tolist() for p in pieces], "report": report})
+    write_json(output_path(ap, "obstacles.geojson"), geojson)
+    write_json(output_path(ap, "land.geojson"), _true_land_geojson(frame, land, op))
+    write_json(metrics_path(ap, "obstacles.json"), report)
     print(f"obstacles: {report['piece_count']} convex pieces (paper: 90) in {report['seconds']} s")
 
 
@@ -162,8 +167,8 @@ def _true_land_geojson(frame, land, op) -> dict:
 def run_roadmap(params: Params) -> None:
     """Stage roadmap: graph over the water -> ``roadmap.json``, ``metrics/roadmap.json``."""
     ap = params.arctic
-    frame = _load_frame(ap)
-    pieces = _load_pieces(ap)
+    frame = load_frame(ap)
+    pieces = load_pieces(ap)
     true_land = None
     try:
         land = _obs.load_natural_earth_land(_cartopy_dir(params), ap.obstacles.resolution)
@@ -171,54 +176,34 @@ def run_roadmap(params: Params) -> None:
     except _obs.ObstacleError:
         pass
     rm, metrics = build_arctic_roadmap(frame, pieces, ap.roadmap, ap.seed, true_land)
-    write_json(_out(ap, "roadmap.json"), {"vertices": rm.vertices.tolist(), "edges": rm.edges.tolist(),
+    write_json(output_path(ap, "roadmap.json"), {"vertices": rm.vertices.tolist(), "edges": rm.edges.tolist(),
                                           "start_index": 0, "goal_index": 1, "info": rm.info})
-    write_json(_metrics(ap, "roadmap.json"), metrics)
+    write_json(metrics_path(ap, "roadmap.json"), metrics)
     print(f"roadmap: {metrics['n_vertices']} vertices, {metrics['n_edges']} edges, "
           f"shortest start-goal path {metrics['shortest_path_length']:.3f} units")
 
 
 def _reachable(ap: ArcticParams, frame: PlanningFrame, pieces) -> Any:
-    rmp = _out(ap, "roadmap.json")
+    rmp = output_path(ap, "roadmap.json")
     if not rmp.is_file():
         raise ArcticError(f"{rmp} not found; run the arctic roadmap stage first")
     v = np.asarray(read_json(rmp)["vertices"], float)
     return reachable_water(frame, land_union(pieces), v[0], v[1])
 
 
-def _grid_dataset(frame: PlanningFrame, xs, ys, data: dict, attrs: dict):
-    import xarray as xr
-
-    gx, gy = np.meshgrid(xs, ys)
-    lon, lat = frame.to_lonlat(gx.ravel(), gy.ravel())
-    return xr.Dataset(
-        {k: (("y", "x"), v, a) for k, (v, a) in data.items()},
-        coords={"x": ("x", xs, {"units": f"planning units ({frame.scale:g} m)"}),
-                "y": ("y", ys, {"units": f"planning units ({frame.scale:g} m)"}),
-                "lat": (("y", "x"), lat.reshape(gx.shape), {"units": "degrees_north"}),
-                "lon": (("y", "x"), lon.reshape(gx.shape), {"units": "degrees_east"})},
-        attrs={"crs": frame.proj4(), "scale": frame.scale, **attrs},
-    )
-
-
-def _write_nc(ds, path: Path) -> None:
-    with atomic_path(path) as tmp:
-        ds.to_netcdf(tmp, engine="netcdf4")
-
-
 def run_truth(params: Params) -> None:
     """Stage truth: the sea-ice field on the planning grid -> ``truth.nc``."""
     ap = params.arctic
-    frame, pieces = _load_frame(ap), _load_pieces(ap)
-    field = _ingest.open_field(_out(ap, "seaice.nc"))
+    frame, pieces = load_frame(ap), load_pieces(ap)
+    field = _ingest.open_field(output_path(ap, "seaice.nc"))
     t = build_truth(field, frame, pieces, _reachable(ap, frame, pieces))
-    ds = _grid_dataset(frame, t["xs"], t["ys"], {
+    ds = grid_dataset(frame, t["xs"], t["ys"], {
         "sic": (t["sic"].astype(np.float32), {"units": "1", "long_name": "sea-ice concentration (truth)"}),
         "water": (t["water"].astype(np.int8), {"long_name": "1 where the cell centre is outside the land pieces"}),
         "reachable": (t["reachable"].astype(np.int8), {"long_name": "1 where in water connected to the start"}),
     }, {"source": field.attrs.get("source", ""), "variable": field.attrs.get("variable", ""),
         "date": field.attrs.get("date", ""), **{k: v for k, v in t["info"].items()}})
-    _write_nc(ds, _out(ap, "truth.nc"))
+    write_netcdf(ds, output_path(ap, "truth.nc"))
     print(f"truth: {t['sic'].shape[1]}x{t['sic'].shape[0]} grid, {t['info']['n_water_cells']} water cells, "
           f"mean {t['info']['mean']:.3f}")
 
@@ -226,13 +211,13 @@ def run_truth(params: Params) -> None:
 def run_gp(params: Params) -> None:
     """Stage gp: fit l, s2, noise by marginal likelihood -> ``metrics/gp.json``."""
     ap = params.arctic
-    frame, pieces = _load_frame(ap), _load_pieces(ap)
-    field = _ingest.open_field(_out(ap, "seaice.nc"))
+    frame, pieces = load_frame(ap), load_pieces(ap)
+    field = _ingest.open_field(output_path(ap, "seaice.nc"))
     g = ap.gp
     res = build_gp_fit(field, frame, pieces, g.n_points, g.n_restarts, ap.seed)
     res["source"] = field.attrs.get("source", "")
     res["date"] = field.attrs.get("date", "")
-    write_json(_metrics(ap, "gp.json"), res)
+    write_json(metrics_path(ap, "gp.json"), res)
     print(f"gp: l={res['lengthscale']:.3f} ({res['lengthscale_km']:.0f} km), s2={res['variance']:.4f}, "
           f"noise={res['noise_variance']:.2e} on {res['n_points']} cells in {res['fit_seconds']} s "
           f"(paper: l~1.8, s2~0.1, noise~0.01)")
@@ -243,7 +228,7 @@ def run_importance(params: Params) -> None:
     import xarray as xr
 
     ap = params.arctic
-    frame, pieces = _load_frame(ap), _load_pieces(ap)
+    frame, pieces = load_frame(ap), load_pieces(ap)
     reach = _reachable(ap, frame, pieces)
     ip = ap.importance
     xs, ys = frame.grid()
@@ -260,14 +245,14 @@ def run_importance(params: Params) -> None:
     res = build_importance(frame, free, ip, raster)
     m = ip.n_test_points
     pts = draw_test_points(res["density"], xs, ys, frame.grid_spacing, reach, m, ap.seed)
-    ds = _grid_dataset(frame, xs, ys, {
+    ds = grid_dataset(frame, xs, ys, {
         "importance": (res["importance"].astype(np.float32), {"long_name": "importance I (relative)"}),
         "density": (res["density"].astype(np.float32), {"long_name": "I normalised over free space",
                                                          "units": "1 / planning unit^2"}),
     }, {"importance_source": res["source"]})
-    _write_nc(ds, _out(ap, "importance.nc"))
+    write_netcdf(ds, output_path(ap, "importance.nc"))
     lon, lat = frame.to_lonlat(pts[:, 0], pts[:, 1])
-    write_json(_out(ap, "test_points.json"), {"points": pts.tolist(),
+    write_json(output_path(ap, "test_points.json"), {"points": pts.tolist(),
                                               "latlon": np.column_stack([lat, lon]).tolist(), "seed": ap.seed})
     print(f"importance: {res['source']}, {m} test points in free space")
 
@@ -277,9 +262,9 @@ def run_scenario(params: Params) -> None:
     from ..core.scenario import save_scenario
 
     ap = params.arctic
-    frame, pieces = _load_frame(ap), _load_pieces(ap)
-    paths = {k: _out(ap, f) for k, f in (("roadmap", "roadmap.json"), ("test_points", "test_points.json"))}
-    paths["gp"] = _metrics(ap, "gp.json")
+    frame, pieces = load_frame(ap), load_pieces(ap)
+    paths = {k: output_path(ap, f) for k, f in (("roadmap", "roadmap.json"), ("test_points", "test_points.json"))}
+    paths["gp"] = metrics_path(ap, "gp.json")
     for k, p in paths.items():
         if not p.is_file():
             raise ArcticError(f"{p} not found; run the arctic {k} stage first")
@@ -295,8 +280,8 @@ def run_scenario(params: Params) -> None:
         "goal_latlon": list(ap.roadmap.goal), "paper_piece_count": 90,
     }
     sc = build_scenario(frame, pieces, rm, gp, np.asarray(tp["points"], float), ap.scenario, meta)
-    save_scenario(sc, _out(ap, "scenario.yaml"))
-    print(f"scenario: {_out(ap, 'scenario.yaml')} ({len(sc.obstacles)} obstacles, "
+    save_scenario(sc, output_path(ap, "scenario.yaml"))
+    print(f"scenario: {output_path(ap, 'scenario.yaml')} ({len(sc.obstacles)} obstacles, "
           f"{len(sc.graph.vertices)} vertices, budget {sc.budget:.3f})")
 
 

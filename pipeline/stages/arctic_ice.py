@@ -27,12 +27,13 @@ import numpy as np
 
 from ..arctic import ingest as _ingest
 from ..arctic.assembly import build_scenario
+from ..arctic.frame import grid_dataset
 from ..arctic.ice import IceError, build_ice_pieces, check_endpoints_free, filter_roadmap, nogo_mask, unknown_cells
 from ..arctic.params import ArcticError
 from ..arctic.roadmap import build_arctic_roadmap, latlon_point
-from ..core.io import read_json, write_json
+from ..core.io import read_json, write_json, write_netcdf
 from ..core.paths import project_path as _path
-from .arctic import _grid_dataset, _load_frame, _load_pieces, _metrics, _out, _write_nc
+from .arctic import load_frame, load_pieces, metrics_path, output_path
 from .params import Params
 
 __all__ = ["run_arctic_ice"]
@@ -46,16 +47,16 @@ def run_arctic_ice(params: Params) -> dict:
 
     t0 = time.perf_counter()
     ap, vp = params.arctic, params.vessel
-    frame, land = _load_frame(ap), _load_pieces(ap)
+    frame, land = load_frame(ap), load_pieces(ap)
     for name in ("truth.nc", "seaice.nc", "test_points.json"):
-        if not _out(ap, name).is_file():
-            raise ArcticError(f"{_out(ap, name)} not found; run the arctic stages first (dvc repro arctic_scenario)")
-    if not _metrics(ap, "gp.json").is_file():
-        raise ArcticError(f"{_metrics(ap, 'gp.json')} not found; run the arctic_gp stage first")
-    with xr.open_dataset(_out(ap, "truth.nc")) as ds:
+        if not output_path(ap, name).is_file():
+            raise ArcticError(f"{output_path(ap, name)} not found; run the arctic stages first (dvc repro arctic_scenario)")
+    if not metrics_path(ap, "gp.json").is_file():
+        raise ArcticError(f"{metrics_path(ap, 'gp.json')} not found; run the arctic_gp stage first")
+    with xr.open_dataset(output_path(ap, "truth.nc")) as ds:
         xs, ys = ds["x"].values, ds["y"].values
         sic, water = ds["sic"].values.astype(float), ds["water"].values.astype(bool)
-    field = _ingest.open_field(_out(ap, "seaice.nc"))
+    field = _ingest.open_field(output_path(ap, "seaice.nc"))
     unknown = unknown_cells(field, frame, xs, ys) & water
     limit = vp.concentration_limit
     mask = nogo_mask(sic, water, limit, unknown, vp.unknown_is_nogo)
@@ -68,14 +69,14 @@ def run_arctic_ice(params: Params) -> dict:
                limit=limit, limit_source=vp.limit_source(), buffer_km=vp.buffer_km,
                n_water_cells=int(water.sum()), n_land_pieces=len(land), n_ice_pieces=len(ice))
     rel = lambda name: str(Path(ap.out_dir) / name)
-    ds = _grid_dataset(frame, xs, ys, {
+    ds = grid_dataset(frame, xs, ys, {
         "sic": (sic.astype(np.float32), {"units": "1", "long_name": "sea-ice concentration (planning date)"}),
         "water": (water.astype(np.int8), {"long_name": "1 where the cell centre is outside the land pieces"}),
         "unknown": (unknown.astype(np.int8), {"long_name": "1 where the concentration is unknown (pole hole, missing)"}),
         "nogo": (mask.astype(np.int8), {"long_name": f"1 where the vessel may not enter (> {limit})"}),
     }, {"limit": limit, "unknown_is_nogo": int(vp.unknown_is_nogo), "limit_source": vp.limit_source()})
-    _write_nc(ds, _out(ap, "ice_nogo.nc"))
-    write_json(_out(ap, "obstacles_ice.json"), {"pieces": [p.tolist() for p in ice], "report": rep})
+    write_netcdf(ds, output_path(ap, "ice_nogo.nc"))
+    write_json(output_path(ap, "obstacles_ice.json"), {"pieces": [p.tolist() for p in ice], "report": rep})
 
     rp = ap.roadmap
     start, goal = latlon_point(frame, rp.start, "roadmap.start"), latlon_point(frame, rp.goal, "roadmap.goal")
@@ -85,9 +86,9 @@ def run_arctic_ice(params: Params) -> dict:
     pieces = list(land) + list(ice)
     # the land roadmap minus what the ice closes, so that where the ice does not bite the two
     # scenarios share their graph; rebuilt on the remaining water when that disconnects
-    if not _out(ap, "roadmap.json").is_file():
-        raise ArcticError(f"{_out(ap, 'roadmap.json')} not found; run the arctic_roadmap stage first")
-    land_rm = read_json(_out(ap, "roadmap.json"))
+    if not output_path(ap, "roadmap.json").is_file():
+        raise ArcticError(f"{output_path(ap, 'roadmap.json')} not found; run the arctic_roadmap stage first")
+    land_rm = read_json(output_path(ap, "roadmap.json"))
     fv, fe, connected = filter_roadmap(np.asarray(land_rm["vertices"]), np.asarray(land_rm["edges"]), ice)
     if connected:
         from ..core.graph import Graph, adjacency, path_length, shortest_path
@@ -110,8 +111,8 @@ def run_arctic_ice(params: Params) -> dict:
         rmetrics["source"] = "rebuilt on the water left by land and ice"
         roadmap = {"vertices": rm.vertices.tolist(), "edges": rm.edges.tolist(), "start_index": 0,
                    "goal_index": 1, "info": rm.info}
-    write_json(_out(ap, "roadmap_ice.json"), roadmap)
-    gp, tp = read_json(_metrics(ap, "gp.json")), read_json(_out(ap, "test_points.json"))
+    write_json(output_path(ap, "roadmap_ice.json"), roadmap)
+    gp, tp = read_json(metrics_path(ap, "gp.json")), read_json(output_path(ap, "test_points.json"))
     meta = {
         "truth_field": rel("truth.nc"), "importance_field": rel("importance.nc"),
         "field_source": gp.get("source", ""), "field_date": gp.get("date", ""),
@@ -125,13 +126,13 @@ def run_arctic_ice(params: Params) -> dict:
     }
     sp = ap.scenario.model_copy(update={"name": f"{ap.scenario.name}_ice"})
     sc = build_scenario(frame, pieces, roadmap, gp, np.asarray(tp["points"], float), sp, meta)
-    save_scenario(sc, _out(ap, "scenario_ice.yaml"))
+    save_scenario(sc, output_path(ap, "scenario_ice.yaml"))
     rep.update(roadmap_vertices=rmetrics["n_vertices"], roadmap_edges=rmetrics["n_edges"],
                roadmap_source=rmetrics["source"],
                shortest_path_length=rmetrics["shortest_path_length"],
                shortest_path_km=rmetrics["shortest_path_length"] * frame.scale / 1e3,
                budget=sc.budget, seconds=round(time.perf_counter() - t0, 2))
-    write_json(_metrics(ap, "arctic_ice.json"), rep)
+    write_json(metrics_path(ap, "arctic_ice.json"), rep)
     ice_map_figure(sc, land, ice, (xs, ys, sic, mask), _path(params.arctic_ice.report_dir) / "ice_map",
                    title=f"No-go ice > {limit:g} + {vp.buffer_km:g} km buffer, {meta['field_date']}")
     print(f"arctic_ice: {len(land)} land + {len(ice)} ice pieces, {rep['n_nogo_cells']} no-go cells, "

@@ -108,7 +108,7 @@ def test_start_on_land_is_clear_error(chain):
 def test_all_masked_region_is_clear_error(chain):
     tmp, p, _ = chain
     ap = p.arctic
-    frame, pieces = arctic_stages._load_frame(ap), arctic_stages._load_pieces(ap)
+    frame, pieces = arctic_stages.load_frame(ap), arctic_stages.load_pieces(ap)
     lat, lon = np.meshgrid(np.linspace(60, 85, 40), np.linspace(-140, -50, 50), indexing="ij")
     field = xr.Dataset({"sic": (("y", "x"), np.full(lat.shape, np.nan, np.float32))},
                        coords={"lat": (("y", "x"), lat), "lon": (("y", "x"), lon)})
