@@ -91,7 +91,7 @@ def direct_panels(scenario, planner: PlannerParams, n_candidates: int, seed: int
     """
     from ..planning.baselines import direct_ipopt_from
     from ..planning.registry import plan_result_to_route
-    from ..planning.splines import evaluate_spline, straight_control_points
+    from ..planning.bspline import evaluate_spline, straight_control_points
 
     cfg = planner.direct_ipopt
     n_control, degree = cfg.n_control, cfg.degree

@@ -40,8 +40,9 @@ from ..core.routes import PlanResult
 from .params import PlannerParams
 from ..core.geometry import Circle, Polygon
 from ..core.scenario import Scenario
-from .splines import (SplineShape, basis_matrix, check_nlp_memory, get_spline_nlp, obstacle_shape,
-                      straight_control_points)
+from .bspline import basis_matrix, straight_control_points
+from .nlp_memory import check_nlp_memory
+from .spline_nlp import SplineShape, get_spline_nlp, obstacle_shape
 
 __all__ = [
     "plan_direct_ipopt",

@@ -33,27 +33,18 @@ import time
 import numpy as np
 
 from ..core.evaluation import arc_length_samples
-from ..core.geometry import CONTACT_TOL, Circle, segments_collide
+from ..core.geometry import CONTACT_TOL, segments_collide
 from ..core.routes import PlanResult
 from ..core.scenario import Scenario
 from .coupled import coupled_route
 from .refinement import SegmentResult, assemble, best_of_graph, prune_obstacles, route_objective
 from .params import PlannerParams, PolishParams
-from .splines import (_length_function, _objective_function, _obstacle_function, _piece, basis_matrix,
-                      face_bucket, straight_control_points)
+from .bspline import (basis_matrix, dense_polyline, midpoint_parameters, refit_control_points,
+                      straight_control_points)
+from .spline_nlp import length_piece, objective_piece, obstacle_piece, obstacle_row, padding_points
 
 __all__ = ["polish_segments", "plan_hierarchical_polish"]
 
-
-
-def _obstacle_row(o) -> tuple:
-    """``(kind, row)`` of one obstacle for the cached obstacle pieces."""
-    if isinstance(o, Circle):
-        return "circle", np.array([o.center[0], o.center[1], o.radius])
-    m = len(o.vertices)
-    k = face_bucket(m)
-    idx = np.concatenate([np.arange(m), np.zeros(k - m, dtype=int)])
-    return k, np.concatenate([o.normals[idx, 0], o.normals[idx, 1], o.offsets[idx]])
 
 
 def _warm_controls(seg, u, v, n_target: int, n_default: int, degree: int) -> np.ndarray:
@@ -67,15 +58,9 @@ def _warm_controls(seg, u, v, n_target: int, n_default: int, degree: int) -> np.
         cp = np.asarray(seg.control_points, float)
     else:
         cp = straight_control_points(u, v, n_default, degree)
-    n = len(cp)
-    if n_target <= n:
+    if n_target <= len(cp):
         return cp
-    s = np.linspace(0.0, 1.0, 200)
-    y = basis_matrix(n, degree, s) @ cp
-    b = basis_matrix(n_target, degree, s)
-    rhs = y - np.outer(b[:, 0], cp[0]) - np.outer(b[:, -1], cp[-1])
-    inner = np.linalg.lstsq(b[:, 1:-1], rhs, rcond=None)[0]
-    return np.vstack([cp[0], inner, cp[-1]])
+    return refit_control_points(cp, n_target, degree)
 
 
 def polish_control_count(pc: PolishParams, length: float, n_current: int, lengthscale: float) -> int:
@@ -172,22 +157,17 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
         a = jvars.get(e, ca.DM(u[e]).T)
         b = jvars.get(e + 1, ca.DM(v[e]).T)
         ctrl = ca.vertcat(ca.reshape(a, 1, 2), ca.reshape(z, 2, n - 2).T, ca.reshape(b, 1, 2))
-        x_parts.append(ca.mtimes(ca.DM(basis_matrix(n, d, (np.arange(n_e[e]) + 0.5) / n_e[e])), ctrl))
-        d_len = np.diff(basis_matrix(n, d, np.linspace(0.0, 1.0, n_len + 1)), axis=0)
-        le = _piece(("length", n, d, n_len, form), lambda: _length_function(ca, n, d_len, form))(
-            ctrl, ca.DM(u[e]), ca.DM(v[e]))
+        x_parts.append(ca.mtimes(ca.DM(basis_matrix(n, d, midpoint_parameters(n_e[e]))), ctrl))
+        le = length_piece(n, d, n_len, form)(ctrl, ca.DM(u[e]), ca.DM(v[e]))
         lens.append(le)
         g.append(le)
         lbg.append(0.0)
         ubg.append(s.length + margin)
-        b_obs = basis_matrix(n, d, (np.arange(n_obs) + 0.5) / n_obs)
         kept = prune_obstacles(scenario.obstacles, u[e], v[e], s.length + margin + grow)
         info_kept.append(len(kept))
         for o in kept:
-            kind, row = _obstacle_row(o)
-            key = ("obstacle", kind, n, d, n_obs, rc.polygon_form, rc.obstacle_form)
-            fun = _piece(key, lambda: _obstacle_function(ca, kind, b_obs, rc.polygon_form,
-                                                         rc.obstacle_form))
+            kind, row = obstacle_row(o)
+            fun = obstacle_piece(kind, n, d, n_obs, rc.polygon_form, rc.obstacle_form)
             g.append(fun(ctrl, ca.DM(row), ca.DM([beta, gamma])))
             lbg.append(-1.0)            # marks an obstacle row; set to the clearance per attempt
             ubg.append(np.inf)
@@ -196,11 +176,10 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
         ubx.append(np.tile([dom.xmax, dom.ymax], n - 2))
     n_real = int(sum(n_e[e] for e in free) + sum(len(p) for p in fixed_pts))
     pad = n_slots - n_real
-    far = np.stack([1e4 + 1e3 * np.arange(pad), np.full(pad, 1e4)], axis=1) if pad > 0 else np.zeros((0, 2))
+    far = padding_points(pad) if pad > 0 else np.zeros((0, 2))
     xall = ca.vertcat(*x_parts, ca.DM(np.vstack(fixed_pts + [far]) if fixed_pts or pad else np.zeros((0, 2))))
     w = np.concatenate([np.ones(n_real), np.zeros(max(pad, 0))])
-    obj = _piece(("objective", n_slots, n_slots, len(scenario.test_points)),
-                 lambda: _objective_function(ca, n_slots, n_slots, len(scenario.test_points)))
+    obj = objective_piece(n_slots, n_slots, len(scenario.test_points))
     f = obj(xall, ca.DM(kern), ca.DM(scenario.test_points), ca.DM(w), ca.DM(np.eye(n_slots)))
     fixed_len = float(sum(lengths[e] for e in range(n_seg) if e not in free))
     e_start = float(sum(float(s.nlp_budget) if np.isfinite(s.nlp_budget) else s.length for s in (segs[e] for e in free)))
@@ -250,8 +229,7 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
             b = junction.get(e + 1, np.asarray(v[e], float))
             ctrl = np.vstack([a, xv[k:k + 2 * (n - 2)].reshape(n - 2, 2), b])
             k += 2 * (n - 2)
-            poly = basis_matrix(n, d, np.linspace(0.0, 1.0, n_len + 1)) @ ctrl
-            poly[0], poly[-1] = a, b
+            poly = dense_polyline(ctrl, d, n_len)
             ln = float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)))
             if ln > s.length + margins[e]:
                 bad = "segment_over_margin"

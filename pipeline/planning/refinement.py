@@ -59,8 +59,9 @@ from ..core.routes import PlanResult
 from ..core.threads import one_thread, set_thread_env
 from ..core.geometry import CONTACT_TOL, Circle, Polygon, segments_collide
 from ..core.scenario import Scenario
-from .splines import (SplineShape, conditioning_parameters, get_spline_nlp, greville_abscissae, obstacle_shape,
-                      padded_count, sample_slots)
+from .bspline import greville_abscissae
+from .spline_nlp import (SplineShape, conditioning_parameters, get_spline_nlp, obstacle_shape, padded_count,
+                         sample_slots)
 
 __all__ = [
     "SegmentResult",

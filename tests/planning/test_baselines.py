@@ -8,7 +8,7 @@ from pipeline.core.gp import SEKernel
 from pipeline.core.routes import finish_route
 from pipeline.core.geometry import Circle, Domain, Polygon
 from pipeline.core.scenario import Scenario
-from pipeline.planning.splines import basis_matrix, straight_control_points
+from pipeline.planning.bspline import basis_matrix, straight_control_points
 
 PARAMS = {
     "direct_ipopt": {

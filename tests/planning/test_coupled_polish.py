@@ -1,10 +1,10 @@
 """Conditioned segment objective, retries/redistribution, coupled and polish methods."""
-import casadi as ca
 import numpy as np
 
 from pipeline.core.gp import SEKernel, posterior_trace
 from pipeline.planning.registry import plan
-from pipeline.planning.splines import _conditioned_objective_function, basis_matrix, conditioning_parameters
+from pipeline.planning.bspline import basis_matrix
+from pipeline.planning.spline_nlp import conditioned_objective_piece, conditioning_parameters
 from pipeline.planning.params import PlannerParams
 
 DEFAULTS = PlannerParams()
@@ -18,7 +18,7 @@ def test_conditioned_objective_is_exact_posterior_trace(rng):
     w[:n_act] = 1
     b = np.zeros((n, 5))
     b[:n_act] = basis_matrix(5, 3, (np.arange(n_act) + 0.5) / n_act)
-    f = _conditioned_objective_function(ca, 5, n, len(t), 16)
+    f = conditioned_objective_piece(5, n, len(t), 16)
     z, p, q, c = conditioning_parameters(k, others, t, 16)
     got = float(f(ctrl, [0.35, 10.0, 0.1], t, w, b, z, p, q, c))
     assert abs(got - posterior_trace(k, np.vstack([others, b[:n_act] @ ctrl]), t)) < 1e-8
@@ -53,7 +53,7 @@ def test_polish_from_coupled_start(scenario):
 def test_refit_keeps_ends_and_curve():
     from pipeline.planning.polish import _warm_controls
     from pipeline.planning.refinement import SegmentResult
-    from pipeline.planning.splines import evaluate_spline
+    from pipeline.planning.bspline import evaluate_spline
 
     cp = np.array([[0, 0], [0.5, 1.0], [1.5, 1.2], [2.5, 0.4], [3, 0]], float)
     seg = SegmentResult(0, cp, 4.0, 4.0, True, None, "", 0, 0.0, 0.0, 4, 0, 0, 0.0, cp)

@@ -82,12 +82,12 @@ def test_refinement_iteration_limit_raise_and_time_limit(monkeypatch, scenario):
     assert r["feasible"] and set(r["stages"]["refinement"]["fallbacks"].values()) <= {"time_limit", "no_slack"}
     assert "time_limit" in r["stages"]["refinement"]["fallbacks"].values()
 
-    from pipeline.planning import splines
+    from pipeline.planning import spline_nlp
 
     def boom(self, *a, **k):
         raise RuntimeError("IPOPT exploded")
 
-    monkeypatch.setattr(splines.SplineNLP, "solve", boom)
+    monkeypatch.setattr(spline_nlp.SplineNLP, "solve", boom)
     r = plan(scenario, "hierarchical", FAST)
     assert r["feasible"]
     reasons = set(r["stages"]["refinement"]["fallbacks"].values())
@@ -98,9 +98,9 @@ def test_direct_ipopt_faults_degrade(monkeypatch):
     s = _scen(obstacles=[{"type": "circle", "center": [3.2, 0.8], "radius": 0.3}])  # straight line free
     r = plan(s, "direct_ipopt", FAST.with_overrides({"direct_ipopt": {"max_iter": 1}}))
     assert r["feasible"], r["verification"]
-    from pipeline.planning import splines
+    from pipeline.planning import spline_nlp
 
-    monkeypatch.setattr(splines.SplineNLP, "solve", lambda self, *a, **k: (_ for _ in ()).throw(RuntimeError("x")))
+    monkeypatch.setattr(spline_nlp.SplineNLP, "solve", lambda self, *a, **k: (_ for _ in ()).throw(RuntimeError("x")))
     r = plan(s, "direct_ipopt", FAST)
     assert r["feasible"] and r["status"] == "fallback_straight_line"
     assert r["stages"]["fallback"]["reason"].startswith("error: RuntimeError")
@@ -108,9 +108,9 @@ def test_direct_ipopt_faults_degrade(monkeypatch):
 
 def test_fault_without_verified_fallback_is_reported(monkeypatch, scenario):
     """Straight line through the square: no verified fallback; the route says why (exit 3 in the CLI)."""
-    from pipeline.planning import splines
+    from pipeline.planning import spline_nlp
 
-    monkeypatch.setattr(splines.SplineNLP, "solve", lambda self, *a, **k: (_ for _ in ()).throw(RuntimeError("x")))
+    monkeypatch.setattr(spline_nlp.SplineNLP, "solve", lambda self, *a, **k: (_ for _ in ()).throw(RuntimeError("x")))
     r = plan(scenario, "direct_ipopt", FAST)
     assert not r["feasible"] and r["status"] == "failed" and "RuntimeError" in r["stages"]["fault"]["reason"]
 
@@ -152,7 +152,8 @@ def test_nlp_memory_guard(scenario):
     p = FAST.with_overrides({"direct_ipopt": {"max_nlp_gb": 1e-6}})
     with pytest.raises(MemoryError, match=r"direct_ipopt: the NLP would need about .* GiB"):
         plan_(scenario, "direct_ipopt", p)
-    from pipeline.planning.splines import SplineShape, estimate_nlp_bytes
+    from pipeline.planning.nlp_memory import estimate_nlp_bytes
+    from pipeline.planning.spline_nlp import SplineShape
 
     big = SplineShape(n_control=14, degree=3, n_samples=60, n_obs=200, n_length=600, n_test=30,
                       n_circles=0, polygons=((3, 107), (4, 73), (5, 55), (6, 53), (7, 24), (8, 18), (9, 3),

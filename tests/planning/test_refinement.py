@@ -12,7 +12,7 @@ from pipeline.core.routes import finish_route
 from pipeline.core.geometry import CONTACT_TOL, Circle, Domain, Polygon, segments_collide
 from pipeline.core.graph import Graph
 from pipeline.core.scenario import Scenario
-from pipeline.planning.splines import basis_matrix, evaluate_spline, straight_control_points
+from pipeline.planning.bspline import basis_matrix, evaluate_spline, straight_control_points
 
 PARAMS = {
     "refinement": {
@@ -152,14 +152,14 @@ def test_pruning_does_not_change_the_optimum():
 def test_forced_solver_failure_falls_back_and_verifies(monkeypatch):
     import dataclasses
 
-    from pipeline.planning import splines
+    from pipeline.planning import spline_nlp
 
-    real = splines.SplineNLP.solve
+    real = spline_nlp.SplineNLP.solve
 
     def failing(self, *args, **kwargs):
         return dataclasses.replace(real(self, *args, **kwargs), success=False, status="Restoration_Failed")
 
-    monkeypatch.setattr(splines.SplineNLP, "solve", failing)
+    monkeypatch.setattr(spline_nlp.SplineNLP, "solve", failing)
     sc = small_scenario()
     res = refine_graph_path(sc, _params(), [0, 1, 2, 3])
     fb = res.stages["refinement"]["fallbacks"]
@@ -207,7 +207,8 @@ def test_masked_cholesky_objective_equals_posterior_trace():
     """The NLP's objective at its answer is the exact trace given the active samples."""
     from pipeline.core.gp import SEKernel, posterior_trace
     from pipeline.core.geometry import Circle, Domain
-    from pipeline.planning.splines import SplineNLP, SplineShape, evaluate_spline
+    from pipeline.planning.bspline import evaluate_spline
+    from pipeline.planning.spline_nlp import SplineNLP, SplineShape
 
     shape = SplineShape(n_control=5, degree=3, n_samples=8, n_obs=20, n_length=100, n_test=6,
                         n_circles=1, polygons=(), length_form="energy")
@@ -225,7 +226,7 @@ def test_masked_cholesky_objective_equals_posterior_trace():
 
 def _random_nlp_point(nlp, rng):
     """Random interior control points z and a parameter vector with real obstacles."""
-    from pipeline.planning.splines import pack_obstacles
+    from pipeline.planning.spline_nlp import pack_obstacles
 
     sh = nlp.shape
     z = rng.uniform(0.2, 1.8, 2 * (sh.n_control - 2))
@@ -241,7 +242,7 @@ def _random_nlp_point(nlp, rng):
 @pytest.mark.parametrize("obstacle_form", ["samples", "softmin"])
 def test_composed_backend_equals_scalar_graph(obstacle_form):
     """The composed NLP (cached SX pieces in an MX graph) is the same function as the SX one."""
-    from pipeline.planning.splines import SplineNLP, SplineShape
+    from pipeline.planning.spline_nlp import SplineNLP, SplineShape
 
     fs = {}
     for backend in ("sx", "composed"):
@@ -260,7 +261,7 @@ def test_composed_backend_equals_scalar_graph(obstacle_form):
 
 def test_softmin_rows_bound_the_sample_minimum():
     """Each softmin row lies in [min_j h_j - log(n_obs) / gamma, min_j h_j]: conservative, and tight."""
-    from pipeline.planning.splines import SplineNLP, SplineShape
+    from pipeline.planning.spline_nlp import SplineNLP, SplineShape
 
     rows = {}
     for form in ("samples", "softmin"):

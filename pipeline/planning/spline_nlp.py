@@ -1,16 +1,14 @@
-"""Clamped uniform B-splines and the spline NLP shared by refinement and baselines.
+"""The CasADi/IPOPT spline NLP shared by refinement, the polish and the baselines.
 
-A clamped B-spline of degree ``d`` with ``n`` control points ``P`` (n, 2) is
-evaluated at fixed parameters ``s`` (q,) in ``[0, 1]`` as ``B(s) @ P`` with a
-constant basis matrix ``B`` (q, n) from :meth:`scipy.interpolate.BSpline.design_matrix`.
-The curve is linear in ``P``, so every sampled quantity in the NLP is a constant
-matrix times the decision variables and the CasADi graph stays small.
+The curve is a clamped B-spline (:mod:`pipeline.planning.bspline`): linear in
+its control points ``P``, so every sampled quantity in the NLP is a constant
+basis matrix times the decision variables and the CasADi graph stays small.
 
 :class:`SplineNLP` is one CasADi/IPOPT problem *shape* (control points, sample
 counts, obstacle counts): it is built once and re-solved with numeric
 parameters (endpoints, budget, kernel, test points, obstacles). It serves both
-the per-segment refinement (:mod:`pipeline.refinement`, endpoints ``u, v`` and
-budget ``L_e``) and the single-spline baseline (:mod:`pipeline.baselines`,
+the per-segment refinement (:mod:`pipeline.planning.refinement`, endpoints ``u, v`` and
+budget ``L_e``) and the single-spline baseline (:mod:`pipeline.planning.baselines`,
 endpoints start/goal and budget ``B``).
 
 The NLP (all lengths in planning units)::
@@ -53,6 +51,11 @@ The NLP (all lengths in planning units)::
   built solver serves any obstacle count up to its padded size; polygons are
   padded to a common face count and objective samples to power-of-two slots
   (masked exactly), so one scenario needs only a handful of solver builds.
+
+The pieces (:func:`objective_piece`, :func:`conditioned_objective_piece`,
+:func:`length_piece`, :func:`obstacle_piece`) are the SX functions the
+``composed`` backend calls, cached once per process; the joint polish
+(:mod:`pipeline.planning.polish`) builds its NLP from the same pieces.
 """
 from __future__ import annotations
 
@@ -60,17 +63,12 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import BSpline
 
 from ..core.geometry import Circle, Polygon
+from .bspline import basis_matrix, dense_parameters, dense_polyline, midpoint_parameters, straight_control_points
 from .solver_cache import SolverCache, default_cache
 
 __all__ = [
-    "clamped_uniform_knots",
-    "basis_matrix",
-    "evaluate_spline",
-    "greville_abscissae",
-    "straight_control_points",
     "SplineShape",
     "SplineSolveResult",
     "SplineNLP",
@@ -80,54 +78,18 @@ __all__ = [
     "face_bucket",
     "sample_slots",
     "pack_obstacles",
-    "estimate_nlp_bytes",
-    "check_nlp_memory",
-    "available_memory_bytes",
+    "polygon_row",
+    "obstacle_row",
+    "padding_points",
     "conditioning_parameters",
+    "objective_piece",
+    "conditioned_objective_piece",
+    "length_piece",
+    "obstacle_piece",
 ]
 
 #: Smoothing of ``sqrt`` in the polyline length, relative to the segment scale.
 _LENGTH_DELTA = 1e-9
-
-
-def clamped_uniform_knots(n_control: int, degree: int) -> np.ndarray:
-    """Clamped uniform knot vector on ``[0, 1]``, shape (n_control + degree + 1,)."""
-    if n_control < degree + 1:
-        raise ValueError(f"need at least degree + 1 = {degree + 1} control points, got {n_control}")
-    inner = np.linspace(0.0, 1.0, n_control - degree + 1)
-    return np.concatenate([np.zeros(degree), inner, np.ones(degree)])
-
-
-def basis_matrix(n_control: int, degree: int, s: np.ndarray) -> np.ndarray:
-    """Dense basis matrix (q, n_control) at parameters ``s`` (q,) in ``[0, 1]``.
-
-    ``basis_matrix(...) @ P`` gives the curve points (q, 2); rows sum to one.
-    """
-    s = np.clip(np.asarray(s, dtype=float).reshape(-1), 0.0, 1.0)
-    t = clamped_uniform_knots(n_control, degree)
-    return BSpline.design_matrix(s, t, degree).toarray()
-
-
-def evaluate_spline(control_points: np.ndarray, degree: int, s: np.ndarray) -> np.ndarray:
-    """Curve points (q, 2) of the clamped spline with ``control_points`` (n, 2) at ``s`` (q,)."""
-    p = np.asarray(control_points, dtype=float).reshape(-1, 2)
-    return basis_matrix(len(p), degree, s) @ p
-
-
-def greville_abscissae(n_control: int, degree: int) -> np.ndarray:
-    """Greville abscissae (n_control,) of the clamped uniform knots, in ``[0, 1]``."""
-    t = clamped_uniform_knots(n_control, degree)
-    return np.array([t[i + 1:i + degree + 1].mean() for i in range(n_control)])
-
-
-def straight_control_points(u: np.ndarray, v: np.ndarray, n_control: int, degree: int = 3) -> np.ndarray:
-    """Control points (n_control, 2) on the segment ``u -> v`` at the Greville abscissae.
-
-    By the linear precision of B-splines the curve is then the segment traversed
-    at constant speed (parameter ``s`` maps to ``u + s (v - u)``).
-    """
-    w = greville_abscissae(n_control, degree)[:, None]
-    return (1.0 - w) * np.asarray(u, float)[None, :] + w * np.asarray(v, float)[None, :]
 
 
 def padded_count(n: int) -> int:
@@ -368,6 +330,15 @@ def _conditioned_objective_function(ca, n_control, n_samples, n_test, n_cond):
     return ca.Function("trace_cond", [ctrl, kern, tp, w, bobj, z, pm, qm, c], [f])
 
 
+def padding_points(n: int) -> np.ndarray:
+    """``n`` points (n, 2) far from any map (x = 1e4 + 1e3 i, y = 1e4 planning units).
+
+    Fill for unused sample or conditioning slots: their kernel with any real
+    point underflows to zero, so a slot holding one adds nothing to a trace.
+    """
+    return np.stack([1e4 + 1e3 * np.arange(n), np.full(n, 1e4)], axis=1)
+
+
 def conditioning_parameters(kernel, others: np.ndarray, test_points: np.ndarray, n_cond: int,
                             near: np.ndarray | None = None):
     """Numeric ``(Z (M, 2), P (M, M), Q (M, m), c)`` for fixed points ``others`` (k, 2).
@@ -381,7 +352,7 @@ def conditioning_parameters(kernel, others: np.ndarray, test_points: np.ndarray,
     idx = np.flatnonzero(near)
     if len(idx) > n_cond:
         raise ValueError(f"{len(idx)} conditioning points exceed {n_cond} slots")
-    z = np.stack([1e4 + 1e3 * np.arange(n_cond), np.full(n_cond, 1e4)], axis=1)
+    z = padding_points(n_cond)
     p = np.zeros((n_cond, n_cond))
     q = np.zeros((n_cond, len(t)))
     c = 0.0
@@ -420,9 +391,77 @@ def _obstacle_function(ca, kind, b_obs, polygon_form, obstacle_form):
     return ca.Function(f"obs_{kind}", [ctrl, ob, sharp], [rows], {"jac_penalty": 0})
 
 
-def _piece(key, build):
-    """The SX piece ``key`` of composed NLPs from the process's solver cache (``build()`` on a miss)."""
-    return default_cache().get(("piece",) + tuple(key) if isinstance(key, tuple) else ("piece", key), build)
+def _cached_piece(key: tuple, build):
+    """The SX piece ``key`` from the process's solver cache (``build()`` on a miss)."""
+    return default_cache().get(("piece",) + tuple(key), build)
+
+
+def objective_piece(n_control: int, n_samples: int, n_test: int):
+    """Cached CasADi function ``(ctrl, kern, T, w, B_obj) -> trace``: the posterior trace.
+
+    Inputs: control points ``ctrl`` (n_control, 2) (planning units), kernel
+    ``kern = (lengthscale, variance, noise_variance)`` (3,), test points ``T``
+    (n_test, 2), sample mask ``w`` (n_samples,) of zeros and ones, objective basis
+    ``B_obj`` (n_samples, n_control); the samples are ``B_obj @ ctrl``. Output:
+    ``Tr(K_TT - K_TX (K_XX + noise I)^-1 K_XT)`` over the unmasked samples
+    (variance units). An identity ``B_obj`` (n_control = n_samples) takes the
+    sample points themselves as ``ctrl``.
+    """
+    import casadi as ca
+
+    return _cached_piece(("objective", n_control, n_samples, n_test),
+                         lambda: _objective_function(ca, n_control, n_samples, n_test))
+
+
+def conditioned_objective_piece(n_control: int, n_samples: int, n_test: int, n_cond: int):
+    """Cached CasADi function ``(ctrl, kern, T, w, B_obj, Z, P, Q, c) -> trace``: the
+    posterior trace given the own samples and ``n_cond`` fixed points.
+
+    The first five inputs are those of :func:`objective_piece`; ``Z`` (n_cond, 2),
+    ``P`` (n_cond, n_cond), ``Q`` (n_cond, n_test) and ``c`` (1,) come from
+    :func:`conditioning_parameters`.
+    """
+    import casadi as ca
+
+    return _cached_piece(("objective_cond", n_control, n_samples, n_test, n_cond),
+                         lambda: _conditioned_objective_function(ca, n_control, n_samples, n_test, n_cond))
+
+
+def length_piece(n_control: int, degree: int, n_length: int, form: str):
+    """Cached CasADi function ``(ctrl (n_control, 2), u (2,), v (2,)) -> length bound``.
+
+    The bound (planning units) on the length of the dense output polyline
+    (:func:`~pipeline.planning.bspline.dense_polyline` with ``n_length`` pieces):
+    ``form`` ``"polyline"`` (its smoothed length) or ``"energy"`` (the
+    Cauchy-Schwarz bound, see the module docstring). ``u, v`` only set the scale
+    of the square root's smoothing.
+    """
+    import casadi as ca
+
+    def build():
+        d_len = np.diff(basis_matrix(n_control, degree, dense_parameters(n_length)), axis=0)
+        return _length_function(ca, n_control, d_len, form)
+
+    return _cached_piece(("length", n_control, degree, n_length, form), build)
+
+
+def obstacle_piece(kind, n_control: int, degree: int, n_obs: int, polygon_form: str, obstacle_form: str):
+    """Cached CasADi function ``(ctrl (n_control, 2), row (w,), (beta, gamma)) -> clearances``.
+
+    One obstacle, sampled at ``n_obs`` :func:`~pipeline.planning.bspline.midpoint_parameters`
+    of the curve: ``kind`` ``"circle"`` (``row = (cx, cy, r)``, w = 3) or an int
+    ``K``, a K-face polygon (``row`` from :func:`polygon_row`, w = 3 K). ``beta``
+    and ``gamma`` (1 / planning units) are the LSE and softmin sharpness. Output:
+    ``n_obs`` clearance rows (``obstacle_form == "samples"``) or one
+    (``"softmin"``), in planning units; feasible where ``>= clearance``.
+    """
+    import casadi as ca
+
+    def build():
+        b_obs = basis_matrix(n_control, degree, midpoint_parameters(n_obs))
+        return _obstacle_function(ca, kind, b_obs, polygon_form, obstacle_form)
+
+    return _cached_piece(("obstacle", kind, n_control, degree, n_obs, polygon_form, obstacle_form), build)
 
 
 class SplineNLP:
@@ -447,9 +486,8 @@ class SplineNLP:
         self.shape = sh = shape
         n, d = sh.n_control, sh.degree
         n_free = n - 2
-        self._b_obs = basis_matrix(n, d, (np.arange(sh.n_obs) + 0.5) / sh.n_obs)
-        self._s_dense = np.linspace(0.0, 1.0, sh.n_length + 1)
-        b_len = basis_matrix(n, d, self._s_dense)
+        self._b_obs = basis_matrix(n, d, midpoint_parameters(sh.n_obs))
+        b_len = basis_matrix(n, d, dense_parameters(sh.n_length))
         d_len = np.diff(b_len, axis=0)
 
         z = ca.SX.sym("z", 2 * n_free)          # interior control points, row-major
@@ -479,7 +517,7 @@ class SplineNLP:
                        ca.SX.sym("Q", sh.n_cond * sh.n_test), ca.SX.sym("c", 1)]
         sizes = np.cumsum([0] + [int(p.numel()) for p in params])
         if sh.backend == "composed":
-            nlp = self._composed_nlp(ca, sizes, d_len)
+            nlp = self._composed_nlp(ca, sizes)
         else:
             g = [_length_expr(ca, ctrl, u, v, d_len, sh.length_form)]
             xo = ca.mtimes(ca.DM(self._b_obs), ctrl)                    # (n_obs, 2)
@@ -524,8 +562,9 @@ class SplineNLP:
         self._ca = ca
         self.build_time_s = time.perf_counter() - t0
 
-    def _composed_nlp(self, ca, sizes, d_len) -> dict:
-        """The NLP as an MX graph of cached SX pieces (see :func:`_piece`).
+    def _composed_nlp(self, ca, sizes) -> dict:
+        """The NLP as an MX graph of the cached SX pieces (:func:`objective_piece`,
+        :func:`length_piece`, :func:`obstacle_piece`).
 
         The objective, the length and one obstacle of each kind are SX
         functions shared by every shape with the same sizes, so their
@@ -542,24 +581,19 @@ class SplineNLP:
         if sh.n_cond:
             m_c = sh.n_cond
             zc, pc, qc, cc = part[-4], part[-3], part[-2], part[-1]
-            f = _piece(("objective_cond", n, sh.n_samples, sh.n_test, m_c), lambda: _conditioned_objective_function(
-                ca, n, sh.n_samples, sh.n_test, m_c))(
+            f = conditioned_objective_piece(n, sh.n_samples, sh.n_test, m_c)(
                 ctrl, kern, ca.reshape(part[4], sh.n_test, 2), part[5], ca.reshape(part[6], sh.n_samples, n),
                 ca.reshape(zc, m_c, 2), ca.reshape(pc, m_c, m_c), ca.reshape(qc, m_c, sh.n_test), cc)
         else:
-            f = _piece(("objective", n, sh.n_samples, sh.n_test), lambda: _objective_function(
-                ca, n, sh.n_samples, sh.n_test))(ctrl, kern, ca.reshape(part[4], sh.n_test, 2), part[5],
-                                                 ca.reshape(part[6], sh.n_samples, n))
-        g = [_piece(("length", n, d, sh.n_length, sh.length_form), lambda: _length_function(
-            ca, n, d_len, sh.length_form))(ctrl, u, v)]
+            f = objective_piece(n, sh.n_samples, sh.n_test)(ctrl, kern, ca.reshape(part[4], sh.n_test, 2),
+                                                            part[5], ca.reshape(part[6], sh.n_samples, n))
+        g = [length_piece(n, d, sh.n_length, sh.length_form)(ctrl, u, v)]
         groups = [("circle", 3, sh.n_circles, part[7])]
         groups += [(k, 3 * k, slots, part[8 + i]) for i, (k, slots) in enumerate(sh.polygons)]
         for kind, width, slots, values in groups:
             if slots == 0:
                 continue
-            key = ("obstacle", kind, n, d, sh.n_obs, sh.polygon_form, sh.obstacle_form)
-            fun = _piece(key, lambda: _obstacle_function(ca, kind, self._b_obs, sh.polygon_form,
-                                                         sh.obstacle_form))
+            fun = obstacle_piece(kind, n, d, sh.n_obs, sh.polygon_form, sh.obstacle_form)
             # one call node per slot: its Jacobian is the piece's own cached
             # Jacobian (a Function.map would be differentiated direction by
             # direction, ~4x slower to evaluate here)
@@ -576,13 +610,8 @@ class SplineNLP:
         w = np.zeros(sh.n_samples)
         w[:n_active] = 1.0
         b = np.zeros((sh.n_samples, sh.n_control))
-        b[:n_active] = basis_matrix(sh.n_control, sh.degree, (np.arange(n_active) + 0.5) / n_active)
+        b[:n_active] = basis_matrix(sh.n_control, sh.degree, midpoint_parameters(n_active))
         return w, b
-
-    @property
-    def dense_parameters(self) -> np.ndarray:
-        """Parameters (n_length + 1,) of the dense output polyline."""
-        return self._s_dense
 
     def solve(
         self,
@@ -654,10 +683,9 @@ class SplineNLP:
         )
 
     def dense_polyline(self, control_points: np.ndarray) -> np.ndarray:
-        """The output polyline (n_length + 1, 2) of ``control_points``; ends exact."""
-        pts = evaluate_spline(control_points, self.shape.degree, self._s_dense)
-        pts[0], pts[-1] = control_points[0], control_points[-1]
-        return pts
+        """The output polyline (n_length + 1, 2) of ``control_points`` (n_control, 2); ends
+        exact (:func:`~pipeline.planning.bspline.dense_polyline`)."""
+        return dense_polyline(control_points, self.shape.degree, self.shape.n_length)
 
 
 def pack_obstacles(obstacles, n_circle_slots: int, polygon_slots: tuple):
@@ -692,11 +720,32 @@ def pack_obstacles(obstacles, n_circle_slots: int, polygon_slots: tuple):
         g = next((i for i, k in enumerate(faces) if k >= m and used[i] < polygon_slots[i][1]), None)
         if g is None:
             raise ValueError(f"a {m}-gon does not fit the solver's polygon slots {polygon_slots}")
-        k = faces[g]
-        idx = np.concatenate([np.arange(m), np.zeros(k - m, dtype=int)])
-        arrays[g][used[g]] = np.concatenate([o.normals[idx, 0], o.normals[idx, 1], o.offsets[idx]])
+        arrays[g][used[g]] = polygon_row(o, faces[g])
         used[g] += 1
     return circ, arrays
+
+
+def polygon_row(polygon: Polygon, n_faces: int) -> np.ndarray:
+    """The parameter row (3 n_faces,) ``[nx_1..K, ny_1..K, o_1..K]`` of a convex ``polygon``.
+
+    Unit outward normals and offsets of its k faces (``n . p - o`` is the signed
+    face distance, planning units); with ``n_faces = K > k`` the first face is
+    repeated (the max over faces is unchanged, see :func:`pack_obstacles`).
+    """
+    m = len(polygon.vertices)
+    if n_faces < m:
+        raise ValueError(f"a {m}-gon does not fit {n_faces} faces")
+    idx = np.concatenate([np.arange(m), np.zeros(n_faces - m, dtype=int)])
+    return np.concatenate([polygon.normals[idx, 0], polygon.normals[idx, 1], polygon.offsets[idx]])
+
+
+def obstacle_row(obstacle) -> tuple:
+    """``(kind, row)`` of one obstacle for :func:`obstacle_piece`: ``("circle", (cx, cy, r))``
+    or ``(K, polygon_row(obstacle, K))`` with ``K`` its :func:`face_bucket`."""
+    if isinstance(obstacle, Circle):
+        return "circle", np.array([obstacle.center[0], obstacle.center[1], obstacle.radius])
+    k = face_bucket(len(obstacle.vertices))
+    return k, polygon_row(obstacle, k)
 
 
 def get_spline_nlp(shape: SplineShape, max_iter: int, tol: float = 1e-6,
@@ -707,45 +756,3 @@ def get_spline_nlp(shape: SplineShape, max_iter: int, tol: float = 1e-6,
     return (cache or default_cache()).get(key, lambda: SplineNLP(shape, max_iter, tol, ipopt_options))
 
 
-# --------------------------------------------------------------------------- memory guard
-
-#: Bytes per (obstacle face x obstacle sample) of a built ``mx`` spline NLP with 14
-#: control points (measured: 41-46 KB on the Arctic pieces, 10 and 40 of them,
-#: n_obs = 200); proportional to the control-point count.
-BYTES_PER_FACE_SAMPLE = 46e3
-
-
-def estimate_nlp_bytes(shape: SplineShape) -> float:
-    """Rough memory (bytes) of building the NLP of ``shape``: faces x samples x control points."""
-    faces = int(shape.n_circles) + sum(int(f) * int(c) for f, c in shape.polygons)
-    return BYTES_PER_FACE_SAMPLE * max(faces, 1) * int(shape.n_obs) * int(shape.n_control) / 14.0 \
-        + 8.0 * (int(shape.n_samples) ** 2) * int(shape.n_control) * 64
-
-
-def available_memory_bytes() -> float:
-    """``MemAvailable`` from /proc/meminfo (inf where unknown)."""
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return float(line.split()[1]) * 1024.0
-    except OSError:
-        pass
-    return float("inf")
-
-
-def check_nlp_memory(shape: SplineShape, what: str, limit_bytes: float | None = None) -> float:
-    """Fail fast (:class:`MemoryError` with a clear message) when the NLP would not fit.
-
-    ``limit_bytes`` defaults to the available memory (``MemAvailable``; the estimate is
-    itself ~15% above the measured peak). Returns the estimate.
-    """
-    est = estimate_nlp_bytes(shape)
-    limit = available_memory_bytes() if limit_bytes is None else float(limit_bytes)
-    if est > limit:
-        faces = int(shape.n_circles) + sum(int(f) * int(c) for f, c in shape.polygons)
-        raise MemoryError(
-            f"{what}: the NLP would need about {est / 2**30:.1f} GiB ({faces} obstacle faces x "
-            f"{shape.n_obs} obstacle samples x {shape.n_control} control points), more than the "
-            f"{limit / 2**30:.1f} GiB allowed; lower n_obs or the obstacle count")
-    return est
