@@ -24,7 +24,7 @@ from ..core.gp import posterior_covariance
 from ..core.routes import PlanResult
 from ..core.scenario import Scenario
 from .graph_stage import graph_stage, graph_stage_details
-from .refinement import assemble, best_of_graph, refine_segment, refine_segments, refinement_stages, route_objective
+from .refinement import assemble, best_of_graph, refine_segment, refine_segments, route_objective
 from .params import PlannerParams
 
 __all__ = ["own_and_other_samples", "coupled_sweeps", "plan_hierarchical_coupled"]
@@ -90,17 +90,16 @@ def coupled_route(scenario: Scenario, params: PlannerParams, *, sweeps: bool = T
     out = refine_segments(scenario, params, res.path)
     if out is None:
         return None, None, None, {"graph": graph_stage_details(res)}
-    segs, u, v, n_s, alloc, r_kernel, times, log = out
-    times = {**times, "graph_s": t_graph}
+    out.times["graph_s"] = t_graph
     log_sweeps: list = []
     if sweeps:
         t1 = time.perf_counter()
-        segs = coupled_sweeps(scenario, params, segs, u, v, log_sweeps)
-        times["coupled_s"] = time.perf_counter() - t1
-    stages = {"graph": graph_stage_details(res), **refinement_stages(segs, alloc, r_kernel, times, log)}
+        out.segments = coupled_sweeps(scenario, params, out.segments, out.u, out.v, log_sweeps)
+        out.times["coupled_s"] = time.perf_counter() - t1
+    stages = {"graph": graph_stage_details(res), **out.stages()}
     if sweeps:
         stages["coupled"] = log_sweeps
-    return segs, u, v, stages
+    return out.segments, out.u, out.v, stages
 
 
 def plan_hierarchical_coupled(scenario: Scenario, params: PlannerParams) -> PlanResult:

@@ -52,7 +52,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .allocation import allocate_budget
+from .allocation import AllocationResult, allocate_budget
 from .graph_stage import graph_stage, graph_stage_details
 from .params import PlannerParams, RefinementParams
 from ..core.routes import PlanResult
@@ -65,11 +65,14 @@ from .spline_nlp import (SplineShape, conditioning_parameters, get_spline_nlp, o
 
 __all__ = [
     "SegmentResult",
+    "RefinedSegments",
     "focal_sum_lower_bound",
     "ellipse_bounds",
     "prune_obstacles",
     "segment_sample_counts",
     "refine_segment",
+    "refine_segments",
+    "refinement_stages",
     "refine_graph_path",
     "plan_hierarchical",
 ]
@@ -470,11 +473,37 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
     return segs
 
 
-def refine_segments(scenario: Scenario, params: PlannerParams, vertex_path):
-    """Stages (ii) and (iii) with retries and redistribution.
+@dataclass
+class RefinedSegments:
+    """Stages (ii) and (iii) of one graph path with E edges (see :func:`refine_segments`).
 
-    Returns ``(segs, u, v, n_s, alloc, r_kernel, times, log)`` or None for a
-    trivial path.
+    ``segments``: one :class:`SegmentResult` per edge, in path order; ``u``, ``v``
+    (E, 2): the edges' start and end points (planning units; the path's ends are the
+    scenario's exact start and goal); ``n_samples`` (E,): objective samples per
+    segment; ``allocation``: the budget split of stage (ii); ``r_kernel``: the kernel's
+    influence radius used by it (planning units); ``times``: seconds per step
+    (``allocation_s``, ``refinement_s``, ``redistribution_s``; callers add theirs);
+    ``redistribution``: one record per redistribution round.
+    """
+
+    segments: list
+    u: np.ndarray
+    v: np.ndarray
+    n_samples: np.ndarray
+    allocation: AllocationResult
+    r_kernel: float
+    times: dict
+    redistribution: list
+
+    def stages(self) -> dict:
+        """The route's stage records of stages (ii) and (iii) (:func:`refinement_stages`)."""
+        return refinement_stages(self.segments, self.allocation, self.r_kernel, self.times,
+                                 self.redistribution)
+
+
+def refine_segments(scenario: Scenario, params: PlannerParams, vertex_path) -> RefinedSegments | None:
+    """Stages (ii) and (iii) with retries and redistribution for ``vertex_path``
+    (indices into the scenario's graph); None for a trivial path (fewer than two vertices).
     """
     acfg, rcfg = params.allocation, params.refinement
     if len(vertex_path) < 2:
@@ -501,10 +530,12 @@ def refine_segments(scenario: Scenario, params: PlannerParams, vertex_path):
     segs = redistribute(scenario, rcfg, segs, u, v, n_s, log)
     t_red = time.perf_counter() - t2
     times = {"allocation_s": t_alloc, "refinement_s": t_ref, "redistribution_s": t_red}
-    return segs, u, v, n_s, alloc, r_kernel, times, log
+    return RefinedSegments(segs, u, v, n_s, alloc, r_kernel, times, log)
 
 
-def refinement_stages(segs, alloc, r_kernel, times, log) -> dict:
+def refinement_stages(segs: list, alloc: AllocationResult, r_kernel: float, times: dict, log: list) -> dict:
+    """Stage records ``allocation``, ``refinement`` (per-segment summaries, fallbacks, retries),
+    ``redistribution`` (``log``) and ``timings`` (``times``) of the segments ``segs``."""
     fallbacks = {str(s.index): s.reason for s in segs if not s.refined}
     n_ref = sum(s.refined for s in segs)
     return {
@@ -536,8 +567,8 @@ def refine_graph_path(scenario: Scenario, params: PlannerParams, vertex_path) ->
     if out is None:      # start and goal snapped to one vertex: nothing to refine
         return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial",
                           stages={"refinement": {"n_segments": 0, "fallbacks": {}}, "timings": {}})
-    segs, u, v, n_s, alloc, r_kernel, times, log = out
-    stages = refinement_stages(segs, alloc, r_kernel, times, log)
+    stages = out.stages()
+    segs = out.segments
     n_ref = stages["refinement"]["n_refined"]
     status = "refined" if n_ref == len(segs) else f"refined_{n_ref}_of_{len(segs)}"
     return PlanResult(path=assemble(segs, scenario), status=status, stages=stages)
