@@ -53,7 +53,6 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .allocation import AllocationResult, allocate_budget
-from .graph_stage import graph_stage, graph_stage_details
 from .params import PlannerParams, RefinementParams
 from ..core.routes import PlanResult
 from ..core.threads import one_thread, set_thread_env
@@ -595,13 +594,21 @@ def plan_hierarchical(scenario: Scenario, params: PlannerParams) -> PlanResult:
     """The ``hierarchical`` method: graph path, budget allocation, spline refinement.
 
     The graph stage plans within ``graph.budget_fraction * B``; allocation and
-    refinement then share the whole budget ``B`` among the path's edges.
+    refinement then share the whole budget ``B`` among the path's edges. The
+    route is :func:`pipeline.planning.coupled.coupled_route` without the sweeps
+    (the start route that ``hierarchical_coupled`` and ``hierarchical_polish``
+    share), then :func:`best_of_graph`.
     """
+    from .coupled import coupled_route     # coupled builds on this module's segment refinement
 
     t0 = time.perf_counter()
-    res = graph_stage(scenario, params, budget_fraction=params.graph.budget_fraction)
-    t_graph = time.perf_counter() - t0
-    out = refine_graph_path(scenario, params, res.path)
-    out.stages = {"graph": graph_stage_details(res), **out.stages}
-    out.stages.setdefault("timings", {})["graph_s"] = t_graph
+    segs, _, _, stages = coupled_route(scenario, params, sweeps=False)
+    if segs is None:      # start and goal snapped to one vertex: nothing to refine
+        stages.update(refinement={"n_segments": 0, "fallbacks": {}},
+                      timings={"graph_s": time.perf_counter() - t0})
+        out = PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial", stages=stages)
+    else:
+        n_ref = stages["refinement"]["n_refined"]
+        status = "refined" if n_ref == len(segs) else f"refined_{n_ref}_of_{len(segs)}"
+        out = PlanResult(path=assemble(segs, scenario), status=status, stages=stages)
     return best_of_graph(scenario, params, out)
