@@ -24,7 +24,8 @@ from ..core.gp import posterior_covariance
 from ..core.routes import PlanResult
 from ..core.scenario import Scenario
 from .graph_stage import graph_stage, graph_stage_details
-from .refinement import assemble, best_of_graph, refine_segment, refine_segments, route_objective
+from .refinement import (assemble, best_of_graph, refine_segment, refine_segments, route_objective,
+                         usable_budget)
 from .params import PlannerParams
 
 __all__ = ["own_and_other_samples", "coupled_sweeps", "plan_hierarchical_coupled"]
@@ -55,7 +56,7 @@ def coupled_sweeps(scenario: Scenario, params: PlannerParams, segs: list, u, v, 
         steps = []
         for e in range(len(segs)):
             s = segs[e]
-            left = max(0.0, float(scenario.budget) * (1 - 1e-9) - float(sum(x.length for x in segs)))
+            left = max(0.0, usable_budget(scenario) - float(sum(x.length for x in segs)))
             budget = s.length + left
             n_own, others = own_and_other_samples(scenario, segs, e)
             n_own = int(np.clip(n_own, rcfg.n_min_samples, ccfg.n_max_samples))

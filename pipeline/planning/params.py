@@ -73,6 +73,9 @@ class RefinementParams(StrictModel):
     softmin_sharpness: Float = Field(300.0, gt=0)
     backend: Literal["composed", "mx", "sx"] = "composed"
     length_form: Literal["energy", "polyline"] = "energy"
+    #: the NLP bounds a segment's length by L_e (1 - length_rtol): a planner margin that keeps the
+    #: solver's constraint tolerance inside L_e (the dense check then compares with L_e itself);
+    #: not the verifier's budget tolerance (pipeline.core.evaluation.LENGTH_RTOL).
     length_rtol: Float = Field(1e-7, ge=0, lt=0.1)
     min_slack: Float = Field(1e-6, ge=0)
     hessian: Literal["limited-memory", "exact"] = "limited-memory"
@@ -181,6 +184,7 @@ class DirectIpoptParams(StrictModel):
     lse_sharpness: Float = Field(30.0, gt=0)
     polygon_form: Literal["lse", "max"] = "lse"
     length_form: Literal["energy", "polyline"] = "energy"
+    #: the NLP bounds the route's length by B (1 - length_rtol), a planner margin (see refinement).
     length_rtol: Float = Field(1e-7, ge=0, lt=0.1)
     hessian: Literal["limited-memory", "exact"] = "limited-memory"
     backend: Literal["mx", "sx", "composed"] = "mx"

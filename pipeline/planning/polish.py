@@ -37,7 +37,7 @@ from ..core.geometry import CONTACT_TOL, segments_collide
 from ..core.routes import PlanResult
 from ..core.scenario import Scenario
 from .coupled import coupled_route
-from .refinement import SegmentResult, assemble, best_of_graph, prune_obstacles, route_objective
+from .refinement import SegmentResult, assemble, best_of_graph, prune_obstacles, route_objective, usable_budget
 from .params import PlannerParams, PolishParams
 from .bspline import (basis_matrix, dense_polyline, midpoint_parameters, refit_control_points,
                       straight_control_points)
@@ -183,7 +183,7 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
     f = obj(xall, ca.DM(kern), ca.DM(scenario.test_points), ca.DM(w), ca.DM(np.eye(n_slots)))
     fixed_len = float(sum(lengths[e] for e in range(n_seg) if e not in free))
     e_start = float(sum(float(s.nlp_budget) if np.isfinite(s.nlp_budget) else s.length for s in (segs[e] for e in free)))
-    avail = float(scenario.budget) * (1 - 1e-9) - fixed_len
+    avail = usable_budget(scenario) - fixed_len
     xs = zs + [jvars[e] for e in sorted(jvars)]
     nlp = {"x": ca.vertcat(*xs), "f": f, "g": ca.vertcat(ca.sum1(ca.vertcat(*lens)), *g)}
     opts = {"print_time": False, "show_eval_warnings": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
@@ -250,7 +250,7 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
                 continue
             break
         ln_total = float(sum(x.length for x in new))
-        if ln_total > float(scenario.budget) * (1 - 1e-9):
+        if ln_total > usable_budget(scenario):
             # the energy bounds moved between segments: first rescale, then the bound
             # that guarantees the budget (each polyline is no longer than its energy bound)
             rec["reason"] = "over_budget"

@@ -63,6 +63,8 @@ from .spline_nlp import (SplineShape, conditioning_parameters, get_spline_nlp, o
                          sample_slots)
 
 __all__ = [
+    "BUDGET_MARGIN",
+    "usable_budget",
     "SegmentResult",
     "RefinedSegments",
     "focal_sum_lower_bound",
@@ -75,6 +77,20 @@ __all__ = [
     "refine_graph_path",
     "plan_hierarchical",
 ]
+
+
+#: The planners' budget margin (relative). Redistribution, the coupled sweeps and the joint
+#: polish hand out at most :func:`usable_budget` ``= B (1 - BUDGET_MARGIN)``, so that rounding
+#: in a route's assembly never carries it past the verifier's limit ``B (1 + LENGTH_RTOL)``
+#: (:data:`pipeline.core.evaluation.LENGTH_RTOL`, the one tolerance of the budget rule). A
+#: margin on the planner's side, not a second tolerance: whether a route is within budget is
+#: the verifier's verdict alone.
+BUDGET_MARGIN = 1e-9
+
+
+def usable_budget(scenario: Scenario) -> float:
+    """The length (planning units) a planner may hand out: ``B (1 - BUDGET_MARGIN)``."""
+    return float(scenario.budget) * (1 - BUDGET_MARGIN)
 
 
 #: IPOPT statuses whose last iterate is still checked and used (the dense
@@ -445,7 +461,7 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
     best_j = route_objective(scenario, assemble(segs, scenario))
     for rnd in range(rcfg.redistribute_rounds):
         used = float(sum(s.length for s in segs))
-        left = float(scenario.budget) * (1 - 1e-9) - used
+        left = usable_budget(scenario) - used
         recv = [s for s in segs if s.refined]
         if left <= rcfg.redistribute_min_fraction * scenario.budget or not recv:
             break

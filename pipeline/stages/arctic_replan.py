@@ -151,7 +151,7 @@ def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Pat
     result = {
         "scenario": sc.name, "method": cfg.method, "stations_per_leg": cfg.stations_per_leg, "refit": cfg.refit,
         "n_plans": len(res.plans), "executed_length_km": polyline_length(res.track) * km,
-        "budget_km": sc.budget * km, "within_budget": bool(polyline_length(res.track) <= sc.budget * (1 + 1e-9)),
+        "budget_km": sc.budget * km, "within_budget": bool(rep["checks"]["budget"]["ok"]),
         "executed_verified": rep["ok"], "nonadaptive_length_km": res.initial["length"] * km,
         "J_stations_replanned": track_route["objective_stations"],
         "J_nonadaptive": res.initial["objective"],

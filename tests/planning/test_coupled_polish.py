@@ -1,6 +1,7 @@
 """Conditioned segment objective, retries/redistribution, coupled and polish methods."""
 import numpy as np
 
+from pipeline.core.evaluation import LENGTH_RTOL
 from pipeline.core.gp import SEKernel, posterior_trace
 from pipeline.planning.registry import plan
 from pipeline.planning.bspline import basis_matrix
@@ -85,7 +86,7 @@ def test_free_junctions_move_within_their_box_and_route_verifies():
                               n_measurements=60, min_separation=1.0)
     r = plan(scen, "hierarchical_polish", DEFAULTS)
     pol = r["stages"]["polish"]
-    assert r["feasible"] and pol["accepted"] and r["length"] <= scen.budget * (1 + 1e-9)
+    assert r["feasible"] and pol["accepted"] and r["length"] <= scen.budget * (1 + LENGTH_RTOL)
     assert pol["objective_after"] < pol["objective_before"]
     verts = np.asarray(scen.graph.vertices, float)
     path = np.asarray(r["path"], float)

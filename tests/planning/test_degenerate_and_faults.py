@@ -4,6 +4,7 @@ import copy
 import numpy as np
 import pytest
 
+from pipeline.core.evaluation import LENGTH_RTOL
 from pipeline.core.scenario import scenario_from_dict
 from pipeline.planning.registry import plan
 from pipeline.planning.params import PlannerParams
@@ -42,7 +43,7 @@ def test_degenerate_cases_give_verified_routes(case, method):
     if case == "start_equals_goal" and method in ("graph", "hierarchical", "direct_ipopt"):
         assert r["length"] == 0.0
     if case == "budget_equals_shortest_path" and r["feasible"]:
-        assert r["length"] <= s.budget * (1 + 1e-9)
+        assert r["length"] <= s.budget * (1 + LENGTH_RTOL)
 
 
 def test_start_equals_goal_statuses():

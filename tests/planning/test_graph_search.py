@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from pipeline.core.evaluation import LENGTH_RTOL
 from pipeline.core.gp import SEKernel, posterior_trace
 from pipeline.core.graph import GraphError, delaunay_graph, shortest_path_lengths, snap_to_vertex
 from pipeline.planning.graph_search import GraphPathResult, branch_and_bound, brute_force, shortest_path, solve_graph_stage, solve_miqp
@@ -85,7 +86,7 @@ def assert_valid_path(graph: Graph, res: GraphPathResult, s: int, g: int, budget
     assert all(tuple(sorted((a, b))) in edges for a, b in zip(p[:-1], p[1:]))
     length = sum(lengths[tuple(sorted((a, b)))] for a, b in zip(p[:-1], p[1:]))
     assert res.length == pytest.approx(length, rel=1e-12, abs=1e-12)
-    assert res.length <= budget * (1 + 1e-9)
+    assert res.length <= budget * (1 + LENGTH_RTOL)
     assert res.objective == pytest.approx(posterior_trace(kernel, graph.vertices[p], t), rel=1e-12)
     json.dumps(res.stats)   # the certificate must be JSON-ready
 

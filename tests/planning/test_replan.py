@@ -6,7 +6,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pipeline.core.evaluation import polyline_length, verify_route
+from pipeline.core.evaluation import LENGTH_RTOL, polyline_length, verify_route
 from pipeline.core.gp import posterior_trace
 from pipeline.core.routes import PlanResult, finish_route
 from pipeline.planning.graph_search import branch_and_bound
@@ -78,7 +78,7 @@ def test_replanned_cruise_verifies_and_stays_within_budget(scenario, method):
     assert len(res.stations) == scenario.n_measurements and len(res.legs) == 3
     assert len(res.plans) == 3 and all(p["feasible"] for p in res.plans)
     assert all(verify_route(s, p)["ok"] for s, p in zip(res.scenarios, res.plans))
-    assert polyline_length(res.track) <= scenario.budget * (1 + 1e-9)
+    assert polyline_length(res.track) <= scenario.budget * (1 + LENGTH_RTOL)
     track = finish_route(scenario, "replanned", PlanResult(path=res.track, status="executed"), 0.0)
     assert track["feasible"], track["verification"]
     assert verify_route(scenario, track)["ok"]
