@@ -16,7 +16,7 @@ from ..core.errors import PipelineError
 
 __all__ = ["ArcticError", "ArcticParams", "IngestParams", "Era5Params", "FrameParams", "ObstacleParams",
            "RoadmapParams", "GpFitParams", "ImportanceParams", "ScenarioAssemblyParams", "VesselParams",
-           "ICE_CLASS_LIMITS", "ICE_CLASS_SOURCE", "IceClass", "KNOT_KM_H"]
+           "ICE_CLASS_LIMITS", "ICE_CLASS_SOURCE", "IceClass"]
 
 
 class ArcticError(PipelineError, ValueError):
@@ -211,9 +211,6 @@ ICE_CLASS_SOURCE = ("Polar Class per IACS UR I1; concentration limit = simplifie
 
 IceClass = Literal["PC1", "PC2", "PC3", "PC4", "PC5", "PC6", "PC7"]
 
-#: One knot in km/h.
-KNOT_KM_H = 1.852
-
 
 class VesselParams(StrictModel):
     """The ``vessel:`` section: the ice the ship may enter, buffer and speed.
@@ -260,5 +257,3 @@ class VesselParams(StrictModel):
             return f"{self.ice_class}: {ICE_CLASS_SOURCE}"
         return "vessel.max_concentration"
 
-    def speed_km_h(self) -> float:
-        return float(self.speed_knots) * KNOT_KM_H

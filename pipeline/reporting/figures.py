@@ -14,7 +14,7 @@ from ..core.geometry import Circle
 from ..core.scenario import Scenario
 
 __all__ = ["METHOD_STYLE", "STYLE", "styled", "save_figure", "plot_map", "plot_route", "boxplots",
-           "routes_figure", "two_panel_figure", "arctic_figure"]
+           "routes_figure", "two_panel_figure"]
 
 #: Okabe-Ito colours (colour-blind safe), one per method.
 METHOD_STYLE = {
@@ -158,54 +158,3 @@ def _cartopy_projection(crs: str):
         return ccrs.NorthPolarStereo(central_longitude=float(p.get("lon_0", 0)),
                                      true_scale_latitude=float(p.get("lat_ts", 90)))
     return ccrs.Projection(c)
-
-
-@styled
-def arctic_figure(scenario: Scenario, routes: dict[str, dict], field, stem: str | Path,
-                  *, cartopy_dir: str | Path | None = None, title: str = "") -> list[Path]:
-    """Routes on the sea-ice field in the planning projection, with coastlines and graticule.
-
-    ``field`` is an xarray DataArray on planning-grid coordinates ``x``, ``y``
-    (planning units); coastlines come from Natural Earth through cartopy's
-    offline ``pre_existing_data_dir`` when ``cartopy_dir`` is given.
-    """
-    import cartopy
-    import cartopy.crs as ccrs
-    import cartopy.feature as cfeature
-
-    if cartopy_dir is not None:
-        cartopy.config["pre_existing_data_dir"] = str(cartopy_dir)
-    proj = _cartopy_projection(scenario.crs)
-    s = scenario.scale
-    d = scenario.domain
-    fig = plt.figure(figsize=(7.0, 6.2))
-    ax = fig.add_subplot(1, 1, 1, projection=proj)
-    ax.set_extent([d.xmin * s, d.xmax * s, d.ymin * s, d.ymax * s], crs=proj)
-    mesh = ax.pcolormesh(field["x"].values * s, field["y"].values * s, field.values, transform=proj,
-                         cmap="Blues_r", vmin=0.0, vmax=1.0, shading="auto")
-    fig.colorbar(mesh, ax=ax, shrink=0.7, label="sea-ice concentration (fraction)")
-    for ob in scenario.obstacles:                      # polygons and circles alike
-        ring = np.asarray(ob.to_shapely().exterior.coords) * s
-        ax.fill(ring[:, 0], ring[:, 1], transform=proj, facecolor="0.8", edgecolor="0.6", lw=0.2)
-    if cartopy_dir is not None:
-        ax.add_feature(cfeature.NaturalEarthFeature("physical", "coastline", "50m"),
-                       edgecolor="black", facecolor="none", lw=0.4)
-    if scenario.graph is not None:
-        v, e = scenario.graph.vertices * s, scenario.graph.edges
-        for i, j in e:
-            ax.plot(*v[[i, j]].T, color="0.45", lw=0.5, ls="--", transform=proj)
-    ax.plot(*(scenario.test_points * s).T, "x", color="orange", ms=5, mew=1.2, transform=proj, label="test points")
-    for m, r in routes.items():
-        st = _style(m)
-        path = np.asarray(r["path"]) * s
-        lab = f"{st['label']}: J={r['objective']:.3g}" + ("" if r["feasible"] else " (infeasible)")
-        ax.plot(*path.T, color=st["color"], lw=1.6, transform=proj, label=lab,
-                ls="-" if r["feasible"] else ":")
-        ax.plot(*(np.asarray(r["measurements"]) * s).T, ".", color=st["color"], ms=2.5, transform=proj)
-    ax.plot(*(scenario.start * s), "^", color="black", ms=7, transform=proj, label="start")
-    ax.plot(*(scenario.goal * s), "*", color="black", ms=9, transform=proj, label="goal")
-    gl = ax.gridlines(draw_labels=True, lw=0.3, color="0.5", alpha=0.6)
-    gl.top_labels = gl.right_labels = False
-    ax.set_title(title or scenario.name)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=2, frameon=False)
-    return save_figure(fig, stem)

@@ -46,6 +46,7 @@ def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Pat
     from ..core.scenario import load_scenario
     from ..planning.replan import bilinear_sampler, replan_cruise, weighted_rmse
     from ..reporting import tables
+    from ..reporting.export import KNOT_KMH
     from ..reporting.replan_figures import replan_curve, replan_map
 
     t_start = time.perf_counter()
@@ -109,7 +110,7 @@ def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Pat
         dist = np.linalg.norm(a + t[:, None] * d - s, axis=1)
         k = int(np.argmin(dist))
         along.append(cum[k] + t[k] * seg[k])
-    km_h = speed_knots * 1.852
+    km_h = speed_knots * KNOT_KMH
     track_route["speed_knots"] = float(speed_knots)
     track_route["stations_eta_h"] = [float(x * sc.scale / 1e3 / km_h) for x in along]
     rep = verify_route(sc, track_route)
