@@ -14,7 +14,7 @@ graph:                    # stage (i): globally optimal graph path
   budget_fraction: 0.8    # graph stage plans within 0.8 B; allocation/refinement use all of B (paper: 1.0)
 
 # stage (ii) budget allocation, stage (iii) refinement, and the two spline baselines
-# (meanings: pipeline/config.py)
+# (meanings: pipeline/planning/params.py)
 allocation:
   eps_rel: 0.01
   alpha: 10.0

@@ -9,8 +9,8 @@ test-point draws per seed), otherwise a synthetic-like map built here: a
 3.5 x 3.5 domain with 12 convex obstacles (6 polygons, 6 circles), an
 11-vertex / 22-edge graph, kernel l=0.35, s2=10, noise 0.1, budget 14,
 35 test points uniform in free space, 60 measurements. The graph path comes
-from :func:`pipeline.planners.graph_stage` if ``pipeline.graph`` exists,
-else from an exhaustive simple-path search scored by the common evaluator.
+from :func:`pipeline.planning.graph_stage.graph_stage`, else (when it cannot be
+imported) from an exhaustive simple-path search scored by the common evaluator.
 Prints per-seed objectives and timings and the medians.
 """
 from __future__ import annotations
@@ -103,7 +103,7 @@ def best_graph_path(scenario: Scenario, max_paths: int = 200000) -> list[int]:
     """Exhaustive search over simple start->goal graph paths within budget (vertex 0 -> 1).
 
     Scores each by the common evaluator on its polyline; a stand-in for the
-    graph stage when ``pipeline.graph`` is not available.
+    graph stage when :mod:`pipeline.planning.graph_stage` cannot be imported.
     """
     g = scenario.graph
     n = len(g.vertices)

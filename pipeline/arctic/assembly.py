@@ -12,7 +12,7 @@ __all__ = ["build_scenario"]
 
 def build_scenario(frame: PlanningFrame, pieces, roadmap: dict, gp: dict, test_points: np.ndarray,
                    sp: ScenarioAssemblyParams, meta: dict):
-    """Assemble and validate the Arctic :class:`~pipeline.scenario.Scenario`.
+    """Assemble and validate the Arctic :class:`~pipeline.core.scenario.Scenario`.
 
     ``roadmap`` is the roadmap.json mapping (vertices, edges; start 0, goal
     1); the budget is ``budget_factor`` x the shortest roadmap path.

@@ -17,17 +17,13 @@ from pathlib import Path
 from typing import Callable, Sequence
 from ..core.errors import PipelineError
 
-__all__ = ["Era5Error", "ERA5Error", "DATASETS", "era5_area", "build_requests", "cds_config_present", "download"]
+__all__ = ["Era5Error", "DATASETS", "era5_area", "build_requests", "cds_config_present", "download"]
 
 DATASETS = ("reanalysis-era5-single-levels", "derived-era5-single-levels-daily-statistics")
 
 
 class Era5Error(PipelineError, RuntimeError):
     """ERA5 download impossible (no credentials, no cdsapi) or a bad request."""
-
-
-#: Alias under the name :mod:`pipeline.errors` looks up.
-ERA5Error = Era5Error
 
 
 def era5_area(lat_min: float, lat_max: float, lon_min: float, lon_max: float) -> list[float]:

@@ -17,7 +17,7 @@ Construction:
    geodesic distance up to ``n_vertices``, or ``lattice`` = a hexagonal
    lattice of spacing ``spacing``.
 5. *Edges*: straight segments that clear every obstacle
-   (:func:`pipeline.scenario.segments_collide`, the check the scenario
+   (:func:`pipeline.core.geometry.segments_collide`, the check the scenario
    validator uses) between vertices whose geodesic Voronoi cells touch, plus
    the visibility-restricted Gabriel graph up to ``max_edge_length``.
    Voronoi neighbours without a clear segment are joined along their water
@@ -304,7 +304,7 @@ def build_roadmap(
     """Build the roadmap over ``water`` (shapely, planning units) around ``obstacles``.
 
     ``start`` / ``goal`` (2,) must lie in ``water``; ``obstacles`` are
-    :mod:`pipeline.scenario` obstacles. ``n_vertices`` (scheme ``geodesic``,
+    :mod:`pipeline.core.geometry` obstacles. ``n_vertices`` (scheme ``geodesic``,
     start and goal included; bridging vertices may add a few) or ``spacing``
     (scheme ``lattice``) set the size. See the module docstring. Returns a
     connected :class:`Roadmap` with start = 0 and goal = 1.

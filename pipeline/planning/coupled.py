@@ -6,7 +6,7 @@ to ``coupled.max_sweeps`` sweeps over the segments, segment ``e`` re-solves its
 spline NLP with the posterior trace given its own samples *and* the current
 samples of every other segment (the evaluator's arc-length measurements that
 fall on them), through the posterior kernel given those fixed samples
-(:func:`pipeline.planning.splines.conditioning_parameters`): the NLP keeps its
+(:func:`pipeline.planning.spline_nlp.conditioning_parameters`): the NLP keeps its
 size, only the objective's data change. Segment ``e``'s length bound is its
 current length plus the route's unused budget, so ``sum_e length_e <= B``
 holds after every step. A step is accepted only if the dense check passes and

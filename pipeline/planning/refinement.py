@@ -2,8 +2,8 @@
 
 Pipeline of :func:`plan_hierarchical`: (i) the optimal graph path
 (:func:`pipeline.planning.graph_stage.graph_stage`), (ii) budgets ``L_e`` per edge
-(:func:`pipeline.allocation.allocate_budget`), (iii) every edge ``u -> v``
-replaced by a clamped B-spline solving the :class:`pipeline.splines.SplineNLP`
+(:func:`pipeline.planning.allocation.allocate_budget`), (iii) every edge ``u -> v``
+replaced by a clamped B-spline solving the :class:`pipeline.planning.spline_nlp.SplineNLP`
 with budget ``L_e``, against only the obstacles that meet the ellipse
 ``E(u, v, L_e)`` (paper Lemma 2: a curve of length ``<= L_e`` from ``u`` to
 ``v`` never leaves ``E``). Segments are independent and may run in a process
@@ -23,7 +23,7 @@ segments are not conditioned on here (``hierarchical_coupled`` does, see
 
 Speed (defaults): IPOPT with a limited-memory Hessian, one softmin
 constraint per kept obstacle rather than one per obstacle sample, and the
-``composed`` NLP of :mod:`pipeline.splines`, whose objective and per-obstacle
+``composed`` NLP of :mod:`pipeline.planning.spline_nlp`, whose objective and per-obstacle
 pieces are differentiated once per process, so a new obstacle count costs
 milliseconds instead of a new symbolic build.
 

@@ -634,7 +634,7 @@ class SplineNLP:
         """Solve for the spline from ``u`` to ``v`` with polyline length <= ``budget``.
 
         ``obstacles`` must fit the padded slots of this shape; ``domain`` a
-        :class:`~pipeline.scenario.Domain`. ``init_control_points`` (n, 2)
+        :class:`~pipeline.core.geometry.Domain`. ``init_control_points`` (n, 2)
         defaults to the straight segment; only its interior rows are used.
         ``n_active`` objective samples are used (default: all slots). ``beta``
         (1 / planning units) is the LSE sharpness over polygon faces; ``gamma``

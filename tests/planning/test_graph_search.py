@@ -1,4 +1,4 @@
-"""Tests for the graph stage (pipeline.graph): exactness against enumeration,
+"""Tests for the graph stage (pipeline.planning.graph_search): exactness against enumeration,
 the SCIP MIQP model, infeasibility, snapping and time limits."""
 from __future__ import annotations
 
