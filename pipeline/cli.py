@@ -166,6 +166,8 @@ EPILOG = """exit codes: 0 ok; 1 bad input or unanswerable problem; 2 bad command
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .planning.methods import METHODS
+
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                         help="show the full traceback of an error")
@@ -176,7 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     q = sub.add_parser("plan", parents=[common], help="plan a route for a scenario")
     q.add_argument("--scenario", required=True)
-    q.add_argument("--method", required=True, help="graph | hierarchical | direct_ipopt | cmaes")
+    q.add_argument("--method", required=True, help=" | ".join(METHODS))
     q.add_argument("--out", required=True)
     q.add_argument("--params", default=None, help="params.yaml (default: the project's)")
     q.set_defaults(func=_cmd_plan)

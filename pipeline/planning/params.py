@@ -18,7 +18,7 @@ __all__ = ["MethodName", "GraphParams", "AllocationParams", "RefinementParams", 
            "SgptoolsParams", "DirectIpoptParams", "CmaesParams",
            "PlannerParams"]
 
-#: The planning methods (:data:`pipeline.planning.registry.METHODS` maps each to its function).
+#: The planning methods: the names of :data:`pipeline.planning.methods.METHODS` (a test checks they agree).
 MethodName = Literal["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph", "direct_ipopt",
                      "cmaes", "sgptools"]
 

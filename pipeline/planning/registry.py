@@ -1,7 +1,8 @@
 """Method registry: ``plan(scenario, method, params)`` -> verified route mapping.
 
 Each method is a function ``f(scenario, params) -> PlanResult`` living in the
-module of its concept; they are imported lazily so that e.g. the graph method
+module of its concept, named in :data:`pipeline.planning.methods.METHODS`
+(re-exported here); they are imported lazily so that e.g. the graph method
 does not pay for CasADi's import.
 """
 from __future__ import annotations
@@ -16,20 +17,10 @@ from ..core.routes import PlanResult, finish_route
 from ..core.threads import one_thread
 from ..core.scenario import Scenario
 from .graph_stage import PlanningError
+from .methods import METHODS
 from .params import PlannerParams
 
 __all__ = ["METHODS", "PlanningError", "plan", "plan_result_to_route", "check_method"]
-
-METHODS = {
-    "graph": "pipeline.planning.graph_stage:plan_graph",
-    "hierarchical": "pipeline.planning.refinement:plan_hierarchical",
-    "hierarchical_coupled": "pipeline.planning.coupled:plan_hierarchical_coupled",
-    "hierarchical_polish": "pipeline.planning.polish:plan_hierarchical_polish",
-    "direct_ipopt": "pipeline.planning.baselines:plan_direct_ipopt",
-    "cmaes": "pipeline.planning.baselines:plan_cmaes",
-    # optional extra [peers]; raises a PlanningError naming the extra when not installed
-    "sgptools": "pipeline.planning.peers:plan_sgptools",
-}
 
 
 def check_method(name: str) -> None:
