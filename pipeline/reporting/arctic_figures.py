@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from ..core.scenario import Scenario
-from .figures import METHOD_STYLE, _cartopy_projection, save_figure, styled
+from .figures import _cartopy_projection, save_figure, styled
+from .styles import method_style
 
 __all__ = ["importance_map", "truth_map", "plan_map", "error_maps", "decomposition_map", "roadmap_map",
            "baselines_map", "sweep_figure", "FIELD_CMAP", "IMPORTANCE_CMAP", "ERROR_CMAP"]
@@ -25,10 +26,6 @@ IMPORTANCE_CMAP = "viridis"
 ERROR_CMAP = "inferno"
 ONE_COLUMN = (3.5, 3.9)
 TWO_COLUMN = (7.2, 3.9)
-
-
-def _style(method: str) -> dict:
-    return METHOD_STYLE.get(method, {"color": "black", "label": method})
 
 
 def _map_axes(fig, pos, scenario: Scenario, cartopy_dir):
@@ -134,10 +131,10 @@ def plan_map(scenario: Scenario, route: dict, x, y, mean, stem: str | Path, *, c
     ax, proj = _map_axes(fig, (1, 1, 1), scenario, cartopy_dir)
     m = _field(ax, proj, scenario, x, y, mean, cmap=FIELD_CMAP, vmin=0.0, vmax=1.0)
     _pieces(ax, proj, scenario)
-    st = _style(route["method"])
-    _points(ax, proj, scenario, route["path"], "-", color=st["color"], lw=1.6, zorder=5,
-            label=f"{st['label']} ({route['length'] * scenario.scale / 1e3:.0f} km)")
-    _points(ax, proj, scenario, route["measurements"], "o", color="white", mec=st["color"], ms=2.8, mew=0.8,
+    st = method_style(route["method"])
+    _points(ax, proj, scenario, route["path"], st.linestyle, color=st.color, lw=1.6, zorder=5,
+            label=f"{st.label} ({route['length'] * scenario.scale / 1e3:.0f} km)")
+    _points(ax, proj, scenario, route["measurements"], "o", color="white", mec=st.color, ms=2.8, mew=0.8,
             zorder=6, label=f"stations ({len(route['measurements'])})")
     _points(ax, proj, scenario, scenario.test_points, "x", color="#E69F00", ms=4, mew=1.1, zorder=6,
             label="test points")
@@ -216,8 +213,8 @@ def roadmap_map(scenario: Scenario, graph_route: dict | None, stem: str | Path, 
         ax.plot(*v.T, "o", color="0.2", ms=2.5, transform=proj, zorder=4,
                 label=f"roadmap vertices ({len(v)})")
     if graph_route is not None:
-        st = _style("graph")
-        _points(ax, proj, scenario, graph_route["path"], "-", color=st["color"], lw=1.8, zorder=5,
+        st = method_style("graph")
+        _points(ax, proj, scenario, graph_route["path"], st.linestyle, color=st.color, lw=1.8, zorder=5,
                 label=f"optimal graph path ({graph_route['length'] * s / 1e3:.0f} km)")
     _ends(ax, proj, scenario)
     ax.set_title(title)
@@ -239,10 +236,10 @@ def baselines_map(scenario: Scenario, panels: list[tuple[str, dict[str, dict]]],
         ax, proj = _map_axes(fig, (1, len(panels), i + 1), scenario, cartopy_dir)
         _pieces(ax, proj, scenario)
         for m, r in routes.items():
-            st = _style(m)
+            st = method_style(m)
             why = ", ".join((r.get("verification") or {}).get("violations", [])) or "?"
-            lab = st["label"] + ("" if r["feasible"] else f" (infeasible: {why})")
-            _points(ax, proj, scenario, r["path"], "-" if r["feasible"] else "--", color=st["color"], lw=1.4,
+            lab = st.label + ("" if r["feasible"] else f" (infeasible: {why})")
+            _points(ax, proj, scenario, r["path"], st.linestyle if r["feasible"] else "--", color=st.color, lw=1.4,
                     zorder=5, label=lab)
         _points(ax, proj, scenario, scenario.test_points, "x", color="#E69F00", ms=3.5, mew=1.0, zorder=6,
                 label="test points")
@@ -269,14 +266,14 @@ def sweep_figure(rows: list[dict], stem: str | Path, *, methods: list[str] | Non
                         key=lambda r: r["budget_km"])
             if not rs:
                 continue
-            st = _style(m)
+            st = method_style(m)
             b = np.array([r["budget_km"] for r in rs])
             v = np.array([r[key] for r in rs])
             ok = np.array([bool(r["feasible"]) for r in rs])
-            ax.plot(b, v, "-", color=st["color"], lw=1.3, label=st["label"])
-            ax.plot(b[ok], v[ok], "o", color=st["color"], ms=4)
+            ax.plot(b, v, st.linestyle, color=st.color, lw=1.3, label=st.label)
+            ax.plot(b[ok], v[ok], st.marker, color=st.color, ms=4)
             if (~ok).any():
-                ax.plot(b[~ok], v[~ok], "o", mfc="none", mec=st["color"], ms=5, label=f"{st['label']} (infeasible)")
+                ax.plot(b[~ok], v[~ok], st.marker, mfc="none", mec=st.color, ms=5, label=f"{st.label} (infeasible)")
         ax.set_xlabel("budget (km)")
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)

@@ -12,17 +12,10 @@ import numpy as np
 from ..core.io import atomic_path
 from ..core.geometry import Circle
 from ..core.scenario import Scenario
+from .styles import method_style
 
-__all__ = ["METHOD_STYLE", "STYLE", "styled", "save_figure", "plot_map", "plot_route", "boxplots",
+__all__ = ["STYLE", "styled", "save_figure", "plot_map", "plot_route", "boxplots",
            "routes_figure", "two_panel_figure"]
-
-#: Okabe-Ito colours (colour-blind safe), one per method.
-METHOD_STYLE = {
-    "hierarchical": {"color": "#D55E00", "label": "Hierarchical (ours)"},
-    "graph": {"color": "#0072B2", "label": "Graph only"},
-    "direct_ipopt": {"color": "#009E73", "label": "CasADi-IPOPT (direct)"},
-    "cmaes": {"color": "#CC79A7", "label": "CMA-ES"},
-}
 
 #: rcParams applied inside every figure function (never at import time).
 STYLE = {"font.size": 9, "axes.titlesize": 9, "axes.labelsize": 9, "legend.fontsize": 7,
@@ -36,10 +29,6 @@ def styled(fn):
         with matplotlib.rc_context(STYLE):
             return fn(*args, **kwargs)
     return wrapper
-
-
-def _style(method: str) -> dict:
-    return METHOD_STYLE.get(method, {"color": "black", "label": method})
 
 
 def save_figure(fig, stem: str | Path) -> list[Path]:
@@ -82,27 +71,27 @@ def plot_map(ax, scenario: Scenario, *, graph: bool = True, test_points: bool = 
 def plot_route(ax, route: dict, method: str | None = None, *, measurements: bool = True,
                label: str | None = None) -> None:
     """Draw a route's path and (optionally) its measurement points."""
-    st = _style(method or route["method"])
+    st = method_style(method or route["method"])
     path = np.asarray(route["path"])
-    lab = label or f"{st['label']}: J={route['objective']:.2f}" + ("" if route["feasible"] else " (infeasible)")
-    ax.plot(*path.T, color=st["color"], lw=1.6, label=lab, zorder=5,
-            ls="-" if route["feasible"] else ":")
+    lab = label or f"{st.label}: J={route['objective']:.2f}" + ("" if route["feasible"] else " (infeasible)")
+    ax.plot(*path.T, color=st.color, lw=1.6, label=lab, zorder=5,
+            ls=st.linestyle if route["feasible"] else ":")
     if measurements:
         m = np.asarray(route["measurements"])
-        ax.plot(*m.T, ".", color=st["color"], ms=3, zorder=5)
+        ax.plot(*m.T, ".", color=st.color, ms=3, zorder=5)
 
 
 @styled
 def boxplots(rows: list[dict], methods: list[str], stem: str | Path) -> list[Path]:
     """Box plots of objective (feasible routes) and runtime (log axis) per method."""
     fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.8))
-    labels = [_style(m)["label"] for m in methods]
+    labels = [method_style(m).label for m in methods]
     obj = [[r["objective"] for r in rows if r["method"] == m and r["feasible"]] for m in methods]
     rt = [[r["runtime_s"] for r in rows if r["method"] == m and np.isfinite(r["runtime_s"])] for m in methods]
     for ax, data, title in ((axes[0], obj, "Objective Tr(posterior cov.)"), (axes[1], rt, "Runtime (s)")):
         bp = ax.boxplot([d if d else [np.nan] for d in data], patch_artist=True, widths=0.6)
         for patch, m in zip(bp["boxes"], methods):
-            patch.set_facecolor(_style(m)["color"])
+            patch.set_facecolor(method_style(m).color)
             patch.set_alpha(0.55)
         ax.set_xticks(range(1, len(methods) + 1), labels, rotation=20, ha="right")
         ax.set_title(title, pad=12)

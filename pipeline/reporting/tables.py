@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from ..core.io import atomic_write_text
+from .styles import method_label
 
-__all__ = ["PAPER_SYNTHETIC", "PAPER_ARCTIC", "METHOD_NAMES", "summarise", "ratios", "check_targets",
+__all__ = ["PAPER_SYNTHETIC", "PAPER_ARCTIC", "summarise", "ratios", "check_targets",
            "write_table", "format_table", "arctic_estimation_rows"]
 
 #: The paper's medians on its cluttered synthetic map (objective; runtime in s).
@@ -29,18 +30,6 @@ PAPER_ARCTIC = {
     "high": {"budget_km": 6500.0, "rmse_test_points": 0.156, "weighted_rmse": 0.381},
 }
 
-#: Method keys -> names a reader understands.
-METHOD_NAMES = {
-    "hierarchical": "Hierarchical (ours)",
-    "hierarchical_coupled": "Hierarchical, coupled segments (ours)",
-    "hierarchical_polish": "Hierarchical + joint polish (ours)",
-    "sgptools": "SGP-Tools ContinuousSGP (peer)",
-    "graph": "Graph only",
-    "direct_ipopt": "CasADi-IPOPT (direct)",
-    "cmaes": "CMA-ES",
-}
-
-
 def arctic_estimation_rows(results: dict, paper_budget_level: dict | None = None) -> list[dict]:
     """Estimation-performance rows with reader-facing headers.
 
@@ -58,7 +47,7 @@ def arctic_estimation_rows(results: dict, paper_budget_level: dict | None = None
             verified = "yes" if r.get("feasible") else ("no (" + (r.get("violations") or r.get("status") or "?") + ")")
             out.append({
                 "budget (km)": r.get("budget_km", math.nan),
-                "method": METHOD_NAMES.get(m, m),
+                "method": method_label(m),
                 "RMSE at test points": r.get("rmse_test_points", math.nan),
                 "weighted RMSE": r.get("weighted_rmse", math.nan),
                 "J (posterior trace)": r.get("objective", math.nan),
