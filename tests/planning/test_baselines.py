@@ -1,5 +1,8 @@
 """Single-spline baselines: direct IPOPT and CMA-ES."""
+import dataclasses
+
 import numpy as np
+import pytest
 
 from pipeline.planning.baselines import cmaes_fitness, direct_ipopt_from, penetration_depth, plan_cmaes, plan_direct_ipopt
 from pipeline.planning.params import PlannerParams
@@ -88,8 +91,14 @@ def test_cmaes_small_run_and_determinism():
     assert a.stages["cmaes"]["iterations"] == 30
     route = _check_route(sc, a, "cmaes")
     st = a.stages["cmaes"]
-    assert st["penalty_part"] >= 0 and st["best_fitness"] >= st["best_objective"]
-    assert route["objective"] == np.float64(route["objective"])
+    # the reported fitness splits into the evaluator's J and penalty x the chosen curve's violation
+    cfg = p.cmaes
+    assert st["n_obstacles_kept"] == len(sc.obstacles)
+    basis = basis_matrix(cfg.n_control, cfg.degree, np.linspace(0, 1, cfg.n_dense + 1))
+    ctrl = np.asarray(st["control_points"])
+    _, viol = cmaes_fitness(sc, basis, ctrl[1:-1].reshape(1, -1), cfg.penalty, cfg.clearance, return_violation=True)
+    assert st["penalty_part"] == pytest.approx(cfg.penalty * viol[0], rel=1e-9, abs=1e-9)
+    assert np.isfinite(route["objective"]) and route["objective"] > 0
     # the reported objective is the common evaluator's (the fitness minus penalties)
     assert abs(route["objective"] - st["best_objective"]) <= 1e-8 * route["objective"]
 
@@ -106,6 +115,11 @@ def test_cmaes_fitness_equals_common_evaluator_when_feasible():
     basis = basis_matrix(14, 3, np.linspace(0, 1, 301))
     ctrl = straight_control_points(sc.start, sc.goal, 14)
     ctrl[1:-1] += 0.1 * np.sin(np.arange(12))[:, None]
-    f = cmaes_fitness(sc, basis, ctrl[1:-1].reshape(1, -1), 1e3)[0]
+    f, viol = cmaes_fitness(sc, basis, ctrl[1:-1].reshape(1, -1), 1e3, return_violation=True)
     j, _ = evaluate_path(sc, basis @ ctrl)
-    assert f == np.float64(f) and abs(f - j) <= 1e-8 * j
+    assert viol[0] == 0.0                       # the candidate is feasible: length, domain, no obstacles
+    assert np.isfinite(f[0]) and abs(f[0] - j) <= 1e-8 * j
+    # an infeasible candidate (over the budget) pays penalty x its excess length on top of J
+    short = dataclasses.replace(sc, budget=0.5 * float(np.sum(np.linalg.norm(np.diff(basis @ ctrl, axis=0), axis=1))))
+    f2, viol2 = cmaes_fitness(short, basis, ctrl[1:-1].reshape(1, -1), 1e3, return_violation=True)
+    assert viol2[0] == pytest.approx(short.budget) and f2[0] == pytest.approx(j + 1e3 * viol2[0], rel=1e-12)

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from pipeline.core.evaluation import LENGTH_RTOL
+from pipeline.core.geometry import CONTACT_TOL, segments_collide
 from pipeline.core.scenario import scenario_from_dict
 from pipeline.planning.registry import plan
 from pipeline.planning.params import PlannerParams
@@ -19,6 +20,33 @@ def _scen(**changes):
     d = copy.deepcopy(BASE)
     d.update(changes)
     return scenario_from_dict(d)
+
+
+def _geometry_violations(s, path) -> set:
+    """The budget, domain and obstacle rules a polyline breaks, computed here from the geometry."""
+    path = np.asarray(path, float)
+    out = set()
+    if np.sum(np.hypot(*np.diff(path, axis=0).T)) > s.budget * (1 + LENGTH_RTOL):
+        out.add("budget")
+    d = s.domain
+    if np.any((path[:, 0] < d.xmin - CONTACT_TOL) | (path[:, 0] > d.xmax + CONTACT_TOL)
+              | (path[:, 1] < d.ymin - CONTACT_TOL) | (path[:, 1] > d.ymax + CONTACT_TOL)):
+        out.add("domain")
+    if np.any(segments_collide(s.obstacles, path[:-1], path[1:], CONTACT_TOL)):
+        out.add("obstacles")
+    return out
+
+
+def _assert_verdict_is_true(s, r):
+    """``feasible`` is never wrong: a feasible route breaks no rule, a rejected one names
+    exactly the geometric rules it breaks (and at least one rule)."""
+    broken = _geometry_violations(s, r["path"])
+    named = set(r["verification"]["violations"])
+    if r["feasible"]:
+        assert not broken and not named, (r["status"], broken, named)
+    else:
+        assert named, r["status"]
+        assert broken == named & {"budget", "domain", "obstacles"}, (r["status"], broken, named)
 
 
 DEGENERATE = {
@@ -37,8 +65,8 @@ def test_degenerate_cases_give_verified_routes(case, method):
     r = plan(s, method, FAST)
     if method in ("graph", "hierarchical") or case in ("start_equals_goal", "single_edge_graph", "no_obstacles"):
         assert r["feasible"], (case, method, r["status"], r["verification"])
-    else:   # a baseline that misses at 20-30 iterations: a clear rejection, never a wrong "feasible"
-        assert r["feasible"] or (r["verification"]["violations"] and r["status"])
+    # a baseline that misses at 20-30 iterations: a clear rejection, never a wrong "feasible"
+    _assert_verdict_is_true(s, r)
     assert np.allclose(r["path"][0], s.start) and np.allclose(r["path"][-1], s.goal)
     if case == "start_equals_goal" and method in ("graph", "hierarchical", "direct_ipopt"):
         assert r["length"] == 0.0
@@ -122,7 +150,7 @@ def test_cmaes_penalty_left_degrades(scenario):
     r = plan(scenario, "cmaes", FAST.with_overrides({"cmaes": {"max_iter": 1}}))
     stages = r["stages"].get("original_stages", r["stages"])
     assert "best_penalty_free_used" in stages["cmaes"]
-    assert r["feasible"] or r["verification"]["violations"]
+    _assert_verdict_is_true(scenario, r)
 
 
 def test_cmaes_rejected_route_falls_back(monkeypatch):
