@@ -110,7 +110,14 @@ def test_branch_and_bound_matches_brute_force(seed):
     if len(bf.stats["optimal_paths"]) == 1:
         assert bb.path == bf.path
     st_ = bb.stats
-    assert st_["explored"] >= 0 and st_["lower_bound"] == pytest.approx(bb.objective, rel=1e-9)
+    # the search starts from the shortest path: it reports an improvement exactly when it found
+    # a better path, and an improvement needs an explored node and a scored leaf
+    improved = bb.path != shortest_path(graph, s, g)
+    assert (st_["incumbent_updates"] > 0) == improved
+    if improved:
+        assert st_["explored"] >= 1 and st_["leaves"] >= st_["incumbent_updates"] >= 1
+    assert st_["leaves"] <= len(simple_path_lengths(graph, s, g))
+    assert st_["lower_bound"] == pytest.approx(bb.objective, rel=1e-9)
     assert st_["root_bound"] <= bb.objective * (1 + 1e-12)
 
 

@@ -1,5 +1,6 @@
 """arctic_plan at several budgets, arctic_sweep and report on a tiny georeferenced project."""
 import json
+import math
 
 import pytest
 
@@ -18,7 +19,7 @@ def test_plan_metrics_keyed_by_budget_and_method(tiny_outputs):
             r = m["budgets"][b][meth]
             assert r["feasible"] and r["budget"] == float(b)
             for k in ("rmse_test_points", "weighted_rmse", "posterior_trace", "length_km", "runtime_s"):
-                assert r[k] == r[k]                      # finite, not NaN
+                assert math.isfinite(r[k]) and r[k] >= 0, (b, meth, k, r[k])    # no NaN, no inf
             assert r["posterior_trace"] == pytest.approx(r["objective"])
     assert m["resources"]["wall_s"] > 0 and m["resources"]["peak_rss_mb"] > 0
     routes = root / "data" / "processed" / "arctic" / "routes" / "routes"
