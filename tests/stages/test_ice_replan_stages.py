@@ -1,9 +1,10 @@
-"""Ice-limited planning end to end (synthetic raster, and the processed Arctic data when present),
-the with/without-ice stage, clear messages for impossible limits, and the replan command."""
+"""Ice-limited planning end to end (synthetic rasters and a tiny Arctic-stage project built in the
+tests), the with/without-ice stage, clear messages for impossible limits, and the replan command."""
 from __future__ import annotations
 
 import copy
-import shutil
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,13 +14,11 @@ import yaml
 from pipeline.arctic.ice import IceError, build_ice_pieces, nogo_mask
 from pipeline.cli import main
 from pipeline.core.ice_check import route_ice_check
-from pipeline.core.paths import PROJECT_ROOT
+from pipeline.core.routes import PlanResult, finish_route
 from pipeline.core.scenario import load_scenario, save_scenario, scenario_from_dict
 from pipeline.planning.params import PlannerParams
 from pipeline.planning.registry import plan
 from pipeline.stages.params import params_from_dict
-
-ARCTIC = PROJECT_ROOT / "data" / "processed" / "arctic"
 
 
 def _ice_scenario(tmp_path, base: dict, with_ice: bool = True):
@@ -46,19 +45,68 @@ def test_ice_limited_hierarchical_route_avoids_every_nogo_cell(tmp_path, scenari
     r = plan(sc, "hierarchical", PlannerParams())
     assert r["feasible"], r["verification"]
     assert route_ice_check(sc.meta["ice_check"], np.asarray(r["path"]))["ok"]
-    # without the ice pieces the straight way through the tongue is open, and the raster check catches it
+    # without the ice pieces the straight way through the tongue (vertex 6) is open: the raster
+    # check alone rejects it (no obstacle is in the way)
     free = scenario_from_dict(_ice_scenario(tmp_path, scenario_dict, with_ice=False))
-    through = plan(free, "graph", PlannerParams())
-    if 6 in through["stages"]["graph"]["path_vertices"]:
-        assert not through["feasible"] and "ice" in through["verification"]["violations"]
+    through = finish_route(free, "graph", PlanResult(path=free.graph.vertices[[0, 6, 1]], status="hand"), 0.0)
+    assert not through["feasible"] and through["verification"]["violations"] == ["ice"]
 
 
-@pytest.mark.skipif(not (ARCTIC / "scenario_ice.yaml").is_file(), reason="run dvc repro arctic_ice first")
-def test_arctic_ice_route_enters_no_cell_above_the_limit():
-    sc = load_scenario(ARCTIC / "scenario_ice.yaml")
+def _tiny_ice_project(tmp_path, vessel: dict) -> Path:
+    """The inputs of the ``arctic_ice`` stage for a 4 x 4 (100 km units) EPSG:3413 map, built here:
+    a tongue of 0.85 ice across the roadmap's direct diagonal (0.2 elsewhere), one small land piece,
+    frame, roadmap, field, test points and GP fit. Returns the params file of the stage."""
+    from pipeline.arctic.frame import PlanningFrame
+    from tests.conftest import EPSG3413
+
+    out, met = tmp_path / "arctic", tmp_path / "metrics"
+    out.mkdir()
+    met.mkdir()
+    x0, y0 = -12.0, -15.0
+    frame = PlanningFrame(EPSG3413, 1e5, (x0, y0, x0 + 4, y0 + 4), 0.25, (60.0, 80.0, -130.0, -60.0))
+    (out / "frame.json").write_text(json.dumps(frame.as_dict()))
+    land = np.array([[-11.9, -12.6], [-11.6, -12.6], [-11.6, -12.3], [-11.9, -12.3]])
+    (out / "obstacles.json").write_text(json.dumps({"pieces": [land.tolist()], "report": {}}))
+    xs, ys = x0 + 0.125 + 0.25 * np.arange(16), y0 + 0.125 + 0.25 * np.arange(16)
+    gx, gy = np.meshgrid(xs, ys)
+    sic = np.full((16, 16), 0.2)
+    sic[3:13, 6:10] = 0.85                  # x in [-10.5, -9.5], y in [-14.25, -11.75]
+    water = ~((gx > -11.9) & (gx < -11.6) & (gy > -12.6) & (gy < -12.3))
+    field = xr.Dataset({"sic": (("y", "x"), sic.astype(np.float32)), "water": (("y", "x"), water.astype(np.int8))},
+                       coords={"x": xs, "y": ys}, attrs={"source": "TINY_ICE_FIELD", "date": "2024-08-20"})
+    field.to_netcdf(out / "truth.nc")
+    field.to_netcdf(out / "seaice.nc")       # no "mask": no cell of unknown concentration
+    v = np.array([[0.5, 0.5], [3.5, 3.5], [0.5, 3.7], [3.5, 0.3], [2.0, 3.7], [2.0, 0.3], [2.0, 2.0]]) + [x0, y0]
+    edges = [[0, 2], [2, 4], [4, 1], [0, 5], [5, 3], [3, 1], [0, 6], [6, 1]]
+    (out / "roadmap.json").write_text(json.dumps({"vertices": v.tolist(), "edges": edges, "start_index": 0,
+                                                  "goal_index": 1, "info": {}}))
+    tp = np.array([[1.0, 1.0], [3.0, 3.0], [1.0, 3.0], [3.0, 1.5]]) + [x0, y0]
+    (out / "test_points.json").write_text(json.dumps({"points": tp.tolist()}))
+    (met / "gp.json").write_text(json.dumps({"lengthscale": 0.5, "variance": 1.0, "noise_variance": 0.1,
+                                             "field_mean": 0.3, "source": "TINY_ICE_FIELD", "date": "2024-08-20"}))
+    lon, lat = frame.to_lonlat(v[:2, 0], v[:2, 1])
+    params = {"arctic": {"out_dir": str(out), "metrics_dir": str(met),
+                         "roadmap": {"start": [float(lat[0]), float(lon[0])], "goal": [float(lat[1]), float(lon[1])]},
+                         "scenario": {"n_measurements": 12}},
+              "arctic_ice": {"report_dir": str(tmp_path / "rep")}, "vessel": vessel}
+    pf = tmp_path / "params.yaml"
+    pf.write_text(yaml.safe_dump(params))
+    return pf
+
+
+def test_arctic_ice_route_enters_no_cell_above_the_limit(tmp_path, capsys):
+    pf = _tiny_ice_project(tmp_path, {"max_concentration": 0.7, "buffer_km": 10.0})
+    assert main(["stage", "arctic_ice", "--params", str(pf)]) == 0, capsys.readouterr().err
+    sc = load_scenario(tmp_path / "arctic" / "scenario_ice.yaml")
+    limit = sc.meta["ice_check"]["limit"]
+    assert limit == 0.7 and len(sc.obstacles) > 1            # land and ice pieces
+    # the ice binds: the land roadmap's direct diagonal through the tongue enters no-go cells
+    direct = np.array([sc.start, [-10.0, -13.0], sc.goal])
+    assert not route_ice_check(sc.meta["ice_check"], direct)["ok"]
     r = plan(sc, "hierarchical", params_from_dict({}).planner())
     chk = route_ice_check(sc.meta["ice_check"], np.asarray(r["path"]))
-    assert r["feasible"] and chk["ok"] and chk["max_concentration_on_route"] <= sc.meta["ice_check"]["limit"]
+    assert r["feasible"], r["verification"]
+    assert chk["ok"] and chk["max_concentration_on_route"] <= limit
 
 
 def test_ice_plan_stage_budget_too_short_is_a_row_not_a_crash(tmp_path, scenario_dict, capsys):
@@ -81,28 +129,13 @@ def test_ice_plan_stage_budget_too_short_is_a_row_not_a_crash(tmp_path, scenario
     assert (tmp_path / "rep" / "ice_vs_land.md").is_file()
 
 
-_INPUTS = ("frame.json", "obstacles.json", "roadmap.json", "truth.nc", "seaice.nc", "test_points.json",
-           "importance.nc")
-
-
-@pytest.mark.skipif(not all((ARCTIC / f).is_file() for f in _INPUTS)
-                    or not (PROJECT_ROOT / "metrics" / "gp.json").is_file(), reason="Arctic inputs not built")
 def test_a_limit_with_no_route_is_one_clear_line(tmp_path, capsys):
-    out = tmp_path / "arctic"
-    out.mkdir()
-    for f in _INPUTS:
-        shutil.copy(ARCTIC / f, out / f)
-    (tmp_path / "metrics").mkdir()
-    shutil.copy(PROJECT_ROOT / "metrics" / "gp.json", tmp_path / "metrics" / "gp.json")
-    params = {"arctic": {"out_dir": str(out), "metrics_dir": str(tmp_path / "metrics")},
-              "arctic_ice": {"report_dir": str(tmp_path / "rep")},
-              "vessel": {"max_concentration": 0.0, "buffer_km": 50.0}}
-    pf = tmp_path / "params.yaml"
-    pf.write_text(yaml.safe_dump(params))
+    pf = _tiny_ice_project(tmp_path, {"max_concentration": 0.0, "buffer_km": 50.0})
     assert main(["stage", "arctic_ice", "--params", str(pf)]) == 1
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: ") and "\n" not in err
-    assert "no-go ice" in err and ("lies in" in err or "no water path" in err)
+    assert "no-go ice" in err and "lies in" in err
+    assert not (tmp_path / "arctic" / "scenario_ice.yaml").exists()      # nothing half-written
 
 
 def test_replan_command_errors_are_one_line(tmp_path, capsys):
