@@ -22,10 +22,15 @@ def test_arc_length_ignores_repeated_points():
 
 
 def test_evaluate_path_uses_equispaced_measurements(scenario):
+    # start (0.5, 0.5) -> (0.5, 3.5) -> goal (3.5, 3.5): 3 up, then 3 right, length 6
     path = np.array([scenario.start, [0.5, 3.5], scenario.goal])
+    n = scenario.n_measurements
+    s = np.linspace(0.0, 6.0, n)                       # arc length of each measurement
+    expected = np.where((s <= 3.0)[:, None], np.column_stack([np.full(n, 0.5), 0.5 + s]),
+                        np.column_stack([0.5 + (s - 3.0), np.full(n, 3.5)]))
     j, meas = evaluate_path(scenario, path)
-    assert meas.shape == (scenario.n_measurements, 2)
-    assert j == posterior_trace(scenario.kernel, meas, scenario.test_points)
+    np.testing.assert_allclose(meas, expected, atol=1e-12)
+    assert j == pytest.approx(posterior_trace(scenario.kernel, expected, scenario.test_points), rel=1e-12)
 
 
 def _route(scenario, path):
