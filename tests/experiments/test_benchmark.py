@@ -97,9 +97,18 @@ def test_small_preset_outputs_complete_and_consistent(tmp_path):
             assert (tmp_path / "rep" / f"{stem}.{ext}").stat().st_size > 1000
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics == json.loads(json.dumps(result)) and set(metrics["methods"]) == set(methods)
+    # the goals, recomputed here from the raw rows and the stage's params (not from the summary)
     goals = metrics["targets"]
-    assert set(goals["speedups"]) == {"direct_ipopt", "cmaes"}
-    for m, g in goals["speedups"].items():
-        assert g["measured"] == pytest.approx(metrics["ratios"][m]["speedup"])
-        assert g["met"] == (g["measured"] >= g["required"])
-    assert goals["all_met"] == (goals["lowest_median_objective"] and all(g["met"] for g in goals["speedups"].values()))
+    required = {"direct_ipopt": 10.0, "cmaes": 20.0}          # benchmark_synthetic.speedup_targets
+    runtime = {m: np.median([float(r["runtime_s"]) for r in rows if r["method"] == m]) for m in methods}
+    assert set(goals["speedups"]) == set(required)
+    met = {}
+    for m, req in required.items():
+        measured = runtime[m] / runtime["hierarchical"]
+        met[m] = measured >= req
+        assert goals["speedups"][m] == {"required": req, "measured": pytest.approx(measured, rel=1e-12), "met": met[m]}
+    med = {m: np.median([float(r["objective"]) for r in rows if r["method"] == m and r["feasible"] == "True"])
+           for m in methods if any(r["method"] == m and r["feasible"] == "True" for r in rows)}
+    lowest = all(med["hierarchical"] < v for m, v in med.items() if m != "hierarchical")
+    assert goals["lowest_median_objective"] == lowest
+    assert goals["all_met"] == (lowest and all(met.values()))
