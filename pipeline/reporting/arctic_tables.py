@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import math
 
-from .tables import METHOD_NAMES, PAPER_ARCTIC
+from .styles import method_label
+from .tables import PAPER_ARCTIC
 
 __all__ = ["fmt_interval", "fmt_percent", "estimation_rows", "summary_rows", "error_rows", "best_variant"]
 
@@ -61,7 +62,7 @@ def estimation_rows(case_result: dict) -> list[dict]:
                 out.append({
                     "setting": st_name,
                     "budget (km)": f"{r['budget_km']:.0f}",
-                    "method": METHOD_NAMES.get(m, m),
+                    "method": method_label(m),
                     "measurements": c.get("n_measurements", "--"),
                     "weighted RMSE, mean [95% CI]": fmt_interval(c.get("weighted_rmse", math.nan),
                                                                  c.get("weighted_rmse_ci_low", math.nan),
@@ -95,7 +96,7 @@ def error_rows(case_result: dict) -> list[dict]:
                     continue
                 es = r["error_split"]
                 out.append({
-                    "setting": st_name, "budget (km)": f"{r['budget_km']:.0f}", "method": METHOD_NAMES.get(m, m),
+                    "setting": st_name, "budget (km)": f"{r['budget_km']:.0f}", "method": method_label(m),
                     "weight within 2 l of stations": f"{100 * es['near_weight_share']:.1f}%",
                     "squared error within 2 l": f"{100 * (1 - es['far_error_share']):.1f}%",
                     "squared error beyond 2 l": f"{100 * es['far_error_share']:.1f}%",
@@ -124,7 +125,7 @@ def summary_rows(case_results: dict) -> list[dict]:
             hl = st.get("high_vs_low", {}).get(best)
             out.append({
                 "case": res["label"], "field": res["kind"], "setting": st_name,
-                "budget (km)": f"{r['budget_km']:.0f}", "best variant": METHOD_NAMES.get(best, best),
+                "budget (km)": f"{r['budget_km']:.0f}", "best variant": method_label(best),
                 "prior-only wRMSE": c["prior_weighted_rmse"],
                 "graph-only wRMSE [95% CI]": fmt_interval(gc["weighted_rmse"], gc["weighted_rmse_ci_low"],
                                                           gc["weighted_rmse_ci_high"]),

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 
 from .arctic_tables import best_variant, error_rows, estimation_rows, fmt_interval, fmt_percent, summary_rows
-from .tables import METHOD_NAMES
+from .styles import method_label
 
 __all__ = ["report_blocks", "results_blocks", "target_rows", "resource_rows"]
 
@@ -112,7 +112,7 @@ def _case_sentences(res: dict) -> list[str]:
         es = r.get("error_split", {})
         out.append(
             f"{st} ({sres.get('label', '')}), {float(high) * km:.0f} km: the best variant, "
-            f"{METHOD_NAMES.get(best, best)}, has a weighted RMSE of {r['cruises']['weighted_rmse']:.4f} against "
+            f"{method_label(best)}, has a weighted RMSE of {r['cruises']['weighted_rmse']:.4f} against "
             f"graph-only's {g['cruises']['weighted_rmse']:.4f} "
             f"({fmt_percent(vs['relative'], vs['relative_ci_low'], vs['relative_ci_high'])}, "
             f"{vs['n_cruises']} paired cruises, Wilcoxon p = {vs['wilcoxon_p']:.2g}) and the prior-only map's "
@@ -241,7 +241,7 @@ def _ice_replan_blocks(inputs: dict, with_figures: bool) -> list:
     sw = inputs.get("sweep")
     if sw:
         blocks.append(("h2", "Budget sweep"))
-        rows = [{"budget (km)": f"{r['budget_km']:.0f}", "method": METHOD_NAMES.get(r["method"], r["method"]),
+        rows = [{"budget (km)": f"{r['budget_km']:.0f}", "method": method_label(r["method"]),
                  "weighted RMSE": r.get("weighted_rmse", math.nan), "J": r["objective"],
                  "verified": "yes" if r["feasible"] else "no"}
                 for b in sorted(sw["budgets"], key=float) for r in sw["budgets"][b].values()]

@@ -38,19 +38,20 @@ from ..arctic import ingest as _ingest
 from ..arctic.assembly import build_scenario
 from ..arctic.coastline import build_obstacles
 from ..arctic.fields import (build_gp_fit, build_importance, build_truth, draw_test_points, objective_nodes)
-from ..arctic.frame import PlanningFrame, build_frame
+from ..arctic.frame import PlanningFrame, build_frame, grid_dataset
 from ..arctic.params import ArcticError, ArcticParams
 from ..arctic.roadmap import build_arctic_roadmap, land_union, reachable_water
-from ..core.io import atomic_path, read_json, write_json
+from ..core.io import read_json, write_json, write_netcdf
 from ..core.paths import project_path as _path
 from .arctic_paths import case_dir, case_metrics, scenario_path, shared_metrics, shared_path
 from .params import Params, data_dir
 
 __all__ = ["run_era5", "run_ingest", "run_frame", "run_obstacles", "run_roadmap", "run_truth", "run_gp",
-           "run_importance", "run_scenario", "run_all", "load_frame", "load_pieces", "grid_dataset", "write_nc", "SHARED_STAGES", "CASE_STAGES"]
+           "run_importance", "run_scenario", "run_all", "load_frame", "load_pieces", "SHARED_STAGES", "CASE_STAGES"]
 
 
 def load_frame(ap: ArcticParams) -> PlanningFrame:
+    """The planning frame of the frame stage (``frame.json``); :class:`ArcticError` when missing."""
     p = shared_path(ap, "frame.json")
     if not p.is_file():
         raise ArcticError(f"{p} not found; run the arctic frame stage first")
@@ -58,6 +59,8 @@ def load_frame(ap: ArcticParams) -> PlanningFrame:
 
 
 def load_pieces(ap: ArcticParams) -> list[np.ndarray]:
+    """The convex land pieces of the obstacles stage (``obstacles.json``), each a (k, 2)
+    vertex array in planning units; :class:`ArcticError` when missing."""
     p = shared_path(ap, "obstacles.json")
     if not p.is_file():
         raise ArcticError(f"{p} not found; run the arctic obstacles stage first")
@@ -186,26 +189,6 @@ def _reachable(ap: ArcticParams, frame: PlanningFrame, pieces) -> Any:
     return reachable_water(frame, land_union(pieces), v[0], v[1])
 
 
-def grid_dataset(frame: PlanningFrame, xs, ys, data: dict, attrs: dict):
-    import xarray as xr
-
-    gx, gy = np.meshgrid(xs, ys)
-    lon, lat = frame.to_lonlat(gx.ravel(), gy.ravel())
-    return xr.Dataset(
-        {k: (("y", "x"), v, a) for k, (v, a) in data.items()},
-        coords={"x": ("x", xs, {"units": f"planning units ({frame.scale:g} m)"}),
-                "y": ("y", ys, {"units": f"planning units ({frame.scale:g} m)"}),
-                "lat": (("y", "x"), lat.reshape(gx.shape), {"units": "degrees_north"}),
-                "lon": (("y", "x"), lon.reshape(gx.shape), {"units": "degrees_east"})},
-        attrs={"crs": frame.proj4(), "scale": frame.scale, **attrs},
-    )
-
-
-def write_nc(ds, path: Path) -> None:
-    with atomic_path(path) as tmp:
-        ds.to_netcdf(tmp, engine="netcdf4")
-
-
 def run_truth(params: Params, case: str) -> None:
     """Stage truth (per case): the case's sea-ice field on the planning grid -> ``cases/<case>/truth.nc``."""
     ap = params.arctic
@@ -219,7 +202,7 @@ def run_truth(params: Params, case: str) -> None:
         "reachable": (t["reachable"].astype(np.int8), {"long_name": "1 where in water connected to the start"}),
     }, {"source": field.attrs.get("source", ""), "variable": field.attrs.get("variable", ""),
         "date": field.attrs.get("date", ""), "case": case, **{k: v for k, v in t["info"].items()}})
-    write_nc(ds, cdir / "truth.nc")
+    write_netcdf(ds, cdir / "truth.nc")
     print(f"truth@{case}: {t['sic'].shape[1]}x{t['sic'].shape[0]} grid, {t['info']['n_water_cells']} water cells, "
           f"mean {t['info']['mean']:.3f}")
 
@@ -274,7 +257,7 @@ def run_importance(params: Params) -> None:
         "density": (res["density"].astype(np.float32), {"long_name": "I normalised over free space",
                                                          "units": "1 / planning unit^2"}),
     }, {"importance_source": res["source"]})
-    write_nc(ds, shared_path(ap, "importance.nc"))
+    write_netcdf(ds, shared_path(ap, "importance.nc"))
     lon, lat = frame.to_lonlat(pts[:, 0], pts[:, 1])
     write_json(shared_path(ap, "test_points.json"), {"points": pts.tolist(),
                                               "latlon": np.column_stack([lat, lon]).tolist(), "seed": ap.seed})

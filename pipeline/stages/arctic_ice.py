@@ -32,9 +32,10 @@ from ..arctic import ingest as _ingest
 from ..arctic.ice import IceError, build_ice_pieces, check_endpoints_free, filter_roadmap, nogo_mask, unknown_cells
 from ..arctic.params import ArcticError
 from ..arctic.roadmap import build_arctic_roadmap, latlon_point
-from ..core.io import read_json, write_json
+from ..core.io import read_json, write_json, write_netcdf
 from ..core.paths import project_path as _path
-from .arctic import grid_dataset, load_frame, load_pieces, write_nc
+from ..arctic.frame import grid_dataset
+from .arctic import load_frame, load_pieces
 from .arctic_paths import case_dir, scenario_path, shared_path
 from .params import Params
 
@@ -78,7 +79,7 @@ def run_arctic_ice(params: Params) -> dict:
         "unknown": (unknown.astype(np.int8), {"long_name": "1 where the concentration is unknown (pole hole, missing)"}),
         "nogo": (mask.astype(np.int8), {"long_name": f"1 where the vessel may not enter (> {limit})"}),
     }, {"limit": limit, "unknown_is_nogo": int(vp.unknown_is_nogo), "limit_source": vp.limit_source()})
-    write_nc(ds, ice_dir / "ice_nogo.nc")
+    write_netcdf(ds, ice_dir / "ice_nogo.nc")
     write_json(ice_dir / "obstacles_ice.json", {"pieces": [p.tolist() for p in ice], "report": rep})
 
     rp = ap.roadmap

@@ -45,6 +45,7 @@ def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Pat
     from ..core.scenario import load_scenario
     from ..planning.replan import replan_cruise
     from ..reporting import tables
+    from ..reporting.export import KNOT_KMH
     from ..reporting.replan_figures import replan_curve, replan_map
     from .arctic_plan import load_map_setup
 
@@ -93,7 +94,7 @@ def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Pat
         dist = np.linalg.norm(a + t[:, None] * d - s, axis=1)
         k = int(np.argmin(dist))
         along.append(cum[k] + t[k] * seg[k])
-    km_h = speed_knots * 1.852
+    km_h = speed_knots * KNOT_KMH
     track_route["speed_knots"] = float(speed_knots)
     track_route["stations_eta_h"] = [float(x * sc.scale / 1e3 / km_h) for x in along]
     rep = verify_route(sc, track_route)
@@ -135,7 +136,7 @@ def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Pat
     result = {
         "scenario": sc.name, "method": cfg.method, "stations_per_leg": cfg.stations_per_leg, "refit": cfg.refit,
         "n_plans": len(res.plans), "executed_length_km": polyline_length(res.track) * km,
-        "budget_km": sc.budget * km, "within_budget": bool(polyline_length(res.track) <= sc.budget * (1 + 1e-9)),
+        "budget_km": sc.budget * km, "within_budget": bool(rep["checks"]["budget"]["ok"]),
         "executed_verified": rep["ok"], "nonadaptive_length_km": res.initial["length"] * km,
         "J_stations_replanned": track_route["objective_stations"],
         "J_nonadaptive": res.initial["objective"],

@@ -1,4 +1,4 @@
-"""Tests for the graph stage (pipeline.graph): exactness against enumeration,
+"""Tests for the graph stage (pipeline.planning.graph_search): exactness against enumeration,
 the SCIP MIQP model, infeasibility, snapping and time limits."""
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from pipeline.core.evaluation import LENGTH_RTOL
 from pipeline.core.gp import SEKernel, posterior_trace
 from pipeline.core.graph import GraphError, delaunay_graph, shortest_path_lengths, snap_to_vertex
 from pipeline.planning.graph_search import GraphPathResult, branch_and_bound, brute_force, shortest_path, solve_graph_stage, solve_miqp
@@ -85,7 +86,7 @@ def assert_valid_path(graph: Graph, res: GraphPathResult, s: int, g: int, budget
     assert all(tuple(sorted((a, b))) in edges for a, b in zip(p[:-1], p[1:]))
     length = sum(lengths[tuple(sorted((a, b)))] for a, b in zip(p[:-1], p[1:]))
     assert res.length == pytest.approx(length, rel=1e-12, abs=1e-12)
-    assert res.length <= budget * (1 + 1e-9)
+    assert res.length <= budget * (1 + LENGTH_RTOL)
     assert res.objective == pytest.approx(posterior_trace(kernel, graph.vertices[p], t), rel=1e-12)
     json.dumps(res.stats)   # the certificate must be JSON-ready
 
@@ -109,7 +110,14 @@ def test_branch_and_bound_matches_brute_force(seed):
     if len(bf.stats["optimal_paths"]) == 1:
         assert bb.path == bf.path
     st_ = bb.stats
-    assert st_["explored"] >= 0 and st_["lower_bound"] == pytest.approx(bb.objective, rel=1e-9)
+    # the search starts from the shortest path: it reports an improvement exactly when it found
+    # a better path, and an improvement needs an explored node and a scored leaf
+    improved = bb.path != shortest_path(graph, s, g)
+    assert (st_["incumbent_updates"] > 0) == improved
+    if improved:
+        assert st_["explored"] >= 1 and st_["leaves"] >= st_["incumbent_updates"] >= 1
+    assert st_["leaves"] <= len(simple_path_lengths(graph, s, g))
+    assert st_["lower_bound"] == pytest.approx(bb.objective, rel=1e-9)
     assert st_["root_bound"] <= bb.objective * (1 + 1e-12)
 
 
