@@ -8,7 +8,7 @@ with the kernel influence radius ``r_kernel = l sqrt(2 log(s2 / eps))``. With th
 smooth coverage indicator ``s_ej(L_e) = sigmoid(-alpha (d_ej - L_e - 2 r_kernel))``
 and ``z_j = 1 - prod_e (1 - s_ej)``, the allocation NLP is::
 
-    maximise_L   sum_j z_j(L)
+    maximise_L   sum_j w_j z_j(L)          (w_j: the scenario's test weights, else 1)
     subject to   L_e >= |u_e - v_e|,   sum_e L_e <= B
 
 solved with CasADi + IPOPT; the answer is then projected so both constraints
@@ -113,6 +113,7 @@ def allocate_budget(
     *,
     alpha: float,
     max_iter: int,
+    test_weights: np.ndarray | None = None,
 ) -> AllocationResult:
     """Solve the allocation NLP for edges ``u -> v`` (E, 2 each) with IPOPT.
 
@@ -123,6 +124,7 @@ def allocate_budget(
     r_kernel : kernel influence radius (planning units).
     alpha : sigmoid sharpness (1 / planning units).
     max_iter : IPOPT iteration limit.
+    test_weights : (m,) weights of the test points in the coverage (None: all ones).
 
     The initial guess spreads the free budget in proportion to the edge
     lengths. If IPOPT fails its last iterate is still projected and used
@@ -134,6 +136,7 @@ def allocate_budget(
     lower = np.linalg.norm(v - u, axis=1)
     n_e = len(lower)
     d = focal_distances(u, v, test_points)
+    tw = np.ones(d.shape[1]) if test_weights is None else np.asarray(test_weights, float).reshape(-1)
     free = budget - float(lower.sum())
     if free < 0:
         raise ValueError(f"graph path length {lower.sum():.12g} exceeds the budget {budget:.12g}")
@@ -149,7 +152,8 @@ def allocate_budget(
     build = time.perf_counter() - t1
     shifted = (d - 2.0 * r_kernel).reshape(-1, order="F")
     try:
-        sol = solver(x0=x0, p=shifted, lbx=lower, ubx=np.full(n_e, budget), lbg=-np.inf, ubg=budget)
+        sol = solver(x0=x0, p=np.concatenate([shifted, tw]), lbx=lower, ubx=np.full(n_e, budget),
+                     lbg=-np.inf, ubg=budget)
         stats = solver.stats()
         x = np.asarray(sol["x"], float).reshape(-1)
     except (RuntimeError, ValueError, ArithmeticError) as exc:
@@ -165,7 +169,7 @@ def allocate_budget(
     return AllocationResult(
         lengths=lengths,
         lower=lower,
-        covered=float(coverage(lengths, d, r_kernel, alpha).sum()),
+        covered=float(coverage(lengths, d, r_kernel, alpha) @ tw),
         status=str(stats.get("return_status", "unknown")),
         success=bool(stats.get("success", False)),
         iterations=int(stats.get("iter_count", -1)),
@@ -177,8 +181,9 @@ def allocate_budget(
 def _allocation_solver(n_edges: int, n_test: int, alpha: float, max_iter: int):
     """The IPOPT solver of the allocation NLP for ``n_edges`` edges and ``n_test`` test points.
 
-    Its parameter is ``d_ej - 2 r_kernel`` (E, m), column-major, so one built
-    solver serves every path with the same edge count; cached per process.
+    Its parameters are ``d_ej - 2 r_kernel`` (E, m), column-major, then the test
+    weights (m,), so one built solver serves every path with the same edge count;
+    cached per process.
     """
     return default_cache().get(("allocation", n_edges, n_test, alpha, max_iter),
                                lambda: _build_allocation_solver(n_edges, n_test, alpha, max_iter))
@@ -190,14 +195,15 @@ def _build_allocation_solver(n_edges: int, n_test: int, alpha: float, max_iter: 
 
     L = ca.SX.sym("L", n_edges)
     shifted = ca.SX.sym("d", n_edges, n_test)
+    tw = ca.SX.sym("w", n_test)
     x = alpha * (shifted - ca.repmat(L, 1, n_test))
     miss = 1.0 - 0.5 * (1.0 - ca.tanh(0.5 * x))
     prod = miss[0, :]
     for e in range(1, n_edges):
         prod = prod * miss[e, :]
-    f = -ca.sum2(1.0 - prod)
+    f = -ca.mtimes(1.0 - prod, tw)
     return ca.nlpsol(
-        "allocation", "ipopt", {"x": L, "p": ca.vec(shifted), "f": f, "g": ca.sum1(L)},
+        "allocation", "ipopt", {"x": L, "p": ca.vertcat(ca.vec(shifted), tw), "f": f, "g": ca.sum1(L)},
         {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
          "ipopt.max_iter": max_iter, "ipopt.linear_solver": "mumps"},
     )

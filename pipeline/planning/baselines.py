@@ -105,7 +105,7 @@ def direct_ipopt_from(scenario: Scenario, params: PlannerParams, init_control_po
         kept, scenario.domain, clearance=cfg.clearance,
         beta=cfg.lse_sharpness / scenario.kernel.lengthscale,
         gamma=cfg.softmin_sharpness / scenario.kernel.lengthscale,
-        length_rtol=cfg.length_rtol, init_control_points=init,
+        length_rtol=cfg.length_rtol, init_control_points=init, test_weights=scenario.test_weights,
     )
     path = nlp.dense_polyline(sol.control_points)
     path[0], path[-1] = scenario.start, scenario.goal
@@ -196,7 +196,8 @@ def cmaes_fitness(scenario: Scenario, basis: np.ndarray, z: np.ndarray, penalty:
     viol = (np.maximum(0.0, length - scenario.budget)
             + penetration_depth(scenario.obstacles, dense, clearance).sum(axis=1) + outside.sum(axis=1))
     meas = arc_length_samples_batch(dense, scenario.n_measurements)
-    f = posterior_trace_batch(scenario.kernel, meas, np.asarray(scenario.test_points, float)) + penalty * viol
+    f = posterior_trace_batch(scenario.kernel, meas, np.asarray(scenario.test_points, float),
+                              scenario.test_weights) + penalty * viol
     return (f, viol) if return_violation else f
 
 

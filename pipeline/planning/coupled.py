@@ -61,6 +61,8 @@ def coupled_sweeps(scenario: Scenario, params: PlannerParams, segs: list, u, v, 
             n_own, others = own_and_other_samples(scenario, segs, e)
             n_own = int(np.clip(n_own, rcfg.n_min_samples, ccfg.n_max_samples))
             weights = np.diag(posterior_covariance(scenario.kernel, others, scenario.test_points)).copy()
+            if scenario.test_weights is not None:
+                weights = weights * scenario.test_weights
             ratio = s.nlp_budget / s.length if s.refined and s.length > 0 and np.isfinite(s.nlp_budget) else 1.0
             r = refine_segment(e, u[e], v[e], budget, scenario, n_own, rcfg,
                                init_control_points=s.control_points if s.refined else None,

@@ -41,7 +41,8 @@ from .refinement import SegmentResult, assemble, best_of_graph, prune_obstacles,
 from .params import PlannerParams, PolishParams
 from .bspline import (basis_matrix, dense_polyline, midpoint_parameters, refit_control_points,
                       straight_control_points)
-from .spline_nlp import length_piece, objective_piece, obstacle_piece, obstacle_row, padding_points
+from .spline_nlp import (length_piece, objective_piece, obstacle_piece, obstacle_row, padding_points,
+                         test_sqrt_weights)
 
 __all__ = ["polish_segments", "plan_hierarchical_polish"]
 
@@ -180,7 +181,8 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
     xall = ca.vertcat(*x_parts, ca.DM(np.vstack(fixed_pts + [far]) if fixed_pts or pad else np.zeros((0, 2))))
     w = np.concatenate([np.ones(n_real), np.zeros(max(pad, 0))])
     obj = objective_piece(n_slots, n_slots, len(scenario.test_points))
-    f = obj(xall, ca.DM(kern), ca.DM(scenario.test_points), ca.DM(w), ca.DM(np.eye(n_slots)))
+    sw = test_sqrt_weights(scenario.test_points, scenario.test_weights)
+    f = obj(xall, ca.DM(kern), ca.DM(scenario.test_points), ca.DM(sw), ca.DM(w), ca.DM(np.eye(n_slots)))
     fixed_len = float(sum(lengths[e] for e in range(n_seg) if e not in free))
     e_start = float(sum(float(s.nlp_budget) if np.isfinite(s.nlp_budget) else s.length for s in (segs[e] for e in free)))
     avail = usable_budget(scenario) - fixed_len

@@ -337,7 +337,8 @@ def refine_segment(
     beta = cfg.lse_sharpness / scenario.kernel.lengthscale
     gamma = cfg.softmin_sharpness / scenario.kernel.lengthscale
     if n_cond:
-        condition = conditioning_parameters(scenario.kernel, condition_points, scenario.test_points, n_cond, near)
+        condition = conditioning_parameters(scenario.kernel, condition_points, scenario.test_points, n_cond, near,
+                                            test_weights=scenario.test_weights)
     nb = float(budget if nlp_budget is None else min(nlp_budget, 1.25 * budget))
     # attempts: (clearance, n_obs, init, nlp budget, label)
     clearance = cfg.clearance
@@ -362,7 +363,8 @@ def refine_segment(
         try:
             sol = nlp.solve(u, v, nbud, scenario.kernel, scenario.test_points, kept, scenario.domain,
                             clearance=clr, beta=beta, gamma=gamma, length_rtol=cfg.length_rtol,
-                            n_active=int(n_samples), init_control_points=init, condition=condition)
+                            n_active=int(n_samples), init_control_points=init, condition=condition,
+                            test_weights=scenario.test_weights)
         except (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             # a solver that raised (CasADi/IPOPT error, NaN in the data): the straight edge
             out = _straight(index, u, v, budget, f"solver_error:{type(exc).__name__}: {str(exc)[:120]}",
@@ -443,13 +445,15 @@ def route_objective(scenario: Scenario, path: np.ndarray) -> float:
 
 def straight_variances(scenario: Scenario, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Posterior variance (m,) at the test points given the evaluator's samples of the
-    straight graph path ``u[0], v[0], ..., v[-1]`` (weights of the bent initial guess)."""
+    straight graph path ``u[0], v[0], ..., v[-1]``, times the test weights (the weights of
+    the bent initial guess)."""
     from ..core.evaluation import arc_length_samples
     from ..core.gp import posterior_covariance
 
     path = np.vstack([u, v[-1:]])
     meas = arc_length_samples(path, scenario.n_measurements)
-    return np.diag(posterior_covariance(scenario.kernel, meas, scenario.test_points)).copy()
+    var = np.diag(posterior_covariance(scenario.kernel, meas, scenario.test_points)).copy()
+    return var if scenario.test_weights is None else var * scenario.test_weights
 
 
 def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n_s, log: list) -> list:
@@ -530,7 +534,7 @@ def refine_segments(scenario: Scenario, params: PlannerParams, vertex_path) -> R
 
     t0 = time.perf_counter()
     alloc = allocate_budget(u, v, scenario.test_points, scenario.budget, r_kernel,
-                            alpha=acfg.alpha, max_iter=acfg.max_iter)
+                            alpha=acfg.alpha, max_iter=acfg.max_iter, test_weights=scenario.test_weights)
     t_alloc = time.perf_counter() - t0
 
     n_s = segment_sample_counts(alloc.lengths, scenario.n_measurements, rcfg)

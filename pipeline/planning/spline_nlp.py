@@ -82,6 +82,7 @@ __all__ = [
     "obstacle_row",
     "padding_points",
     "conditioning_parameters",
+    "test_sqrt_weights",
     "objective_piece",
     "conditioned_objective_piece",
     "length_piece",
@@ -223,25 +224,27 @@ def _forward_substitute(ca, low, b):
     return ca.vertcat(*rows)
 
 
-def _objective_expr(ca, ctrl, kern, tp, w, bobj, linsol):
-    """Posterior trace at ``tp`` (m, 2) given the active objective samples ``B_obj @ ctrl``.
+def _objective_expr(ca, ctrl, kern, tp, sw, w, bobj, linsol):
+    """Weighted posterior trace at ``tp`` (m, 2) given the active objective samples ``B_obj @ ctrl``.
 
-    ``ctrl`` (n, 2), ``kern`` = (l, s2, noise), mask ``w`` (N,), ``bobj`` (N, n);
-    SX or MX. ``linsol`` None: explicit symbolic Cholesky (SX); else the name of
-    a CasADi linear solver (MX).
+    ``ctrl`` (n, 2), ``kern`` = (l, s2, noise), ``sw`` (m,) the square roots of
+    the test weights (ones: the plain trace), mask ``w`` (N,), ``bobj`` (N, n);
+    SX or MX. The weighted trace ``sum_j w_j var_j`` scales column ``j`` of
+    ``K_XT`` by ``sqrt(w_j)`` and the prior by ``sum_j w_j``. ``linsol`` None:
+    explicit symbolic Cholesky (SX); else the name of a CasADi linear solver (MX).
     """
-    n_test = tp.shape[0]
     x = ca.mtimes(bobj, ctrl)                                   # (N, 2)
     ww = ca.mtimes(w, w.T)
     kxx = ww * _kernel_sym(ca, x, x, kern[0], kern[1]) + ca.diag(w * kern[2] + (1 - w))
-    kxt = ca.repmat(w, 1, n_test) * _kernel_sym(ca, x, tp, kern[0], kern[1])
+    kxt = ca.mtimes(w, sw.T) * _kernel_sym(ca, x, tp, kern[0], kern[1])      # (N, m), rank-one mask x weights
+    prior = ca.sumsqr(sw) * kern[1]
     if linsol is None:
         # scalar graph: explicit Cholesky K = L L^T and Y = L^-1 K_XT, so the
         # reduction is |Y|_F^2; ~2x smaller to build and to evaluate than a
         # symbolic ca.solve, same values
-        return n_test * kern[1] - ca.sumsqr(_forward_substitute(ca, _cholesky_sym(ca, kxx), kxt))
+        return prior - ca.sumsqr(_forward_substitute(ca, _cholesky_sym(ca, kxx), kxt))
     sol = ca.solve(kxx, kxt, linsol, {})
-    return n_test * kern[1] - ca.sum1(ca.sum2(kxt * sol))
+    return prior - ca.sum1(ca.sum2(kxt * sol))
 
 
 def _length_expr(ca, ctrl, u, v, d_len, form):
@@ -287,19 +290,23 @@ def _polygon_rows(ca, xo, row, k, beta, gamma, polygon_form, obstacle_form):
 
 
 def _objective_function(ca, n_control, n_samples, n_test):
-    """SX function ``(ctrl (n, 2), kern (3,), T (m, 2), w (N,), B_obj (N, n)) -> trace``."""
+    """SX function ``(ctrl (n, 2), kern (3,), T (m, 2), sw (m,), w (N,), B_obj (N, n)) -> trace``."""
     ctrl = ca.SX.sym("ctrl", n_control, 2)
     kern = ca.SX.sym("kern", 3)
     tp = ca.SX.sym("T", n_test, 2)
+    sw = ca.SX.sym("sw", n_test)
     w = ca.SX.sym("w", n_samples)
     bobj = ca.SX.sym("Bobj", n_samples, n_control)
-    return ca.Function("trace", [ctrl, kern, tp, w, bobj], [_objective_expr(ca, ctrl, kern, tp, w, bobj, None)])
+    return ca.Function("trace", [ctrl, kern, tp, sw, w, bobj],
+                       [_objective_expr(ca, ctrl, kern, tp, sw, w, bobj, None)])
 
 
 def _conditioned_objective_function(ca, n_control, n_samples, n_test, n_cond):
-    """SX function ``(ctrl, kern, T, w, B_obj, Z (M, 2), P (M, M), Q (M, m), c) -> trace``.
+    """SX function ``(ctrl, kern, T, sw, w, B_obj, Z (M, 2), P (M, M), Q (M, m), c) -> trace``.
 
-    The posterior trace at ``T`` given fixed points ``Z_all`` and the active own
+    The (weighted, ``sw`` as in :func:`_objective_expr`; ``Q`` and ``c`` weighted
+    the same way by :func:`conditioning_parameters`) posterior trace at ``T``
+    given fixed points ``Z_all`` and the active own
     samples ``X = B_obj @ ctrl``, by block inversion with ``A = K_{Z_all Z_all} +
     s_eps^2 I``: ``m s2 - c - Tr(R^T S^-1 R)`` with ``c = Tr(K_TZ A^-1 K_ZT)``,
     ``S = K_XX + s_eps^2 I - K_XZ P K_ZX`` and ``R = K_XT - K_XZ Q``, where ``Z``
@@ -312,6 +319,7 @@ def _conditioned_objective_function(ca, n_control, n_samples, n_test, n_cond):
     ctrl = ca.SX.sym("ctrl", n_control, 2)
     kern = ca.SX.sym("kern", 3)
     tp = ca.SX.sym("T", n_test, 2)
+    sw = ca.SX.sym("sw", n_test)
     w = ca.SX.sym("w", n_samples)
     bobj = ca.SX.sym("Bobj", n_samples, n_control)
     z = ca.SX.sym("Z", n_cond, 2)
@@ -321,13 +329,13 @@ def _conditioned_objective_function(ca, n_control, n_samples, n_test, n_cond):
     x = ca.mtimes(bobj, ctrl)
     ww = ca.mtimes(w, w.T)
     kxx = ww * _kernel_sym(ca, x, x, kern[0], kern[1]) + ca.diag(w * kern[2] + (1 - w))
-    kxt = ca.repmat(w, 1, n_test) * _kernel_sym(ca, x, tp, kern[0], kern[1])
+    kxt = ca.mtimes(w, sw.T) * _kernel_sym(ca, x, tp, kern[0], kern[1])
     kzx = _kernel_sym(ca, z, x, kern[0], kern[1]) * ca.repmat(w.T, n_cond, 1)     # (M, N)
     s_mat = kxx - ca.mtimes(kzx.T, ca.mtimes(pm, kzx))
     r = kxt - ca.mtimes(kzx.T, qm)
     y = _forward_substitute(ca, _cholesky_sym(ca, s_mat), r)
-    f = n_test * kern[1] - c - ca.sumsqr(y)
-    return ca.Function("trace_cond", [ctrl, kern, tp, w, bobj, z, pm, qm, c], [f])
+    f = ca.sumsqr(sw) * kern[1] - c - ca.sumsqr(y)
+    return ca.Function("trace_cond", [ctrl, kern, tp, sw, w, bobj, z, pm, qm, c], [f])
 
 
 def padding_points(n: int) -> np.ndarray:
@@ -340,14 +348,17 @@ def padding_points(n: int) -> np.ndarray:
 
 
 def conditioning_parameters(kernel, others: np.ndarray, test_points: np.ndarray, n_cond: int,
-                            near: np.ndarray | None = None):
+                            near: np.ndarray | None = None, test_weights: np.ndarray | None = None):
     """Numeric ``(Z (M, 2), P (M, M), Q (M, m), c)`` for fixed points ``others`` (k, 2).
 
     ``near`` (k,) bool selects the points kept in ``Z`` (at most ``n_cond``; default
-    all); the others still count through ``c`` and the rows of ``A^-1``.
+    all); the others still count through ``c`` and the rows of ``A^-1``. With
+    ``test_weights`` (m,), column ``j`` of ``K_ZT`` is scaled by ``sqrt(w_j)`` (the
+    weighted trace of the conditioned objective).
     """
     others = np.asarray(others, float).reshape(-1, 2)
     t = np.asarray(test_points, float).reshape(-1, 2)
+    sw = test_sqrt_weights(t, test_weights)
     near = np.ones(len(others), bool) if near is None else np.asarray(near, bool)
     idx = np.flatnonzero(near)
     if len(idx) > n_cond:
@@ -359,12 +370,24 @@ def conditioning_parameters(kernel, others: np.ndarray, test_points: np.ndarray,
     if len(others):
         a = kernel(others, others) + kernel.noise_variance * np.eye(len(others))
         ainv = np.linalg.inv(a)
-        akt = ainv @ kernel(others, t)
-        c = float(np.sum(kernel(others, t) * akt))
+        kzt = kernel(others, t) * sw[None, :]
+        akt = ainv @ kzt
+        c = float(np.sum(kzt * akt))
         z[:len(idx)] = others[idx]
         p[:len(idx), :len(idx)] = ainv[np.ix_(idx, idx)]
         q[:len(idx)] = akt[idx]
     return z, p, q, np.array([c])
+
+
+def test_sqrt_weights(test_points: np.ndarray, test_weights: np.ndarray | None) -> np.ndarray:
+    """Square roots (m,) of the test weights (ones when None): the objective pieces' ``sw`` input."""
+    m = len(np.asarray(test_points).reshape(-1, 2))
+    if test_weights is None:
+        return np.ones(m)
+    w = np.asarray(test_weights, float).reshape(-1)
+    if len(w) != m or np.any(~np.isfinite(w)) or np.any(w < 0):
+        raise ValueError(f"test weights must be {m} finite non-negative numbers")
+    return np.sqrt(w)
 
 
 def _length_function(ca, n_control, d_len, form):
@@ -397,14 +420,16 @@ def _cached_piece(key: tuple, build):
 
 
 def objective_piece(n_control: int, n_samples: int, n_test: int):
-    """Cached CasADi function ``(ctrl, kern, T, w, B_obj) -> trace``: the posterior trace.
+    """Cached CasADi function ``(ctrl, kern, T, sw, w, B_obj) -> trace``: the (weighted) posterior trace.
 
     Inputs: control points ``ctrl`` (n_control, 2) (planning units), kernel
     ``kern = (lengthscale, variance, noise_variance)`` (3,), test points ``T``
-    (n_test, 2), sample mask ``w`` (n_samples,) of zeros and ones, objective basis
-    ``B_obj`` (n_samples, n_control); the samples are ``B_obj @ ctrl``. Output:
-    ``Tr(K_TT - K_TX (K_XX + noise I)^-1 K_XT)`` over the unmasked samples
-    (variance units). An identity ``B_obj`` (n_control = n_samples) takes the
+    (n_test, 2), the square roots ``sw`` (n_test,) of the test weights
+    (:func:`test_sqrt_weights`; ones for the plain trace), sample mask ``w``
+    (n_samples,) of zeros and ones, objective basis ``B_obj`` (n_samples,
+    n_control); the samples are ``B_obj @ ctrl``. Output:
+    ``sum_j sw_j^2 (K_TT - K_TX (K_XX + noise I)^-1 K_XT)_jj`` over the unmasked
+    samples (variance units). An identity ``B_obj`` (n_control = n_samples) takes the
     sample points themselves as ``ctrl``.
     """
     import casadi as ca
@@ -414,10 +439,10 @@ def objective_piece(n_control: int, n_samples: int, n_test: int):
 
 
 def conditioned_objective_piece(n_control: int, n_samples: int, n_test: int, n_cond: int):
-    """Cached CasADi function ``(ctrl, kern, T, w, B_obj, Z, P, Q, c) -> trace``: the
-    posterior trace given the own samples and ``n_cond`` fixed points.
+    """Cached CasADi function ``(ctrl, kern, T, sw, w, B_obj, Z, P, Q, c) -> trace``: the
+    (weighted) posterior trace given the own samples and ``n_cond`` fixed points.
 
-    The first five inputs are those of :func:`objective_piece`; ``Z`` (n_cond, 2),
+    The first six inputs are those of :func:`objective_piece`; ``Z`` (n_cond, 2),
     ``P`` (n_cond, n_cond), ``Q`` (n_cond, n_test) and ``c`` (1,) come from
     :func:`conditioning_parameters`.
     """
@@ -497,6 +522,7 @@ class SplineNLP:
         beta_all = ca.SX.sym("beta", 2)         # LSE sharpness over faces, softmin over samples
         beta, gamma = beta_all[0], beta_all[1]
         tp = ca.SX.sym("T", sh.n_test, 2)
+        sw = ca.SX.sym("sw", sh.n_test)           # square roots of the test weights
         w = ca.SX.sym("w", sh.n_samples)
         bobj = ca.SX.sym("Bobj", sh.n_samples, n)
         circ = ca.SX.sym("circ", sh.n_circles, 3)
@@ -509,7 +535,7 @@ class SplineNLP:
                                      ("backend", sh.backend, ("sx", "mx", "composed"))):
             if value not in allowed:
                 raise ValueError(f"unknown {name} {value!r}; choose one of {allowed}")
-        params = [u, v, kern, beta_all, ca.vec(tp), w, ca.vec(bobj), ca.vec(circ)] + [ca.vec(p) for p in polys]
+        params = [u, v, kern, beta_all, ca.vec(tp), sw, w, ca.vec(bobj), ca.vec(circ)] + [ca.vec(p) for p in polys]
         if sh.n_cond:
             if sh.backend != "composed":
                 raise ValueError("conditioning (n_cond > 0) needs the composed backend")
@@ -528,7 +554,7 @@ class SplineNLP:
             p_all = ca.vertcat(*params)
             g_all = ca.vertcat(*g)
             if sh.backend == "sx":
-                f = _objective_expr(ca, ctrl, kern, tp, w, bobj, None)
+                f = _objective_expr(ca, ctrl, kern, tp, sw, w, bobj, None)
                 nlp = {"x": z, "p": p_all, "f": f, "g": g_all}
             else:
                 # constraints stay a (fast) SX function; the objective is an MX graph
@@ -536,10 +562,10 @@ class SplineNLP:
                 g_fun = ca.Function("g", [z, p_all], [g_all])
                 zm = ca.MX.sym("z", z.shape[0])
                 pm = ca.MX.sym("p", p_all.shape[0])
-                part = [pm[int(sizes[i]):int(sizes[i + 1])] for i in range(7)]
+                part = [pm[int(sizes[i]):int(sizes[i + 1])] for i in range(8)]
                 ctrl_m = ca.vertcat(part[0].T, ca.reshape(zm, 2, n_free).T, part[1].T)
-                f = _objective_expr(ca, ctrl_m, part[2], ca.reshape(part[4], sh.n_test, 2), part[5],
-                                    ca.reshape(part[6], sh.n_samples, n), "ldl")
+                f = _objective_expr(ca, ctrl_m, part[2], ca.reshape(part[4], sh.n_test, 2), part[5], part[6],
+                                    ca.reshape(part[7], sh.n_samples, n), "ldl")
                 nlp = {"x": zm, "p": pm, "f": f, "g": g_fun(zm, pm)}
         self._n_g_obs = sh.n_circles + sum(slots for _, slots in sh.polygons)
         if sh.obstacle_form == "samples":
@@ -582,14 +608,15 @@ class SplineNLP:
             m_c = sh.n_cond
             zc, pc, qc, cc = part[-4], part[-3], part[-2], part[-1]
             f = conditioned_objective_piece(n, sh.n_samples, sh.n_test, m_c)(
-                ctrl, kern, ca.reshape(part[4], sh.n_test, 2), part[5], ca.reshape(part[6], sh.n_samples, n),
+                ctrl, kern, ca.reshape(part[4], sh.n_test, 2), part[5], part[6],
+                ca.reshape(part[7], sh.n_samples, n),
                 ca.reshape(zc, m_c, 2), ca.reshape(pc, m_c, m_c), ca.reshape(qc, m_c, sh.n_test), cc)
         else:
             f = objective_piece(n, sh.n_samples, sh.n_test)(ctrl, kern, ca.reshape(part[4], sh.n_test, 2),
-                                                            part[5], ca.reshape(part[6], sh.n_samples, n))
+                                                            part[5], part[6], ca.reshape(part[7], sh.n_samples, n))
         g = [length_piece(n, d, sh.n_length, sh.length_form)(ctrl, u, v)]
-        groups = [("circle", 3, sh.n_circles, part[7])]
-        groups += [(k, 3 * k, slots, part[8 + i]) for i, (k, slots) in enumerate(sh.polygons)]
+        groups = [("circle", 3, sh.n_circles, part[8])]
+        groups += [(k, 3 * k, slots, part[9 + i]) for i, (k, slots) in enumerate(sh.polygons)]
         for kind, width, slots, values in groups:
             if slots == 0:
                 continue
@@ -630,6 +657,7 @@ class SplineNLP:
         init_control_points: np.ndarray | None = None,
         n_active: int | None = None,
         condition: tuple | None = None,
+        test_weights: np.ndarray | None = None,
     ) -> SplineSolveResult:
         """Solve for the spline from ``u`` to ``v`` with polyline length <= ``budget``.
 
@@ -639,7 +667,9 @@ class SplineNLP:
         ``n_active`` objective samples are used (default: all slots). ``beta``
         (1 / planning units) is the LSE sharpness over polygon faces; ``gamma``
         (1 / planning units) the softmin sharpness over obstacle samples, needed
-        when the shape's ``obstacle_form`` is ``"softmin"``.
+        when the shape's ``obstacle_form`` is ``"softmin"``. ``test_weights`` (m,)
+        weight the test points in the objective (None: the plain trace); a
+        ``condition`` must have been built with the same weights.
         """
         sh = self.shape
         n = sh.n_control
@@ -654,12 +684,14 @@ class SplineNLP:
             raise ValueError("a softmin obstacle form needs a positive gamma")
         p = [u, v, [kernel.lengthscale, kernel.variance, kernel.noise_variance],
              [beta, gamma if gamma else 1.0],
-             np.asarray(test_points, float).reshape(-1, 2).reshape(-1, order="F"), w,
+             np.asarray(test_points, float).reshape(-1, 2).reshape(-1, order="F"),
+             test_sqrt_weights(test_points, test_weights), w,
              bobj.reshape(-1, order="F"), circ.reshape(-1, order="F")]
         p += [a.reshape(-1, order="F") for a in polys]
         if sh.n_cond:
             if condition is None:
-                condition = conditioning_parameters(kernel, np.zeros((0, 2)), test_points, sh.n_cond)
+                condition = conditioning_parameters(kernel, np.zeros((0, 2)), test_points, sh.n_cond,
+                                                    test_weights=test_weights)
             p += [np.asarray(a, float).reshape(-1, order="F") for a in condition]
         pvec = np.concatenate([np.ravel(a) for a in p])
         lbx = np.tile([domain.xmin, domain.ymin], n - 2)

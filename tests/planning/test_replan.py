@@ -11,8 +11,8 @@ from pipeline.core.gp import posterior_trace
 from pipeline.core.routes import PlanResult, finish_route
 from pipeline.planning.graph_search import branch_and_bound
 from pipeline.planning.params import PlannerParams
-from pipeline.planning.replan import (PosteriorKernel, ReplanError, augment_graph, bilinear_sampler,
-                                      conditioned_trace, cut_polyline, replan_cruise, weighted_rmse)
+from pipeline.planning.replan import (PosteriorKernel, ReplanError, augment_graph, conditioned_trace,
+                                      cut_polyline, replan_cruise)
 
 
 def test_posterior_kernel_trace_equals_trace_given_past_and_future(scenario, rng):
@@ -55,17 +55,6 @@ def test_cut_polyline():
     assert polyline_length(h) == pytest.approx(1.0) and len(t) >= 2
 
 
-def test_bilinear_sampler_and_weighted_rmse(scenario):
-    xs, ys = np.array([0.5, 1.5]), np.array([0.5, 1.5])
-    v = np.array([[0.0, 1.0], [2.0, np.nan]])
-    f = bilinear_sampler(xs, ys, v)
-    assert f(np.array([[1.0, 0.5]]))[0] == pytest.approx(0.5)
-    grid = np.array([[0.0, 0.0], [1.0, 1.0]])
-    w = weighted_rmse(scenario.kernel, np.zeros((0, 2)), np.zeros(0), grid, np.array([1.0, 3.0]),
-                      np.array([1.0, 3.0]), prior_mean=1.0)
-    assert w == pytest.approx(np.sqrt(0.75 * 4.0))
-
-
 def _measure(p):
     p = np.asarray(p)
     return np.sin(p[:, 0]) * np.cos(p[:, 1])
@@ -88,6 +77,29 @@ def test_replanned_cruise_verifies_and_stays_within_budget(scenario, method):
     for leg in res.legs[:-1]:
         c = leg.candidates
         assert c[leg.chosen]["conditioned_J"] <= c["sail_on"]["conditioned_J"] + 1e-12
+
+
+def test_replanned_cruise_with_underway_sampling(scenario):
+    """Underway sampling: no fixed station count; the cruise ends at the goal with one measurement
+    every spacing (at least) along the executed track, and it verifies."""
+    sc = dataclasses.replace(scenario, measurement_spacing=0.6)
+    res = replan_cruise(sc, PlannerParams(), _measure, method="graph", stations_per_leg=4, connect_max_length=3.0)
+    assert np.allclose(res.stations[-1], sc.goal) and np.allclose(res.stations[0], sc.start)
+    assert all(verify_route(s, p)["ok"] for s, p in zip(res.scenarios, res.plans))
+    assert polyline_length(res.track) <= sc.budget * (1 + LENGTH_RTOL)
+    # arc length of each station along the executed track: consecutive stations at least a spacing apart
+    a, d = res.track[:-1], np.diff(res.track, axis=0)
+    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(d, axis=1))])
+    along, last = [], 0.0
+    for p in res.stations:
+        t = np.clip(np.einsum("ij,ij->i", p - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0, 1)
+        dist = np.linalg.norm(a + t[:, None] * d - p, axis=1)
+        cand = np.flatnonzero(dist < 1e-9)
+        s_all = cum[cand] + t[cand] * np.linalg.norm(d[cand], axis=1)
+        last = float(s_all[s_all >= last - 1e-9].min())       # the first position at or after the previous one
+        along.append(last)
+    assert np.diff(along).min() >= 0.6 * (1 - 1e-9)
+    assert len(res.stations) <= int(polyline_length(res.track) / 0.6) + 1 and len(res.legs) >= 2
 
 
 def test_replan_errors(scenario):
