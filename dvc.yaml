@@ -562,6 +562,7 @@ stages:
     - metrics/benchmark_random.json
     - pipeline/core
     - pipeline/reporting
+    - pipeline/planning
     - pipeline/arctic/__init__.py
     - pipeline/arctic/params.py
     - pipeline/planning/__init__.py

@@ -39,7 +39,6 @@ def run_arctic_ice_plan(params: Params) -> dict:
     from ..reporting.ice_map import ice_map_figure
 
     from .arctic_paths import scenario_path
-    from .arctic_plan import load_map_setup
 
     cfg = params.arctic_ice
     planner = params.planner()
@@ -53,8 +52,7 @@ def run_arctic_ice_plan(params: Params) -> dict:
     if spec is None:
         raise StageError(f"{paths['ice-limited']} has no meta.ice_check; it is not an ice-limited scenario")
     out_dir = _path(cfg.out_dir)
-    wrmse = _wrmse_fn(scen["land only"], load_map_setup(scen["land only"])[0],
-                      cruise_seeds(params.arctic_plan.noise_seed, params.arctic_plan.n_cruises))
+    wrmse = _wrmse_fn(scen["land only"], cruise_seeds(params.arctic_plan.noise_seed, params.arctic_plan.n_cruises))
     rows, routes = [], {}
     km = scen["land only"].scale / 1e3
     for budget in cfg.budgets:
@@ -109,10 +107,15 @@ def run_arctic_ice_plan(params: Params) -> dict:
     return result
 
 
-def _wrmse_fn(sc, setup, seeds):
-    """Mean importance-weighted RMSE over the simulated cruises of a route's measurements (n, 2)."""
+def _wrmse_fn(sc, seeds):
+    """Mean importance-weighted RMSE over the simulated cruises of a route's measurements (n, 2), or NaN
+    when the scenario names no truth and importance fields (a scenario made by hand)."""
     from ..core.reconstruction import repeated_cruises
+    from .arctic_plan import load_map_setup
 
+    if not sc.meta.get("truth_field") or not sc.meta.get("importance_field"):
+        return lambda m: math.nan
+    setup = load_map_setup(sc)[0]
     return lambda m: float(repeated_cruises(setup, sc.kernel, m, sc.test_points, seeds).weighted_rmse.mean())
 
 

@@ -45,7 +45,7 @@ def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Pat
     from ..core.scenario import load_scenario
     from ..planning.replan import replan_cruise
     from ..reporting import tables
-    from ..reporting.export import KNOT_KMH
+    from ..reporting.routefiles.geo import NM_M
     from ..reporting.replan_figures import replan_curve, replan_map
     from .arctic_plan import load_map_setup
 
@@ -94,7 +94,7 @@ def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Pat
         dist = np.linalg.norm(a + t[:, None] * d - s, axis=1)
         k = int(np.argmin(dist))
         along.append(cum[k] + t[k] * seg[k])
-    km_h = speed_knots * KNOT_KMH
+    km_h = speed_knots * NM_M / 1e3            # one knot = one nautical mile (1852 m) per hour
     track_route["speed_knots"] = float(speed_knots)
     track_route["stations_eta_h"] = [float(x * sc.scale / 1e3 / km_h) for x in along]
     rep = verify_route(sc, track_route)

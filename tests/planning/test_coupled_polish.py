@@ -21,8 +21,13 @@ def test_conditioned_objective_is_exact_posterior_trace(rng):
     b[:n_act] = basis_matrix(5, 3, (np.arange(n_act) + 0.5) / n_act)
     f = conditioned_objective_piece(5, n, len(t), 16)
     z, p, q, c = conditioning_parameters(k, others, t, 16)
-    got = float(f(ctrl, [0.35, 10.0, 0.1], t, w, b, z, p, q, c))
+    got = float(f(ctrl, [0.35, 10.0, 0.1], t, np.ones(len(t)), w, b, z, p, q, c))
     assert abs(got - posterior_trace(k, np.vstack([others, b[:n_act] @ ctrl]), t)) < 1e-8
+    # weighted: Q and c built with the weights, the piece given their square roots
+    tw = rng.uniform(0.1, 3.0, len(t))
+    z, p, q, c = conditioning_parameters(k, others, t, 16, test_weights=tw)
+    got = float(f(ctrl, [0.35, 10.0, 0.1], t, np.sqrt(tw), w, b, z, p, q, c))
+    assert abs(got - posterior_trace(k, np.vstack([others, b[:n_act] @ ctrl]), t, tw)) < 1e-8
 
 
 def test_new_methods_verified_and_not_worse(scenario):

@@ -235,6 +235,7 @@ def _random_nlp_point(nlp, rng):
     circ, polys = pack_obstacles(obstacles, sh.n_circles, sh.polygons)
     w, b = nlp.objective_parameters(sh.n_samples - 1)
     p = [[0.1, 0.1], [1.9, 0.3], [0.4, 2.0, 0.1], [50.0, 400.0], rng.uniform(0, 2, (sh.n_test, 2)).reshape(-1, order="F"),
+         np.sqrt(rng.uniform(0.2, 2.0, sh.n_test)),              # square roots of the test weights
          w, b.reshape(-1, order="F"), circ.reshape(-1, order="F")] + [a.reshape(-1, order="F") for a in polys]
     return z, np.concatenate([np.ravel(a) for a in p])
 

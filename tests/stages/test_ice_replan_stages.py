@@ -60,7 +60,8 @@ def _tiny_ice_project(tmp_path, vessel: dict) -> Path:
     from tests.conftest import EPSG3413
 
     out, met = tmp_path / "arctic", tmp_path / "metrics"
-    out.mkdir()
+    cdir = out / "cases" / "tiny"
+    (cdir / "scenarios").mkdir(parents=True)
     met.mkdir()
     x0, y0 = -12.0, -15.0
     frame = PlanningFrame(EPSG3413, 1e5, (x0, y0, x0 + 4, y0 + 4), 0.25, (60.0, 80.0, -130.0, -60.0))
@@ -74,21 +75,31 @@ def _tiny_ice_project(tmp_path, vessel: dict) -> Path:
     water = ~((gx > -11.9) & (gx < -11.6) & (gy > -12.6) & (gy < -12.3))
     field = xr.Dataset({"sic": (("y", "x"), sic.astype(np.float32)), "water": (("y", "x"), water.astype(np.int8))},
                        coords={"x": xs, "y": ys}, attrs={"source": "TINY_ICE_FIELD", "date": "2024-08-20"})
-    field.to_netcdf(out / "truth.nc")
-    field.to_netcdf(out / "seaice.nc")       # no "mask": no cell of unknown concentration
+    field.to_netcdf(cdir / "truth.nc")
+    field.to_netcdf(cdir / "seaice.nc")      # no "mask": no cell of unknown concentration
     v = np.array([[0.5, 0.5], [3.5, 3.5], [0.5, 3.7], [3.5, 0.3], [2.0, 3.7], [2.0, 0.3], [2.0, 2.0]]) + [x0, y0]
     edges = [[0, 2], [2, 4], [4, 1], [0, 5], [5, 3], [3, 1], [0, 6], [6, 1]]
     (out / "roadmap.json").write_text(json.dumps({"vertices": v.tolist(), "edges": edges, "start_index": 0,
                                                   "goal_index": 1, "info": {}}))
     tp = np.array([[1.0, 1.0], [3.0, 3.0], [1.0, 3.0], [3.0, 1.5]]) + [x0, y0]
     (out / "test_points.json").write_text(json.dumps({"points": tp.tolist()}))
-    (met / "gp.json").write_text(json.dumps({"lengthscale": 0.5, "variance": 1.0, "noise_variance": 0.1,
-                                             "field_mean": 0.3, "source": "TINY_ICE_FIELD", "date": "2024-08-20"}))
+    from pipeline.arctic.assembly import build_scenario
+    from pipeline.arctic.params import ScenarioAssemblyParams
+
+    gp = {"lengthscale": 0.5, "variance": 1.0, "noise_variance": 0.1, "field_mean": 0.3}
+    land_sc = build_scenario(frame, [land], {"vertices": v.tolist(), "edges": edges}, gp, tp,
+                             ScenarioAssemblyParams(), {"gp_prior_mean": 0.3, "field_date": "2024-08-20"},
+                             sampling={"n_measurements": 12}, name="tiny_arctic_tiny_paper")
+    save_scenario(land_sc, cdir / "scenarios" / "paper.yaml")
     lon, lat = frame.to_lonlat(v[:2, 0], v[:2, 1])
     params = {"arctic": {"out_dir": str(out), "metrics_dir": str(met),
                          "roadmap": {"start": [float(lat[0]), float(lon[0])], "goal": [float(lat[1]), float(lon[1])]},
-                         "scenario": {"n_measurements": 12}},
-              "arctic_ice": {"report_dir": str(tmp_path / "rep")}, "vessel": vessel}
+                         "cases": {"tiny": {"label": "tiny"}},
+                         "settings": {"paper": {"n_measurements": 12}}},
+              "arctic_plan": {"baseline_case": "tiny"}, "arctic_sweep": {"case": "tiny"},
+              "arctic_summary": {"target_case": "tiny"},
+              "arctic_ice": {"case": "tiny", "ice_dir": str(out / "ice"), "report_dir": str(tmp_path / "rep"),
+                             "ice_metrics": str(met / "arctic_ice.json")}, "vessel": vessel}
     pf = tmp_path / "params.yaml"
     pf.write_text(yaml.safe_dump(params))
     return pf
@@ -97,7 +108,7 @@ def _tiny_ice_project(tmp_path, vessel: dict) -> Path:
 def test_arctic_ice_route_enters_no_cell_above_the_limit(tmp_path, capsys):
     pf = _tiny_ice_project(tmp_path, {"max_concentration": 0.7, "buffer_km": 10.0})
     assert main(["stage", "arctic_ice", "--params", str(pf)]) == 0, capsys.readouterr().err
-    sc = load_scenario(tmp_path / "arctic" / "scenario_ice.yaml")
+    sc = load_scenario(tmp_path / "arctic" / "ice" / "scenario_ice.yaml")
     limit = sc.meta["ice_check"]["limit"]
     assert limit == 0.7 and len(sc.obstacles) > 1            # land and ice pieces
     # the ice binds: the land roadmap's direct diagonal through the tongue enters no-go cells
@@ -115,10 +126,11 @@ def test_ice_plan_stage_budget_too_short_is_a_row_not_a_crash(tmp_path, scenario
     d = _ice_scenario(tmp_path, scenario_dict)
     land = copy.deepcopy(d)
     land["obstacles"], land["meta"] = [], {}
-    for name, dd in (("land.yaml", land), ("ice.yaml", d)):
-        save_scenario(scenario_from_dict(dd), tmp_path / name)
-    p = params_from_dict({"arctic_ice": {
-        "scenario": str(tmp_path / "land.yaml"), "scenario_ice": str(tmp_path / "ice.yaml"), "budgets": [4.3, 9.0],
+    for path, dd in ((tmp_path / "arctic" / "cases" / "summer" / "scenarios" / "paper.yaml", land),
+                     (tmp_path / "ice" / "scenario_ice.yaml", d)):
+        save_scenario(scenario_from_dict(dd), path)
+    p = params_from_dict({"arctic": {"out_dir": str(tmp_path / "arctic")}, "arctic_ice": {
+        "ice_dir": str(tmp_path / "ice"), "budgets": [4.3, 9.0],
         "out_dir": str(tmp_path / "routes"), "report_dir": str(tmp_path / "rep"),
         "metrics": str(tmp_path / "m.json"), "methods": ["graph"]}})
     res = run_stage("arctic_ice_plan", p, record=False)
@@ -135,7 +147,7 @@ def test_a_limit_with_no_route_is_one_clear_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: ") and "\n" not in err
     assert "no-go ice" in err and "lies in" in err
-    assert not (tmp_path / "arctic" / "scenario_ice.yaml").exists()      # nothing half-written
+    assert not (tmp_path / "arctic" / "ice" / "scenario_ice.yaml").exists()      # nothing half-written
 
 
 def test_replan_command_errors_are_one_line(tmp_path, capsys):
@@ -155,7 +167,8 @@ def test_ice_plan_stage_needs_an_ice_limited_scenario(tmp_path, scenario):
     from pipeline.stages import run_stage
     from pipeline.stages.errors import StageError
 
-    save_scenario(scenario, tmp_path / "s.yaml")
-    p = params_from_dict({"arctic_ice": {"scenario": str(tmp_path / "s.yaml"), "scenario_ice": str(tmp_path / "s.yaml")}})
+    for path in (tmp_path / "arctic" / "cases" / "summer" / "scenarios" / "paper.yaml", tmp_path / "ice" / "scenario_ice.yaml"):
+        save_scenario(scenario, path)
+    p = params_from_dict({"arctic": {"out_dir": str(tmp_path / "arctic")}, "arctic_ice": {"ice_dir": str(tmp_path / "ice")}})
     with pytest.raises(StageError, match="has no meta.ice_check; it is not an ice-limited scenario"):
         run_stage("arctic_ice_plan", p, record=False)
