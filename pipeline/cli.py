@@ -7,8 +7,7 @@ verify   --scenario S.yaml --route R.json           re-check a route, print a JS
 export   --scenario S.yaml --route R.json --out R.geojson [--format geojson|gpx|csv]   cruise plan in lon/lat
 ingest   --input PATH [--variable V] [--date D] --out OUT.nc
 stage    NAME                                        run one DVC stage with params.yaml
-replan   --scenario S.yaml --out-dir D [--report-dir R] [--stations-per-leg K] [--refit]
-                                                     simulate the cruise with replanning after each leg
+replan   --scenario S.yaml --out-dir D [--report-dir R] [--stations-per-leg K] [--refit]   simulate the cruise, replanning after each leg
 
 Every failure ends as one ``error: ...`` line on stderr and a documented exit
 code (see :data:`EPILOG`; ``--debug`` shows the traceback); no half-written
@@ -21,7 +20,7 @@ import argparse
 import json
 import sys
 
-__all__ = ["main"]
+__all__ = ["main", "EPILOG"]
 
 #: Exit codes (README, "Validation and exit codes").
 EXIT_OK = 0            # success
@@ -161,6 +160,7 @@ def _cmd_replan(args) -> int:
     return EXIT_OK if res["executed_verified"] else EXIT_INFEASIBLE
 
 
+#: The exit codes, as the help text lists them.
 EPILOG = """exit codes: 0 ok; 1 bad input or unanswerable problem; 2 bad command line;
 3 route rejected by the verifier; 4 internal error (a bug; rerun with --debug); 130 interrupted"""
 

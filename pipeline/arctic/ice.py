@@ -25,9 +25,9 @@ from ..core.ice_check import nogo_cells
 from .coastline import _polygonal, check_decomposition, convex_decomposition, simplify_conservative
 from .params import ArcticError
 
-__all__ = ["IceError", "unknown_cells", "nogo_mask", "ice_region", "build_ice_pieces", "check_endpoints_free"]
+__all__ = ["UNKNOWN_CODES", "IceError", "unknown_cells", "nogo_mask", "ice_region", "build_ice_pieces", "check_endpoints_free"]
 
-#: source mask codes meaning "concentration unknown" (pipeline.arctic.ingest flag_meanings).
+#: source mask codes meaning "concentration unknown" (:mod:`pipeline.arctic.ingest` flag_meanings).
 UNKNOWN_CODES = (4, 5)    # pole_hole, missing
 
 

@@ -21,8 +21,8 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, ValidationError
 
 from .schema import did_you_mean as _closest
 
-__all__ = ["StrictModel", "Float", "Int", "describe_validation_error", "did_you_mean",
-           "deep_merge"]
+__all__ = ["StrictModel", "Float", "Int", "finite_number", "whole_number", "describe_validation_error",
+           "did_you_mean", "deep_merge"]
 
 
 def did_you_mean(key: str, allowed) -> str:
@@ -43,14 +43,18 @@ def _number(v: Any) -> Any:
     return v
 
 
-def _finite(v: Any) -> Any:
+def finite_number(v: Any) -> Any:
+    """The validator of :data:`Float`: ``v`` as a number (numeric strings read), refused
+    (:class:`ValueError`) when a boolean, not a number or not finite."""
     v = _number(v)
     if isinstance(v, float) and not math.isfinite(v):
         raise ValueError("must be finite")
     return v
 
 
-def _integer(v: Any) -> Any:
+def whole_number(v: Any) -> Any:
+    """The validator of :data:`Int`: ``v`` as an int (``1e3`` and ``3.0`` read as 1000 and 3),
+    refused (:class:`ValueError`) when a boolean, not a number or not whole."""
     v = _number(v)
     if isinstance(v, float):
         if not v.is_integer():
@@ -60,9 +64,9 @@ def _integer(v: Any) -> Any:
 
 
 #: A finite float (YAML ``1e9`` strings accepted; booleans rejected).
-Float = Annotated[float, BeforeValidator(_finite)]
+Float = Annotated[float, BeforeValidator(finite_number)]
 #: An integer (``1e3`` accepted when whole; booleans rejected).
-Int = Annotated[int, BeforeValidator(_integer)]
+Int = Annotated[int, BeforeValidator(whole_number)]
 
 
 class StrictModel(BaseModel):

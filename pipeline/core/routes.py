@@ -31,10 +31,15 @@ class RouteError(PipelineError, ValueError):
 class PlanResult:
     """What a planning method returns before evaluation.
 
-    path : (k, 2) polyline from start to goal in planning units (curved parts
+    Attributes
+    ----------
+    path : numpy.ndarray
+        (k, 2) polyline from start to goal in planning units (curved parts
         sampled densely, >= 50 points per curved segment).
-    status : short solver status, e.g. ``"optimal"`` or ``"Solve_Succeeded"``.
-    stages : per-stage timings (seconds) and details, JSON-serialisable.
+    status : str
+        Short solver status, e.g. ``"optimal"`` or ``"Solve_Succeeded"``.
+    stages : dict
+        Per-stage timings (seconds) and details, JSON-serialisable.
     """
 
     path: np.ndarray

@@ -133,7 +133,8 @@ def random_layout(seed: int, kind: str = "cluttered", *, size: float = 3.5, n_ve
     """Layout ``seed`` of ``kind`` (see :data:`LAYOUT_KINDS`) as a scenario base.
 
     Start, goal and test points are placeholders (the first two roadmap
-    vertices, the vertices themselves); :func:`synthetic_instance` replaces them.
+    vertices, the vertices themselves); :func:`~pipeline.experiments.synthetic.synthetic_instance`
+    replaces them.
     Retries with derived seeds until the roadmap is connected.
     """
     if kind not in LAYOUT_KINDS:

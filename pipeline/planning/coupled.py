@@ -28,7 +28,7 @@ from .refinement import (assemble, best_of_graph, refine_segment, refine_segment
                          usable_budget)
 from .params import PlannerParams
 
-__all__ = ["own_and_other_samples", "coupled_sweeps", "plan_hierarchical_coupled"]
+__all__ = ["own_and_other_samples", "coupled_sweeps", "coupled_route", "plan_hierarchical_coupled"]
 
 
 

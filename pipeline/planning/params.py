@@ -98,7 +98,7 @@ class RefinementParams(StrictModel):
     redistribute_min_fraction: Float = Field(0.005, ge=0, lt=1)
     #: never return a route worse than the graph-only one.
     graph_safeguard: bool = True
-    #: extra control points per unit of L_e / |u v| - 1 (0: the paper's fixed count).
+    #: extra control points per unit of ``L_e / |u - v| - 1`` (0: the paper's fixed count).
     extra_control_per_slack: Float = Field(0.0, ge=0)
     max_control: Int = Field(5, ge=2, le=64)
     #: coupled: other segments' samples within this many length scales of the ellipse enter the NLP.

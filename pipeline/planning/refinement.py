@@ -75,6 +75,10 @@ __all__ = [
     "refine_segments",
     "refinement_stages",
     "refine_graph_path",
+    "assemble",
+    "route_objective",
+    "redistribute",
+    "best_of_graph",
     "plan_hierarchical",
 ]
 
@@ -574,7 +578,7 @@ def refine_graph_path(scenario: Scenario, params: PlannerParams, vertex_path) ->
     """Stages (ii) and (iii) for a graph path ``vertex_path`` (indices into the graph).
 
     The first and last vertices are replaced by the scenario's exact start and
-    goal. Returns a :class:`PlanResult` whose ``stages`` hold ``allocation``,
+    goal. Returns a :class:`~pipeline.core.routes.PlanResult` whose ``stages`` hold ``allocation``,
     ``refinement`` (per-segment summaries, retries, fallbacks, timings) and
     ``redistribution`` (the budget moved after refinement, per round).
     """

@@ -20,7 +20,7 @@ from .graph_stage import PlanningError
 from .methods import METHODS
 from .params import PlannerParams
 
-__all__ = ["METHODS", "PlanningError", "plan", "plan_result_to_route", "check_method"]
+__all__ = ["METHODS", "FALLBACKS", "PlanningError", "plan", "plan_result_to_route", "check_method"]
 
 
 def check_method(name: str) -> None:
@@ -96,7 +96,7 @@ def plan(scenario: Scenario, method: str, params: PlannerParams, *, fallback: bo
     """Run ``method`` on ``scenario`` and return the evaluated, verified route.
 
     Faults degrade instead of crashing: a solver that raises (anything but a
-    :class:`PipelineError`, which means bad input, or an interrupt / memory
+    :class:`~pipeline.core.errors.PipelineError`, which means bad input, or an interrupt / memory
     error) or a route the verifier rejects is replaced by the method's
     verified fallback (:data:`FALLBACKS`), with the reason in
     ``stages["fallback"]``. With no verified fallback the rejected route is

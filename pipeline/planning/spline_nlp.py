@@ -134,26 +134,43 @@ def sample_slots(n: int) -> int:
 class SplineShape:
     """Everything that fixes the structure (not the data) of one spline NLP.
 
-    n_control, degree : spline size.
-    n_samples : objective-sample *slots*; a solve uses any ``n_active <= n_samples``
-        of them (the rest are masked out exactly, see :meth:`SplineNLP.solve`).
-    n_obs : obstacle samples; n_length : pieces of the dense polyline;
-    n_test : number of test points m.
-    n_circles : circle slots; polygons : ``((n_faces, n_slots), ...)`` polygon slots.
-    polygon_form : ``"lse"`` or ``"max"`` (see the module docstring).
-    hessian : ``"exact"`` or ``"limited-memory"``.
-    length_form : ``"polyline"`` or ``"energy"`` (see the module docstring).
-    backend : ``"sx"`` (one scalar graph, inlined), ``"mx"`` (constraints as
-        one SX function, objective a matrix graph whose solve is one
-        linear-solver node, which keeps building the NLP cheap for large N such
-        as the single-spline baseline's 60 samples) or ``"composed"`` (an MX
-        graph calling cached SX pieces: the objective, the length and one
-        function per obstacle kind, each called once per slot; the pieces and
-        their derivatives are built once per process, so a new obstacle count
-        builds in milliseconds and evaluates as fast as ``"sx"``).
-    obstacle_form : ``"samples"`` (one constraint per obstacle sample and
-        obstacle) or ``"softmin"`` (one constraint per obstacle: a smooth lower
-        bound of the minimum over its samples, see the module docstring).
+    Attributes
+    ----------
+    n_control, degree : int
+        Spline size.
+    n_samples : int
+        Objective-sample *slots*; a solve uses any ``n_active <= n_samples`` of
+        them (the rest are masked out exactly, see :meth:`SplineNLP.solve`).
+    n_obs, n_length, n_test : int
+        Obstacle samples, pieces of the dense polyline, number of test points m.
+    n_circles : int
+        Circle slots.
+    polygons : tuple
+        Polygon slots ``((n_faces, n_slots), ...)``.
+    polygon_form : str
+        ``"lse"`` or ``"max"`` (see the module docstring).
+    hessian : str
+        ``"exact"`` or ``"limited-memory"``.
+    length_form : str
+        ``"polyline"`` or ``"energy"`` (see the module docstring).
+    backend : str
+        ``"sx"`` (one scalar graph, inlined), ``"mx"`` (constraints as one SX
+        function, objective a matrix graph whose solve is one linear-solver
+        node, which keeps building the NLP cheap for large N such as the
+        single-spline baseline's 60 samples) or ``"composed"`` (an MX graph
+        calling cached SX pieces: the objective, the length and one function
+        per obstacle kind, each called once per slot; the pieces and their
+        derivatives are built once per process, so a new obstacle count builds
+        in milliseconds and evaluates as fast as ``"sx"``).
+    obstacle_form : str
+        ``"samples"`` (one constraint per obstacle sample and obstacle) or
+        ``"softmin"`` (one constraint per obstacle: a smooth lower bound of the
+        minimum over its samples, see the module docstring).
+    n_cond : int
+        Conditioning slots: with ``n_cond > 0`` (composed backend only) the
+        objective is the posterior trace given the own samples *and* ``n_cond``
+        fixed points ``Z`` (other segments' samples), through the posterior
+        kernel given ``Z``.
     """
 
     n_control: int
@@ -169,9 +186,6 @@ class SplineShape:
     length_form: str = "polyline"
     backend: str = "sx"
     obstacle_form: str = "samples"
-    #: conditioning slots: with ``n_cond > 0`` (composed backend only) the objective is
-    #: the posterior trace given the own samples *and* ``n_cond`` fixed points ``Z``
-    #: (other segments' samples), through the posterior kernel given ``Z``
     n_cond: int = 0
 
 

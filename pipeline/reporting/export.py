@@ -58,7 +58,7 @@ def route_to_geojson(route: dict, scenario: Scenario) -> dict:
     Planning coordinates are multiplied by ``scenario.scale`` and transformed
     from ``scenario.crs`` to lon/lat with pyproj. The path is one LineString
     feature; each measurement is a Point feature with its index. Raises
-    :class:`RouteError` when the scenario has no CRS (a synthetic map).
+    :class:`~pipeline.core.routes.RouteError` when the scenario has no CRS (a synthetic map).
     """
     lonlat = _to_lonlat(scenario)
     props = {k: route.get(k) for k in ("scenario", "method", "length", "budget", "objective", "feasible", "status")}

@@ -62,5 +62,5 @@ def method_style(method: str) -> MethodStyle:
 
 
 def method_label(method: str) -> str:
-    """The reader-facing name of ``method`` (:attr:`MethodStyle.label`)."""
+    """The reader-facing name of ``method`` (the ``label`` of its :class:`MethodStyle`)."""
     return method_style(method).label

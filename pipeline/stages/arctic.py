@@ -13,8 +13,8 @@ Files (``out_dir`` = ``data/processed/arctic`` by default):
 ``truth.nc``           truth sea-ice field on the planning grid (NaN on land)
 ``importance.nc``      importance field I and its density over free space
 ``test_points.json``   m test points drawn from the density
-``scenario.yaml``      the Arctic scenario (pipeline.core.scenario schema)
-``metrics/obstacles.json``, ``metrics/roadmap.json``, ``metrics/gp.json``
+``scenario.yaml``      the Arctic scenario (:mod:`pipeline.core.scenario` schema)
+``metrics/*.json``     ``obstacles.json``, ``roadmap.json``, ``gp.json`` (in ``metrics_dir``)
 =====================  ============================================================
 """
 from __future__ import annotations
@@ -53,7 +53,7 @@ def metrics_path(ap: ArcticParams, name: str) -> Path:
 
 
 def load_frame(ap: ArcticParams) -> PlanningFrame:
-    """The planning frame of the frame stage (``frame.json``); :class:`ArcticError` when missing."""
+    """The planning frame of the frame stage (``frame.json``); :class:`~pipeline.arctic.params.ArcticError` when missing."""
     p = output_path(ap, "frame.json")
     if not p.is_file():
         raise ArcticError(f"{p} not found; run the arctic frame stage first")
@@ -62,7 +62,7 @@ def load_frame(ap: ArcticParams) -> PlanningFrame:
 
 def load_pieces(ap: ArcticParams) -> list[np.ndarray]:
     """The convex land pieces of the obstacles stage (``obstacles.json``), each a (k, 2)
-    vertex array in planning units; :class:`ArcticError` when missing."""
+    vertex array in planning units; :class:`~pipeline.arctic.params.ArcticError` when missing."""
     p = output_path(ap, "obstacles.json")
     if not p.is_file():
         raise ArcticError(f"{p} not found; run the arctic obstacles stage first")

@@ -5,16 +5,17 @@ Reads ``truth.nc`` (the ingested field of the planning date on the planning grid
 ``seaice.nc`` (its unknown-cell flags), the land pieces, GP fit and test points;
 writes (``out_dir`` = ``data/processed/arctic``):
 
-====================  ==========================================================
-``ice_nogo.nc``       concentration, water, unknown and no-go cells (the raster
-                      the verifier reads for the ice check)
+======================  ==========================================================
+``ice_nogo.nc``         concentration, water, unknown and no-go cells (the raster
+                        the verifier reads for the ice check)
 ``obstacles_ice.json``  the convex ice pieces (planning units) + report
-``roadmap_ice.json``  the roadmap over the water left by land and ice
-``scenario_ice.yaml`` the ice-limited scenario: land + ice pieces, same test points,
-                      kernel, measurements and budget rule; ``meta.ice_check``
-                      makes the verifier read the raster
-``metrics/arctic_ice.json``, ``reports/arctic_ice/ice_map.{pdf,png}``
-====================  ==========================================================
+``roadmap_ice.json``    the roadmap over the water left by land and ice
+``scenario_ice.yaml``   the ice-limited scenario: land + ice pieces, same test points,
+                        kernel, measurements and budget rule; ``meta.ice_check``
+                        makes the verifier read the raster
+``metrics/*.json``      ``arctic_ice.json`` (in ``metrics_dir``); the figure is
+                        ``<arctic_ice.report_dir>/ice_map.{pdf,png}``
+======================  ==========================================================
 
 Start or goal in no-go ice, or no water path left, stop the stage with one line.
 """

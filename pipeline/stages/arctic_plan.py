@@ -28,7 +28,7 @@ def cruise_settings(params: Params) -> tuple[float, str]:
 
 def load_budget_scenarios(stage: str, scenario_file: str, budgets) -> tuple:
     """``(scenario, one copy per plannable budget, {budget: why skipped})`` for ``stage``;
-    a :class:`StageError` when the scenario file is missing or no budget can be planned."""
+    a :class:`~pipeline.stages.errors.StageError` when the scenario file is missing or no budget can be planned."""
     from ..core.scenario import load_scenario
     from ..experiments.budgets import budget_scenarios
 
@@ -45,7 +45,7 @@ def load_budget_scenarios(stage: str, scenario_file: str, budgets) -> tuple:
 
 
 def load_fields(scenario):
-    """The truth field (:class:`GridField`) and the importance array on its grid."""
+    """The truth field (:class:`~pipeline.core.reconstruction.GridField`) and the importance array on its grid."""
     import xarray as xr
 
     from ..core.reconstruction import GridField

@@ -28,6 +28,7 @@ from ..core.paths import PROJECT_ROOT, resolve_data_dir
 from ..planning.params import MethodName, PlannerParams
 
 __all__ = ["ParamsError", "Params", "BenchmarkSyntheticParams", "ArcticPlanParams", "ArcticIceParams",
+           "ArcticSweepParams", "ReportParams", "BenchmarkRandomParams", "RestrictedParams",
            "ReplanParams", "load_params",
            "params_from_dict", "data_dir", "restrict"]
 
