@@ -10,20 +10,7 @@ of :mod:`pipeline.arctic` and writes its outputs atomically.
 
 Files (``out_dir`` = ``data/processed/arctic``, ``metrics_dir`` = ``metrics/arctic``):
 
-===================================  ============================================================
-``frame.json``                       CRS, scale, domain rectangle, planning grid, region
-``obstacles.json``                   convex pieces (planning units) + decomposition report
-``obstacles.geojson``                the same pieces in lon/lat; ``land.geojson`` the true land
-``roadmap.json``                     roadmap vertices / edges (start = 0, goal = 1)
-``importance.nc``                    importance field I and its density over free space
-``test_points.json``                 m test points drawn from the density (objective ``trace``)
-``objective_nodes.json``             quadrature nodes and weights (objective ``weighted_variance``)
-``cases/<case>/seaice.nc``           the case's normalised sea-ice field on the source grid
-``cases/<case>/truth.nc``            the case's truth on the planning grid (NaN on land)
-``cases/<case>/scenarios/<setting>.yaml``  one scenario per setting (pipeline.core.scenario schema)
-``<metrics_dir>/{obstacles,roadmap}.json``, ``<metrics_dir>/{gp,scenarios}/<case>.json``
-===================================  ============================================================
-"""
+===================================  ====================================================="""
 from __future__ import annotations
 
 import time
@@ -51,7 +38,7 @@ __all__ = ["run_era5", "run_ingest", "run_frame", "run_obstacles", "run_roadmap"
 
 
 def load_frame(ap: ArcticParams) -> PlanningFrame:
-    """The planning frame of the frame stage (``frame.json``); :class:`ArcticError` when missing."""
+    """The planning frame of the frame stage (``frame.json``); :class:`~pipeline.arctic.params.ArcticError` when missing."""
     p = shared_path(ap, "frame.json")
     if not p.is_file():
         raise ArcticError(f"{p} not found; run the arctic frame stage first")
@@ -60,7 +47,7 @@ def load_frame(ap: ArcticParams) -> PlanningFrame:
 
 def load_pieces(ap: ArcticParams) -> list[np.ndarray]:
     """The convex land pieces of the obstacles stage (``obstacles.json``), each a (k, 2)
-    vertex array in planning units; :class:`ArcticError` when missing."""
+    vertex array in planning units; :class:`~pipeline.arctic.params.ArcticError` when missing."""
     p = shared_path(ap, "obstacles.json")
     if not p.is_file():
         raise ArcticError(f"{p} not found; run the arctic obstacles stage first")

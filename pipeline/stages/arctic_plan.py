@@ -34,7 +34,7 @@ def cruise_settings(params: Params) -> tuple[float, str]:
 
 def load_budget_scenarios(stage: str, scenario_file, budgets) -> tuple:
     """``(scenario, one copy per plannable budget, {budget: why skipped})`` for ``stage``;
-    a :class:`StageError` when the scenario file is missing or no budget can be planned."""
+    a :class:`~pipeline.stages.errors.StageError` when the scenario file is missing or no budget can be planned."""
     from ..core.scenario import load_scenario
     from ..experiments.budgets import budget_scenarios
 
