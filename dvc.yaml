@@ -5,7 +5,7 @@ stages:
       pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
       pipeline/stages/params.py, pipeline/stages/benchmark_synthetic.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py,
       pipeline/stages/resources.py]
-    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, benchmark_synthetic]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, direct_ipopt_warm, cmaes_warm, benchmark_synthetic, statistics]
     outs: [data/processed/synthetic, reports/synthetic]
     metrics:
     - metrics/benchmark_synthetic.json: {cache: false}
@@ -15,7 +15,7 @@ stages:
     deps: [pipeline/core, pipeline/planning, pipeline/experiments, pipeline/reporting, pipeline/stages/__init__.py, pipeline/stages/errors.py,
       pipeline/stages/params.py, pipeline/stages/benchmark_random.py, pipeline/__init__.py, pipeline/__main__.py, pipeline/arctic/__init__.py,
       pipeline/arctic/params.py, pipeline/cli.py, pipeline/stages/resources.py]
-    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, benchmark_random]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, direct_ipopt_warm, cmaes_warm, benchmark_random, statistics]
     outs: [data/processed/random, reports/random]
     metrics:
     - metrics/benchmark_random.json: {cache: false}
@@ -113,7 +113,7 @@ stages:
       pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
       pipeline/stages/params.py, pipeline/stages/arctic_plan.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py, data/processed/arctic/importance.nc,
       data/processed/arctic/land.geojson, ../shared/data/cartopy, pipeline/stages/resources.py]
-    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, data_dir, arctic.data_dir,
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, direct_ipopt_warm, cmaes_warm, data_dir, arctic.data_dir,
       arctic_plan, vessel.speed_knots]
     outs: [data/processed/arctic/routes, reports/arctic]
     metrics:
@@ -140,7 +140,7 @@ stages:
       pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
       pipeline/stages/params.py, pipeline/stages/arctic_ice_plan.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py,
       pipeline/stages/resources.py]
-    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, arctic_ice]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, direct_ipopt_warm, cmaes_warm, arctic_ice]
     outs: [data/processed/arctic/ice_routes, reports/arctic_ice/ice_vs_land.csv, reports/arctic_ice/ice_vs_land.md, reports/arctic_ice/ice_vs_land.tex,
       reports/arctic_ice/ice_vs_land_map.pdf, reports/arctic_ice/ice_vs_land_map.png]
     metrics:
@@ -152,7 +152,7 @@ stages:
       pipeline/core, pipeline/planning, pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py,
       pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/arctic_replan.py, pipeline/arctic/__init__.py,
       pipeline/arctic/params.py, pipeline/stages/resources.py]
-    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, replan, vessel.speed_knots]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, direct_ipopt_warm, cmaes_warm, replan, vessel.speed_knots]
     outs: [data/processed/arctic/replan, reports/replan]
     metrics:
     - metrics/replan.json: {cache: false}
@@ -163,7 +163,7 @@ stages:
       pipeline/core, pipeline/planning, pipeline/experiments, pipeline/reporting, pipeline/__init__.py, pipeline/__main__.py,
       pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/resources.py,
       pipeline/stages/arctic_plan.py, pipeline/stages/arctic_sweep.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py]
-    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, arctic_sweep, arctic_plan.noise_seed]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, direct_ipopt_warm, cmaes_warm, arctic_sweep, arctic_plan.noise_seed]
     outs: [data/processed/arctic/sweep, reports/arctic_sweep]
     metrics:
     - metrics/arctic_sweep.json: {cache: false}

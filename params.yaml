@@ -106,6 +106,7 @@ direct_ipopt:
   prune: true               # only obstacles that may meet the start-goal ellipse E(s, g, B)
   time_limit_s: 60.0        # IPOPT max_wall_time; a hit is reported in the route's status
   max_nlp_gb: null          # refuse NLPs estimated above this (GiB); null: available memory
+  start: straight           # initial guess: straight start->goal line (the paper's) | graph (the graph route)
 cmaes:
   n_control: 14
   degree: 3
@@ -117,6 +118,49 @@ cmaes:
   clearance: 0.025
   prune: true               # as direct_ipopt
   time_limit_s: 60.0        # wall-clock cap of the CMA-ES loop
+  start: straight           # initial mean: straight start->goal line | graph (the graph route)
+  sigma0_rel: null          # step size / domain diagonal (replaces sigma0); null: sigma0 in planning units
+  restarts: 0               # IPOP restarts (population doubled each) while evaluations remain
+  max_evals: null           # cap on evaluations over all runs; null: max_iter per run alone
+# the warm-started baselines (methods direct_ipopt_warm, cmaes_warm): the same keys as
+# direct_ipopt / cmaes, their own values; capped by iterations / evaluations, wall time
+# only as a safety net (so results do not depend on the machine)
+direct_ipopt_warm:
+  n_control: 14
+  degree: 3
+  max_iter: 1000
+  n_samples: null
+  n_obs: 200
+  n_length: 600
+  clearance: 0.025
+  lse_sharpness: 30.0
+  polygon_form: lse
+  length_form: energy
+  length_rtol: 1.0e-07
+  hessian: limited-memory
+  backend: mx
+  obstacle_form: softmin
+  softmin_sharpness: 300.0
+  prune: true
+  time_limit_s: 300.0
+  tol: 1.0e-06
+  max_nlp_gb: null
+  start: graph
+cmaes_warm:
+  n_control: 14
+  degree: 3
+  max_iter: 1000
+  popsize: null
+  sigma0: 0.3
+  n_dense: 400
+  penalty: 1000.0
+  clearance: 0.025
+  prune: true
+  time_limit_s: 300.0
+  start: graph
+  sigma0_rel: 0.02
+  restarts: 2
+  max_evals: 6000
 
 benchmark_synthetic:
   map: data/scenarios/synthetic_cluttered.yaml
@@ -137,11 +181,13 @@ benchmark_synthetic:
   speedup_targets: {direct_ipopt: 10.0, cmaes: 20.0}
   overrides: {}            # planner params for this stage only
 
-benchmark_random:         # random layouts; tune on split: tuning only, report on reporting
-  split: reporting
+benchmark_random:         # random layouts; three disjoint seed ranges, one per role
+  split: test             # tuning: choose parameters | validation: look sparingly | test: run once (dvc repro)
   tuning_seed: 0          # tuning layouts: seeds 0.., 100.., 200.. (per kind)
-  reporting_seed: 5000    # reporting layouts: seeds 5000.., 5100.., 5200..
-  kinds: {cluttered: 2, sparse: 2, open: 2}
+  validation_seed: 5000   # validation layouts: seeds 5000.., 5100.., 5200..
+  test_seed: 9000         # test layouts: seeds 9000.., 9100.., 9200..
+  kinds: {cluttered: 2, sparse: 2, open: 2}        # layouts per kind (tuning, validation)
+  test_kinds: {cluttered: 4, sparse: 4, open: 4}   # layouts per kind (test)
   instances_per_layout: 5
   n_test_points: 35
   n_measurements: 60
@@ -154,6 +200,11 @@ benchmark_random:         # random layouts; tune on split: tuning only, report o
   report_dir: reports/random
   metrics: metrics/benchmark_random.json
   overrides: {}
+
+statistics:                # paired comparisons in the benchmark tables (pipeline/experiments/stats.py)
+  n_boot: 2000              # bootstrap resamples per interval
+  level: 0.95               # interval coverage
+  seed: 0                   # seed of the bootstrap draws
 
 arctic:
   data_dir: null

@@ -1,9 +1,11 @@
 """The random-layout benchmark: instances over seeded layouts, and its targets.
 
-Two disjoint seed ranges: ``tuning_seed`` (every tuned parameter is chosen on
-these layouts only) and ``reporting_seed`` (the numbers the README reports).
-Layout ``j`` of kind ``k`` (``k``-th entry of ``kinds``) has seed
-``base + 100 k + j``; its instance ``i`` has seed ``1000 * layout_seed + i``.
+Three disjoint seed ranges, one per role: ``tuning`` (``tuning_seed``: every tuned
+parameter is chosen on these layouts only), ``validation`` (``validation_seed``:
+looked at sparingly while developing) and ``test`` (``test_seed``, with its own layout
+counts ``test_kinds``: run once for the published numbers). Layout ``j`` of kind
+``k`` (``k``-th entry of the split's kinds) has seed ``base + 100 k + j``; its
+instance ``i`` has seed ``1000 * layout_seed + i``.
 """
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ import numpy as np
 from .layouts import random_layout
 from .synthetic import synthetic_instance, win_counts
 
-__all__ = ["random_instances", "unused_budget", "check_random_targets"]
+__all__ = ["random_instances", "split_layouts", "unused_budget", "check_random_targets"]
 
 def random_instances(bench, split: str | None = None) -> list:
     """All instances (scenarios) of ``split`` (default: ``bench.split``), in a fixed order.
@@ -23,9 +25,9 @@ def random_instances(bench, split: str | None = None) -> list:
     (:class:`~pipeline.stages.params.BenchmarkRandomParams`).
     """
     split = split or bench.split
-    base_seed = bench.tuning_seed if split == "tuning" else bench.reporting_seed
+    base_seed, kinds = split_layouts(bench, split)
     out = []
-    for k, (kind, count) in enumerate(dict(bench.kinds).items()):
+    for k, (kind, count) in enumerate(kinds.items()):
         for j in range(int(count)):
             lseed = base_seed + 100 * k + j
             lay = random_layout(lseed, kind, n_measurements=bench.n_measurements)
@@ -36,6 +38,17 @@ def random_instances(bench, split: str | None = None) -> list:
                 s.meta.update(layout_kind=kind, layout_seed=lseed)
                 out.append(s)
     return out
+
+
+def split_layouts(bench, split: str) -> tuple[int, dict]:
+    """(first layout seed, layouts per kind) of ``split`` (tuning, validation or test)."""
+    if split == "tuning":
+        return bench.tuning_seed, dict(bench.kinds)
+    if split == "validation":
+        return bench.validation_seed, dict(bench.kinds)
+    if split == "test":
+        return bench.test_seed, dict(bench.test_kinds)
+    raise ValueError(f"unknown split {split!r}; choose tuning, validation or test")
 
 
 def unused_budget(route: dict) -> float:

@@ -15,12 +15,12 @@ from pydantic import Field
 from ..core.config import Float, Int, StrictModel
 
 __all__ = ["MethodName", "GraphParams", "AllocationParams", "RefinementParams", "CoupledParams", "PolishParams",
-           "SgptoolsParams", "DirectIpoptParams", "CmaesParams",
-           "PlannerParams"]
+           "SgptoolsParams", "DirectIpoptParams", "CmaesParams", "DirectIpoptWarmParams",
+           "CmaesWarmParams", "PlannerParams"]
 
 #: The planning methods (:data:`pipeline.planning.registry.METHODS` maps each to its function).
 MethodName = Literal["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph", "direct_ipopt",
-                     "cmaes", "sgptools"]
+                     "cmaes", "direct_ipopt_warm", "cmaes_warm", "sgptools"]
 
 
 class GraphParams(StrictModel):
@@ -194,6 +194,9 @@ class DirectIpoptParams(StrictModel):
     tol: Float = Field(1e-6, gt=0)
     #: refuse to build an NLP estimated above this many GiB; null: the available memory.
     max_nlp_gb: Optional[Float] = Field(None, gt=0)
+    #: initial guess: ``straight`` start->goal line (the paper's), or ``graph``: the spline
+    #: fitted to the graph stage's route within graph.budget_fraction * B.
+    start: Literal["straight", "graph"] = "straight"
 
 
 class CmaesParams(StrictModel):
@@ -212,6 +215,35 @@ class CmaesParams(StrictModel):
     prune: bool = True
     #: wall-clock limit of one run (s); the hit is reported in the status. null: none.
     time_limit_s: Optional[Float] = Field(60.0, gt=0)
+    #: initial mean: ``straight`` start->goal line, or ``graph``: the spline fitted to the
+    #: graph stage's route within graph.budget_fraction * B.
+    start: Literal["straight", "graph"] = "straight"
+    #: step size relative to the domain's diagonal (replaces sigma0); null: sigma0 in planning units.
+    sigma0_rel: Optional[Float] = Field(None, gt=0, le=1)
+    #: IPOP restarts (each from the same initial mean with twice the population, as cma.fmin's
+    #: ``restarts`` with ``incpopsize=2``) while evaluations remain.
+    restarts: Int = Field(0, ge=0, le=20)
+    #: cap on candidate evaluations over all runs; null: max_iter per run alone.
+    max_evals: Optional[Int] = Field(None, ge=1)
+
+
+class DirectIpoptWarmParams(DirectIpoptParams):
+    """``direct_ipopt_warm``: direct IPOPT from the graph route (the ablation "graph stage +
+    one NLP, no allocation"); iteration-capped, wall time only as a safety net."""
+
+    start: Literal["straight", "graph"] = "graph"
+    time_limit_s: Optional[Float] = Field(300.0, gt=0)
+
+
+class CmaesWarmParams(CmaesParams):
+    """``cmaes_warm``: CMA-ES from the graph route, step size relative to the domain, IPOP
+    restarts, capped by evaluations; wall time only as a safety net."""
+
+    start: Literal["straight", "graph"] = "graph"
+    sigma0_rel: Optional[Float] = Field(0.02, gt=0, le=1)
+    restarts: Int = Field(2, ge=0, le=20)
+    max_evals: Optional[Int] = Field(6000, ge=1)
+    time_limit_s: Optional[Float] = Field(300.0, gt=0)
 
 
 class PlannerParams(StrictModel):
@@ -226,6 +258,8 @@ class PlannerParams(StrictModel):
     sgptools: SgptoolsParams = SgptoolsParams()
     direct_ipopt: DirectIpoptParams = DirectIpoptParams()
     cmaes: CmaesParams = CmaesParams()
+    direct_ipopt_warm: DirectIpoptWarmParams = DirectIpoptWarmParams()
+    cmaes_warm: CmaesWarmParams = CmaesWarmParams()
 
     def with_overrides(self, overrides: dict | None) -> "PlannerParams":
         """A validated copy with ``overrides`` (nested mapping) merged over these values."""

@@ -27,6 +27,8 @@ METHODS = {
     "hierarchical_polish": "pipeline.planning.polish:plan_hierarchical_polish",
     "direct_ipopt": "pipeline.planning.baselines:plan_direct_ipopt",
     "cmaes": "pipeline.planning.baselines:plan_cmaes",
+    "direct_ipopt_warm": "pipeline.planning.baselines:plan_direct_ipopt_warm",
+    "cmaes_warm": "pipeline.planning.baselines:plan_cmaes_warm",
     # optional extra [peers]; raises a PlanningError naming the extra when not installed
     "sgptools": "pipeline.planning.peers:plan_sgptools",
 }
@@ -72,6 +74,8 @@ FALLBACKS = {
     "hierarchical_polish": ("graph", "pipeline.planning.graph_stage:plan_graph"),
     "direct_ipopt": ("straight_line", _straight_line),
     "cmaes": ("straight_line", _straight_line),
+    "direct_ipopt_warm": ("graph", "pipeline.planning.graph_stage:plan_graph"),
+    "cmaes_warm": ("graph", "pipeline.planning.graph_stage:plan_graph"),
 }
 
 

@@ -15,14 +15,15 @@ from .errors import StageError
 
 __all__ = ["STAGES", "StageError", "run_stage"]
 
-_PLANNER = ("seed", "graph", "allocation", "refinement", "coupled", "polish", "sgptools", "direct_ipopt", "cmaes")
+_PLANNER = ("seed", "graph", "allocation", "refinement", "coupled", "polish", "sgptools", "direct_ipopt", "cmaes",
+            "direct_ipopt_warm", "cmaes_warm")
 _DATA = ("data_dir", "arctic.data_dir")
 
 #: Stage name -> ("module:function", params keys it reads). Each function takes the params.
 STAGES: dict[str, tuple[str, tuple[str, ...]]] = {
     "benchmark_synthetic": ("pipeline.stages.benchmark_synthetic:run_benchmark_synthetic",
-                            _PLANNER + ("benchmark_synthetic",)),
-    "benchmark_random": ("pipeline.stages.benchmark_random:run_benchmark_random", _PLANNER + ("benchmark_random",)),
+                            _PLANNER + ("benchmark_synthetic", "statistics")),
+    "benchmark_random": ("pipeline.stages.benchmark_random:run_benchmark_random", _PLANNER + ("benchmark_random", "statistics")),
     "arctic_era5": ("pipeline.stages.arctic:run_era5",
                     ("arctic.ingest.source", "arctic.era5", "arctic.frame")),
     "arctic_ingest": ("pipeline.stages.arctic:run_ingest",

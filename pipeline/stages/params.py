@@ -27,7 +27,7 @@ from ..core.errors import PipelineError
 from ..core.paths import PROJECT_ROOT, resolve_data_dir
 from ..planning.params import MethodName, PlannerParams
 
-__all__ = ["ParamsError", "Params", "BenchmarkSyntheticParams", "ArcticPlanParams", "ArcticIceParams",
+__all__ = ["ParamsError", "Params", "BenchmarkSyntheticParams", "BenchmarkRandomParams", "StatisticsParams", "ArcticPlanParams", "ArcticIceParams",
            "ReplanParams", "load_params",
            "params_from_dict", "data_dir", "restrict"]
 
@@ -177,20 +177,28 @@ class ReplanParams(StrictModel):
     metrics: str = "metrics/replan.json"
 
 
+#: Layout counts per kind (cluttered: 12 obstacles, sparse: a few, open: none).
+LayoutKinds = dict[Literal["cluttered", "sparse", "open"], Annotated[Int, Field(ge=0, le=100)]]
+
+
 class BenchmarkRandomParams(StrictModel):
     """Stage ``benchmark_random``: every method on instances of random layouts.
 
-    Two disjoint seed ranges: layouts of the ``tuning`` split (every tuned
-    parameter is chosen on these only) start at ``tuning_seed``, those of the
-    ``reporting`` split (the numbers the README reports) at ``reporting_seed``.
+    Three disjoint seed ranges, one per role: every tuned parameter is chosen on
+    the ``tuning`` split only (layouts from ``tuning_seed``); the ``validation`` split
+    (from ``validation_seed``) is looked at sparingly while developing; the ``test``
+    split (from ``test_seed``, ``test_kinds`` layouts) is run once, by the pipeline, for
+    the published numbers.
     """
 
-    split: Literal["reporting", "tuning"] = "reporting"
+    split: Literal["tuning", "validation", "test"] = "test"
     tuning_seed: Int = Field(0, ge=0)
-    reporting_seed: Int = Field(5000, ge=0)
-    #: layouts per kind (cluttered: 12 obstacles, sparse: a few, open: none).
-    kinds: dict[Literal["cluttered", "sparse", "open"], Annotated[Int, Field(ge=0, le=100)]] = \
-        {"cluttered": 2, "sparse": 2, "open": 2}
+    validation_seed: Int = Field(5000, ge=0)
+    test_seed: Int = Field(9000, ge=0)
+    #: layouts per kind of the tuning and validation splits.
+    kinds: LayoutKinds = {"cluttered": 2, "sparse": 2, "open": 2}
+    #: layouts per kind of the test split (the same kinds, fresh seeds).
+    test_kinds: LayoutKinds = {"cluttered": 4, "sparse": 4, "open": 4}
     instances_per_layout: Int = Field(5, ge=1, le=1000)
     n_test_points: Int = Field(35, ge=1, le=5000)
     n_measurements: Int = Field(60, ge=2, le=5000)
@@ -208,13 +216,28 @@ class BenchmarkRandomParams(StrictModel):
 
     @model_validator(mode="after")
     def _disjoint(self):
-        n = sum(self.kinds.values())
-        if n < 1:
-            raise ValueError("kinds must ask for at least one layout")
-        span = 100 * len(self.kinds)
-        if abs(self.tuning_seed - self.reporting_seed) < span:
-            raise ValueError(f"tuning_seed and reporting_seed must be >= {span} apart (disjoint layout seeds)")
+        if sum(self.kinds.values()) < 1 or sum(self.test_kinds.values()) < 1:
+            raise ValueError("kinds and test_kinds must each ask for at least one layout")
+        span = 100 * 3
+        seeds = {"tuning_seed": self.tuning_seed, "validation_seed": self.validation_seed,
+                 "test_seed": self.test_seed}
+        names = list(seeds)
+        for i, a in enumerate(names):
+            for b in names[i + 1:]:
+                if abs(seeds[a] - seeds[b]) < span:
+                    raise ValueError(f"{a} and {b} must be >= {span} apart (disjoint layout seeds)")
         return self
+
+
+class StatisticsParams(StrictModel):
+    """Paired comparisons in every benchmark table (:mod:`pipeline.experiments.stats`)."""
+
+    #: bootstrap resamples of the pairs per interval.
+    n_boot: Int = Field(2000, ge=100, le=1_000_000)
+    #: coverage of every interval.
+    level: Float = Field(0.95, gt=0, lt=1)
+    #: seed of the bootstrap draws.
+    seed: Int = Field(0, ge=0)
 
 
 class Params(PlannerParams):
@@ -224,6 +247,7 @@ class Params(PlannerParams):
     data_dir: Optional[str] = None
     benchmark_synthetic: BenchmarkSyntheticParams = BenchmarkSyntheticParams()
     benchmark_random: BenchmarkRandomParams = BenchmarkRandomParams()
+    statistics: StatisticsParams = StatisticsParams()
     arctic: ArcticParams = ArcticParams()
     arctic_plan: ArcticPlanParams = ArcticPlanParams()
     arctic_sweep: ArcticSweepParams = ArcticSweepParams()

@@ -5,8 +5,8 @@ import pytest
 from pipeline.core.graph import components
 from pipeline.core.scenario import scenario_from_dict, scenario_to_dict, segments_collide
 from pipeline.experiments.layouts import LAYOUT_KINDS, random_layout
-from pipeline.experiments.random_benchmark import random_instances
-from pipeline.stages.params import params_from_dict
+from pipeline.experiments.random_benchmark import random_instances, split_layouts
+from pipeline.stages.params import ParamsError, params_from_dict
 
 
 @pytest.mark.parametrize("kind", sorted(LAYOUT_KINDS))
@@ -21,12 +21,32 @@ def test_layout_valid_and_deterministic(kind):
     scenario_from_dict(scenario_to_dict(a))          # passes the scenario validator
 
 
-def test_tuning_and_reporting_instances_disjoint():
+def test_tuning_and_validation_instances_disjoint():
     small = {"kinds": {"cluttered": 1, "sparse": 0, "open": 1}, "instances_per_layout": 2}
     bench = params_from_dict({"benchmark_random": small}).benchmark_random
     tune = random_instances(bench, "tuning")
-    rep = random_instances(bench, "reporting")
-    assert len(tune) == len(rep) == 4
-    assert not {s.meta["layout_seed"] for s in tune} & {s.meta["layout_seed"] for s in rep}
-    for s in rep:
+    val = random_instances(bench, "validation")
+    assert len(tune) == len(val) == 4
+    assert not {s.meta["layout_seed"] for s in tune} & {s.meta["layout_seed"] for s in val}
+    for s in val:
         assert np.linalg.norm(s.start - s.goal) >= 1.0
+
+
+def _layout_seeds(bench, split):
+    base, kinds = split_layouts(bench, split)
+    return {base + 100 * k + j for k, n in enumerate(kinds.values()) for j in range(n)}
+
+
+def test_three_splits_disjoint_and_test_split_large():
+    """The default test split has >= 60 instances over every layout kind, on seeds no other
+    split uses (checked from the seed arithmetic: no test instance is built here)."""
+    bench = params_from_dict({}).benchmark_random
+    assert bench.split == "test"
+    seeds = {s: _layout_seeds(bench, s) for s in ("tuning", "validation", "test")}
+    assert not seeds["test"] & (seeds["tuning"] | seeds["validation"])
+    assert not seeds["tuning"] & seeds["validation"]
+    _, test_kinds = split_layouts(bench, "test")
+    assert sum(test_kinds.values()) * bench.instances_per_layout >= 60
+    assert set(test_kinds) == set(bench.kinds) and min(test_kinds.values()) >= 1
+    with pytest.raises(ParamsError, match="test_seed"):
+        params_from_dict({"benchmark_random": {"test_seed": 5100}})

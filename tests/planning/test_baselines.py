@@ -1,5 +1,6 @@
 """Single-spline baselines: direct IPOPT and CMA-ES."""
 import numpy as np
+import pytest
 
 from pipeline.planning.baselines import cmaes_fitness, direct_ipopt_from, penetration_depth, plan_cmaes, plan_direct_ipopt
 from pipeline.planning.params import PlannerParams
@@ -109,3 +110,85 @@ def test_cmaes_fitness_equals_common_evaluator_when_feasible():
     f = cmaes_fitness(sc, basis, ctrl[1:-1].reshape(1, -1), 1e3)[0]
     j, _ = evaluate_path(sc, basis @ ctrl)
     assert f == np.float64(f) and abs(f - j) <= 1e-8 * j
+
+
+# --------------------------------------------------------------------------- warm starts, caps, sampling
+
+from pipeline.planning.baselines import fit_control_points, plan_cmaes_warm, plan_direct_ipopt_warm  # noqa: E402
+from pipeline.planning.graph_stage import plan_graph  # noqa: E402
+
+WARM = {"cmaes_warm": {"n_dense": 200, "max_evals": 600, "restarts": 2, "max_iter": 20},
+        "direct_ipopt_warm": {"n_obs": 60, "n_length": 200, "max_iter": 200}}
+
+
+def test_fit_control_points_reproduces_a_spline_and_pins_ends():
+    ctrl = straight_control_points(np.zeros(2), np.array([3.0, 1.0]), 10)
+    ctrl[1:-1] += 0.2 * np.cos(np.arange(8))[:, None]
+    poly = basis_matrix(10, 3, np.linspace(0, 1, 2000)) @ ctrl
+    fit = fit_control_points(poly, 10, 3)
+    np.testing.assert_allclose(fit[[0, -1]], ctrl[[0, -1]])
+    curve = basis_matrix(10, 3, np.linspace(0, 1, 400)) @ fit
+    ref = basis_matrix(10, 3, np.linspace(0, 1, 400)) @ ctrl
+    # the same curve up to the parametrisation: every fitted point lies near the reference curve
+    d = np.min(np.linalg.norm(curve[:, None] - poly[None], axis=2), axis=1)
+    assert d.max() < 0.05 and abs(np.sum(np.linalg.norm(np.diff(curve, axis=0), axis=1))
+                                  - np.sum(np.linalg.norm(np.diff(ref, axis=0), axis=1))) < 0.05
+
+
+def test_warm_baselines_start_from_the_graph_route_and_never_lose_to_it(scenario):
+    p = PlannerParams().with_overrides(WARM)
+    graph_j = finish_route(scenario, "graph", plan_graph(scenario, p.with_overrides(
+        {"graph": {"budget_fraction": 1.0}})), 0.0)["objective"]
+    for fn, name in ((plan_cmaes_warm, "cmaes_warm"), (plan_direct_ipopt_warm, "direct_ipopt_warm")):
+        res = fn(scenario, p)
+        route = finish_route(scenario, name, res, 0.0)
+        st = res.stages[name]
+        assert route["feasible"], (name, route["verification"])
+        sel = res.stages["selected"]
+        assert route["objective"] <= sel["objective_graph"] + 1e-9
+        assert st["start"] == "graph" and st["graph_time_s"] >= 0
+        # anytime: times and J non-decreasing / non-increasing, ending at the returned J
+        t, j = np.array(st["anytime"]).T
+        assert np.all(np.diff(t) >= 0) and np.all(np.diff(j) <= 0)
+        assert j[0] == pytest.approx(sel["objective_graph"])
+        assert j[-1] == pytest.approx(route["objective"], rel=1e-9)
+        assert route["objective"] < graph_j * 1.5
+
+
+def test_cmaes_evaluation_cap_and_restarts(scenario):
+    p = PlannerParams().with_overrides({"cmaes_warm": {"n_dense": 200, "max_evals": 500, "max_iter": 10,
+                                                       "restarts": 3}})
+    st = plan_cmaes_warm(scenario, p).stages["cmaes_warm"]
+    pops = [r["popsize"] for r in st["runs"]]
+    assert st["evaluations"] <= 500 + pops[-1] and st["evaluations"] == sum(r["evaluations"] for r in st["runs"])
+    assert len(pops) >= 2 and all(b == 2 * a for a, b in zip(pops, pops[1:]))     # IPOP doubling
+    assert not st["time_limit_hit"]
+    q = PlannerParams().with_overrides({"cmaes_warm": {"n_dense": 200, "max_evals": 100, "restarts": 3}})
+    st2 = plan_cmaes_warm(scenario, q).stages["cmaes_warm"]
+    assert st2["evaluations"] <= 100 + st2["runs"][-1]["popsize"] and "maxfevals" in st2["stop"]
+
+
+def test_sigma0_is_relative_to_the_domain(scenario):
+    p = PlannerParams().with_overrides({"cmaes_warm": {"n_dense": 100, "max_evals": 50, "sigma0_rel": 0.1}})
+    st = plan_cmaes_warm(scenario, p).stages["cmaes_warm"]
+    assert st["sigma0"] == pytest.approx(0.1 * np.hypot(4.0, 4.0))
+
+
+def test_cmaes_fitness_honours_underway_sampling_and_test_weights():
+    import dataclasses
+
+    sc = scenario(obstacles=False)
+    basis = basis_matrix(14, 3, np.linspace(0, 1, 301))
+    z = []
+    for amp in (0.0, 0.3, 0.6):                       # three candidates of different lengths
+        ctrl = straight_control_points(sc.start, sc.goal, 14)
+        ctrl[1:-1] += amp * np.sin(np.arange(12))[:, None]
+        z.append(ctrl)
+    w = np.linspace(0.5, 2.0, len(sc.test_points))
+    under = dataclasses.replace(sc, measurement_spacing=0.2, test_weights=w)
+    f = cmaes_fitness(under, basis, np.array([c[1:-1].reshape(-1) for c in z]), 0.0)   # objective part
+    for fi, ctrl in zip(f, z):
+        j, meas = evaluate_path(under, basis @ ctrl)
+        assert abs(fi - j) <= 1e-8 * j
+    counts = {len(evaluate_path(under, basis @ c)[1]) for c in z}
+    assert len(counts) == 3                            # the count followed each candidate's length
