@@ -16,7 +16,8 @@ import numpy as np
 from .layouts import random_layout
 from .synthetic import synthetic_instance, win_counts
 
-__all__ = ["random_instances", "split_layouts", "unused_budget", "check_random_targets"]
+__all__ = ["random_instances", "split_layouts", "unused_budget", "check_random_targets", "reviewer_targets",
+           "TUNED_BASELINES"]
 
 def random_instances(bench, split: str | None = None) -> list:
     """All instances (scenarios) of ``split`` (default: ``bench.split``), in a fixed order.
@@ -126,3 +127,46 @@ def check_random_targets(rows: list[dict], kinds: dict) -> dict:
     out["targets"] = t
     out["all_met"] = bool(all(v["met"] for v in t.values()))
     return out
+
+
+#: the tuned, warm-started baselines the best variant must beat.
+TUNED_BASELINES = ("direct_ipopt_warm", "cmaes_warm")
+
+
+def reviewer_targets(analysis: dict, rows: list[dict]) -> dict:
+    """Targets against tuned baselines, with intervals (JSON-ready, measured/goal/met each):
+
+    * the best variant beats each tuned warm baseline on >= 80% of instances, with the
+      interval's lower end >= 65%;
+    * at the best variant's runtime, every baseline holds a worse J on >= 90% of instances;
+    * CMA-ES (cold and warm) needs >= 20x the best variant's runtime to reach its J
+      (median over instances; never reaching counts as infinite);
+    * ``hierarchical`` >= 20x faster than cold CMA-ES in median runtime;
+    * every route of the hierarchical variants and ablations verified.
+    """
+    best = analysis["best_variant"]
+    t: dict = {}
+    comp = {(c["method"], c["baseline"]): c for c in analysis["comparisons"]}
+    for b in TUNED_BASELINES:
+        c = comp.get((best, b))
+        if c is None:
+            continue
+        t[f"best_win_rate_vs_{b}"] = {**_target(c["win_rate"], ">=", 0.80),
+                                      "ci": [c["win_rate_ci_low"], c["win_rate_ci_high"]], "n": c["n"]}
+        t[f"best_win_rate_ci_low_vs_{b}"] = _target(c["win_rate_ci_low"], ">=", 0.65)
+    for a in analysis["anytime"]:
+        t[f"{a['baseline']}_worse_at_best_runtime"] = {
+            **_target(a["worse_at_our_runtime"], ">=", 0.90),
+            "ci": [a["worse_ci_low"], a["worse_ci_high"]], "n": a["n"]}
+        if a["baseline"] in ("cmaes", "cmaes_warm"):
+            t[f"{a['baseline']}_time_to_reach_best_over_best_runtime"] = {
+                **_target(a["reach_ratio_median"], ">=", 20.0),
+                "ci": [a["reach_ratio_ci_low"], a["reach_ratio_ci_high"]], "n": a["n"],
+                "reached_share": a["reached_share"]}
+    summ = {s["method"]: s for s in analysis["summary"]}
+    if "hierarchical" in summ and "cmaes" in summ:
+        t["cmaes_runtime_over_hierarchical"] = _target(
+            summ["cmaes"]["runtime_median_s"] / summ["hierarchical"]["runtime_median_s"], ">=", 20.0)
+    ours = [r for r in rows if r["method"] in analysis["roles"]["variants"] + analysis["roles"]["ablations"]]
+    t["all_hierarchical_routes_verified"] = _target(float(sum(not r["feasible"] for r in ours)), "<=", 0)
+    return {"best_variant": best, "targets": t, "all_met": bool(all(v["met"] for v in t.values()))}

@@ -12,6 +12,8 @@ The API (all functions take 1-D arrays of equal length ``n``, one entry per pair
   the Wilcoxon signed-rank p-value of ``a - b``;
 * :func:`paired_ratio` -- median of the per-pair ratios ``a / b`` with its interval
   and the Wilcoxon p-value of ``log(a / b)``;
+* :func:`ratio_of_medians` -- ``median(a) / median(b)`` (e.g. a speed-up) with its
+  paired-bootstrap interval;
 * :func:`win_rate` -- share of pairs where ``a < b`` (lower is better) with its
   interval and the Wilcoxon p-value of ``a - b``.
 
@@ -33,7 +35,7 @@ import math
 
 import numpy as np
 
-__all__ = ["PairedStat", "median_ci", "paired_difference", "paired_ratio", "win_rate",
+__all__ = ["PairedStat", "median_ci", "paired_difference", "paired_ratio", "win_rate", "ratio_of_medians",
            "finite_for_ranks", "wilcoxon_p"]
 
 
@@ -177,3 +179,21 @@ def win_rate(a, b, *, seed: int, n_boot: int, level: float = 0.95, tol: float = 
     win[np.isinf(a)] = 0.0
     lo, hi = _interval(win[:, None], lambda v: np.mean(v[..., 0], axis=1), seed, n_boot, level)
     return PairedStat(float(np.mean(win)), lo, hi, wilcoxon_p(fa - fb), int(win.size))
+
+
+def ratio_of_medians(a, b, *, seed: int, n_boot: int, level: float = 0.95) -> PairedStat:
+    """``median(a) / median(b)`` of paired samples (n,) with its paired-bootstrap interval (the
+    pairs resampled together) and the Wilcoxon p-value of ``log(a / b)``; e.g. a speed-up of
+    median runtimes. Values must be > 0 (``+inf`` allowed)."""
+    a, b = _pair(a, b)
+    if a.size == 0:
+        return _EMPTY
+    if (a <= 0).any() or (b <= 0).any():
+        raise ValueError("ratio_of_medians needs positive values")
+    v = np.stack([a, b], axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        lo, hi = _interval(v, lambda s: np.median(s[..., 0], axis=1) / np.median(s[..., 1], axis=1),
+                           seed, n_boot, level)
+        est = float(np.median(a) / np.median(b))
+    fa, fb = finite_for_ranks(a, b)
+    return PairedStat(est, lo, hi, wilcoxon_p(np.log(fa) - np.log(fb)), int(a.size))

@@ -11,7 +11,7 @@ import numpy as np
 from ..core.io import atomic_write_text
 
 __all__ = ["PAPER_SYNTHETIC", "PAPER_ARCTIC", "METHOD_NAMES", "summarise", "ratios", "check_targets",
-           "write_table", "format_table", "arctic_estimation_rows"]
+           "write_table", "format_table", "arctic_estimation_rows", "write_benchmark_tables"]
 
 #: The paper's medians on its cluttered synthetic map (objective; runtime in s).
 PAPER_SYNTHETIC = {
@@ -38,6 +38,11 @@ METHOD_NAMES = {
     "graph": "Graph only",
     "direct_ipopt": "CasADi-IPOPT (direct)",
     "cmaes": "CMA-ES",
+    "direct_ipopt_warm": "CasADi-IPOPT (direct), warm start, tuned",
+    "cmaes_warm": "CMA-ES, warm start, tuned",
+    "hierarchical_no_allocation": "Ablation: no budget allocation",
+    "hierarchical_no_pruning": "Ablation: no obstacle pruning",
+    "hierarchical_no_graph": "Ablation: no graph stage",
 }
 
 
@@ -77,14 +82,17 @@ def _stats(x: np.ndarray) -> dict:
     return {"median": float(np.median(x)), "mean": float(np.mean(x)), "std": float(np.std(x))}
 
 
-def summarise(rows: list[dict], methods: list[str], paper: dict | None = None) -> list[dict]:
+def summarise(rows: list[dict], methods: list[str], paper: dict | None = None, st=None) -> list[dict]:
     """One summary row per method.
 
     Objective statistics are over the routes the verifier accepted (an
     infeasible route's objective is not comparable); runtime statistics over
     every run, with the median also given without one-time solver
     construction (``build_s``). ``paper`` adds the paper's medians beside ours.
+    ``st`` (``seed``, ``n_boot``, ``level``) adds the bootstrap interval of each median.
     """
+    from ..experiments.stats import median_ci
+
     out = []
     for m in methods:
         rs = [r for r in rows if r["method"] == m]
@@ -102,6 +110,11 @@ def summarise(rows: list[dict], methods: list[str], paper: dict | None = None) -
             "runtime_std_s": s_rt["std"],
             "runtime_excl_build_median_s": _stats(solve)["median"],
         }
+        if st is not None:
+            kw = dict(seed=st.seed, n_boot=st.n_boot, level=st.level)
+            co, ct = median_ci(obj, **kw), median_ci(rt, **kw)
+            row.update(objective_median_ci_low=co.ci_low, objective_median_ci_high=co.ci_high,
+                       runtime_median_ci_low_s=ct.ci_low, runtime_median_ci_high_s=ct.ci_high)
         if paper is not None:
             row["paper_objective_median"] = paper.get(m, {}).get("objective", math.nan)
             row["paper_runtime_median_s"] = paper.get(m, {}).get("runtime_s", math.nan)
@@ -109,10 +122,18 @@ def summarise(rows: list[dict], methods: list[str], paper: dict | None = None) -
     return out
 
 
-def ratios(summary: list[dict], ours: str = "hierarchical", paper: dict | None = None) -> list[dict]:
-    """Ratios of ``ours`` to each other method: medians of objective and runtime."""
+def ratios(summary: list[dict], ours: str = "hierarchical", paper: dict | None = None,
+           rows: list[dict] | None = None, st=None) -> list[dict]:
+    """Ratios of ``ours`` to each other method: medians of objective and runtime.
+
+    With ``rows`` and ``st`` (``seed``, ``n_boot``, ``level``), each ratio of medians gets its
+    paired-bootstrap interval over the instances both methods ran (objective: verified
+    routes of both; speed-up: all runs)."""
+    from ..experiments.stats import ratio_of_medians
+
     by = {r["method"]: r for r in summary}
     base = by[ours]
+    cell = {(r["instance"], r["method"]): r for r in rows or []}
     out = []
     for m, r in by.items():
         if m == ours:
@@ -123,6 +144,15 @@ def ratios(summary: list[dict], ours: str = "hierarchical", paper: dict | None =
             "runtime_ratio": base["runtime_median_s"] / r["runtime_median_s"],
             "speedup": r["runtime_median_s"] / base["runtime_median_s"],
         }
+        if rows is not None and st is not None:
+            kw = dict(seed=st.seed, n_boot=st.n_boot, level=st.level)
+            both = [k for (k, mm) in cell if mm == ours and (k, m) in cell]
+            fe = [k for k in both if cell[(k, ours)]["feasible"] and cell[(k, m)]["feasible"]]
+            o = ratio_of_medians([cell[(k, ours)]["objective"] for k in fe], [cell[(k, m)]["objective"] for k in fe], **kw)
+            ok = [k for k in both if cell[(k, ours)]["runtime_s"] > 0 and cell[(k, m)]["runtime_s"] > 0]
+            sp = ratio_of_medians([cell[(k, m)]["runtime_s"] for k in ok], [cell[(k, ours)]["runtime_s"] for k in ok], **kw)
+            row.update(objective_ratio_ci_low=o.ci_low, objective_ratio_ci_high=o.ci_high, objective_ratio_n=o.n,
+                       speedup_ci_low=sp.ci_low, speedup_ci_high=sp.ci_high, speedup_n=sp.n)
         if paper is not None:     # same keys on every row (nan where the paper has no number)
             have = m in paper and ours in paper
             row["paper_objective_ratio"] = paper[ours]["objective"] / paper[m]["objective"] if have else math.nan
@@ -148,6 +178,34 @@ def check_targets(summary: list[dict], ratio_rows: list[dict], speedups: dict[st
                  "met": bool(by[m]["speedup"] >= x)} for m, x in speedups.items() if m in by}
     return {"lowest_median_objective": lowest, "speedups": speed,
             "all_met": bool(lowest and all(v["met"] for v in speed.values()))}
+
+
+def write_benchmark_tables(analysis: dict, rep_dir: str | Path, what: str) -> dict:
+    """Write a benchmark's statistics tables (CSV, Markdown, LaTeX) under ``rep_dir``:
+    ``summary_stats`` (per method: median J and runtime with intervals, stage times),
+    ``comparisons`` (paired ratios, win rates with intervals, Wilcoxon p) and ``anytime``
+    (per baseline against the best variant). ``what`` names the instances in the captions.
+    Returns ``{table: [paths]}``."""
+    rep_dir = Path(rep_dir)
+    out = {}
+    if analysis["summary"]:
+        out["summary_stats"] = write_table(
+            analysis["summary"], rep_dir / "summary_stats",
+            caption=f"{what}: median J over all runs (an unverified route counts as worst) and median "
+                    "runtime, each with its bootstrap 95% interval; median time of each stage (s).")
+    if analysis["comparisons"]:
+        out["comparisons"] = write_table(
+            analysis["comparisons"], rep_dir / "comparisons",
+            caption=f"{what}: per-instance paired comparisons; median of J(method)/J(baseline) and the "
+                    "win rate of the method, each with its bootstrap 95% interval; Wilcoxon signed-rank p.")
+    if analysis["anytime"]:
+        out["anytime"] = write_table(
+            analysis["anytime"], rep_dir / "anytime",
+            caption=f"{what}: each baseline against the best variant ({analysis['best_variant']}): time it "
+                    "needs to reach the variant's J over the variant's runtime (median, inf = never), "
+                    "share of instances where it holds a worse J at the variant's runtime, and that J's "
+                    "ratio to the variant's (medians with bootstrap 95% intervals).")
+    return out
 
 
 def _fmt(v) -> str:

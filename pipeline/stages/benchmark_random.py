@@ -1,5 +1,7 @@
 """Stage ``benchmark_random``: every method on instances of random layouts (cluttered,
-sparse, open); tables, metrics with the issue's targets (met/missed), wall time."""
+sparse, open) of one split (``benchmark_random.split``: the test split by default);
+tables with paired statistics, anytime profiles, metrics with the targets (met/missed),
+wall time."""
 from __future__ import annotations
 
 import importlib.util
@@ -10,13 +12,20 @@ from ..core.io import write_json
 from ..core.paths import project_path as _path
 from ..core.routes import read_route
 from ..core.scenario import save_scenario
-from ..experiments.random_benchmark import check_random_targets, random_instances, unused_budget
+from ..experiments.comparisons import benchmark_analysis
+from ..experiments.random_benchmark import check_random_targets, random_instances, reviewer_targets, unused_budget
 from ..experiments.runner import read_rows, run_pairs, write_rows
-from ..experiments.synthetic import win_counts
-from ..reporting import tables as report
+from ..experiments.stats import median_ci
+from ..reporting import figures, tables as report
 from .params import Params
 
 __all__ = ["run_benchmark_random"]
+
+
+def _target_line(name: str, v: dict) -> str:
+    """One printed line per target: measured value (interval, n), goal, met/MISSED."""
+    ci = f" [{v['ci'][0]:.3g}, {v['ci'][1]:.3g}], n={v['n']}" if "ci" in v else ""
+    return f"{name}: measured {v['measured']:.3g}{ci} (goal {v['goal']}): {'met' if v['met'] else 'MISSED'}"
 
 #: optional method -> module it needs
 _OPTIONAL = {"sgptools": "sgptools"}
@@ -43,40 +52,56 @@ def run_benchmark_random(params: Params) -> dict:
     write_rows(out_dir / "results.csv", rows)
     rows = read_rows(out_dir / "results.csv")
     kinds = {k: s.meta["layout_kind"] for k, s in enumerate(instances)}
+    routes = {(r["instance"], r["method"]): read_route(r["route_file"]) if r["route_file"] else None for r in rows}
     for r in rows:
         r["kind"] = kinds[r["instance"]]
-        r["unused_budget"] = unused_budget(read_route(r["route_file"])) if r["route_file"] else float("nan")
+        route = routes[(r["instance"], r["method"])]
+        r["unused_budget"] = unused_budget(route) if route else float("nan")
 
+    st = params.statistics
+    analysis = benchmark_analysis(rows, routes, instances, methods, st)
     result = {"split": bench.split, "n_instances": len(instances),
-              "n_layouts": int(sum(int(c) for c in bench.kinds.values())),
+              "n_layouts": len({s.meta["layout_seed"] for s in instances}),
+              "statistics": {"n_boot": st.n_boot, "level": st.level, "seed": st.seed},
               "methods": methods, "skipped_optional_methods": skipped, "by_kind": {}}
-    summary = report.summarise(rows, methods)
+    summary = report.summarise(rows, methods, st=st)
     report.write_table(summary, rep_dir / "summary",
                        caption=f"Random layouts ({bench.split} seeds), {len(instances)} instances: "
                                "objective over verified routes, runtime over all runs.")
     result["summary"] = {r["method"]: r for r in summary}
-    for kind in bench.kinds:
+    what = f"Random layouts ({bench.split} split, {len(instances)} instances)"
+    report.write_benchmark_tables(analysis, rep_dir, what)
+    result.update(summary_stats=analysis["summary"], comparisons=analysis["comparisons"],
+                  anytime=analysis["anytime"], roles=analysis["roles"])
+    result["by_kind_stats"] = {}
+    for kind in dict.fromkeys(kinds.values()):
         sub = [r for r in rows if r["kind"] == kind]
-        s = report.summarise(sub, methods)
+        s = report.summarise(sub, methods, st=st)
         report.write_table(s, rep_dir / f"summary_{kind}", caption=f"Random {kind} layouts.")
         result["by_kind"][kind] = {r["method"]: r for r in s}
-    hier = [m for m in methods if m.startswith("hierarchical")]
-    wins = []
-    for h in hier:
-        for m, w in win_counts(rows, h, methods).items():
-            wins.append({"method": h, "baseline": m, **w})
-    if wins:
-        report.write_table(wins, rep_dir / "wins", caption="Per-instance wins of each hierarchical variant.")
-        result["wins"] = wins
-    ub = [{"method": m, "unused_budget_median": float(sorted(x)[len(x) // 2]) if x else float("nan"),
+        sub_inst = {r["instance"] for r in sub}
+        sub_an = benchmark_analysis(sub, {k: v for k, v in routes.items() if k[0] in sub_inst}, instances,
+                                    methods, st)
+        report.write_benchmark_tables(sub_an, rep_dir / kind, f"Random {kind} layouts ({len(sub_inst)} instances)")
+        result["by_kind_stats"][kind] = {"summary_stats": sub_an["summary"], "comparisons": sub_an["comparisons"],
+                                         "anytime": sub_an["anytime"], "best_variant": sub_an["best_variant"]}
+    figures.anytime_figure(analysis["profiles"], kinds, methods, rep_dir / "anytime_profiles")
+    # per-instance wins, ties and losses with the win rate's interval: the comparisons table
+    result["wins"] = [{k: c[k] for k in ("method", "baseline", "wins", "ties", "losses", "win_rate",
+                                         "win_rate_ci_low", "win_rate_ci_high", "wilcoxon_p", "n")}
+                      for c in analysis["comparisons"]]
+    ub = [{"method": m, **median_ci(x, seed=st.seed, n_boot=st.n_boot, level=st.level).as_dict("unused_budget_median_"),
            "unused_budget_max": max(x) if x else float("nan")}
           for m in methods for x in [[r["unused_budget"] for r in rows if r["method"] == m and r["feasible"]]]]
     report.write_table(ub, rep_dir / "unused_budget", caption="Unused budget (fraction of B) of verified routes.")
     result["unused_budget"] = {r["method"]: r for r in ub}
     result.update(check_random_targets(rows, kinds))
+    rev = reviewer_targets(analysis, rows)
+    result["reviewer_targets"] = rev["targets"]
+    result["reviewer_targets_all_met"] = rev["all_met"]
+    result["best_variant_stats"] = rev["best_variant"]
     result["wall_time_s"] = time.perf_counter() - t0
-    lines = [f"{k}: measured {v['measured']:.3g} (goal {v['goal']}): {'met' if v['met'] else 'MISSED'}"
-             for k, v in result.get("targets", {}).items()]
+    lines = [_target_line(k, v) for k, v in {**result.get("targets", {}), **rev["targets"]}.items()]
     print(f"benchmark_random ({bench.split} seeds, best variant {result.get('best_variant')}):\n  "
           + "\n  ".join(lines) + f"\n  wall time {result['wall_time_s']:.1f} s", file=sys.stderr)
     write_json(_path(bench.metrics), result)

@@ -77,3 +77,14 @@ def test_bad_input_is_refused():
     assert empty.n == 0 and math.isnan(empty.estimate)
     assert set(stats.median_ci([1.0, 2.0], seed=0, n_boot=10).as_dict("J_")) == {
         "J_estimate", "J_ci_low", "J_ci_high", "J_p_value", "J_n"}
+
+
+def test_ratio_of_medians_resamples_pairs():
+    rng = np.random.default_rng(5)
+    b = rng.lognormal(0.0, 1.0, size=50)
+    a = 20.0 * b                          # a constant speed-up of 20 on every pair
+    s = stats.ratio_of_medians(a, b, seed=0, n_boot=500)
+    assert s.estimate == pytest.approx(20.0)
+    assert s.ci_low == pytest.approx(20.0) and s.ci_high == pytest.approx(20.0)
+    with pytest.raises(ValueError, match="positive"):
+        stats.ratio_of_medians([0.0], [1.0], seed=0, n_boot=10)
