@@ -6,8 +6,9 @@ from ..core.io import write_json
 from ..core.paths import project_path as _path
 from ..core.routes import read_route
 from ..core.scenario import load_scenario, save_scenario
+from ..experiments.comparisons import benchmark_analysis
 from ..experiments.runner import read_rows, run_pairs, write_rows
-from ..experiments.synthetic import direct_panels, synthetic_instance, win_counts
+from ..experiments.synthetic import direct_panels, synthetic_instance
 from ..reporting import figures, tables as report
 from ..planning.params import PlannerParams
 from .params import BenchmarkSyntheticParams, Params
@@ -50,20 +51,35 @@ def run_benchmark_synthetic(params: Params) -> dict:
     write_rows(out_dir / "results.csv", rows)
     rows = read_rows(out_dir / "results.csv")
 
+    st = params.statistics
+    routes = {(r["instance"], r["method"]): read_route(r["route_file"]) if r["route_file"] else None for r in rows}
+    analysis = benchmark_analysis(rows, routes, instances, methods, st)
+    what = f"Synthetic cluttered map ({len(instances)} instances)"
+    report.write_benchmark_tables(analysis, rep_dir, what)
+    figures.anytime_figure(analysis["profiles"], {k: "synthetic map" for k in range(len(instances))}, methods,
+                           rep_dir / "anytime_profiles")
     paper = report.PAPER_SYNTHETIC
-    summary = report.summarise(rows, methods, paper)
+    summary = report.summarise(rows, methods, paper, st=st)
     report.write_table(summary, rep_dir / "summary",
                        caption=f"Synthetic cluttered map, {len(instances)} instances: objective over "
                                f"verified routes, runtime over all runs; paper medians beside ours.")
-    result = {"n_instances": len(instances), "methods": {r["method"]: r for r in summary}}
+    result = {"n_instances": len(instances), "methods": {r["method"]: r for r in summary},
+              "statistics": {"n_boot": st.n_boot, "level": st.level, "seed": st.seed},
+              "summary_stats": analysis["summary"], "comparisons": analysis["comparisons"],
+              "anytime": analysis["anytime"], "best_variant": analysis["best_variant"], "roles": analysis["roles"]}
     if "hierarchical" in methods and len(methods) > 1:
-        rat = report.ratios(summary, "hierarchical", paper)
+        rat = report.ratios(summary, "hierarchical", paper, rows=rows, st=st)
         report.write_table(rat, rep_dir / "ratios",
-                           caption="Hierarchical / baseline: ratio of medians (objective, runtime).")
+                           caption="Hierarchical / baseline: ratio of medians (objective over instances both "
+                                   "verified, runtime speed-up over all) with paired-bootstrap 95% intervals.")
         result["ratios"] = {r["baseline"]: r for r in rat}
-        result["wins"] = win_counts(rows, "hierarchical", methods)
-        wins = [{"baseline": m, **w} for m, w in result["wins"].items()]
-        report.write_table(wins, rep_dir / "wins", caption="Per-instance wins of hierarchical.")
+        wins = [{"baseline": c["baseline"], **{k: c[k] for k in ("wins", "ties", "losses", "win_rate",
+                                                                "win_rate_ci_low", "win_rate_ci_high",
+                                                                "wilcoxon_p", "n")}}
+                for c in analysis["comparisons"] if c["method"] == "hierarchical"]
+        result["wins"] = {w["baseline"]: w for w in wins}
+        report.write_table(wins, rep_dir / "wins", caption="Per-instance wins of hierarchical, win rate with "
+                                                           "its bootstrap 95% interval, Wilcoxon signed-rank p.")
         targets = {m: float(x) for m, x in (bench.speedup_targets or {}).items()}
         result["targets"] = report.check_targets(summary, rat, targets)
         _print_targets(result["targets"])

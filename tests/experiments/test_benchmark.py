@@ -89,14 +89,18 @@ def test_small_preset_outputs_complete_and_consistent(tmp_path):
         rep = verify_route(scen, route)
         assert rep["ok"] == (r["feasible"] == "True") == route["feasible"]
         assert float(r["objective"]) == pytest.approx(route["objective"], rel=1e-12)
-    for stem in ("summary", "ratios", "wins"):
+    for stem in ("summary", "ratios", "wins", "summary_stats", "comparisons", "anytime"):
         for ext in ("csv", "md", "tex"):
             assert (tmp_path / "rep" / f"{stem}.{ext}").stat().st_size > 0
-    for stem in ("boxplots", "routes_instance", "direct_spline_local_minima"):
+    for stem in ("boxplots", "routes_instance", "direct_spline_local_minima", "anytime_profiles"):
         for ext in ("pdf", "png"):
             assert (tmp_path / "rep" / f"{stem}.{ext}").stat().st_size > 1000
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics == json.loads(json.dumps(result)) and set(metrics["methods"]) == set(methods)
+    for w in metrics["wins"].values():           # every win count comes with its interval
+        assert 0 <= w["win_rate_ci_low"] <= w["win_rate"] <= w["win_rate_ci_high"] <= 1
+    for r in metrics["ratios"].values():
+        assert r["speedup_ci_low"] <= r["speedup"] <= r["speedup_ci_high"]
     goals = metrics["targets"]
     assert set(goals["speedups"]) == {"direct_ipopt", "cmaes"}
     for m, g in goals["speedups"].items():

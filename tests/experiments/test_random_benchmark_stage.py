@@ -45,3 +45,13 @@ def test_random_stage_statistics_anytime_and_targets(tmp_path):
     for v in rt.values():
         assert v["met"] == (np.isfinite(v["measured"]) and (v["measured"] >= float(v["goal"].split()[1])
                             if v["goal"].startswith(">=") else v["measured"] <= float(v["goal"].split()[1])))
+    # the Markdown section is rendered from these metrics: every win count it quotes is theirs
+    from pipeline.reporting.benchmark_text import render_benchmark_sections
+
+    md = render_benchmark_sections(None, metrics)
+    assert "Random layouts" in md and "Split `tuning`: 2 instances" in md
+    for c in metrics["comparisons"]:
+        if c["method"] == "hierarchical":
+            assert f"lower J on {c['wins']} of {c['n']} instances" in md
+    for k, v in rt.items():
+        assert f"`{k}`" in md and ("**met**" if v["met"] else "**missed**") in md.split(f"`{k}`")[1].split("\n")[0]
