@@ -19,6 +19,7 @@ allocation:
   eps_rel: 0.01
   alpha: 10.0
   max_iter: 500
+  mode: nlp               # nlp (the paper's) | edge_length (budget split by edge length: an ablation)
 refinement:
   degree: 3
   n_control: 5
@@ -169,7 +170,9 @@ benchmark_synthetic:
   n_test_points: 35
   n_measurements: 60
   min_separation: 1.0
-  methods: [hierarchical, hierarchical_coupled, hierarchical_polish, graph, direct_ipopt, cmaes]
+  methods: [hierarchical, hierarchical_coupled, hierarchical_polish, graph, direct_ipopt, cmaes,
+            direct_ipopt_warm, cmaes_warm, hierarchical_no_allocation, hierarchical_no_pruning,
+            hierarchical_no_graph]
   n_jobs: 2
   backend: processes       # processes (worker processes here) | dask (needs 'distributed')
   scheduler: null          # dask scheduler address; null: a local cluster
@@ -192,7 +195,9 @@ benchmark_random:         # random layouts; three disjoint seed ranges, one per 
   n_test_points: 35
   n_measurements: 60
   min_separation: 1.0
-  methods: [hierarchical, hierarchical_coupled, hierarchical_polish, graph, direct_ipopt, cmaes]
+  methods: [hierarchical, hierarchical_coupled, hierarchical_polish, graph, direct_ipopt, cmaes,
+            direct_ipopt_warm, cmaes_warm, hierarchical_no_allocation, hierarchical_no_pruning,
+            hierarchical_no_graph]
   optional_methods: [sgptools]
   n_jobs: 2
   backend: processes

@@ -23,7 +23,8 @@ from . import stats
 
 __all__ = ["objective_vectors", "paired_comparisons", "route_profile", "best_so_far", "time_to_reach",
            "anytime_comparison", "median_profile", "stage_times", "STAGE_TIME_KEYS", "ABLATIONS",
-           "method_roles", "summary_rows", "benchmark_analysis"]
+           "method_roles", "summary_rows", "benchmark_analysis", "add_median_intervals", "add_ratio_intervals",
+           "median_profiles"]
 
 #: stage timings a route may carry in ``stages["timings"]`` (seconds), in pipeline order.
 STAGE_TIME_KEYS = ("graph_s", "allocation_s", "refinement_s", "redistribution_s", "coupled_s", "polish_s")
@@ -245,3 +246,59 @@ def benchmark_analysis(rows: list[dict], routes: dict, instances: list, methods:
     anytime = anytime_comparison(profiles, rows, best, roles["baselines"], st) if best else []
     return {"summary": summary, "comparisons": comps, "best_variant": best, "anytime": anytime,
             "profiles": profiles, "roles": roles}
+
+
+def add_median_intervals(summary: list[dict], rows: list[dict], st) -> list[dict]:
+    """Copies of ``summary`` rows (``pipeline.reporting.tables.summarise``) with the bootstrap
+    interval of each median: ``objective_median_ci_low/high`` (verified routes) and
+    ``runtime_median_ci_low/high_s`` (all runs)."""
+    kw = dict(seed=st.seed, n_boot=st.n_boot, level=st.level)
+    out = []
+    for s in summary:
+        rs = [r for r in rows if r["method"] == s["method"]]
+        co = stats.median_ci([r["objective"] for r in rs if r["feasible"]], **kw)
+        ct = stats.median_ci([r["runtime_s"] for r in rs if np.isfinite(r["runtime_s"])], **kw)
+        out.append({**s, "objective_median_ci_low": co.ci_low, "objective_median_ci_high": co.ci_high,
+                    "runtime_median_ci_low_s": ct.ci_low, "runtime_median_ci_high_s": ct.ci_high})
+    return out
+
+
+def add_ratio_intervals(ratio_rows: list[dict], rows: list[dict], ours: str, st) -> list[dict]:
+    """Copies of ``ratio_rows`` (``pipeline.reporting.tables.ratios``) with the paired-bootstrap
+    interval of each ratio of medians over the instances both methods ran: the objective
+    ratio over those both verified (``objective_ratio_ci_low/high``, ``_n``), the speed-up
+    over all (``speedup_ci_low/high``, ``_n``)."""
+    kw = dict(seed=st.seed, n_boot=st.n_boot, level=st.level)
+    cell = {(r["instance"], r["method"]): r for r in rows}
+    out = []
+    for row in ratio_rows:
+        m = row["baseline"]
+        both = [k for (k, mm) in cell if mm == ours and (k, m) in cell]
+        fe = [k for k in both if cell[(k, ours)]["feasible"] and cell[(k, m)]["feasible"]]
+        o = stats.ratio_of_medians([cell[(k, ours)]["objective"] for k in fe],
+                                   [cell[(k, m)]["objective"] for k in fe], **kw)
+        ok = [k for k in both if cell[(k, ours)]["runtime_s"] > 0 and cell[(k, m)]["runtime_s"] > 0]
+        sp = stats.ratio_of_medians([cell[(k, m)]["runtime_s"] for k in ok],
+                                    [cell[(k, ours)]["runtime_s"] for k in ok], **kw)
+        out.append({**row, "objective_ratio_ci_low": o.ci_low, "objective_ratio_ci_high": o.ci_high,
+                    "objective_ratio_n": o.n, "speedup_ci_low": sp.ci_low, "speedup_ci_high": sp.ci_high,
+                    "speedup_n": sp.n})
+    return out
+
+
+def median_profiles(profiles: dict, kinds: dict, methods: list[str], n_grid: int = 200) -> dict:
+    """Median anytime profiles per layout kind for the figure: ``{"grid": (g,) log-spaced
+    seconds, "kinds": {kind: {"n": instances, "median": {method: (g,) J}}}}`` (``inf`` where
+    fewer than half of the kind's instances hold a verified route yet)."""
+    ts = [p[:, 0] for p in profiles.values() if len(p)]
+    all_t = np.concatenate(ts) if ts else np.array([1e-3, 1.0])
+    pos = all_t[all_t > 0]
+    lo = max(1e-4, float(pos.min()) / 2) if pos.size else 1e-3
+    grid = np.geomspace(lo, max(float(all_t.max()) * 1.5, 2 * lo), n_grid)
+    by_kind: dict = {}
+    for k, kind in kinds.items():
+        by_kind.setdefault(kind, []).append(k)
+    return {"grid": grid, "kinds": {
+        kind: {"n": len(inst), "median": {m: median_profile([profiles.get((k, m), np.empty((0, 2))) for k in inst],
+                                                            grid) for m in methods}}
+        for kind, inst in by_kind.items()}}

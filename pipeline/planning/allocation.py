@@ -23,7 +23,8 @@ import numpy as np
 
 from .solver_cache import default_cache
 
-__all__ = ["AllocationResult", "focal_distances", "coverage", "project_allocation", "allocate_budget"]
+__all__ = ["AllocationResult", "focal_distances", "coverage", "project_allocation", "allocate_budget",
+           "proportional_allocation"]
 
 
 @dataclass
@@ -102,6 +103,20 @@ def project_allocation(lengths: np.ndarray, lower: np.ndarray, budget: float) ->
         i = int(np.argmax(out - lower))
         out[i] = max(lower[i], out[i] - 2.0 * excess - np.spacing(out[i]))
     return out
+
+
+def proportional_allocation(u: np.ndarray, v: np.ndarray, budget: float) -> AllocationResult:
+    """The budget split in proportion to the edge lengths ``|u_e - v_e|`` (E,): no NLP (the
+    ablation of stage (ii)). Each edge gets ``budget * |u_e - v_e| / sum |u - v|``."""
+    import time
+
+    t0 = time.perf_counter()
+    lower = np.linalg.norm(np.asarray(v, float).reshape(-1, 2) - np.asarray(u, float).reshape(-1, 2), axis=1)
+    total = float(np.sum(lower))
+    lengths = lower * (budget / total) if total > 0 else np.full(len(lower), budget / max(1, len(lower)))
+    lengths = project_allocation(np.maximum(lengths, lower), lower, budget)
+    return AllocationResult(lengths=lengths, lower=lower, covered=float("nan"), status="edge_length",
+                            success=True, iterations=0, runtime_s=time.perf_counter() - t0, build_time_s=0.0)
 
 
 def allocate_budget(

@@ -20,7 +20,8 @@ __all__ = ["MethodName", "GraphParams", "AllocationParams", "RefinementParams", 
 
 #: The planning methods (:data:`pipeline.planning.registry.METHODS` maps each to its function).
 MethodName = Literal["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph", "direct_ipopt",
-                     "cmaes", "direct_ipopt_warm", "cmaes_warm", "sgptools"]
+                     "cmaes", "direct_ipopt_warm", "cmaes_warm", "hierarchical_no_allocation",
+                     "hierarchical_no_pruning", "hierarchical_no_graph", "sgptools"]
 
 
 class GraphParams(StrictModel):
@@ -45,6 +46,9 @@ class AllocationParams(StrictModel):
     #: sharpness of the smooth max-coverage (log-sum-exp) surrogate.
     alpha: Float = Field(10.0, gt=0)
     max_iter: Int = Field(500, ge=1)
+    #: ``nlp``: the paper's max-coverage NLP; ``edge_length``: the budget split in proportion to
+    #: the edge lengths (the ablation ``hierarchical_no_allocation``).
+    mode: Literal["nlp", "edge_length"] = "nlp"
 
 
 class RefinementParams(StrictModel):

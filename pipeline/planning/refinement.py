@@ -52,7 +52,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .allocation import allocate_budget
+from .allocation import allocate_budget, proportional_allocation
 from .graph_stage import graph_stage, graph_stage_details
 from .params import PlannerParams, RefinementParams
 from ..core.routes import PlanResult
@@ -484,8 +484,11 @@ def refine_segments(scenario: Scenario, params: PlannerParams, vertex_path):
     r_kernel = scenario.kernel.influence_radius(acfg.eps_rel * scenario.kernel.variance)
 
     t0 = time.perf_counter()
-    alloc = allocate_budget(u, v, scenario.test_points, scenario.budget, r_kernel,
-                            alpha=acfg.alpha, max_iter=acfg.max_iter)
+    if acfg.mode == "edge_length":
+        alloc = proportional_allocation(u, v, scenario.budget)
+    else:
+        alloc = allocate_budget(u, v, scenario.test_points, scenario.budget, r_kernel,
+                                alpha=acfg.alpha, max_iter=acfg.max_iter)
     t_alloc = time.perf_counter() - t0
 
     n_s = segment_sample_counts(alloc.lengths, scenario.n_measurements, rcfg)

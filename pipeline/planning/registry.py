@@ -29,6 +29,9 @@ METHODS = {
     "cmaes": "pipeline.planning.baselines:plan_cmaes",
     "direct_ipopt_warm": "pipeline.planning.baselines:plan_direct_ipopt_warm",
     "cmaes_warm": "pipeline.planning.baselines:plan_cmaes_warm",
+    "hierarchical_no_allocation": "pipeline.planning.ablations:plan_hierarchical_no_allocation",
+    "hierarchical_no_pruning": "pipeline.planning.ablations:plan_hierarchical_no_pruning",
+    "hierarchical_no_graph": "pipeline.planning.ablations:plan_hierarchical_no_graph",
     # optional extra [peers]; raises a PlanningError naming the extra when not installed
     "sgptools": "pipeline.planning.peers:plan_sgptools",
 }
@@ -76,6 +79,9 @@ FALLBACKS = {
     "cmaes": ("straight_line", _straight_line),
     "direct_ipopt_warm": ("graph", "pipeline.planning.graph_stage:plan_graph"),
     "cmaes_warm": ("graph", "pipeline.planning.graph_stage:plan_graph"),
+    "hierarchical_no_allocation": ("graph", "pipeline.planning.graph_stage:plan_graph"),
+    "hierarchical_no_pruning": ("graph", "pipeline.planning.graph_stage:plan_graph"),
+    "hierarchical_no_graph": ("straight_line", _straight_line),
 }
 
 

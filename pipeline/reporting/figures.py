@@ -117,44 +117,28 @@ def boxplots(rows: list[dict], methods: list[str], stem: str | Path) -> list[Pat
 
 
 @styled
-def anytime_figure(profiles: dict, kinds: dict, methods: list[str], stem: str | Path,
-                   n_grid: int = 200) -> list[Path]:
-    """Median anytime profile per layout kind: J of the best verified route held against wall time.
-
-    ``profiles`` maps ``(instance, method)`` to a (k, 2) ``[t_s, J]`` profile
-    (:func:`pipeline.experiments.comparisons.route_profile`); ``kinds`` maps instance ->
-    layout kind (one panel each). The median is over the kind's instances at each of
-    ``n_grid`` log-spaced times; it is drawn where at least half of them hold a verified
-    route. Log time axis."""
-    from ..experiments.comparisons import median_profile
-
-    by_kind: dict = {}
-    for k, kind in kinds.items():
-        by_kind.setdefault(kind, []).append(k)
-    ts = [p[:, 0] for p in profiles.values() if len(p)]
-    all_t = np.concatenate(ts) if ts else np.array([1e-3, 1.0])
-    lo, hi = max(1e-4, float(np.min(all_t[all_t > 0])) / 2 if np.any(all_t > 0) else 1e-3), float(np.max(all_t)) * 1.5
-    grid = np.geomspace(lo, max(hi, 2 * lo), n_grid)
-    fig, axes = plt.subplots(1, len(by_kind), figsize=(2.6 * len(by_kind) + 1.0, 2.6), squeeze=False)
-    for ax, (kind, inst) in zip(axes[0], by_kind.items()):
-        for m in methods:
-            med = median_profile([profiles.get((k, m), np.empty((0, 2))) for k in inst], grid)
+def anytime_figure(curves: dict, stem: str | Path) -> list[Path]:
+    """Median anytime profiles, one panel per layout kind: J of the best verified route held
+    against wall time (log axis). ``curves`` as from
+    :func:`pipeline.experiments.comparisons.median_profiles`; a curve is drawn where it is
+    finite (at least half of the kind's instances hold a verified route)."""
+    grid, kinds = np.asarray(curves["grid"]), curves["kinds"]
+    fig, axes = plt.subplots(1, len(kinds), figsize=(2.6 * len(kinds) + 1.0, 2.6), squeeze=False)
+    handles: dict = {}
+    for ax, (kind, c) in zip(axes[0], kinds.items()):
+        for m, med in c["median"].items():
+            med = np.asarray(med, float)
             ok = np.isfinite(med)
             if ok.any():
                 st = _style(m)
-                ax.step(grid[ok], med[ok], where="post", color=st["color"], label=st["label"], lw=1.2)
+                (h,) = ax.step(grid[ok], med[ok], where="post", color=st["color"], label=st["label"], lw=1.2)
+                handles.setdefault(st["label"], h)
         ax.set_xscale("log")
-        ax.set_title(f"{kind} ({len(inst)} instances)")
+        ax.set_title(f"{kind} ({c['n']} instances)")
         ax.set_xlabel("wall time (s)")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("median J of best verified route")
-    handles, labels = axes[0][0].get_legend_handles_labels()
-    for ax in axes[0][1:]:
-        for h, lab in zip(*ax.get_legend_handles_labels()):
-            if lab not in labels:
-                handles.append(h)
-                labels.append(lab)
-    fig.legend(handles, labels, loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False)
+    fig.legend(list(handles.values()), list(handles), loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False)
     fig.tight_layout()
     return save_figure(fig, stem)
 

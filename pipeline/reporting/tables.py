@@ -82,17 +82,15 @@ def _stats(x: np.ndarray) -> dict:
     return {"median": float(np.median(x)), "mean": float(np.mean(x)), "std": float(np.std(x))}
 
 
-def summarise(rows: list[dict], methods: list[str], paper: dict | None = None, st=None) -> list[dict]:
+def summarise(rows: list[dict], methods: list[str], paper: dict | None = None) -> list[dict]:
     """One summary row per method.
 
     Objective statistics are over the routes the verifier accepted (an
     infeasible route's objective is not comparable); runtime statistics over
     every run, with the median also given without one-time solver
     construction (``build_s``). ``paper`` adds the paper's medians beside ours.
-    ``st`` (``seed``, ``n_boot``, ``level``) adds the bootstrap interval of each median.
+    (:func:`pipeline.experiments.comparisons.add_median_intervals` adds the intervals.)
     """
-    from ..experiments.stats import median_ci
-
     out = []
     for m in methods:
         rs = [r for r in rows if r["method"] == m]
@@ -110,11 +108,6 @@ def summarise(rows: list[dict], methods: list[str], paper: dict | None = None, s
             "runtime_std_s": s_rt["std"],
             "runtime_excl_build_median_s": _stats(solve)["median"],
         }
-        if st is not None:
-            kw = dict(seed=st.seed, n_boot=st.n_boot, level=st.level)
-            co, ct = median_ci(obj, **kw), median_ci(rt, **kw)
-            row.update(objective_median_ci_low=co.ci_low, objective_median_ci_high=co.ci_high,
-                       runtime_median_ci_low_s=ct.ci_low, runtime_median_ci_high_s=ct.ci_high)
         if paper is not None:
             row["paper_objective_median"] = paper.get(m, {}).get("objective", math.nan)
             row["paper_runtime_median_s"] = paper.get(m, {}).get("runtime_s", math.nan)
@@ -122,18 +115,11 @@ def summarise(rows: list[dict], methods: list[str], paper: dict | None = None, s
     return out
 
 
-def ratios(summary: list[dict], ours: str = "hierarchical", paper: dict | None = None,
-           rows: list[dict] | None = None, st=None) -> list[dict]:
-    """Ratios of ``ours`` to each other method: medians of objective and runtime.
-
-    With ``rows`` and ``st`` (``seed``, ``n_boot``, ``level``), each ratio of medians gets its
-    paired-bootstrap interval over the instances both methods ran (objective: verified
-    routes of both; speed-up: all runs)."""
-    from ..experiments.stats import ratio_of_medians
-
+def ratios(summary: list[dict], ours: str = "hierarchical", paper: dict | None = None) -> list[dict]:
+    """Ratios of ``ours`` to each other method: medians of objective and runtime
+    (:func:`pipeline.experiments.comparisons.add_ratio_intervals` adds their intervals)."""
     by = {r["method"]: r for r in summary}
     base = by[ours]
-    cell = {(r["instance"], r["method"]): r for r in rows or []}
     out = []
     for m, r in by.items():
         if m == ours:
@@ -144,15 +130,6 @@ def ratios(summary: list[dict], ours: str = "hierarchical", paper: dict | None =
             "runtime_ratio": base["runtime_median_s"] / r["runtime_median_s"],
             "speedup": r["runtime_median_s"] / base["runtime_median_s"],
         }
-        if rows is not None and st is not None:
-            kw = dict(seed=st.seed, n_boot=st.n_boot, level=st.level)
-            both = [k for (k, mm) in cell if mm == ours and (k, m) in cell]
-            fe = [k for k in both if cell[(k, ours)]["feasible"] and cell[(k, m)]["feasible"]]
-            o = ratio_of_medians([cell[(k, ours)]["objective"] for k in fe], [cell[(k, m)]["objective"] for k in fe], **kw)
-            ok = [k for k in both if cell[(k, ours)]["runtime_s"] > 0 and cell[(k, m)]["runtime_s"] > 0]
-            sp = ratio_of_medians([cell[(k, m)]["runtime_s"] for k in ok], [cell[(k, ours)]["runtime_s"] for k in ok], **kw)
-            row.update(objective_ratio_ci_low=o.ci_low, objective_ratio_ci_high=o.ci_high, objective_ratio_n=o.n,
-                       speedup_ci_low=sp.ci_low, speedup_ci_high=sp.ci_high, speedup_n=sp.n)
         if paper is not None:     # same keys on every row (nan where the paper has no number)
             have = m in paper and ours in paper
             row["paper_objective_ratio"] = paper[ours]["objective"] / paper[m]["objective"] if have else math.nan

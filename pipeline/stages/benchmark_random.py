@@ -12,7 +12,8 @@ from ..core.io import write_json
 from ..core.paths import project_path as _path
 from ..core.routes import read_route
 from ..core.scenario import save_scenario
-from ..experiments.comparisons import benchmark_analysis
+from ..experiments.comparisons import (add_median_intervals, add_ratio_intervals, benchmark_analysis,
+                                         median_profiles)
 from ..experiments.random_benchmark import check_random_targets, random_instances, reviewer_targets, unused_budget
 from ..experiments.runner import read_rows, run_pairs, write_rows
 from ..experiments.stats import median_ci
@@ -64,7 +65,7 @@ def run_benchmark_random(params: Params) -> dict:
               "n_layouts": len({s.meta["layout_seed"] for s in instances}),
               "statistics": {"n_boot": st.n_boot, "level": st.level, "seed": st.seed},
               "methods": methods, "skipped_optional_methods": skipped, "by_kind": {}}
-    summary = report.summarise(rows, methods, st=st)
+    summary = add_median_intervals(report.summarise(rows, methods), rows, st)
     report.write_table(summary, rep_dir / "summary",
                        caption=f"Random layouts ({bench.split} seeds), {len(instances)} instances: "
                                "objective over verified routes, runtime over all runs.")
@@ -76,7 +77,7 @@ def run_benchmark_random(params: Params) -> dict:
     result["by_kind_stats"] = {}
     for kind in dict.fromkeys(kinds.values()):
         sub = [r for r in rows if r["kind"] == kind]
-        s = report.summarise(sub, methods, st=st)
+        s = add_median_intervals(report.summarise(sub, methods), sub, st)
         report.write_table(s, rep_dir / f"summary_{kind}", caption=f"Random {kind} layouts.")
         result["by_kind"][kind] = {r["method"]: r for r in s}
         sub_inst = {r["instance"] for r in sub}
@@ -85,7 +86,7 @@ def run_benchmark_random(params: Params) -> dict:
         report.write_benchmark_tables(sub_an, rep_dir / kind, f"Random {kind} layouts ({len(sub_inst)} instances)")
         result["by_kind_stats"][kind] = {"summary_stats": sub_an["summary"], "comparisons": sub_an["comparisons"],
                                          "anytime": sub_an["anytime"], "best_variant": sub_an["best_variant"]}
-    figures.anytime_figure(analysis["profiles"], kinds, methods, rep_dir / "anytime_profiles")
+    figures.anytime_figure(median_profiles(analysis["profiles"], kinds, methods), rep_dir / "anytime_profiles")
     # per-instance wins, ties and losses with the win rate's interval: the comparisons table
     result["wins"] = [{k: c[k] for k in ("method", "baseline", "wins", "ties", "losses", "win_rate",
                                          "win_rate_ci_low", "win_rate_ci_high", "wilcoxon_p", "n")}

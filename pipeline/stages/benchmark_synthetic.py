@@ -6,7 +6,8 @@ from ..core.io import write_json
 from ..core.paths import project_path as _path
 from ..core.routes import read_route
 from ..core.scenario import load_scenario, save_scenario
-from ..experiments.comparisons import benchmark_analysis
+from ..experiments.comparisons import (add_median_intervals, add_ratio_intervals, benchmark_analysis,
+                                         median_profiles)
 from ..experiments.runner import read_rows, run_pairs, write_rows
 from ..experiments.synthetic import direct_panels, synthetic_instance
 from ..reporting import figures, tables as report
@@ -56,10 +57,10 @@ def run_benchmark_synthetic(params: Params) -> dict:
     analysis = benchmark_analysis(rows, routes, instances, methods, st)
     what = f"Synthetic cluttered map ({len(instances)} instances)"
     report.write_benchmark_tables(analysis, rep_dir, what)
-    figures.anytime_figure(analysis["profiles"], {k: "synthetic map" for k in range(len(instances))}, methods,
-                           rep_dir / "anytime_profiles")
+    figures.anytime_figure(median_profiles(analysis["profiles"], {k: "synthetic map" for k in range(len(instances))},
+                                           methods), rep_dir / "anytime_profiles")
     paper = report.PAPER_SYNTHETIC
-    summary = report.summarise(rows, methods, paper, st=st)
+    summary = add_median_intervals(report.summarise(rows, methods, paper), rows, st)
     report.write_table(summary, rep_dir / "summary",
                        caption=f"Synthetic cluttered map, {len(instances)} instances: objective over "
                                f"verified routes, runtime over all runs; paper medians beside ours.")
@@ -68,7 +69,7 @@ def run_benchmark_synthetic(params: Params) -> dict:
               "summary_stats": analysis["summary"], "comparisons": analysis["comparisons"],
               "anytime": analysis["anytime"], "best_variant": analysis["best_variant"], "roles": analysis["roles"]}
     if "hierarchical" in methods and len(methods) > 1:
-        rat = report.ratios(summary, "hierarchical", paper, rows=rows, st=st)
+        rat = add_ratio_intervals(report.ratios(summary, "hierarchical", paper), rows, "hierarchical", st)
         report.write_table(rat, rep_dir / "ratios",
                            caption="Hierarchical / baseline: ratio of medians (objective over instances both "
                                    "verified, runtime speed-up over all) with paired-bootstrap 95% intervals.")

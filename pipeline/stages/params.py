@@ -51,7 +51,9 @@ class BenchmarkSyntheticParams(StrictModel):
     n_measurements: Int = Field(60, ge=2, le=5000)
     min_separation: Float = Field(1.0, ge=0)
     methods: list[MethodName] = Field(["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph",
-                                       "direct_ipopt", "cmaes"], min_length=1)
+                                       "direct_ipopt", "cmaes", "direct_ipopt_warm", "cmaes_warm",
+                                       "hierarchical_no_allocation", "hierarchical_no_pruning",
+                                       "hierarchical_no_graph"], min_length=1)
     n_jobs: Int = Field(2, ge=1, le=64)
     backend: Backend = "processes"
     #: dask scheduler address; null: a local cluster.
@@ -204,7 +206,9 @@ class BenchmarkRandomParams(StrictModel):
     n_measurements: Int = Field(60, ge=2, le=5000)
     min_separation: Float = Field(1.0, ge=0)
     methods: list[MethodName] = Field(["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph",
-                                       "direct_ipopt", "cmaes"], min_length=1)
+                                       "direct_ipopt", "cmaes", "direct_ipopt_warm", "cmaes_warm",
+                                       "hierarchical_no_allocation", "hierarchical_no_pruning",
+                                       "hierarchical_no_graph"], min_length=1)
     #: run only when their package is importable (sgptools: pip install -e ".[peers]").
     optional_methods: list[MethodName] = ["sgptools"]
     n_jobs: Int = Field(2, ge=1, le=64)
