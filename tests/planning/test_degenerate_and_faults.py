@@ -10,8 +10,13 @@ from pipeline.planning.params import PlannerParams
 
 from tests.conftest import BASE
 
-FAST = PlannerParams().with_overrides({"cmaes": {"max_iter": 20}, "direct_ipopt": {"max_iter": 30}})
-METHODS = ["graph", "hierarchical", "direct_ipopt", "cmaes"]
+FAST = PlannerParams().with_overrides({"cmaes": {"max_iter": 20}, "direct_ipopt": {"max_iter": 30},
+                                       "cmaes_warm": {"max_evals": 200}, "direct_ipopt_warm": {"max_iter": 30}})
+METHODS = ["graph", "hierarchical", "direct_ipopt", "cmaes", "direct_ipopt_warm", "cmaes_warm",
+           "hierarchical_no_allocation", "hierarchical_no_pruning", "hierarchical_no_graph"]
+#: methods that always end with a verified route (the graph route is their floor)
+GRAPH_FLOOR = ("graph", "hierarchical", "direct_ipopt_warm", "cmaes_warm", "hierarchical_no_allocation",
+               "hierarchical_no_pruning")
 
 
 def _scen(**changes):
@@ -34,7 +39,7 @@ DEGENERATE = {
 def test_degenerate_cases_give_verified_routes(case, method):
     s = _scen(**DEGENERATE[case])
     r = plan(s, method, FAST)
-    if method in ("graph", "hierarchical") or case in ("start_equals_goal", "single_edge_graph", "no_obstacles"):
+    if method in GRAPH_FLOOR or case in ("start_equals_goal", "single_edge_graph", "no_obstacles"):
         assert r["feasible"], (case, method, r["status"], r["verification"])
     else:   # a baseline that misses at 20-30 iterations: a clear rejection, never a wrong "feasible"
         assert r["feasible"] or (r["verification"]["violations"] and r["status"])
