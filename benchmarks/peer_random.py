@@ -1,7 +1,7 @@
 """The random-layout benchmark with the optional sgptools peer, for an environment that
 has the ``[peers]`` extra (TensorFlow, GPflow) installed.
 
-Runs our graph-based methods and ``sgptools`` on the same reporting instances as the
+Runs our graph-based methods and ``sgptools`` on the same instances (``benchmark_random.split``) as the
 ``benchmark_random`` stage (CMA-ES and direct IPOPT are left out to keep it short;
 their numbers are in ``reports/random``) and writes ``reports/random_peers/*`` and
 ``metrics/benchmark_random_peers.json``; routes go to ``--routes`` (not tracked).
