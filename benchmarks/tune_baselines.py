@@ -82,6 +82,11 @@ def _run(instances, methods, planner, out: Path, tag: str) -> list[dict]:
     return rows
 
 
+def _nanmedian(x) -> float:
+    x = np.asarray(x, float)
+    return float(np.median(x[np.isfinite(x)])) if np.isfinite(x).any() else float("nan")
+
+
 def _j(rows) -> np.ndarray:
     return np.array([r["objective"] if r["feasible"] else np.inf for r in sorted(rows, key=lambda r: r["instance"])])
 
@@ -97,7 +102,7 @@ def _row(label: str, method: str, rows: list[dict], ref: np.ndarray, ref_name: s
         f"J / {ref_name} (median ratio)": ratio.estimate,
         f"wins vs {ref_name}": win.estimate, "wins ci low": win.ci_low, "wins ci high": win.ci_high,
         "Wilcoxon p": win.p_value,
-        "median cost (evals / iters)": float(np.nanmedian([r.get("cost", np.nan) for r in rows])),
+        "median cost (evals / iters)": _nanmedian([r.get("cost", np.nan) for r in rows]),
         "median wall s": float(np.median([r["runtime_s"] for r in rows])),
         "load avg": float(np.mean([r.get("load", np.nan) for r in rows])),
     }
@@ -127,9 +132,12 @@ def main() -> None:
             print(f"{method:18s} {label:36s} median J {log[-1]['median J']:7.2f}  wins vs {best_ref} "
                   f"{log[-1][f'wins vs {best_ref}']:.0%}  cost {log[-1]['median cost (evals / iters)']:.0f}  "
                   f"wall {log[-1]['median wall s']:.2f} s (load {log[-1]['load avg']:.1f})", flush=True)
-    write_table(log, a.log, caption=f"Baseline tuning on the random-layout tuning split ({len(instances)} "
-                                    f"instances): median J with its bootstrap {st.level:.0%} interval, "
-                                    f"win rate against {best_ref} with its interval and the Wilcoxon p-value.")
+            # the log grows one configuration at a time, so an interrupted search keeps what it did
+            write_table(log, a.log, caption=f"Baseline tuning on the random-layout tuning split ({len(instances)} "
+                                            f"instances): median J with its bootstrap {st.level:.0%} interval, "
+                                            f"win rate against {best_ref} with its interval and the Wilcoxon "
+                                            "p-value; cost: CMA-ES evaluations or IPOPT iterations; wall time "
+                                            "under the load average shown (a shared machine).")
 
 
 if __name__ == "__main__":
