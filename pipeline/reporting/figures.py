@@ -22,6 +22,13 @@ METHOD_STYLE = {
     "graph": {"color": "#0072B2", "label": "Graph only"},
     "direct_ipopt": {"color": "#009E73", "label": "CasADi-IPOPT (direct)"},
     "cmaes": {"color": "#CC79A7", "label": "CMA-ES"},
+    "hierarchical_coupled": {"color": "#E69F00", "label": "Hierarchical, coupled segments (ours)"},
+    "hierarchical_polish": {"color": "#56B4E9", "label": "Hierarchical + joint polish (ours)"},
+    "direct_ipopt_warm": {"color": "#009E73", "label": "CasADi-IPOPT, warm start", "linestyle": "--"},
+    "cmaes_warm": {"color": "#CC79A7", "label": "CMA-ES, warm start", "linestyle": "--"},
+    "hierarchical_no_allocation": {"color": "#D55E00", "label": "Ablation: no allocation", "linestyle": ":"},
+    "hierarchical_no_pruning": {"color": "#D55E00", "label": "Ablation: no pruning", "linestyle": "-."},
+    "hierarchical_no_graph": {"color": "#000000", "label": "Ablation: no graph stage", "linestyle": ":"},
 }
 
 #: rcParams applied inside every figure function (never at import time).
@@ -131,7 +138,8 @@ def anytime_figure(curves: dict, stem: str | Path) -> list[Path]:
             ok = np.isfinite(med)
             if ok.any():
                 st = _style(m)
-                (h,) = ax.step(grid[ok], med[ok], where="post", color=st["color"], label=st["label"], lw=1.2)
+                (h,) = ax.step(grid[ok], med[ok], where="post", color=st["color"], label=st["label"], lw=1.2,
+                               ls=st.get("linestyle", "-"))
                 handles.setdefault(st["label"], h)
         ax.set_xscale("log")
         ax.set_title(f"{kind} ({c['n']} instances)")
