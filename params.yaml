@@ -127,7 +127,7 @@ cmaes:
 # direct_ipopt / cmaes, their own values; capped by iterations / evaluations, wall time
 # only as a safety net (so results do not depend on the machine)
 direct_ipopt_warm:
-  n_control: 14
+  n_control: 28            # chosen on the tuning split (benchmarks/tune_baselines.md)
   degree: 3
   max_iter: 1000
   n_samples: null

@@ -40,7 +40,7 @@ from pipeline.stages.params import load_params  # noqa: E402
 
 #: method -> (configuration name, overrides of the method's section); the first entry
 #: of each method is "the cold method's settings, warm-started", the rest vary one or
-#: two knobs around the chosen default.
+#: two knobs around the chosen default (the section's defaults in params.yaml).
 SEARCH = {
     "cmaes_warm": [
         ("cold settings, warm start", {"sigma0_rel": None, "sigma0": 0.3, "restarts": 0, "max_evals": None}),
@@ -53,10 +53,10 @@ SEARCH = {
         ("sigma 0.02, 2 restarts, 13k evals", {"max_evals": 13000}),
     ],
     "direct_ipopt_warm": [
-        ("cold settings, warm start", {}),
+        ("cold settings (14 control points), warm start", {"n_control": 14}),
         ("10 control points", {"n_control": 10}),
         ("20 control points", {"n_control": 20}),
-        ("28 control points", {"n_control": 28}),
+        ("28 control points (default)", {"n_control": 28}),
         ("max_iter 200", {"max_iter": 200}),
         ("tol 1e-4", {"tol": 1e-4}),
         ("clearance 0.01", {"clearance": 0.01}),
@@ -123,21 +123,22 @@ def main() -> None:
     best_ref = min(["hierarchical", "hierarchical_polish"], key=lambda m: np.median(_j(by_ref[m])))
     ref_j = _j(by_ref[best_ref])
     log = [_row("(reference)", m, by_ref[m], ref_j, best_ref, st) for m in REFERENCE]
-    for method in a.method.split(","):
-        for label, ov in SEARCH[method]:
-            planner = params.planner().with_overrides({method: ov})
-            tag = f"{method}__{hashlib.sha1(json.dumps(ov, sort_keys=True).encode()).hexdigest()[:10]}"
-            rows = _run(instances, [method], planner, out, tag)
-            log.append(_row(label, method, rows, ref_j, best_ref, st))
-            print(f"{method:18s} {label:36s} median J {log[-1]['median J']:7.2f}  wins vs {best_ref} "
-                  f"{log[-1][f'wins vs {best_ref}']:.0%}  cost {log[-1]['median cost (evals / iters)']:.0f}  "
-                  f"wall {log[-1]['median wall s']:.2f} s (load {log[-1]['load avg']:.1f})", flush=True)
-            # the log grows one configuration at a time, so an interrupted search keeps what it did
-            write_table(log, a.log, caption=f"Baseline tuning on the random-layout tuning split ({len(instances)} "
-                                            f"instances): median J with its bootstrap {st.level:.0%} interval, "
-                                            f"win rate against {best_ref} with its interval and the Wilcoxon "
-                                            "p-value; cost: CMA-ES evaluations or IPOPT iterations; wall time "
-                                            "under the load average shown (a shared machine).")
+    todo = [(m, label, ov, f"{m}__{hashlib.sha1(json.dumps(ov, sort_keys=True).encode()).hexdigest()[:10]}")
+            for m in a.method.split(",") for label, ov in SEARCH[m]]
+    todo.sort(key=lambda t: not (out / f"{t[3]}.pkl").exists())      # logged runs first, then the new ones
+    for method, label, ov, tag in todo:
+        planner = params.planner().with_overrides({method: ov})
+        rows = _run(instances, [method], planner, out, tag)
+        log.append(_row(label, method, rows, ref_j, best_ref, st))
+        print(f"{method:18s} {label:36s} median J {log[-1]['median J']:7.2f}  wins vs {best_ref} "
+              f"{log[-1][f'wins vs {best_ref}']:.0%}  cost {log[-1]['median cost (evals / iters)']:.0f}  "
+              f"wall {log[-1]['median wall s']:.2f} s (load {log[-1]['load avg']:.1f})", flush=True)
+        # the log grows one configuration at a time, so an interrupted search keeps what it did
+        write_table(log, a.log, caption=f"Baseline tuning on the random-layout tuning split ({len(instances)} "
+                                        f"instances): median J with its bootstrap {st.level:.0%} interval, "
+                                        f"win rate against {best_ref} with its interval and the Wilcoxon "
+                                        "p-value; cost: CMA-ES evaluations or IPOPT iterations; wall time "
+                                        "under the load average shown (a shared machine).")
 
 
 if __name__ == "__main__":

@@ -233,8 +233,10 @@ class CmaesParams(StrictModel):
 
 class DirectIpoptWarmParams(DirectIpoptParams):
     """``direct_ipopt_warm``: direct IPOPT from the graph route (the ablation "graph stage +
-    one NLP, no allocation"); iteration-capped, wall time only as a safety net."""
+    one NLP, no allocation"); iteration-capped, wall time only as a safety net. 28 control
+    points: chosen on the tuning split (10, 14, 20, 28 tried; benchmarks/tune_baselines.md)."""
 
+    n_control: Int = Field(28, ge=2, le=256)
     start: Literal["straight", "graph"] = "graph"
     time_limit_s: Optional[Float] = Field(300.0, gt=0)
 
