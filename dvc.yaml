@@ -5,7 +5,7 @@ stages:
       pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py, pipeline/stages/errors.py,
       pipeline/stages/params.py, pipeline/stages/benchmark_synthetic.py, pipeline/arctic/__init__.py, pipeline/arctic/params.py,
       pipeline/stages/resources.py]
-    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, benchmark_synthetic]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, direct_ipopt_warm, cmaes_warm, benchmark_synthetic, statistics]
     outs: [data/processed/synthetic, reports/synthetic]
     metrics:
     - metrics/benchmark_synthetic.json: {cache: false}
@@ -15,7 +15,7 @@ stages:
     deps: [pipeline/core, pipeline/planning, pipeline/experiments, pipeline/reporting, pipeline/stages/__init__.py, pipeline/stages/errors.py,
       pipeline/stages/params.py, pipeline/stages/benchmark_random.py, pipeline/__init__.py, pipeline/__main__.py, pipeline/arctic/__init__.py,
       pipeline/arctic/params.py, pipeline/cli.py, pipeline/stages/resources.py]
-    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, benchmark_random]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, direct_ipopt_warm, cmaes_warm, benchmark_random, statistics]
     outs: [data/processed/random, reports/random]
     metrics:
     - metrics/benchmark_random.json: {cache: false}
@@ -325,6 +325,8 @@ stages:
       - sgptools
       - direct_ipopt
       - cmaes
+      - direct_ipopt_warm
+      - cmaes_warm
       - data_dir
       - arctic.data_dir
       - 'arctic.cases.${key}'
@@ -404,6 +406,8 @@ stages:
     - sgptools
     - direct_ipopt
     - cmaes
+    - direct_ipopt_warm
+    - cmaes_warm
     - arctic.settings
     - arctic.out_dir
     - arctic_sweep
@@ -490,6 +494,8 @@ stages:
     - sgptools
     - direct_ipopt
     - cmaes
+    - direct_ipopt_warm
+    - cmaes_warm
     - arctic.out_dir
     - arctic_ice
     - arctic_plan.n_cruises
@@ -536,6 +542,8 @@ stages:
     - sgptools
     - direct_ipopt
     - cmaes
+    - direct_ipopt_warm
+    - cmaes_warm
     - replan
     - vessel.speed_knots
     outs:

@@ -19,6 +19,11 @@ METHODS = {
     "hierarchical_polish": "pipeline.planning.polish:plan_hierarchical_polish",
     "direct_ipopt": "pipeline.planning.baselines:plan_direct_ipopt",
     "cmaes": "pipeline.planning.baselines:plan_cmaes",
+    "direct_ipopt_warm": "pipeline.planning.baselines:plan_direct_ipopt_warm",
+    "cmaes_warm": "pipeline.planning.baselines:plan_cmaes_warm",
+    "hierarchical_no_allocation": "pipeline.planning.ablations:plan_hierarchical_no_allocation",
+    "hierarchical_no_pruning": "pipeline.planning.ablations:plan_hierarchical_no_pruning",
+    "hierarchical_no_graph": "pipeline.planning.ablations:plan_hierarchical_no_graph",
     # optional extra [peers]; raises a PlanningError naming the extra when not installed
     "sgptools": "pipeline.planning.peers:plan_sgptools",
 }

@@ -63,6 +63,11 @@ FALLBACKS = {
     "hierarchical_polish": ("graph", "pipeline.planning.graph_stage:plan_graph"),
     "direct_ipopt": ("straight_line", _straight_line),
     "cmaes": ("straight_line", _straight_line),
+    "direct_ipopt_warm": ("graph", "pipeline.planning.graph_stage:plan_graph"),
+    "cmaes_warm": ("graph", "pipeline.planning.graph_stage:plan_graph"),
+    "hierarchical_no_allocation": ("graph", "pipeline.planning.graph_stage:plan_graph"),
+    "hierarchical_no_pruning": ("graph", "pipeline.planning.graph_stage:plan_graph"),
+    "hierarchical_no_graph": ("straight_line", _straight_line),
 }
 
 

@@ -14,7 +14,7 @@ from ..core.geometry import Circle
 from ..core.scenario import Scenario
 from .styles import method_style
 
-__all__ = ["STYLE", "styled", "save_figure", "plot_map", "plot_route", "boxplots",
+__all__ = ["STYLE", "styled", "save_figure", "plot_map", "plot_route", "boxplots", "anytime_figure",
            "routes_figure", "two_panel_figure"]
 
 #: rcParams applied inside every figure function (never at import time).
@@ -101,6 +101,34 @@ def boxplots(rows: list[dict], methods: list[str], stem: str | Path) -> list[Pat
         n_all = sum(r["method"] == m for r in rows)
         axes[0].annotate(f"{len(d)}/{n_all} feas.", (i + 1, 1.0), xycoords=("data", "axes fraction"),
                          ha="center", va="bottom", fontsize=6)
+    fig.tight_layout()
+    return save_figure(fig, stem)
+
+
+@styled
+def anytime_figure(curves: dict, stem: str | Path) -> list[Path]:
+    """Median anytime profiles, one panel per layout kind: J of the best verified route held
+    against wall time (log axis). ``curves`` as from
+    :func:`pipeline.experiments.comparisons.median_profiles`; a curve is drawn where it is
+    finite (at least half of the kind's instances hold a verified route)."""
+    grid, kinds = np.asarray(curves["grid"]), curves["kinds"]
+    fig, axes = plt.subplots(1, len(kinds), figsize=(2.6 * len(kinds) + 1.0, 2.6), squeeze=False)
+    handles: dict = {}
+    for ax, (kind, c) in zip(axes[0], kinds.items()):
+        for m, med in c["median"].items():
+            med = np.asarray(med, float)
+            ok = np.isfinite(med)
+            if ok.any():
+                st = method_style(m)
+                (h,) = ax.step(grid[ok], med[ok], where="post", color=st.color, label=st.label, lw=1.2,
+                               ls=st.linestyle)
+                handles.setdefault(st.label, h)
+        ax.set_xscale("log")
+        ax.set_title(f"{kind} ({c['n']} instances)")
+        ax.set_xlabel("wall time (s)")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("median J of best verified route")
+    fig.legend(list(handles.values()), list(handles), loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False)
     fig.tight_layout()
     return save_figure(fig, stem)
 

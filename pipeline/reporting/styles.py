@@ -41,6 +41,11 @@ METHOD_STYLES = {
     "graph": MethodStyle("Graph only", "#0072B2", "^"),
     "direct_ipopt": MethodStyle("CasADi-IPOPT (direct)", "#009E73", "v"),
     "cmaes": MethodStyle("CMA-ES", "#CC79A7", "P"),
+    "direct_ipopt_warm": MethodStyle("CasADi-IPOPT (direct), warm start, tuned", "#117733", "v", "--"),
+    "cmaes_warm": MethodStyle("CMA-ES, warm start, tuned", "#AA4499", "P", "--"),
+    "hierarchical_no_allocation": MethodStyle("Ablation: no budget allocation", "#DDCC77", "<", ":"),
+    "hierarchical_no_pruning": MethodStyle("Ablation: no obstacle pruning", "#88CCEE", ">", "-."),
+    "hierarchical_no_graph": MethodStyle("Ablation: no graph stage", "#44AA99", "*", ":"),
     "sgptools": MethodStyle("SGP-Tools ContinuousSGP (peer)", "#999933", "X"),
 }
 

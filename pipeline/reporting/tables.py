@@ -12,7 +12,7 @@ from ..core.io import atomic_write_text
 from .styles import method_label
 
 __all__ = ["PAPER_SYNTHETIC", "PAPER_ARCTIC", "summarise", "ratios", "check_targets",
-           "write_table", "format_table", "arctic_estimation_rows"]
+           "write_table", "format_table", "arctic_estimation_rows", "write_benchmark_tables"]
 
 #: The paper's medians on its cluttered synthetic map (objective; runtime in s).
 PAPER_SYNTHETIC = {
@@ -73,6 +73,7 @@ def summarise(rows: list[dict], methods: list[str], paper: dict | None = None) -
     infeasible route's objective is not comparable); runtime statistics over
     every run, with the median also given without one-time solver
     construction (``build_s``). ``paper`` adds the paper's medians beside ours.
+    (:func:`pipeline.experiments.comparisons.add_median_intervals` adds the intervals.)
     """
     out = []
     for m in methods:
@@ -99,7 +100,8 @@ def summarise(rows: list[dict], methods: list[str], paper: dict | None = None) -
 
 
 def ratios(summary: list[dict], ours: str = "hierarchical", paper: dict | None = None) -> list[dict]:
-    """Ratios of ``ours`` to each other method: medians of objective and runtime."""
+    """Ratios of ``ours`` to each other method: medians of objective and runtime
+    (:func:`pipeline.experiments.comparisons.add_ratio_intervals` adds their intervals)."""
     by = {r["method"]: r for r in summary}
     base = by[ours]
     out = []
@@ -137,6 +139,34 @@ def check_targets(summary: list[dict], ratio_rows: list[dict], speedups: dict[st
                  "met": bool(by[m]["speedup"] >= x)} for m, x in speedups.items() if m in by}
     return {"lowest_median_objective": lowest, "speedups": speed,
             "all_met": bool(lowest and all(v["met"] for v in speed.values()))}
+
+
+def write_benchmark_tables(analysis: dict, rep_dir: str | Path, what: str) -> dict:
+    """Write a benchmark's statistics tables (CSV, Markdown, LaTeX) under ``rep_dir``:
+    ``summary_stats`` (per method: median J and runtime with intervals, stage times),
+    ``comparisons`` (paired ratios, win rates with intervals, Wilcoxon p) and ``anytime``
+    (per baseline against the best variant). ``what`` names the instances in the captions.
+    Returns ``{table: [paths]}``."""
+    rep_dir = Path(rep_dir)
+    out = {}
+    if analysis["summary"]:
+        out["summary_stats"] = write_table(
+            analysis["summary"], rep_dir / "summary_stats",
+            caption=f"{what}: median J over all runs (an unverified route counts as worst) and median "
+                    "runtime, each with its bootstrap 95% interval; median time of each stage (s).")
+    if analysis["comparisons"]:
+        out["comparisons"] = write_table(
+            analysis["comparisons"], rep_dir / "comparisons",
+            caption=f"{what}: per-instance paired comparisons; median of J(method)/J(baseline) and the "
+                    "win rate of the method, each with its bootstrap 95% interval; Wilcoxon signed-rank p.")
+    if analysis["anytime"]:
+        out["anytime"] = write_table(
+            analysis["anytime"], rep_dir / "anytime",
+            caption=f"{what}: each baseline against the best variant ({analysis['best_variant']}): time it "
+                    "needs to reach the variant's J over the variant's runtime (median, inf = never), "
+                    "share of instances where it holds a worse J at the variant's runtime, and that J's "
+                    "ratio to the variant's (medians with bootstrap 95% intervals).")
+    return out
 
 
 def _fmt(v) -> str:

@@ -15,7 +15,8 @@ from .errors import StageError
 
 __all__ = ["STAGES", "CASE_STAGES", "StageError", "run_stage", "split_stage_name", "stage_keys"]
 
-_PLANNER = ("seed", "graph", "allocation", "refinement", "coupled", "polish", "sgptools", "direct_ipopt", "cmaes")
+_PLANNER = ("seed", "graph", "allocation", "refinement", "coupled", "polish", "sgptools", "direct_ipopt", "cmaes",
+            "direct_ipopt_warm", "cmaes_warm")
 _DATA = ("data_dir", "arctic.data_dir")
 _CASE = "arctic.cases.{case}"
 
@@ -24,8 +25,8 @@ _CASE = "arctic.cases.{case}"
 #: ``arctic.cases``) also takes the case name, and ``{case}`` in its keys is that name.
 STAGES: dict[str, tuple[str, tuple[str, ...]]] = {
     "benchmark_synthetic": ("pipeline.stages.benchmark_synthetic:run_benchmark_synthetic",
-                            _PLANNER + ("benchmark_synthetic",)),
-    "benchmark_random": ("pipeline.stages.benchmark_random:run_benchmark_random", _PLANNER + ("benchmark_random",)),
+                            _PLANNER + ("benchmark_synthetic", "statistics")),
+    "benchmark_random": ("pipeline.stages.benchmark_random:run_benchmark_random", _PLANNER + ("benchmark_random", "statistics")),
     "arctic_era5": ("pipeline.stages.arctic:run_era5", ("arctic.cases", "arctic.era5", "arctic.frame")),
     "arctic_frame": ("pipeline.stages.arctic:run_frame", ("arctic.frame", "arctic.out_dir")),
     "arctic_obstacles": ("pipeline.stages.arctic:run_obstacles",
