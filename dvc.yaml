@@ -20,6 +20,16 @@ stages:
     metrics:
     - metrics/benchmark_random.json: {cache: false}
     - metrics/resources/benchmark_random.json: {cache: false}
+  benchmark_scaling:
+    cmd: python -m pipeline stage benchmark_scaling
+    deps: [pipeline/core, pipeline/planning, pipeline/experiments, pipeline/reporting, pipeline/stages/__init__.py, pipeline/stages/errors.py,
+      pipeline/stages/params.py, pipeline/stages/benchmark_scaling.py, pipeline/__init__.py, pipeline/__main__.py, pipeline/arctic/__init__.py,
+      pipeline/arctic/params.py, pipeline/cli.py, pipeline/stages/resources.py]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, benchmark_scaling]
+    outs: [data/processed/scaling, reports/scaling]
+    metrics:
+    - metrics/benchmark_scaling.json: {cache: false}
+    - metrics/resources/benchmark_scaling.json: {cache: false}
   arctic_era5:
     cmd: python -m pipeline stage arctic_era5
     deps: [pipeline/core, pipeline/arctic, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py,

@@ -8,7 +8,7 @@ seed: 0
 data_dir: null            # null: $PIPELINE_DATA_DIR, else ../shared/data
 
 graph:                    # stage (i): globally optimal graph path
-  method: bnb             # bnb (exact branch-and-bound) | miqp (cvxpy + SCIP)
+  method: bnb             # bnb (branch-and-bound, best first: anytime) | bnb_dfs (depth first) | miqp (cvxpy + SCIP)
   time_limit_s: 60.0
   snap_tol: 1.0e-6
   budget_fraction: 0.8    # graph stage plans within 0.8 B; allocation/refinement use all of B (paper: 1.0)
@@ -154,6 +154,30 @@ benchmark_random:         # random layouts; tune on split: tuning only, report o
   report_dir: reports/random
   metrics: metrics/benchmark_random.json
   overrides: {}
+
+benchmark_scaling:        # cost of each hierarchical stage against one size varied at a time
+  preset: default         # default: sizes (about 3 min); full: full_sizes (about an hour on 2 cores)
+  sizes: {vertices: [11, 25, 50], obstacles: [12, 100, 400], test_points: [35, 200, 1000], measurements: [60, 200, 500]}
+  full_sizes:
+    vertices: [11, 25, 50, 100, 150, 200]
+    obstacles: [12, 100, 300, 1000, 2000, 5000]
+    test_points: [35, 100, 300, 1000, 2000]
+    measurements: [60, 120, 250, 500, 1000]
+  n_seeds: 2
+  seed: 0
+  n_jobs: 2
+  backend: processes      # processes | dask (scheduler: a dask.distributed address; null: a local cluster)
+  scheduler: null
+  out_dir: data/processed/scaling
+  report_dir: reports/scaling
+  metrics: metrics/benchmark_scaling.json
+  overrides: {graph: {time_limit_s: 10.0}, refinement: {n_jobs: 1}}
+  targets:
+    large: {vertices: 150, obstacles: 1000, test_points: 2000}
+    min_improvement: 0.1
+    max_exponent: {obstacles: 1.1, test_points: 1.2}
+    graph_vertices: 150
+    graph_time_s: 60.0
 
 arctic:
   data_dir: null

@@ -17,7 +17,8 @@ import time
 import numpy as np
 
 from pipeline.core.gp import SEKernel
-from pipeline.planning.graph_search import branch_and_bound, solve_miqp
+from pipeline.planning.graph_miqp import solve_miqp
+from pipeline.planning.graph_search import branch_and_bound
 from pipeline.core.graph import delaunay_graph, shortest_path_lengths
 from pipeline.core.graph import Graph
 

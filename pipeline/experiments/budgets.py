@@ -60,8 +60,8 @@ def budget_scenarios(scenario: Scenario, budgets) -> tuple[list[Scenario], dict[
     return out, skipped
 
 
-def plan_budgets(scenarios: list[Scenario], methods: list[str], params: dict, out_dir: Path, *,
-                 n_jobs: int = 2, backend: str = "loky", desc: str = "budgets") -> list[dict]:
+def plan_budgets(scenarios: list[Scenario], methods: list[str], params, out_dir: Path, *,
+                 n_jobs: int, backend: str, desc: str = "budgets") -> list[dict]:
     """Every (budget scenario, method) pair on the parallel backend of :func:`run_pairs`.
 
     The slowest methods go first so that the pool stays busy; rows come back

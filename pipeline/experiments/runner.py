@@ -13,13 +13,27 @@ from pathlib import Path
 from ..core.scenario import Scenario, scenario_to_dict
 from ..planning.params import PlannerParams
 
-__all__ = ["run_pairs", "ROW_FIELDS", "write_rows", "read_rows", "solver_build_seconds"]
+__all__ = ["run_pairs", "run_jobs", "check_backend", "BACKENDS", "ROW_FIELDS", "write_rows", "read_rows",
+           "solver_build_seconds"]
 
 
 ROW_FIELDS = [
     "instance", "seed", "method", "objective", "runtime_s", "build_s", "length", "budget",
-    "feasible", "status", "violations", "route_file",
+    "feasible", "status", "violations", "graph_gap", "route_file",
 ]
+
+#: Parallel engines of :func:`run_jobs`: long-lived local worker processes, or a
+#: ``dask.distributed`` cluster.
+BACKENDS = ("processes", "dask")
+
+
+def check_backend(backend: str) -> str:
+    """``backend`` if it is one of :data:`BACKENDS`; otherwise a :class:`PipelineError` naming it."""
+    if backend not in BACKENDS:
+        from ..core.errors import PipelineError
+
+        raise PipelineError(f"unknown parallel backend {backend!r}; choose one of {list(BACKENDS)}")
+    return backend
 
 
 def solver_build_seconds(stages: dict) -> float:
@@ -51,9 +65,13 @@ def die_with_parent() -> None:
         pass
 
 
-def stop_workers(pool) -> None:
-    """Cancel queued jobs and terminate the worker processes of a ``ProcessPoolExecutor``."""
-    procs = list(getattr(pool, "_processes", {}).values())
+def stop_workers(pool, before: set) -> None:
+    """Cancel queued jobs and terminate the worker processes of a ``ProcessPoolExecutor``:
+    the child processes of this process that were not alive (``before``, from
+    ``multiprocessing.active_children()``) when the pool was created."""
+    import multiprocessing as mp
+
+    procs = [p for p in mp.active_children() if p not in before]
     pool.shutdown(wait=False, cancel_futures=True)
     for proc in procs:
         if proc.is_alive():
@@ -86,64 +104,77 @@ def _plan_one(scenario_dict: dict, method: str, params: PlannerParams, route_pat
     row.update(objective=route["objective"], runtime_s=route["runtime_s"],
                build_s=solver_build_seconds(route["stages"]), length=route["length"],
                feasible=route["feasible"], status=route["status"],
-               violations=";".join(route["verification"]["violations"]), route_file=route_path)
+               violations=";".join(route["verification"]["violations"]),
+               graph_gap=route["stages"].get("graph", {}).get("gap", ""), route_file=route_path)
     return row
 
 
 def run_pairs(instances: list[Scenario], methods: list[str], params: PlannerParams, out_dir: Path,
-              *, n_jobs: int = 2, backend: str = "processes", scheduler: str | None = None,
+              *, n_jobs: int, backend: str, scheduler: str | None = None,
               desc: str = "benchmark") -> list[dict]:
-    """Plan every (instance, method) pair in parallel; returns CSV rows in a fixed order
-    (instance-major, then ``methods``), whatever order the workers finish in.
+    """Plan every (instance, method) pair in parallel (:func:`run_jobs`); returns CSV rows in a
+    fixed order (instance-major, then ``methods``), whatever order the workers finish in."""
+    jobs = [
+        (scenario_to_dict(s), m, params, str(Path(out_dir) / "routes" / f"{s.name}__{m}.json"), k)
+        for k, s in enumerate(instances) for m in methods
+    ]
+    return run_jobs(_plan_one, jobs, n_jobs=n_jobs, backend=backend, scheduler=scheduler, desc=desc)
 
-    ``backend``: ``"processes"`` (default) runs ``n_jobs`` worker processes that
-    live for the whole run, so each keeps the solvers it built in its bounded
-    :class:`~pipeline.planning.solver_cache.SolverCache`; ``"dask"`` runs the
-    same jobs on a ``dask.distributed`` cluster at ``scheduler`` (an address
-    such as ``tcp://host:8786``; ``None`` starts a local cluster).
+
+def run_jobs(fn, jobs: list[tuple], *, n_jobs: int, backend: str, scheduler: str | None = None,
+             desc: str = "jobs") -> list:
+    """``[fn(*job) for job in jobs]`` in parallel, results in ``jobs`` order, with a progress bar.
+
+    ``backend`` (one of :data:`BACKENDS`, anything else is an error): ``"processes"``
+    runs ``n_jobs`` spawned worker processes that live for the whole run, so each
+    keeps the solvers it built in its bounded
+    :class:`~pipeline.planning.solver_cache.SolverCache`, and never outlive it;
+    ``"dask"`` runs the same jobs on a ``dask.distributed`` cluster at ``scheduler``
+    (an address such as ``tcp://host:8786``; ``None`` starts a local cluster of
+    ``n_jobs`` single-threaded workers). ``fn`` must be importable by the workers.
     """
     from tqdm.auto import tqdm
 
     from ..core.threads import set_thread_env
 
+    check_backend(backend)
     set_thread_env()                                   # inherited by the workers
-    jobs = [
-        (scenario_to_dict(s), m, params, str(Path(out_dir) / "routes" / f"{s.name}__{m}.json"), k)
-        for k, s in enumerate(instances) for m in methods
-    ]
-    bar = tqdm(total=len(jobs), desc=desc, unit="route")
-    rows: list[dict | None] = [None] * len(jobs)
+    bar = tqdm(total=len(jobs), desc=desc, unit="job")
+    out: list = [None] * len(jobs)
     if backend == "dask":
         try:
             from dask.distributed import Client, as_completed
         except ImportError:
             from ..core.errors import PipelineError
 
-            raise PipelineError("backend 'dask' needs the 'distributed' package: pip install distributed") from None
-        with (Client(scheduler) if scheduler else Client(n_workers=n_jobs, threads_per_worker=1)) as client:
-            futures = {client.submit(_plan_one, *job, pure=False): i for i, job in enumerate(jobs)}
+            raise PipelineError("backend 'dask' needs the 'distributed' package: "
+                                'pip install -e ".[distributed]"') from None
+        with (Client(scheduler) if scheduler else
+              Client(n_workers=n_jobs, threads_per_worker=1, processes=True, dashboard_address=None)) as client:
+            futures = {client.submit(fn, *job, pure=False): i for i, job in enumerate(jobs)}
             for fut in as_completed(futures):
-                rows[futures[fut]] = fut.result()
+                out[futures[fut]] = fut.result()
                 bar.update()
     else:
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
+        before = set(mp.active_children())
         pool = ProcessPoolExecutor(max_workers=n_jobs, mp_context=mp.get_context("spawn"),
                                    initializer=die_with_parent)
         try:
-            futures = {pool.submit(_plan_one, *job): i for i, job in enumerate(jobs)}
+            futures = {pool.submit(fn, *job): i for i, job in enumerate(jobs)}
             for fut in as_completed(futures):
-                rows[futures[fut]] = fut.result()
+                out[futures[fut]] = fut.result()
                 bar.update()
         except BaseException:
             # interrupted (Ctrl-C, SIGTERM) or failed: stop the workers now instead of
             # letting them finish the queue behind a dead parent
-            stop_workers(pool)
+            stop_workers(pool, before)
             raise
         pool.shutdown(wait=True)
     bar.close()
-    return rows
+    return out
 
 
 def write_rows(path: Path, rows: list[dict]) -> None:

@@ -1,36 +1,41 @@
-"""Stage (i): the globally optimal informative path on a graph.
+"""Stage (i): the informative path on a graph, exact when it can be and anytime when it cannot.
 
-Given an undirected straight-line :class:`~pipeline.scenario.Graph`, a start and a
+Given an undirected straight-line :class:`~pipeline.core.graph.Graph`, a start and a
 goal vertex and a length budget ``B`` (planning units), find the simple path
 ``P = (start, ..., goal)`` with total edge length ``<= B`` that minimises
 
-    f(P) = Tr(K_TT - K_TP (K_PP + s_eps^2 I)^-1 K_PT),
+    f(P) = sum_j w_j (K_TT - K_TP (K_PP + s_eps^2 I)^-1 K_PT)_jj,
 
-the trace of the GP posterior covariance at the test points ``T`` (m, 2) with
-one noisy measurement at every vertex of the path (start and goal included).
-This is the graph stage of Iskandar et al., following Dutta et al.
+the (weighted) trace of the GP posterior covariance at the test points ``T``
+(m, 2) with one noisy measurement at every vertex of the path (start and goal
+included); weights ``w`` (m,) default to ones. This is the graph stage of
+Iskandar et al., following Dutta et al.
 
-Two globally optimal solvers with open-source back ends are provided:
+Solvers, all returning a :class:`GraphPathResult` with a certified gap:
 
-* :func:`branch_and_bound` -- an exact depth-first branch-and-bound over simple
-  paths (pure numpy/scipy). Its certificate is the node count and the gap
-  between the incumbent and the smallest open lower bound.
-* :func:`solve_miqp` -- the mixed-integer (convex quadratic) formulation of
-  Dutta et al. in cvxpy, solved by SCIP. Its certificate is SCIP's status and
-  dual bound.
+* :func:`branch_and_bound` -- exact branch-and-bound over simple paths (pure
+  numpy/scipy). The default ``search="anytime"``: a beam search with
+  shortest-path rollouts (:func:`rollout_path`) and local moves
+  (:func:`improve_path`) gives a good incumbent within seconds, then a
+  depth-first search improves or proves it; the smallest open bound is a
+  certified lower bound, so on its time limit the incumbent is returned with
+  that gap. ``search="best_first"`` expands lowest bound first after the same
+  incumbent; ``search="depth_first"`` is the plain depth-first search from the
+  shortest path (kept for comparison).
+* :func:`pipeline.planning.graph_miqp.solve_miqp` -- the mixed-integer formulation of
+  Dutta et al. in cvxpy + SCIP, certified by SCIP's dual bound.
+* :func:`brute_force` enumerates every simple path (for tests).
 
-:func:`brute_force` enumerates every simple path (for tests) and
-:func:`solve_graph_stage` is the entry point that also snaps start/goal points
-to graph vertices. Every solver returns a :class:`GraphPathResult`; every
-input problem is reported as a :class:`GraphError`.
-
-The module is pure: no I/O, no global state, deterministic results.
+:func:`solve_graph_stage` snaps start/goal points to graph vertices and calls
+one of them. Every input problem is reported as a
+:class:`~pipeline.core.graph.GraphError`. The module is pure: no I/O, no global
+state; the search is deterministic when it does not hit its time limit.
 """
 from __future__ import annotations
 
+import heapq
 import math
 import time
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -39,20 +44,25 @@ from scipy.linalg import lapack
 from scipy.sparse.csgraph import dijkstra
 
 from ..core.gp import posterior_trace
-from ..core.graph import (Graph, GraphError, adjacency, check_graph, check_vertex, delaunay_graph, neighbours,
-                          path_length, shortest_path, shortest_path_lengths, snap_to_vertex)
+from ..core.graph import (Graph, GraphError, adjacency, check_graph, check_vertex, neighbours, path_length,
+                          shortest_path, snap_to_vertex)
 
 __all__ = [
-    "GraphError",
     "GraphPathResult",
-    "snap_to_vertex",
-    "shortest_path_lengths",
-    "shortest_path",
-    "delaunay_graph",
+    "GraphProblem",
+    "TraceOracle",
+    "setup_problem",
+    "root_bound",
+    "relative_gap",
+    "trivial_result",
+    "rollout_path",
+    "improve_path",
     "branch_and_bound",
-    "solve_miqp",
     "brute_force",
     "solve_graph_stage",
+    "GRAPH_METHODS",
+    "BUDGET_RTOL",
+    "PRUNE_RTOL",
 ]
 
 #: Relative slack on the budget: a path of length ``L`` is feasible iff
@@ -62,6 +72,17 @@ BUDGET_RTOL = 1e-9
 #: Branch-and-bound prunes a node when ``bound >= incumbent * (1 - PRUNE_RTOL)``,
 #: i.e. its "optimal" result is optimal to this relative accuracy.
 PRUNE_RTOL = 1e-10
+
+#: ``search`` of :func:`branch_and_bound` -> the result's ``solver`` name.
+SEARCHES = {"anytime": "bnb", "best_first": "bnb-best-first", "depth_first": "bnb-dfs"}
+
+#: Partial paths kept per step of the incumbent's beam search.
+BEAM_WIDTH = 4
+#: Best-first search: a shortest-path rollout from every this many popped nodes.
+ROLLOUT_EVERY = 8
+#: Best-first search: open nodes kept at most (memory: about 1 kB each); on reaching it
+#: the search stops with its certified gap (status ``node_limit``).
+MAX_OPEN_NODES = 400_000
 
 
 @dataclass(frozen=True)
@@ -73,20 +94,20 @@ class GraphPathResult:
     path : list[int]
         Vertex indices from start to goal (a simple path).
     objective : float
-        Posterior-covariance trace at the test points with measurements at
+        Weighted posterior-covariance trace at the test points with measurements at
         every vertex of ``path`` (field units squared), computed with
-        :func:`pipeline.gp.posterior_trace`.
+        :func:`pipeline.core.gp.posterior_trace`.
     length : float
         Total edge length of ``path`` (planning units).
     optimal : bool
         True when the solver proved ``path`` globally optimal.
     gap : float
-        Relative optimality gap ``(objective - lower_bound) / objective``;
+        Certified relative optimality gap ``(objective - lower_bound) / objective``;
         0 when proven optimal.
     solver : str
-        ``"bnb"``, ``"miqp-scip"`` or ``"brute-force"``.
+        ``"bnb"``, ``"bnb-dfs"``, ``"miqp-scip"`` or ``"brute-force"``.
     status : str
-        Solver status (``"optimal"``, ``"time_limit"``, SCIP's status string...).
+        Solver status (``"optimal"``, ``"time_limit"``, ``"node_limit"``, SCIP's status...).
     stats : dict
         JSON-ready solver certificate (node counts, bounds, SCIP statistics).
     runtime_s : float
@@ -104,7 +125,7 @@ class GraphPathResult:
     runtime_s: float = 0.0
 
 
-# --------------------------------------------------------------------------- graph helpers
+# --------------------------------------------------------------------------- problem setup
 
 def _budget_slack(budget: float) -> float:
     return BUDGET_RTOL * max(1.0, abs(budget))
@@ -129,14 +150,22 @@ def _check_points(test_points) -> np.ndarray:
     return t
 
 
-# --------------------------------------------------------------------------- problem setup
+def _check_weights(weights, m: int) -> np.ndarray | None:
+    if weights is None:
+        return None
+    w = np.asarray(weights, dtype=float).reshape(-1)
+    if w.shape[0] != m or not np.all(np.isfinite(w)) or np.any(w <= 0):
+        raise GraphError(f"test weights must be {m} finite numbers > 0, got shape {w.shape}")
+    return w
+
 
 @dataclass
-class _Problem:
-    """Validated data shared by the solvers (private)."""
+class GraphProblem:
+    """Validated data shared by the solvers."""
 
     vertices: np.ndarray          # (n, 2)
     test_points: np.ndarray       # (m, 2)
+    weights: np.ndarray | None    # (m,) or None (all ones)
     start: int
     goal: int
     budget: float
@@ -152,17 +181,24 @@ class _Problem:
     def dist_goal(self) -> np.ndarray:
         return self.dist[:, self.goal]
 
+    @property
+    def slack(self) -> float:
+        return _budget_slack(self.budget)
+
     def objective(self, path: list[int]) -> float:
-        return posterior_trace(self.kernel, self.vertices[np.asarray(path, dtype=int)], self.test_points)
+        """The objective of ``path`` by the evaluator's own function."""
+        return posterior_trace(self.kernel, self.vertices[np.asarray(path, dtype=int)], self.test_points,
+                               self.weights)
 
 
-def _setup(graph, kernel, test_points, start, goal, budget) -> _Problem:
+def setup_problem(graph, kernel, test_points, start, goal, budget, weights=None) -> GraphProblem:
     """Validate inputs and raise :class:`GraphError` if no path fits the budget."""
     v, _, _ = check_graph(graph)
     start = check_vertex(graph, start, "start")
     goal = check_vertex(graph, goal, "goal")
     budget = _check_budget(budget)
     t = _check_points(test_points)
+    w = _check_weights(weights, len(t))
     if not (getattr(kernel, "noise_variance", 0) > 0):
         raise GraphError("kernel.noise_variance must be > 0")
     adj = adjacency(graph)
@@ -175,7 +211,7 @@ def _setup(graph, kernel, test_points, start, goal, budget) -> _Problem:
             f"no path within budget {budget:.6g}: the shortest start-goal distance "
             f"on the graph is {sp_len:.6g}"
         )
-    return _Problem(v, t, start, goal, budget, adj, dist, kernel)
+    return GraphProblem(v, t, w, start, goal, budget, adj, dist, kernel)
 
 
 def _diag_kernel(kernel, t: np.ndarray, chunk: int = 512) -> np.ndarray:
@@ -187,18 +223,19 @@ def _diag_kernel(kernel, t: np.ndarray, chunk: int = 512) -> np.ndarray:
     return out
 
 
-class _TraceOracle:
-    """Posterior trace of arbitrary vertex subsets, cached by bitmask.
+class TraceOracle:
+    """Weighted posterior trace of arbitrary vertex subsets, cached by bitmask.
 
-    Precomputes ``C = K_VV + s_eps^2 I`` (n, n) and ``G = K_VT K_TV`` (n, n), so
-    ``Tr post(S) = sum(v) - Tr(C_SS^-1 G_SS)`` costs O(|S|^3), independent of m.
+    Precomputes ``C = K_VV + s_eps^2 I`` (n, n) and ``G = K_VT diag(w) K_TV`` (n, n), so
+    ``f(S) = sum_j w_j v_j - Tr(C_SS^-1 G_SS)`` costs O(|S|^3), independent of m.
     """
 
-    def __init__(self, prob: _Problem):
+    def __init__(self, prob: GraphProblem):
         kvt = prob.kernel(prob.vertices, prob.test_points)
+        w = np.ones(len(prob.test_points)) if prob.weights is None else prob.weights
         self.C = prob.kernel(prob.vertices, prob.vertices) + prob.kernel.noise_variance * np.eye(prob.n)
-        self.G = kvt @ kvt.T
-        self.prior = float(_diag_kernel(prob.kernel, prob.test_points).sum())
+        self.G = (kvt * w) @ kvt.T
+        self.prior = float(_diag_kernel(prob.kernel, prob.test_points) @ w)
         self.cache: dict[int, float] = {}
         self.misses = 0
 
@@ -217,13 +254,19 @@ class _TraceOracle:
             self.misses += 1
         return val
 
+    def path_trace(self, path, n: int) -> float:
+        """Trace with measurements at the vertices of ``path`` (a sequence of indices)."""
+        members = np.zeros(n, dtype=bool)
+        members[list(path)] = True
+        return self.trace(_mask(members), members)
+
 
 def _mask(members: np.ndarray) -> int:
     """Python-int bitmask of a boolean membership vector (any n)."""
     return int.from_bytes(np.packbits(members, bitorder="little").tobytes(), "little")
 
 
-def _trivial(prob: _Problem, solver: str, t0: float) -> GraphPathResult:
+def trivial_result(prob: GraphProblem, solver: str, t0: float) -> GraphPathResult:
     """start == goal: the one-vertex path of length 0 is the only simple path."""
     return GraphPathResult(
         path=[prob.start], objective=prob.objective([prob.start]), length=0.0, optimal=True,
@@ -232,15 +275,158 @@ def _trivial(prob: _Problem, solver: str, t0: float) -> GraphPathResult:
     )
 
 
-def _root_bound(prob: _Problem, oracle: _TraceOracle) -> float:
+def root_bound(prob: GraphProblem, oracle: TraceOracle) -> float:
     """Lower bound on every feasible path: trace with all vertices on some start-goal walk <= B."""
-    members = prob.dist[prob.start] + prob.dist_goal <= prob.budget + _budget_slack(prob.budget)
+    members = prob.dist[prob.start] + prob.dist_goal <= prob.budget + prob.slack
     members[prob.start] = True
     return oracle.trace(_mask(members), members)
 
 
-def _rel_gap(objective: float, lower: float) -> float:
+def relative_gap(objective: float, lower: float) -> float:
+    """``(objective - lower) / objective``, at least 0."""
     return max(0.0, (objective - lower) / max(abs(objective), 1e-300))
+
+
+# --------------------------------------------------------------------------- incumbent: beam search
+
+class _Completer:
+    """Shortest completions to the goal that avoid a partial path's vertices."""
+
+    def __init__(self, prob: GraphProblem):
+        self.prob = prob
+        adj = prob.adj.tocsr()
+        self.indptr, self.indices, self.data = adj.indptr, adj.indices, adj.data
+        self.rows = np.repeat(np.arange(prob.n), np.diff(adj.indptr))
+
+    def complete(self, path: tuple, used: float) -> tuple | None:
+        """The path extended by a shortest path from its end to the goal through vertices not
+        on it, or None when there is none within the budget."""
+        prob = self.prob
+        cur = path[-1]
+        if cur == prob.goal:
+            return path
+        remaining = prob.budget + prob.slack - used
+        if prob.dist[cur, prob.goal] > remaining:
+            return None
+        blocked = np.zeros(prob.n, dtype=bool)
+        blocked[list(path[:-1])] = True
+        data = np.where(blocked[self.rows] | blocked[self.indices], np.inf, self.data)
+        sub = sp.csr_matrix((data, self.indices, self.indptr), shape=(prob.n, prob.n))
+        dist, pred = dijkstra(sub, directed=True, indices=cur, return_predecessors=True, limit=remaining)
+        if not np.isfinite(dist[prob.goal]):
+            return None
+        tail = [prob.goal]
+        while tail[-1] != cur:
+            tail.append(int(pred[tail[-1]]))
+        return path + tuple(tail[-2::-1])
+
+
+def improve_path(prob: GraphProblem, oracle: TraceOracle, path: list[int], value: float,
+                 deadline: float | None = None) -> tuple[list[int], float, int]:
+    """Hill-climb on a feasible path by local moves until none improves the trace.
+
+    Moves on consecutive vertices ``a, x, b`` of the path: *insert* a vertex ``y``
+    adjacent to both ends of an edge ``a -> b`` (``a -> y -> b``), *remove* ``x`` when
+    ``a -> b`` is an edge, and *replace* ``x`` by such a ``y``; every move keeps the
+    path simple and within the budget. Best improvement per sweep. Returns
+    ``(path, trace, moves applied)``.
+    """
+    w_adj: dict[tuple[int, int], float] = {}
+    nb = neighbours(prob.adj)
+    nset = [set(j for j, _ in row) for row in nb]
+    for i, row in enumerate(nb):
+        for j, d in row:
+            w_adj[(i, j)] = d
+    limit = prob.budget + prob.slack
+    moves = 0
+    path = list(path)
+    length = sum(w_adj[(a, b)] for a, b in zip(path[:-1], path[1:]))
+    while True:
+        on = set(path)
+        best = None
+        for k in range(len(path) - 1):
+            a, b = path[k], path[k + 1]
+            for y in nset[a] & nset[b]:         # insert a -> y -> b
+                if y in on:
+                    continue
+                new_len = length - w_adj[(a, b)] + w_adj[(a, y)] + w_adj[(y, b)]
+                if new_len <= limit:
+                    cand = path[:k + 1] + [y] + path[k + 1:]
+                    best = _better(oracle, prob, cand, new_len, best, value)
+            if k + 2 < len(path):
+                x, c = b, path[k + 2]
+                if c in nset[a]:                # remove a -> x -> c  =>  a -> c
+                    new_len = length - w_adj[(a, x)] - w_adj[(x, c)] + w_adj[(a, c)]
+                    cand = path[:k + 1] + path[k + 2:]
+                    best = _better(oracle, prob, cand, new_len, best, value)
+                for y in nset[a] & nset[c]:     # replace x by y
+                    if y in on:
+                        continue
+                    new_len = length - w_adj[(a, x)] - w_adj[(x, c)] + w_adj[(a, y)] + w_adj[(y, c)]
+                    if new_len <= limit:
+                        cand = path[:k + 1] + [y] + path[k + 2:]
+                        best = _better(oracle, prob, cand, new_len, best, value)
+            if deadline is not None and time.perf_counter() > deadline:
+                break
+        if best is None or best[0] >= value * (1.0 - PRUNE_RTOL):
+            return path, value, moves
+        value, path, length = best
+        moves += 1
+        if deadline is not None and time.perf_counter() > deadline:
+            return path, value, moves
+
+
+def _better(oracle, prob, cand, new_len, best, value):
+    """``(trace, path, length)`` of ``cand`` if it beats ``best`` (and ``value``), else ``best``."""
+    val = oracle.path_trace(cand, prob.n)
+    if val < (value if best is None else best[0]):
+        return (val, cand, new_len)
+    return best
+
+
+def rollout_path(prob: GraphProblem, oracle: TraceOracle, beam_width: int = BEAM_WIDTH,
+                 deadline: float | None = None) -> tuple[list[int], float, int]:
+    """A good feasible path quickly: beam search with shortest-path rollouts.
+
+    Partial paths grow one edge at a time; each child ``P + w`` is scored by the
+    trace of its rollout, ``P + w`` completed by a shortest path to the goal that
+    avoids ``P`` (:class:`_Completer`; children without one within the budget are
+    dropped), and the ``beam_width`` best distinct children go on. Every rollout is
+    a feasible path; the best is returned as ``(path, trace, rollouts)``. The
+    shortest path is the first candidate. Stops early at ``deadline``
+    (``time.perf_counter()``).
+    """
+    comp = _Completer(prob)
+    nbrs = neighbours(prob.adj)
+    s, g = prob.start, prob.goal
+    best = comp.complete((s,), 0.0)
+    best_val = oracle.path_trace(best, prob.n)
+    beam = [((s,), 0.0)]
+    rollouts = 1
+    while beam:
+        cands: dict[tuple[int, int], tuple[float, tuple, float]] = {}
+        for path, used in beam:
+            on = set(path)
+            for w, d in nbrs[path[-1]]:
+                if w in on or used + d + prob.dist_goal[w] > prob.budget + prob.slack:
+                    continue
+                if deadline is not None and time.perf_counter() > deadline:
+                    return list(best), best_val, rollouts
+                child = path + (w,)
+                full = comp.complete(child, used + d)
+                if full is None:
+                    continue
+                rollouts += 1
+                val = oracle.path_trace(full, prob.n)
+                if val < best_val:
+                    best, best_val = full, val
+                if w != g:
+                    key = (w, hash(frozenset(child)))
+                    if key not in cands or val < cands[key][0]:
+                        cands[key] = (val, child, used + d)
+        ranked = sorted(cands.values(), key=lambda c: c[0])[:beam_width]
+        beam = [(p, u) for _, p, u in ranked]
+    return list(best), best_val, rollouts
 
 
 # --------------------------------------------------------------------------- branch and bound
@@ -252,7 +438,10 @@ def branch_and_bound(
     start: int,
     goal: int,
     budget: float,
-    time_limit: float = 60.0,
+    time_limit: float | None = None,
+    *,
+    weights=None,
+    search: str = "anytime",
 ) -> GraphPathResult:
     """Globally optimal simple start-goal path within the budget, by branch-and-bound.
 
@@ -260,127 +449,228 @@ def branch_and_bound(
     ----------
     graph : undirected graph, vertices (n, 2), edges (e, 2).
     kernel : GP kernel, callable ``kernel(a (p, 2), b (q, 2)) -> (p, q)`` with
-        attribute ``noise_variance`` (e.g. :class:`pipeline.gp.SEKernel`).
+        attribute ``noise_variance`` (e.g. :class:`pipeline.core.gp.SEKernel`).
     test_points : (m, 2) points where the posterior trace is measured.
     start, goal : vertex indices.
     budget : maximum total edge length (planning units).
-    time_limit : wall-clock limit in seconds; on expiry the incumbent is
-        returned with ``optimal=False`` and its certified gap.
+    time_limit : wall-clock limit in seconds (None: none); on expiry the
+        incumbent is returned with ``optimal=False`` and its certified gap.
+    weights : (m,) positive test-point weights, or None (all ones).
+    search : ``"anytime"``: the incumbent of a beam search with shortest-path
+        rollouts and local moves (:func:`rollout_path`, :func:`improve_path`), then
+        depth-first search; ``"best_first"``: the same incumbent, then lowest bound
+        first; ``"depth_first"``: depth-first from the shortest path. Children are
+        pushed best bound first.
 
     Method
     ------
-    Depth-first search over simple paths from ``start``. A node is a partial
-    path ``(start, ..., c)`` of length ``L``; with remaining budget
-    ``r = B - L``:
+    A node is a partial path ``(start, ..., c)`` of length ``L``; with remaining
+    budget ``r = B - L``:
 
     * *budget pruning*: a child ``w`` is kept only if
       ``d(c, w) + dist(w, goal) <= r`` (graph shortest-path distances);
     * *bound*: measurements only lower the trace, so the trace with the path's
       vertices plus every vertex ``w`` with ``dist(c, w) + dist(w, goal) <= r``
-      (all vertices any completion can visit) is a lower bound on the subtree.
-      Bounds are cached by vertex-set bitmask and cost O(n^3) on a miss;
+      (all vertices any completion can visit) is a lower bound on the subtree;
+      a child's set lies inside its parent's, so bounds never fall along a path
+      and the smallest open bound is a lower bound on the optimum. Bounds are
+      cached by vertex-set bitmask and cost O(n^3) on a miss;
     * *dominance*: a partial path with the same end vertex and vertex set as
       one seen before, but no shorter, is pruned (its completions are a subset
-      of the earlier one's and have the same objectives);
-    * children are pushed best-bound-first, so the first dive is a greedy
-      descent; the shortest path is the initial incumbent.
+      of the earlier one's and have the same objectives).
 
     The search is exact up to ``PRUNE_RTOL`` relative. ``stats`` holds the node
     counts and bounds; ``gap`` is ``(incumbent - min open bound) / incumbent``.
     Raises :class:`GraphError` on invalid input or if no path fits the budget.
     """
+    if search not in SEARCHES:
+        raise GraphError(f"unknown graph search {search!r}; choose one of {list(SEARCHES)}")
     t0 = time.perf_counter()
-    prob = _setup(graph, kernel, test_points, start, goal, budget)
+    prob = setup_problem(graph, kernel, test_points, start, goal, budget, weights)
+    solver = SEARCHES[search]
     if prob.start == prob.goal:
-        return _trivial(prob, "bnb", t0)
-    deadline = t0 + max(0.0, float(time_limit))
-    n, s, g = prob.n, prob.start, prob.goal
-    slack = _budget_slack(prob.budget)
-    oracle = _TraceOracle(prob)
-    nbrs = neighbours(prob.adj)
-    dist_goal = prob.dist_goal
-    # via[w, x] = dist(w, x) + dist(x, goal): x is still visitable from w iff via <= remaining
-    via = prob.dist + dist_goal[None, :]
+        return trivial_result(prob, solver, t0)
+    deadline = math.inf if time_limit is None else t0 + max(0.0, float(time_limit))
+    oracle = TraceOracle(prob)
+    root = root_bound(prob, oracle)
+    if search == "best_first":
+        out = _best_first(prob, oracle, root, deadline)
+    else:
+        out = _depth_first(prob, oracle, root, deadline, warm=search == "anytime")
+    inc_path, incumbent, lower, status, counts = out
+    lower = min(max(lower, root), incumbent)
+    optimal = status == "optimal" or lower >= incumbent * (1.0 - PRUNE_RTOL)
+    gap = 0.0 if optimal else relative_gap(incumbent, lower)
+    stats = dict(counts)
+    stats.update(
+        root_bound=float(root), lower_bound=float(lower), incumbent_trace=float(incumbent),
+        trace_evaluations=oracle.misses, cache_size=len(oracle.cache),
+        n_vertices=prob.n, n_edges=int(prob.adj.nnz // 2), budget=prob.budget,
+        shortest_distance=float(prob.dist[prob.start, prob.goal]), search=search,
+    )
+    return GraphPathResult(
+        path=[int(i) for i in inc_path], objective=prob.objective(inc_path),
+        length=path_length(prob.adj, inc_path), optimal=optimal, gap=float(gap), solver=solver,
+        status="optimal" if optimal else status, stats=stats,
+        runtime_s=time.perf_counter() - t0,
+    )
 
-    inc_path = shortest_path(graph, s, g)
-    inc_mask = np.zeros(n, dtype=bool)
-    inc_mask[inc_path] = True
-    incumbent = oracle.trace(_mask(inc_mask), inc_mask)
-    root = _root_bound(prob, oracle)
-    counts = dict(explored=0, pruned_bound=0, pruned_budget=0, pruned_dominance=0,
-                  leaves=0, incumbent_updates=0)
-    seen: dict[tuple[int, int], float] = {}
-    seen_cap = 5_000_000
 
-    # stack items: (bound, path tuple, mask int, used length)
-    start_bits = 1 << s
-    stack = [(root, (s,), start_bits, 0.0)]
-    timed_out = False
+class _Expander:
+    """Children of a search node with budget, dominance and bound pruning (shared by both searches)."""
+
+    def __init__(self, prob: GraphProblem, oracle: TraceOracle, counts: dict):
+        self.prob, self.oracle, self.counts = prob, oracle, counts
+        self.nbrs = neighbours(prob.adj)
+        # via[w, x] = dist(w, x) + dist(x, goal): x is still visitable from w iff via <= remaining
+        self.via = prob.dist + prob.dist_goal[None, :]
+        self.seen: dict[tuple[int, int], float] = {}
+        self.seen_cap = 5_000_000
+
+    def children(self, path: tuple, mask: int, used: float, incumbent: float):
+        """Yield ``("leaf", value, path)`` for paths reaching the goal and
+        ``("node", bound, path, mask, used)`` for open children under ``incumbent``."""
+        prob, counts = self.prob, self.counts
+        remaining = prob.budget - used
+        cut = incumbent * (1.0 - PRUNE_RTOL)
+        for w, d in self.nbrs[path[-1]]:
+            if (mask >> w) & 1:
+                continue
+            if d + prob.dist_goal[w] > remaining + prob.slack:
+                counts["pruned_budget"] += 1
+                continue
+            new_mask = mask | (1 << w)
+            new_used = used + d
+            if w == prob.goal:
+                counts["leaves"] += 1
+                members = np.zeros(prob.n, dtype=bool)
+                members[list(path)] = True
+                members[w] = True
+                yield ("leaf", self.oracle.trace(new_mask, members), path + (w,))
+                continue
+            key = (w, new_mask)
+            prev = self.seen.get(key)
+            if prev is not None and prev <= new_used + prob.slack:
+                counts["pruned_dominance"] += 1
+                continue
+            if prev is not None or len(self.seen) < self.seen_cap:
+                self.seen[key] = new_used
+            members = self.via[w] <= (remaining - d) + prob.slack
+            members[list(path)] = True
+            members[w] = True
+            b = self.oracle.trace(_mask(members), members)
+            if b >= cut:
+                counts["pruned_bound"] += 1
+                continue
+            yield ("node", b, path + (w,), new_mask, new_used)
+
+
+def _new_counts() -> dict:
+    return dict(explored=0, pruned_bound=0, pruned_budget=0, pruned_dominance=0, leaves=0,
+                incumbent_updates=0, rollouts=0, max_open=0)
+
+
+def _best_first(prob, oracle, root, deadline):
+    """Beam-search incumbent, then lowest-bound-first expansion with periodic rollouts."""
+    counts = _new_counts()
+    inc_path, incumbent = _heuristic(prob, oracle, deadline, counts)
+    comp = _Completer(prob)
+    exp = _Expander(prob, oracle, counts)
+    s = prob.start
+    heap = [(root, 0, (s,), 1 << s, 0.0)]
+    tie = 1
+    lower, status = root, "optimal"
+    while heap:
+        if time.perf_counter() > deadline:
+            status = "time_limit"
+            break
+        if len(heap) > MAX_OPEN_NODES:
+            status = "node_limit"
+            break
+        bound, _, path, mask, used = heap[0]
+        lower = bound
+        if bound >= incumbent * (1.0 - PRUNE_RTOL):
+            lower = incumbent
+            heap = []
+            break
+        heapq.heappop(heap)
+        counts["explored"] += 1
+        if counts["explored"] % ROLLOUT_EVERY == 0:
+            full = comp.complete(path, used)
+            if full is not None:
+                counts["rollouts"] += 1
+                val = oracle.path_trace(full, prob.n)
+                if val < incumbent * (1.0 - PRUNE_RTOL):
+                    inc_path, incumbent = list(full), val
+                    counts["incumbent_updates"] += 1
+        for kind, val, child, *rest in exp.children(path, mask, used, incumbent):
+            if kind == "leaf":
+                if val < incumbent * (1.0 - PRUNE_RTOL):
+                    inc_path, incumbent = list(child), val
+                    counts["incumbent_updates"] += 1
+                continue
+            heapq.heappush(heap, (val, tie, child, rest[0], rest[1]))
+            tie += 1
+        counts["max_open"] = max(counts["max_open"], len(heap))
+    if not heap:
+        status, lower = "optimal", incumbent
+    counts["open_nodes"] = len(heap)
+    return inc_path, incumbent, lower, status, counts
+
+
+def _heuristic(prob, oracle, deadline, counts):
+    """Incumbent of the anytime searches: beam search with rollouts, then local moves."""
+    t_h = time.perf_counter()
+    inc_path, incumbent, n_roll = rollout_path(prob, oracle, deadline=deadline)
+    counts["rollout_trace"] = float(incumbent)
+    inc_path, incumbent, n_moves = improve_path(prob, oracle, inc_path, incumbent, deadline)
+    counts.update(rollouts=n_roll, local_moves=n_moves, heuristic_s=round(time.perf_counter() - t_h, 4),
+                  heuristic_trace=float(incumbent))
+    return inc_path, incumbent
+
+
+def _depth_first(prob, oracle, root, deadline, warm: bool = False):
+    """Depth-first search, children pushed best bound first; the incumbent starts as the
+    shortest path, or with ``warm`` as the beam-search one (:func:`_heuristic`)."""
+    counts = _new_counts()
+    exp = _Expander(prob, oracle, counts)
+    s, g = prob.start, prob.goal
+    if warm:
+        inc_path, incumbent = _heuristic(prob, oracle, deadline, counts)
+    else:
+        inc_path = shortest_path(Graph(prob.vertices, _edges(prob.adj)), s, g)
+        incumbent = oracle.path_trace(inc_path, prob.n)
+    stack = [(root, (s,), 1 << s, 0.0)]
+    status = "optimal"
     while stack:
         if time.perf_counter() > deadline:
-            timed_out = True
+            status = "time_limit"
             break
         bound, path, mask, used = stack.pop()
         if bound >= incumbent * (1.0 - PRUNE_RTOL):
             counts["pruned_bound"] += 1
             continue
         counts["explored"] += 1
-        cur = path[-1]
-        remaining = prob.budget - used
         children = []
-        cand = [(w, d) for w, d in nbrs[cur] if not (mask >> w) & 1]
-        for w, d in cand:
-            if d + dist_goal[w] > remaining + slack:
-                counts["pruned_budget"] += 1
-                continue
-            new_mask = mask | (1 << w)
-            new_used = used + d
-            if w == g:
-                counts["leaves"] += 1
-                members = np.zeros(n, dtype=bool)
-                members[list(path)] = True
-                members[g] = True
-                val = oracle.trace(new_mask, members)
+        for kind, val, child, *rest in exp.children(path, mask, used, incumbent):
+            if kind == "leaf":
                 if val < incumbent * (1.0 - PRUNE_RTOL):
-                    incumbent, inc_path = val, list(path) + [g]
+                    incumbent, inc_path = val, list(child)
                     counts["incumbent_updates"] += 1
                 continue
-            key = (w, new_mask)
-            prev = seen.get(key)
-            if prev is not None and prev <= new_used + slack:
-                counts["pruned_dominance"] += 1
-                continue
-            if prev is not None or len(seen) < seen_cap:
-                seen[key] = new_used
-            members = via[w] <= (remaining - d) + slack
-            members[list(path)] = True
-            members[w] = True
-            b = oracle.trace(_mask(members), members)
-            if b >= incumbent * (1.0 - PRUNE_RTOL):
-                counts["pruned_bound"] += 1
-                continue
-            children.append((b, path + (w,), new_mask, new_used))
+            children.append((val, child, rest[0], rest[1]))
         children.sort(key=lambda c: -c[0])   # best (lowest) bound popped first
         stack.extend(children)
-
+        counts["max_open"] = max(counts["max_open"], len(stack))
     open_bounds = [b for b, *_ in stack if b < incumbent * (1.0 - PRUNE_RTOL)]
-    lower = min(open_bounds) if timed_out and open_bounds else incumbent
-    lower = min(max(lower, root), incumbent)
-    gap = _rel_gap(incumbent, lower) if timed_out else 0.0
-    optimal = not timed_out or gap == 0.0
-    stats = dict(counts)
-    stats.update(
-        root_bound=float(root), lower_bound=float(lower), open_nodes=len(open_bounds) if timed_out else 0,
-        trace_evaluations=oracle.misses, cache_size=len(oracle.cache),
-        n_vertices=n, n_edges=int(prob.adj.nnz // 2), budget=prob.budget,
-        shortest_distance=float(prob.dist[s, g]),
-    )
-    return GraphPathResult(
-        path=[int(i) for i in inc_path], objective=prob.objective(inc_path),
-        length=path_length(prob.adj, inc_path), optimal=optimal, gap=float(gap), solver="bnb",
-        status="optimal" if optimal else "time_limit", stats=stats,
-        runtime_s=time.perf_counter() - t0,
-    )
+    lower = min(open_bounds) if status != "optimal" and open_bounds else incumbent
+    counts["open_nodes"] = len(open_bounds) if status != "optimal" else 0
+    return inc_path, incumbent, lower, status, counts
+
+
+def _edges(adj: sp.csr_array) -> np.ndarray:
+    coo = sp.triu(adj).tocoo()
+    return np.column_stack([coo.row, coo.col]).astype(int)
 
 
 # --------------------------------------------------------------------------- brute force
@@ -392,21 +682,23 @@ def brute_force(
     start: int,
     goal: int,
     budget: float,
+    *,
+    weights=None,
 ) -> GraphPathResult:
     """Optimum by enumerating every simple start-goal path of length <= ``budget``.
 
     Exponential; meant for small test graphs. The only pruning is on the
     length already used (edge lengths are non-negative). Each path is scored
-    with :func:`pipeline.gp.posterior_trace`. ``stats`` holds ``n_paths``
+    with :func:`pipeline.core.gp.posterior_trace`. ``stats`` holds ``n_paths``
     (feasible paths), ``optimal_paths`` (all paths within 1e-9 relative of the
     best) and ``runner_up`` (best objective of a path with a different vertex
     set, or None).
     """
     t0 = time.perf_counter()
-    prob = _setup(graph, kernel, test_points, start, goal, budget)
+    prob = setup_problem(graph, kernel, test_points, start, goal, budget, weights)
     if prob.start == prob.goal:
-        return _trivial(prob, "brute-force", t0)
-    limit = prob.budget + _budget_slack(prob.budget)
+        return trivial_result(prob, "brute-force", t0)
+    limit = prob.budget + prob.slack
     nbrs = neighbours(prob.adj)
     scored: list[tuple[float, list[int], float]] = []
 
@@ -439,202 +731,12 @@ def brute_force(
     )
 
 
-# --------------------------------------------------------------------------- MIQP (Dutta et al.)
-
-def _big_m(C: np.ndarray, kvt: np.ndarray, noise_variance: float) -> np.ndarray:
-    """Valid bounds M (m,) with ``|alpha_ij| <= M_j`` at the optimum for every vertex set.
-
-    For a visited set S the optimal weights are ``alpha_S = C_SS^-1 b_S`` with
-    ``b_S = K_{S, t_j}``. By Cauchy interlacing ``lambda_min(C_SS) >=
-    lambda_min(C) >= s_eps^2``, hence ``|alpha_ij| <= ||alpha_S||_2 <=
-    ||b_S||_2 / lambda_min(C_SS) <= ||K_{V, t_j}||_2 / lambda``, with ``lambda``
-    the numerically computed ``lambda_min(C)`` minus a round-off margin, never
-    below ``s_eps^2``.
-    """
-    lam_num = float(np.linalg.eigvalsh(C)[0])
-    lam = max(noise_variance, lam_num - 1e-10 * float(np.abs(C).sum()))
-    return np.linalg.norm(kvt, axis=0) / lam
-
-
-def solve_miqp(
-    graph: Graph,
-    kernel,
-    test_points: np.ndarray,
-    start: int,
-    goal: int,
-    budget: float,
-    time_limit: float = 60.0,
-    *,
-    mip_gap: float = 0.0,
-    verbose: bool = False,
-) -> GraphPathResult:
-    """Globally optimal path from the mixed-integer formulation of Dutta et al. (cvxpy + SCIP).
-
-    Variables
-    ---------
-    ``z_ij`` binary for each directed arc (both directions of every edge,
-    except arcs into ``start`` or out of ``goal``, which are fixed to 0 by
-    omission); MTZ order ``u_i`` in [0, n-1]; estimator weights ``alpha``
-    (n, m).
-
-    Constraints
-    -----------
-    * one arc out of start, one into goal; ``in(i) = out(i) <= 1`` elsewhere;
-    * ``sum d_ij z_ij <= B``;
-    * Miller-Tucker-Zemlin: ``u_j >= u_i + 1 - n (1 - z_ij)``, ``u_start = 0``;
-    * big-M linking ``|alpha_ij| <= M_j y_i``, with ``y_start = 1`` and
-      ``y_i = in(i)`` (the visited indicator) otherwise; see :func:`_big_m`
-      for how ``M_j`` is derived from the data.
-
-    Objective
-    ---------
-    ``sum_j (alpha_j^T C alpha_j - 2 b_j^T alpha_j + v_j)`` with
-    ``C = K_VV + s_eps^2 I``, ``b_j = K_{V, t_j}``, ``v_j = k(t_j, t_j)``. For a
-    fixed visited set the minimum over ``alpha`` is ``v_j - b_S^T C_SS^-1 b_S``,
-    the posterior variance, so the optimum is the posterior trace. It is
-    written as ``sum_j ||R alpha_j||^2`` with ``C = R^T R`` (Cholesky), one
-    second-order cone per test point, which cvxpy's SCIP interface accepts.
-
-    ``time_limit`` (s) is passed to SCIP as ``limits/time`` minus the time
-    spent building and compiling the model (at least 0.01 s, so a very small
-    limit can be overrun by the compile time); ``mip_gap`` as ``limits/gap``
-    (default 0: solve to optimality within SCIP's tolerances). The reported
-    ``objective`` is recomputed exactly for the extracted path; the lower
-    bound is SCIP's dual bound plus the constant ``sum_j v_j`` (never below
-    the branch-and-bound root bound). If SCIP stops without a feasible
-    solution the shortest path is returned with ``optimal=False``.
-    """
-    import cvxpy as cp
-
-    t0 = time.perf_counter()
-    prob = _setup(graph, kernel, test_points, start, goal, budget)
-    if prob.start == prob.goal:
-        return _trivial(prob, "miqp-scip", t0)
-    n, s, g = prob.n, prob.start, prob.goal
-    oracle = _TraceOracle(prob)
-    root = _root_bound(prob, oracle)
-    kvt = kernel(prob.vertices, prob.test_points)                     # (n, m)
-    v_sum = oracle.prior
-    C = oracle.C
-    R = np.linalg.cholesky(C).T                                       # C = R^T R
-    M = _big_m(C, kvt, kernel.noise_variance)                          # (m,)
-    m = kvt.shape[1]
-
-    coo = prob.adj.tocoo()
-    arcs = [(int(i), int(j), float(d)) for i, j, d in zip(coo.row, coo.col, coo.data)
-            if j != s and i != g]
-    a_n = len(arcs)
-    # incidence matrices (n, a): arcs leaving / entering each vertex
-    src = np.array([a[0] for a in arcs])
-    dst = np.array([a[1] for a in arcs])
-    out_mat = sp.csr_array((np.ones(a_n), (src, np.arange(a_n))), shape=(n, a_n))
-    in_mat = sp.csr_array((np.ones(a_n), (dst, np.arange(a_n))), shape=(n, a_n))
-    dlen = np.array([a[2] for a in arcs])
-
-    z = cp.Variable(a_n, boolean=True, name="z")
-    u = cp.Variable(n, name="u")
-    alpha = cp.Variable((n, m), name="alpha")
-    indeg = in_mat @ z
-    outdeg = out_mat @ z
-    others = [i for i in range(n) if i not in (s, g)]
-    e_s = np.zeros(n)
-    e_s[s] = 1.0
-    y = indeg + e_s                         # visited indicator (in(start) = 0 by omission)
-    cons = [
-        outdeg[s] == 1,
-        indeg[g] == 1,
-        dlen @ z <= prob.budget,
-        u >= 0, u <= n - 1, u[s] == 0,
-        u[dst] >= u[src] + 1 - n * (1 - z),
-    ]
-    cap = cp.reshape(y, (n, 1), order="C") @ M[None, :]             # (n, m): M_j y_i
-    cons += [alpha <= cap, alpha >= -cap]
-    if others:
-        cons += [indeg[others] == outdeg[others], indeg[others] <= 1]
-    quad = sum(cp.sum_squares(R @ alpha[:, j]) for j in range(m))
-    obj = cp.Minimize(quad - 2 * cp.sum(cp.multiply(kvt, alpha)))
-    problem = cp.Problem(obj, cons)
-
-    # Compile once (cvxpy caches the chain), so SCIP's limit is what is left of ``time_limit``.
-    data, chain, inverse_data = problem.get_problem_data(cp.SCIP)
-    build_s = time.perf_counter() - t0
-    scip_params = {"limits/time": max(0.01, float(time_limit) - build_s)}
-    if mip_gap > 0:
-        scip_params["limits/gap"] = float(mip_gap)
-    raw = chain.solver.solve_via_data(data, False, verbose, {"scip_params": scip_params})
-    model = raw.get("model")
-    offset = float(inverse_data[-1].get("offset", 0.0))   # cvxpy's constant, 0 for this model
-    v_sum = v_sum + offset
-    cvx_status, err = None, None
-    try:
-        with warnings.catch_warnings():   # "inaccurate" on time limits; the status is reported
-            warnings.simplefilter("ignore", UserWarning)
-            problem.unpack_results(raw, chain, inverse_data)
-        cvx_status = problem.status
-    except cp.error.SolverError as exc:      # e.g. time limit before any feasible solution
-        err = str(exc)
-
-    path = None
-    if z.value is not None:
-        path = _follow_arcs(arcs, z.value, s, g)
-    stats = {
-        "cvxpy_status": cvx_status, "error": err, "n_arcs": a_n, "n_alpha": n * m,
-        "big_m_max": float(M.max()), "root_bound": float(root), "build_s": build_s,
-    }
-    scip_status = "unknown"
-    lower = root
-    if model is not None:
-        scip_status = str(model.getStatus())
-
-        def finite(x: float) -> float | None:   # SCIP reports +-1e20 ("infinity") when unknown
-            x = float(x)
-            return None if not math.isfinite(x) or model.isInfinity(abs(x)) else x
-
-        dual, primal, sgap = finite(model.getDualbound()), finite(model.getPrimalbound()), finite(model.getGap())
-        stats.update(
-            scip_status=scip_status, scip_nodes=int(model.getNNodes()),
-            scip_solving_time_s=float(model.getSolvingTime()),
-            scip_dual_bound=None if dual is None else dual + v_sum,
-            scip_primal_bound=None if primal is None else primal + v_sum,
-            scip_gap=sgap,
-        )
-        if dual is not None:
-            lower = max(lower, dual + v_sum)
-    if path is None or path_length(prob.adj, path) > prob.budget + 1e-6 * max(1.0, prob.budget):
-        stats["fallback"] = "shortest_path" if path is None else "extracted path infeasible"
-        path = shortest_path(graph, s, g)
-        proven = False
-    else:
-        proven = scip_status == "optimal"
-    objective = prob.objective(path)
-    lower = min(lower, objective)
-    gap = 0.0 if proven else _rel_gap(objective, lower)
-    return GraphPathResult(
-        path=path, objective=objective, length=path_length(prob.adj, path), optimal=proven,
-        gap=float(gap), solver="miqp-scip", status=scip_status, stats=stats,
-        runtime_s=time.perf_counter() - t0,
-    )
-
-
-def _follow_arcs(arcs, zval: np.ndarray, s: int, g: int) -> list[int] | None:
-    """Path from ``s`` along arcs with ``z > 0.5``; None unless it is a simple s-g path."""
-    nxt: dict[int, int] = {}
-    for (i, j, _), val in zip(arcs, np.asarray(zval).reshape(-1)):
-        if val > 0.5:
-            if i in nxt:
-                return None
-            nxt[i] = j
-    path, on = [s], {s}
-    while path[-1] != g:
-        w = nxt.get(path[-1])
-        if w is None or w in on:
-            return None
-        path.append(w)
-        on.add(w)
-    return path
-
-
 # --------------------------------------------------------------------------- entry point
+
+#: ``graph.method`` values: the anytime best-first branch-and-bound, the depth-first one,
+#: and the SCIP MIQP.
+GRAPH_METHODS = ("bnb", "bnb_dfs", "miqp")
+
 
 def solve_graph_stage(
     graph: Graph,
@@ -643,19 +745,22 @@ def solve_graph_stage(
     start_point: np.ndarray,
     goal_point: np.ndarray,
     budget: float,
-    method: str = "bnb",
-    time_limit: float = 60.0,
-    snap_tol: float = 1e-6,
+    *,
+    method: str,
+    time_limit: float | None,
+    snap_tol: float,
+    weights=None,
 ) -> GraphPathResult:
     """Snap start/goal points (2,) to graph vertices and solve stage (i).
 
-    ``method`` is ``"bnb"`` (:func:`branch_and_bound`) or ``"miqp"``
-    (:func:`solve_miqp`). Raises :class:`GraphError` if a point has no vertex
-    within ``snap_tol``, the method is unknown, or no path fits the budget.
+    ``method`` is one of :data:`GRAPH_METHODS`: ``"bnb"`` (:func:`branch_and_bound`,
+    anytime), ``"bnb_dfs"`` (depth first from the shortest path) or ``"miqp"``
+    (:func:`pipeline.planning.graph_miqp.solve_miqp`). Raises :class:`GraphError`
+    if a point has no vertex within ``snap_tol``, the method is unknown, or no
+    path fits the budget.
     """
-    solvers = {"bnb": branch_and_bound, "miqp": solve_miqp}
-    if method not in solvers:
-        raise GraphError(f"unknown graph method {method!r}; choose one of {sorted(solvers)}")
+    if method not in GRAPH_METHODS:
+        raise GraphError(f"unknown graph method {method!r}; choose one of {sorted(GRAPH_METHODS)}")
     v, _, _ = check_graph(graph)
     try:
         s = snap_to_vertex(v, start_point, snap_tol)
@@ -665,4 +770,10 @@ def solve_graph_stage(
         g = snap_to_vertex(v, goal_point, snap_tol)
     except GraphError as exc:
         raise GraphError(f"goal: {exc}") from None
-    return solvers[method](graph, kernel, test_points, s, g, budget, time_limit=time_limit)
+    if method == "miqp":
+        from .graph_miqp import solve_miqp
+
+        return solve_miqp(graph, kernel, test_points, s, g, budget, time_limit=time_limit, weights=weights)
+    search = "anytime" if method == "bnb" else "depth_first"
+    return branch_and_bound(graph, kernel, test_points, s, g, budget, time_limit=time_limit, weights=weights,
+                            search=search)

@@ -35,8 +35,8 @@ def graph_stage(scenario: Scenario, params: PlannerParams, budget_fraction: floa
     try:
         return solve_graph_stage(
             scenario.graph, scenario.kernel, scenario.test_points, scenario.start, scenario.goal,
-            budget, method=g.method, time_limit=g.time_limit_s,
-            snap_tol=g.snap_tol,
+            budget, method=g.method, time_limit=g.time_limit_s, snap_tol=g.snap_tol,
+            weights=scenario.test_weights,
         )
     except GraphError as exc:
         raise PlanningError(str(exc)) from None

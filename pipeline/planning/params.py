@@ -26,8 +26,10 @@ MethodName = Literal["hierarchical", "hierarchical_coupled", "hierarchical_polis
 class GraphParams(StrictModel):
     """Stage (i): the globally optimal graph path."""
 
-    #: ``bnb`` (exact branch-and-bound) or ``miqp`` (cvxpy + SCIP, Dutta et al.).
-    method: Literal["bnb", "miqp"] = "bnb"
+    #: ``bnb`` (exact branch-and-bound, best first after a beam-search incumbent: anytime),
+    #: ``bnb_dfs`` (depth-first branch-and-bound from the shortest path) or ``miqp``
+    #: (cvxpy + SCIP, Dutta et al.).
+    method: Literal["bnb", "bnb_dfs", "miqp"] = "bnb"
     #: wall-clock limit of the graph search (s); the best path so far is returned with its gap.
     time_limit_s: Float = Field(60.0, gt=0)
     #: start/goal must lie within this distance of a graph vertex (planning units).

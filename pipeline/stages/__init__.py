@@ -23,6 +23,8 @@ STAGES: dict[str, tuple[str, tuple[str, ...]]] = {
     "benchmark_synthetic": ("pipeline.stages.benchmark_synthetic:run_benchmark_synthetic",
                             _PLANNER + ("benchmark_synthetic",)),
     "benchmark_random": ("pipeline.stages.benchmark_random:run_benchmark_random", _PLANNER + ("benchmark_random",)),
+    "benchmark_scaling": ("pipeline.stages.benchmark_scaling:run_benchmark_scaling",
+                          _PLANNER + ("benchmark_scaling",)),
     "arctic_era5": ("pipeline.stages.arctic:run_era5",
                     ("arctic.ingest.source", "arctic.era5", "arctic.frame")),
     "arctic_ingest": ("pipeline.stages.arctic:run_ingest",

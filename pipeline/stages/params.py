@@ -217,6 +217,55 @@ class BenchmarkRandomParams(StrictModel):
         return self
 
 
+ScalingAxis = Literal["vertices", "obstacles", "test_points", "measurements"]
+
+
+class ScalingTargets(StrictModel):
+    """The targets ``benchmark_scaling`` prints as met / missed."""
+
+    #: the large maps: at these sizes every segment is refined (or retried to success), the route
+    #: is never worse than graph-only and at least ``min_improvement`` below it in J.
+    large: dict[ScalingAxis, Annotated[Int, Field(ge=1)]] = {"vertices": 150, "obstacles": 1000, "test_points": 2000}
+    min_improvement: Float = Field(0.10, ge=0, lt=1)
+    #: fitted exponent of the whole plan's CPU time against the size, at most.
+    max_exponent: dict[ScalingAxis, Annotated[Float, Field(gt=0)]] = {"obstacles": 1.1, "test_points": 1.2}
+    #: the graph stage on a roadmap of at least this many vertices returns a path within graph_time_s.
+    graph_vertices: Int = Field(150, ge=2)
+    graph_time_s: Float = Field(60.0, gt=0)
+
+
+class BenchmarkScalingParams(StrictModel):
+    """Stage ``benchmark_scaling``: runtime and peak memory of each hierarchical stage against
+    roadmap vertices, obstacles, test points and measurements, each varied alone."""
+
+    #: ``default``: the sizes of ``sizes`` (minutes); ``full``: those of ``full_sizes`` (the issue's
+    #: ranges, about an hour on two cores).
+    preset: Literal["default", "full"] = "default"
+    sizes: dict[ScalingAxis, list[Annotated[Int, Field(ge=2, le=10_000)]]] = {
+        "vertices": [11, 25, 50], "obstacles": [12, 100, 400], "test_points": [35, 200, 1000],
+        "measurements": [60, 200, 500]}
+    full_sizes: dict[ScalingAxis, list[Annotated[Int, Field(ge=2, le=10_000)]]] = {
+        "vertices": [11, 25, 50, 100, 150, 200], "obstacles": [12, 100, 300, 1000, 2000, 5000],
+        "test_points": [35, 100, 300, 1000, 2000], "measurements": [60, 120, 250, 500, 1000]}
+    #: seeds per size (instances scaling_..._s<seed>, seeds seed, seed + 1, ...).
+    n_seeds: Int = Field(2, ge=1, le=100)
+    seed: Int = Field(0, ge=0)
+    n_jobs: Int = Field(2, ge=1, le=64)
+    backend: Backend = "processes"
+    scheduler: Optional[str] = None
+    out_dir: str = "data/processed/scaling"
+    report_dir: str = "reports/scaling"
+    metrics: str = "metrics/benchmark_scaling.json"
+    #: planner params for this stage only: one process per plan (the stage runs plans in
+    #: parallel), and a graph-stage limit that keeps the default run within minutes.
+    overrides: dict[str, Any] = {"graph": {"time_limit_s": 10.0}, "refinement": {"n_jobs": 1}}
+    targets: ScalingTargets = ScalingTargets()
+
+    def axis_sizes(self) -> dict[str, list[int]]:
+        """The sizes of the selected ``preset``, per axis."""
+        return dict(self.full_sizes if self.preset == "full" else self.sizes)
+
+
 class Params(PlannerParams):
     """The whole of params.yaml: the planner sections plus every stage's section."""
 
@@ -231,10 +280,11 @@ class Params(PlannerParams):
     vessel: VesselParams = VesselParams()
     arctic_ice: ArcticIceParams = ArcticIceParams()
     replan: ReplanParams = ReplanParams()
+    benchmark_scaling: BenchmarkScalingParams = BenchmarkScalingParams()
 
 
 #: Sections whose ``overrides`` are planner params to validate at load time.
-_OVERRIDE_SECTIONS = ("benchmark_synthetic", "benchmark_random", "arctic_plan", "arctic_sweep")
+_OVERRIDE_SECTIONS = ("benchmark_synthetic", "benchmark_random", "arctic_plan", "arctic_sweep", "benchmark_scaling")
 
 
 def _yaml_mapping(path: Path) -> dict:

@@ -20,13 +20,14 @@ def peak_rss_mb() -> dict:
 
 
 def shutdown_workers() -> None:
-    """Shut joblib's reusable loky pool down so that its workers count as waited-for children."""
-    try:
-        from joblib.externals.loky import get_reusable_executor
+    """Shut joblib's reusable loky pool down so that its workers count as waited-for children.
 
-        get_reusable_executor().shutdown(wait=True)
-    except Exception:  # pragma: no cover - best effort
-        pass
+    ``get_reusable_executor`` returns the live pool, or a new one that has started no
+    worker yet (loky starts workers on the first submitted job), so this never spawns one.
+    """
+    from joblib.externals.loky import get_reusable_executor
+
+    get_reusable_executor().shutdown(wait=True)
 
 
 def _cpu_s() -> float:

@@ -21,7 +21,7 @@ SCRIPT = textwrap.dedent('''
         s = load_scenario(sys.argv[1])
         # every job runs for its whole 60 s cap, far longer than the test waits
         slow = PlannerParams().with_overrides({"cmaes": {"max_iter": 10**7, "time_limit_s": 60.0}})
-        run_pairs([s] * 6, ["cmaes"], slow, Path(sys.argv[2]), n_jobs=2)
+        run_pairs([s] * 6, ["cmaes"], slow, Path(sys.argv[2]), n_jobs=2, backend="processes")
 ''')
 
 

@@ -11,8 +11,14 @@ from hypothesis import strategies as st
 
 from pipeline.core.gp import SEKernel, posterior_trace
 from pipeline.core.graph import GraphError, delaunay_graph, shortest_path_lengths, snap_to_vertex
-from pipeline.planning.graph_search import GraphPathResult, branch_and_bound, brute_force, shortest_path, solve_graph_stage, solve_miqp
+from pipeline.core.graph import shortest_path
+from pipeline.planning.graph_miqp import solve_miqp
+from pipeline.planning.graph_search import GraphPathResult, branch_and_bound, brute_force, solve_graph_stage
 from pipeline.core.graph import Graph
+
+
+#: solve_graph_stage's limits as graph_stage passes them from params (no time limit here)
+STAGE = {"time_limit": None, "snap_tol": 1e-6}
 
 
 # --------------------------------------------------------------------------- instance generators
@@ -95,21 +101,25 @@ def assert_valid_path(graph: Graph, res: GraphPathResult, s: int, g: int, budget
 BNB_SEEDS = list(range(36))
 
 
+@pytest.mark.parametrize("search", ["anytime", "best_first", "depth_first"])
 @pytest.mark.parametrize("seed", BNB_SEEDS)
-def test_branch_and_bound_matches_brute_force(seed):
+def test_branch_and_bound_matches_brute_force(seed, search):
     graph, kernel, t, s, g, budget = random_instance(seed)
     assert shortest_path_lengths(graph, s)[g] < budget     # the budget binds from below ...
     bf = brute_force(graph, kernel, t, s, g, budget)
     assert bf.stats["n_paths"] < len(simple_path_lengths(graph, s, g))   # ... and from above
-    bb = branch_and_bound(graph, kernel, t, s, g, budget, time_limit=30.0)
-    assert bb.optimal and bb.gap == 0.0 and bb.status == "optimal" and bb.solver == "bnb"
+    bb = branch_and_bound(graph, kernel, t, s, g, budget, time_limit=30.0, search=search)
+    assert bb.optimal and bb.gap == 0.0 and bb.status == "optimal"
+    assert bb.solver == {"anytime": "bnb", "best_first": "bnb-best-first", "depth_first": "bnb-dfs"}[search]
     assert bb.objective == pytest.approx(bf.objective, rel=1e-9)
     assert_valid_path(graph, bb, s, g, budget, kernel, t)
     assert bb.path in bf.stats["optimal_paths"]
     if len(bf.stats["optimal_paths"]) == 1:
         assert bb.path == bf.path
     st_ = bb.stats
-    assert st_["explored"] >= 0 and st_["lower_bound"] == pytest.approx(bb.objective, rel=1e-9)
+    # the search expanded nodes unless its first incumbent already met the root bound
+    assert st_["explored"] >= 1 or st_["root_bound"] == pytest.approx(bb.objective, rel=1e-9)
+    assert st_["lower_bound"] == pytest.approx(bb.objective, rel=1e-9)
     assert st_["root_bound"] <= bb.objective * (1 + 1e-12)
 
 
@@ -179,7 +189,7 @@ def test_bad_inputs_raise_graph_error():
     with pytest.raises(GraphError, match="test_points"):
         branch_and_bound(graph, kernel, np.zeros((0, 2)), s, g, budget)
     with pytest.raises(GraphError, match="unknown graph method"):
-        solve_graph_stage(graph, kernel, t, graph.vertices[s], graph.vertices[g], budget, method="lp")
+        solve_graph_stage(graph, kernel, t, graph.vertices[s], graph.vertices[g], budget, method="lp", **STAGE)
 
 
 # --------------------------------------------------------------------------- snapping
@@ -198,14 +208,14 @@ def test_snap_to_vertex():
 
 def test_solve_graph_stage_snaps_and_reports_which_point_failed():
     graph, kernel, t, s, g, budget = random_instance(5)
-    res = solve_graph_stage(graph, kernel, t, graph.vertices[s] + 1e-8, graph.vertices[g], budget)
+    res = solve_graph_stage(graph, kernel, t, graph.vertices[s] + 1e-8, graph.vertices[g], budget, method="bnb", **STAGE)
     ref = branch_and_bound(graph, kernel, t, s, g, budget)
     assert res.path == ref.path and res.objective == ref.objective
     far = graph.vertices[g] + np.array([10.0, 0.0])
     with pytest.raises(GraphError, match="^goal: "):
-        solve_graph_stage(graph, kernel, t, graph.vertices[s], far, budget)
+        solve_graph_stage(graph, kernel, t, graph.vertices[s], far, budget, method="bnb", **STAGE)
     with pytest.raises(GraphError, match="^start: "):
-        solve_graph_stage(graph, kernel, t, far, graph.vertices[g], budget, method="miqp")
+        solve_graph_stage(graph, kernel, t, far, graph.vertices[g], budget, method="miqp", **STAGE)
 
 
 def test_shortest_path_helpers():

@@ -1,0 +1,299 @@
+"""How the hierarchical planner's cost grows with the problem: one size varied at a time.
+
+The base problem is the synthetic recipe (:mod:`pipeline.experiments.layouts`): a
+3.5 x 3.5 domain, 12 convex obstacles, an 11-vertex / 22-edge roadmap, 35 test
+points, 60 measurements, the paper's kernel and a 14-unit budget. Each axis
+varies one of them from there and keeps the rest:
+
+* ``vertices``: the roadmap has ``n`` vertices and ``2 n`` edges over the same map;
+* ``obstacles``: the same roadmap, with ``n`` obstacles in the free space between its
+  edges, each scaled by ``sqrt(12 / n)`` so that they cover the same area;
+* ``test_points`` and ``measurements``: the counts of the instance.
+
+:func:`measure_plan` plans one instance with ``hierarchical_polish`` (graph,
+allocation, refinement, polish) in a fresh worker process and records each
+stage's wall time, CPU time and peak resident memory (sampled every few
+milliseconds, so native solver memory counts too), the whole plan's, and the
+objectives of the graph-only, hierarchical and polished routes.
+:func:`fit_exponent` fits ``runtime ~ size^k`` on log-log axes with a 95%
+interval; :func:`check_targets` compares the results with the targets.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import threading
+import time
+
+import numpy as np
+
+from ..core.geometry import Circle, Domain, Polygon
+from ..core.gp import SEKernel
+from ..core.scenario import Scenario
+from .layouts import random_obstacles, roadmap_over_free_space
+from .synthetic import synthetic_instance
+
+__all__ = ["AXES", "BASE_SIZES", "STAGE_NAMES", "scaled_instance", "obstacles_between_edges", "PeakSampler",
+           "measure_plan", "fit_exponent", "check_targets"]
+
+#: Axes and the base (the synthetic recipe's) size on each.
+BASE_SIZES = {"vertices": 11, "obstacles": 12, "test_points": 35, "measurements": 60}
+AXES = tuple(BASE_SIZES)
+#: Stages of ``hierarchical_polish`` timed separately, then the whole plan.
+STAGE_NAMES = ("graph", "allocation", "refinement", "polish", "plan")
+
+_SIZE = 3.5
+_KERNEL = SEKernel(0.35, 10.0, 0.1)
+_BUDGET = 14.0
+
+
+def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance (n, e) from points ``p`` (n, 2) to segments ``a -> b`` (e, 2)."""
+    ab = b - a
+    ap = p[:, None, :] - a[None]
+    t = np.clip(np.sum(ap * ab[None], axis=2) / np.maximum(np.sum(ab * ab, axis=1), 1e-300)[None], 0.0, 1.0)
+    return np.linalg.norm(ap - t[..., None] * ab[None], axis=2)
+
+
+def obstacles_between_edges(rng: np.random.Generator, n: int, domain: Domain, a: np.ndarray, b: np.ndarray, *,
+                            scale: float, clearance: float, max_tries: int = 200) -> list:
+    """``n`` disjoint convex obstacles (the recipe's shapes scaled by ``scale``) that keep
+    ``clearance`` from every roadmap edge ``a -> b`` (e, 2) and the recipe's scaled gap
+    from each other. Candidates are drawn in vectorised batches and spaced on a grid hash,
+    so thousands cost seconds. Fewer than ``n`` only if ``max_tries`` batches run out.
+    """
+    from scipy.spatial import ConvexHull
+
+    r_min, r_max, gap = 0.15 * scale, 0.32 * scale, 0.15 * scale
+    cell = 2 * r_max + gap
+    grid: dict[tuple[int, int], list[tuple[np.ndarray, float]]] = {}
+    obs = []
+    lo = np.array([domain.xmin, domain.ymin]) + r_max
+    hi = np.array([domain.xmax, domain.ymax]) - r_max
+    for _ in range(max_tries):
+        if len(obs) >= n:
+            break
+        k = max(64, 4 * (n - len(obs)))
+        r = rng.uniform(r_min, r_max, k)
+        c = rng.uniform(lo, hi, (k, 2))
+        ok = _point_segment_distance(c, a, b).min(axis=1) >= r + clearance
+        for ci, ri in zip(c[ok], r[ok]):
+            if len(obs) >= n:
+                break
+            key = (int(ci[0] // cell), int(ci[1] // cell))
+            near = [q for dx in (-1, 0, 1) for dy in (-1, 0, 1) for q in grid.get((key[0] + dx, key[1] + dy), ())]
+            if any(np.hypot(*(ci - c2)) < ri + r2 + gap for c2, r2 in near):
+                continue
+            if rng.random() < 0.33:
+                obs.append(Circle(center=ci, radius=float(0.75 * ri)))
+            else:
+                m = int(rng.integers(3, 7))
+                ang = np.sort(rng.uniform(0, 2 * np.pi, m + 3))
+                rad = ri * rng.uniform(0.6, 1.0, m + 3)
+                pts = ci + np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1)
+                obs.append(Polygon(vertices=pts[ConvexHull(pts).vertices]))
+            grid.setdefault(key, []).append((ci, ri))
+    return obs
+
+
+def scaled_instance(seed: int, *, n_vertices: int, n_obstacles: int, n_test_points: int,
+                    n_measurements: int) -> Scenario:
+    """Instance ``seed`` of the synthetic recipe with the given sizes (module docstring).
+
+    With ``n_obstacles`` above the recipe's 12 the roadmap is the recipe's over the
+    same 12-obstacle map, and the obstacles are replaced by ``n_obstacles`` smaller
+    ones placed between its edges (so the roadmap stays collision-free).
+    Deterministic in ``seed``.
+    """
+    domain = Domain(0.0, _SIZE, 0.0, _SIZE)
+    rng = np.random.default_rng([int(seed), 22])
+    for attempt in range(100):
+        rng = np.random.default_rng([int(seed), 22, attempt])
+        obstacles = random_obstacles(rng, min(n_obstacles, 12), domain)
+        graph = roadmap_over_free_space(rng, domain, obstacles, n_vertices=n_vertices, n_edges=2 * n_vertices,
+                                        n_candidates=max(400, 20 * n_vertices))
+        from ..core.graph import components
+
+        if len(graph.vertices) >= 2 and len(set(components(graph).tolist())) == 1:
+            break
+    else:  # pragma: no cover - never seen
+        raise RuntimeError(f"no connected roadmap for scaling seed {seed}")
+    if n_obstacles > 12:
+        v, e = graph.vertices, graph.edges
+        obstacles = obstacles_between_edges(rng, n_obstacles, domain, v[e[:, 0]], v[e[:, 1]],
+                                            scale=math.sqrt(12.0 / n_obstacles), clearance=0.02)
+    v = graph.vertices
+    base = Scenario(name=f"scaling_{int(seed):03d}", domain=domain, obstacles=tuple(obstacles), kernel=_KERNEL,
+                    test_points=v.copy(), start=v[0].copy(), goal=v[1].copy(), budget=_BUDGET,
+                    n_measurements=int(n_measurements), graph=graph,
+                    meta={"scaling_seed": int(seed), "n_vertices": int(n_vertices),
+                          "n_obstacles": len(obstacles)})
+    inst = synthetic_instance(base, seed, n_test_points=n_test_points, n_measurements=n_measurements,
+                              min_separation=1.0)
+    return dataclasses.replace(inst, name=(f"scaling_v{n_vertices}_o{n_obstacles}_t{n_test_points}"
+                                           f"_n{n_measurements}_s{int(seed)}"))
+
+
+class PeakSampler:
+    """Samples this process's resident memory (MiB) and CPU time every ``interval`` s in a
+    thread; :meth:`window` gives the peak RSS and the CPU seconds between two times."""
+
+    def __init__(self, interval: float = 0.005):
+        self.interval = interval
+        self.samples: list[tuple[float, float, float]] = []
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._page = os.sysconf("SC_PAGE_SIZE") / 2**20 if hasattr(os, "sysconf") else 0.0
+
+    def _rss(self) -> float:
+        try:
+            with open("/proc/self/statm") as f:
+                return int(f.read().split()[1]) * self._page
+        except OSError:            # not Linux: the peak so far is the best there is
+            import resource
+
+            return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            self.samples.append((time.perf_counter(), self._rss(), time.process_time()))
+            self._stop.wait(self.interval)
+
+    def __enter__(self) -> "PeakSampler":
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        self._thread.join()
+        self.samples.append((time.perf_counter(), self._rss(), time.process_time()))
+
+    def window(self, t0: float, t1: float) -> tuple[float, float]:
+        """``(peak RSS MiB, CPU s)`` over ``[t0, t1]`` (perf_counter times)."""
+        inside = [s for s in self.samples if t0 <= s[0] <= t1]
+        before = [s for s in self.samples if s[0] < t0][-1:]
+        after = [s for s in self.samples if s[0] > t1][:1]
+        pts = before + inside + after
+        if not pts:
+            return float("nan"), float("nan")
+        return max(p[1] for p in pts), pts[-1][2] - pts[0][2]
+
+
+def measure_plan(scenario_dict: dict, params, route_path: str | None = None) -> dict:
+    """Plan one scaling instance with ``hierarchical_polish`` and time its stages (worker).
+
+    Returns a JSON-ready row: sizes, per-stage ``<stage>_wall_s``, ``<stage>_cpu_s``,
+    ``<stage>_rss_mb`` (peak resident memory), the graph stage's gap, segments refined,
+    and the objectives ``J_graph`` (graph-only route, full budget), ``J_hierarchical``
+    (before the polish) and ``J`` (the route planned), ``feasible`` (the verifier's).
+    """
+    from ..core.routes import write_route
+    from ..core.scenario import scenario_from_dict
+    from ..core.threads import one_thread
+    from ..planning.registry import plan
+
+    sc = scenario_from_dict(scenario_dict)
+    row = {"instance": sc.name, "seed": sc.meta.get("seed"), "vertices": len(sc.graph.vertices),
+           "edges": len(sc.graph.edges), "obstacles": len(sc.obstacles), "test_points": len(sc.test_points),
+           "measurements": int(sc.n_measurements)}
+    with one_thread(), PeakSampler() as mem:
+        t0 = time.perf_counter()
+        route = plan(sc, "hierarchical_polish", params, fallback=False)
+        t1 = time.perf_counter()
+    st = route["stages"]
+    tm = st.get("timings", {})
+    polish = st.get("polish", {})
+    # the stages run in this order; each window starts where the previous ended
+    spans = [("graph", tm.get("graph_s", 0.0)), ("allocation", tm.get("allocation_s", 0.0)),
+             ("refinement", tm.get("refinement_s", 0.0) + tm.get("redistribution_s", 0.0)),
+             ("polish", polish.get("runtime_s", 0.0))]
+    cur = t0
+    for name, dur in spans:
+        rss, cpu = mem.window(cur, cur + dur)
+        row.update({f"{name}_wall_s": float(dur), f"{name}_cpu_s": float(cpu), f"{name}_rss_mb": float(rss)})
+        cur += dur
+    rss, cpu = mem.window(t0, t1)
+    row.update(plan_wall_s=t1 - t0, plan_cpu_s=float(cpu), plan_rss_mb=float(rss))
+    g = st.get("graph", {})
+    ref = st.get("refinement", {})
+    sel = st.get("selected", {})
+    row.update(
+        graph_gap=float(g.get("gap", float("nan"))), graph_status=g.get("status", ""),
+        graph_lower_bound=float(g.get("stats", {}).get("lower_bound", float("nan"))),
+        n_segments=int(ref.get("n_segments", 0)), n_refined=int(ref.get("n_refined", 0)),
+        fallbacks=";".join(f"{k}:{v}" for k, v in sorted(ref.get("fallbacks", {}).items())),
+        J=float(route["objective"]), J_graph=float(sel.get("objective_graph", float("nan"))),
+        J_hierarchical=float(polish.get("objective_before", float("nan"))),
+        feasible=bool(route["feasible"]), status=route["status"], selected=sel.get("route", ""),
+    )
+    if route_path:
+        write_route(route_path, route)
+    return row
+
+
+def fit_exponent(sizes, values) -> dict:
+    """Least-squares fit of ``log value = k log size + c`` over every (size, value) pair.
+
+    Returns ``{"exponent": k, "ci95": [lo, hi], "n": pairs, "n_sizes": distinct sizes}``
+    (Student-t interval on the slope); ``exponent`` is None with fewer than two sizes.
+    """
+    from scipy import stats
+
+    x = np.log(np.asarray(sizes, float))
+    y = np.log(np.maximum(np.asarray(values, float), 1e-9))
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
+    n_sizes = len(set(np.round(x, 12).tolist()))
+    if n_sizes < 2:
+        return {"exponent": None, "ci95": None, "n": int(len(x)), "n_sizes": n_sizes}
+    fit = stats.linregress(x, y)
+    if len(x) > 2:
+        h = float(stats.t.ppf(0.975, len(x) - 2) * fit.stderr)
+        ci = [float(fit.slope - h), float(fit.slope + h)]
+    else:
+        ci = None
+    return {"exponent": float(fit.slope), "ci95": ci, "n": int(len(x)), "n_sizes": n_sizes}
+
+
+def check_targets(rows: list[dict], fits: dict, targets) -> list[dict]:
+    """The targets, each ``{"target", "value", "met"}`` (``met`` None when not measured).
+
+    ``targets`` is the stage's params section (``large`` sizes per axis, exponent caps,
+    the graph time limit and the J improvement).
+    """
+    out = []
+    for axis, size in targets.large.items():
+        big = [r for r in rows if r["axis"] == axis and r[axis] >= size]
+        name = f"{axis} >= {size}: every segment refined, J <= J_graph, J >= {targets.min_improvement:.0%} below"
+        if not big:
+            out.append({"target": name, "value": "not measured (larger sizes: benchmark_scaling.preset=full)",
+                        "met": None})
+            continue
+        all_ref = all(r["n_refined"] == r["n_segments"] for r in big)
+        never_worse = all(r["feasible"] and r["J"] <= r["J_graph"] * (1 + 1e-9) for r in big)
+        gains = [1 - r["J"] / r["J_graph"] for r in big if r["feasible"] and r["J_graph"] > 0]
+        enough = bool(gains) and min(gains) >= targets.min_improvement
+        out.append({"target": name, "met": bool(all_ref and never_worse and enough),
+                    "value": (f"{sum(r['n_refined'] for r in big)}/{sum(r['n_segments'] for r in big)} segments "
+                              f"refined; never worse: {never_worse}; J below graph-only by "
+                              f"{min(gains):.1%}..{max(gains):.1%} (n={len(big)})" if gains else "no feasible route")})
+    for axis, cap in targets.max_exponent.items():
+        f = fits.get(axis, {}).get("plan_cpu_s", {})
+        k = f.get("exponent")
+        out.append({"target": f"hierarchical runtime exponent in {axis} <= {cap:g}",
+                    "met": None if k is None else bool(k <= cap),
+                    "value": "not measured" if k is None else
+                    f"{k:.2f} (95% CI {f['ci95'][0]:.2f}..{f['ci95'][1]:.2f}, n={f['n']})" if f.get("ci95") else
+                    f"{k:.2f} (n={f['n']})"})
+    gv = [r for r in rows if r["axis"] == "vertices" and r["vertices"] >= targets.graph_vertices]
+    name = f"graph stage on a >= {targets.graph_vertices}-vertex roadmap: a path within {targets.graph_time_s:g} s, gap reported"
+    if not gv:
+        out.append({"target": name, "value": "not measured (benchmark_scaling.preset=full)", "met": None})
+    else:
+        ok = all(r["graph_wall_s"] <= targets.graph_time_s * 1.05 and math.isfinite(r["graph_gap"]) for r in gv)
+        out.append({"target": name, "met": bool(ok),
+                    "value": f"graph stage {max(r['graph_wall_s'] for r in gv):.1f} s at most, gap "
+                             f"{min(r['graph_gap'] for r in gv):.1%}..{max(r['graph_gap'] for r in gv):.1%} "
+                             f"(n={len(gv)})"})
+    return out
