@@ -30,6 +30,16 @@ stages:
     metrics:
     - metrics/benchmark_scaling.json: {cache: false}
     - metrics/resources/benchmark_scaling.json: {cache: false}
+  arctic_large:
+    cmd: python -m pipeline stage arctic_large
+    deps: [../shared/data/cartopy, data/processed/arctic/seaice.nc, pipeline/core, pipeline/planning, pipeline/arctic,
+      pipeline/experiments, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py,
+      pipeline/stages/errors.py, pipeline/stages/params.py, pipeline/stages/arctic_large.py, pipeline/stages/resources.py]
+    params: [seed, graph, allocation, refinement, coupled, polish, sgptools, direct_ipopt, cmaes, data_dir, arctic.data_dir, arctic_large]
+    outs: [data/processed/arctic_large]
+    metrics:
+    - metrics/arctic_large.json: {cache: false}
+    - metrics/resources/arctic_large.json: {cache: false}
   arctic_era5:
     cmd: python -m pipeline stage arctic_era5
     deps: [pipeline/core, pipeline/arctic, pipeline/__init__.py, pipeline/__main__.py, pipeline/cli.py, pipeline/stages/__init__.py,

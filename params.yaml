@@ -179,6 +179,54 @@ benchmark_scaling:        # cost of each hierarchical stage against one size var
     graph_vertices: 150
     graph_time_s: 60.0
 
+arctic_large:             # Baffin Bay to the Beaufort Sea, Natural Earth 10m (off by default: dvc exp run -S arctic_large.enabled=true)
+  enabled: false
+  seed: 0
+  frame: {lat_min: 66.0, lat_max: 79.0, lon_min: -145.0, lon_max: -56.0, crs: 'EPSG:3413', scale: 100000.0, grid_spacing: 0.25}
+  obstacles:
+    cartopy_dir: null
+    resolution: 10m
+    simplify_tol: 0.075
+    buffer_factors: [1.0, 1.25, 1.5, 2.0, 3.0]
+    small_islands: hull
+    small_island_area: 0.05
+  roadmap:
+    start: [73.0, -66.0]
+    goal: [71.5, -135.0]
+    scheme: geodesic
+    n_vertices: 100
+    spacing: 2.0
+    clearance: 0.1
+    candidate_spacing: 0.1
+    corridor_factor: 1.6
+    max_edge_length: 4.0
+    detour_factor: 1.3
+    max_extra_vertices: 40
+    prune_off_path: true
+  gp: {n_points: 1000, n_restarts: 2}
+  importance:
+    raster: null
+    variable: null
+    floor: 0.05
+    points:
+    - [Baffin Bay, 73.0, -66.0, 200.0, 0.6]
+    - [Lancaster Sound, 74.2, -84.0, 150.0, 1.0]
+    - [Barrow Strait, 74.4, -95.0, 150.0, 1.0]
+    - [Viscount Melville Sound, 74.0, -106.0, 200.0, 0.8]
+    - [M'Clintock Channel, 71.8, -102.0, 150.0, 0.6]
+    - [Amundsen Gulf, 70.6, -122.0, 150.0, 0.8]
+    - [Beaufort Sea, 71.5, -135.0, 250.0, 0.8]
+    n_test_points: 200
+  scenario: {name: arctic_large, budget_factor: 1.3, n_measurements: 60}
+  measurement_spacing_km: 25.0
+  field: data/processed/arctic/seaice.nc
+  method: hierarchical
+  overrides:
+    graph: {time_limit_s: 30.0}
+  out_dir: data/processed/arctic_large
+  metrics: metrics/arctic_large.json
+  targets: {min_vertices: 100, min_test_points: 200, max_plan_s: 120.0, max_memory_mb: 4096.0}
+
 arctic:
   data_dir: null
   out_dir: data/processed/arctic

@@ -52,6 +52,7 @@ STAGES: dict[str, tuple[str, tuple[str, ...]]] = {
                     "arctic.scenario", "arctic.seed", "arctic.out_dir", "arctic.metrics_dir",
                     "arctic_ice.report_dir")),
     "arctic_ice_plan": ("pipeline.stages.arctic_ice_plan:run_arctic_ice_plan", _PLANNER + ("arctic_ice",)),
+    "arctic_large": ("pipeline.stages.arctic_large:run_arctic_large", _PLANNER + _DATA + ("arctic_large",)),
     "arctic_replan": ("pipeline.stages.arctic_replan:run_arctic_replan",
                       _PLANNER + ("replan", "vessel.speed_knots")),
 }

@@ -21,6 +21,8 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ..arctic.params import ArcticParams
 from ..arctic.params import VesselParams
+from ..arctic.params import (FrameParams, GpFitParams, ImportanceParams, ObstacleParams, RoadmapParams,
+                             ScenarioAssemblyParams)
 from ..core.config import Float, Int, StrictModel, describe_validation_error
 from ..core.schema import load_yaml
 from ..core.errors import PipelineError
@@ -266,6 +268,47 @@ class BenchmarkScalingParams(StrictModel):
         return dict(self.full_sizes if self.preset == "full" else self.sizes)
 
 
+class ArcticLargeTargets(StrictModel):
+    """The large Arctic case's targets (printed as met / missed)."""
+
+    min_vertices: Int = Field(100, ge=2)
+    min_test_points: Int = Field(200, ge=1)
+    #: the hierarchical plan's wall time on this machine (s) and peak memory (MiB).
+    max_plan_s: Float = Field(120.0, gt=0)
+    max_memory_mb: Float = Field(4096.0, gt=0)
+
+
+class ArcticLargeParams(StrictModel):
+    """Stage ``arctic_large``: Baffin Bay to the Beaufort Sea on the Natural Earth 10m coastline."""
+
+    #: off by default (minutes of coastline work); ``dvc exp run -S arctic_large.enabled=true``.
+    enabled: bool = False
+    seed: Int = Field(0, ge=0)
+    frame: FrameParams = FrameParams(lat_min=66.0, lat_max=79.0, lon_min=-145.0, lon_max=-56.0)
+    obstacles: ObstacleParams = ObstacleParams(resolution="10m")
+    #: start in Baffin Bay, goal in the Beaufort Sea.
+    roadmap: RoadmapParams = RoadmapParams(start=(73.0, -66.0), goal=(71.5, -135.0), n_vertices=100,
+                                           max_edge_length=4.0, max_extra_vertices=40)
+    gp: GpFitParams = GpFitParams()
+    importance: ImportanceParams = ImportanceParams(
+        points=[("Baffin Bay", 73.0, -66.0, 200.0, 0.6), ("Lancaster Sound", 74.2, -84.0, 150.0, 1.0),
+                ("Barrow Strait", 74.4, -95.0, 150.0, 1.0), ("Viscount Melville Sound", 74.0, -106.0, 200.0, 0.8),
+                ("M'Clintock Channel", 71.8, -102.0, 150.0, 0.6), ("Amundsen Gulf", 70.6, -122.0, 150.0, 0.8),
+                ("Beaufort Sea", 71.5, -135.0, 250.0, 0.8)],
+        n_test_points=200)
+    scenario: ScenarioAssemblyParams = ScenarioAssemblyParams(name="arctic_large", budget_factor=1.3)
+    #: underway sampling: one measurement every this many km along the route.
+    measurement_spacing_km: Float = Field(25.0, gt=0)
+    #: the normalised sea-ice field the GP is fitted on (the arctic_ingest stage's output).
+    field: str = "data/processed/arctic/seaice.nc"
+    method: MethodName = "hierarchical"
+    #: planner params for this stage only.
+    overrides: dict[str, Any] = {"graph": {"time_limit_s": 30.0}}
+    out_dir: str = "data/processed/arctic_large"
+    metrics: str = "metrics/arctic_large.json"
+    targets: ArcticLargeTargets = ArcticLargeTargets()
+
+
 class Params(PlannerParams):
     """The whole of params.yaml: the planner sections plus every stage's section."""
 
@@ -281,10 +324,12 @@ class Params(PlannerParams):
     arctic_ice: ArcticIceParams = ArcticIceParams()
     replan: ReplanParams = ReplanParams()
     benchmark_scaling: BenchmarkScalingParams = BenchmarkScalingParams()
+    arctic_large: ArcticLargeParams = ArcticLargeParams()
 
 
 #: Sections whose ``overrides`` are planner params to validate at load time.
-_OVERRIDE_SECTIONS = ("benchmark_synthetic", "benchmark_random", "arctic_plan", "arctic_sweep", "benchmark_scaling")
+_OVERRIDE_SECTIONS = ("benchmark_synthetic", "benchmark_random", "arctic_plan", "arctic_sweep", "benchmark_scaling",
+                      "arctic_large")
 
 
 def _yaml_mapping(path: Path) -> dict:

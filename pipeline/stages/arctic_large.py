@@ -1,0 +1,152 @@
+"""Stage ``arctic_large``: the whole Northwest Passage, Baffin Bay to the Beaufort Sea, on the
+Natural Earth 10m coastline, planned ``hierarchical`` and verified against the true 10m land.
+
+Off by default (``arctic_large.enabled: false`` writes a metrics file saying so and how to
+enable it). Enabled, it builds its own frame, convex land pieces, roadmap (at least
+``roadmap.n_vertices`` vertices), GP fit (on the ingested sea-ice field), importance-drawn
+test points and scenario (underway sampling every ``measurement_spacing_km``) with the
+library functions of :mod:`pipeline.arctic`, plans, and records the plan's wall and CPU
+time and peak memory against the targets.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+import resource
+import sys
+import time
+
+import numpy as np
+import shapely
+
+from ..arctic import coastline as _coast
+from ..arctic import ingest as _ingest
+from ..arctic.assembly import build_scenario
+from ..arctic.fields import build_gp_fit, build_importance, draw_test_points
+from ..arctic.frame import build_frame
+from ..arctic.roadmap import build_arctic_roadmap, land_union, reachable_water
+from ..core.io import write_json
+from ..core.paths import project_path as _path
+from ..core.routes import write_route
+from ..core.scenario import save_scenario
+from ..experiments.scaling import PeakSampler
+from .params import Params, data_dir
+
+__all__ = ["run_arctic_large", "build_large_scenario"]
+
+
+def build_large_scenario(params: Params):
+    """The large Arctic scenario and a record of how it was built: ``(scenario, info)``."""
+    cfg = params.arctic_large
+    t0 = time.perf_counter()
+    frame = build_frame(cfg.frame)
+    cdir = _path(cfg.obstacles.cartopy_dir) if cfg.obstacles.cartopy_dir else data_dir(params) / "cartopy"
+    land = _coast.load_natural_earth_land(cdir, cfg.obstacles.resolution)
+    pieces, report, _ = _coast.build_obstacles(frame, land, cfg.obstacles)
+    true_land = _coast.project_land(land, frame.to_plan, frame.rect, frame.lonlat_window())
+    t_obs = time.perf_counter()
+    rm, rm_metrics = build_arctic_roadmap(frame, pieces, cfg.roadmap, cfg.seed, true_land)
+    t_rm = time.perf_counter()
+    field = _ingest.open_field(_path(cfg.field))
+    gp = build_gp_fit(field, frame, pieces, cfg.gp.n_points, cfg.gp.n_restarts, cfg.seed)
+    reach = reachable_water(frame, land_union(pieces), rm.vertices[0], rm.vertices[1])
+    xs, ys = frame.grid()
+    gx, gy = np.meshgrid(xs, ys)
+    imp = build_importance(frame, shapely.contains_xy(reach, gx, gy), cfg.importance, None)
+    pts = draw_test_points(imp["density"], xs, ys, frame.grid_spacing, reach, cfg.importance.n_test_points, cfg.seed)
+    out = _path(cfg.out_dir)
+    land_file = out / "land.geojson"
+    write_json(land_file, {"type": "FeatureCollection", "features": [{
+        "type": "Feature", "geometry": shapely.geometry.mapping(true_land),
+        "properties": {"source": f"Natural Earth {cfg.obstacles.resolution} land", "units": "planning"}}]})
+    meta = {"land_geojson": str(cfg.out_dir + "/land.geojson"), "land_geojson_units": "planning",
+            "gp_prior_mean": float(gp["field_mean"]), "start_latlon": list(cfg.roadmap.start),
+            "goal_latlon": list(cfg.roadmap.goal), "field_source": gp.get("source", ""),
+            "region": {k: getattr(cfg.frame, k) for k in ("lat_min", "lat_max", "lon_min", "lon_max")}}
+    rm_dict = {"vertices": rm.vertices.tolist(), "edges": rm.edges.tolist()}
+    sc = build_scenario(frame, pieces, rm_dict, gp, pts, cfg.scenario, meta)
+    spacing = cfg.measurement_spacing_km * 1e3 / frame.scale
+    sc = dataclasses.replace(sc, measurement_spacing=spacing)
+    info = {"n_pieces": len(pieces), "n_land_polygons": report.get("n_land_polygons"),
+            "decomposition_ok": report.get("ok", report.get("covers_true_land")),
+            "n_vertices": int(len(rm.vertices)), "n_edges": int(len(rm.edges)),
+            "n_test_points": int(len(sc.test_points)), "n_measurements_at_budget": int(sc.n_measurements),
+            "measurement_spacing": spacing, "budget": float(sc.budget), "budget_km": float(sc.budget * frame.scale / 1e3),
+            "kernel": sc.kernel.as_dict(), "obstacles_s": round(t_obs - t0, 2), "roadmap_s": round(t_rm - t_obs, 2),
+            "fields_s": round(time.perf_counter() - t_rm, 2), "roadmap": rm_metrics}
+    return sc, info
+
+
+def _disabled(cfg) -> dict:
+    out = {"enabled": False,
+           "message": "the large Arctic case (Baffin Bay to the Beaufort Sea, Natural Earth 10m) is off by "
+                      "default; enable it with: dvc exp run -S arctic_large.enabled=true"}
+    write_json(_path(cfg.out_dir) / "disabled.json", out)
+    write_json(_path(cfg.metrics), out)
+    print(f"arctic_large: disabled ({out['message'].split('; ')[1]})", file=sys.stderr)
+    return out
+
+
+def run_arctic_large(params: Params) -> dict:
+    """Stage ``arctic_large`` (see the module docstring)."""
+    from ..planning.registry import plan
+    from .resources import shutdown_workers
+
+    cfg = params.arctic_large
+    if not cfg.enabled:
+        return _disabled(cfg)
+    t0 = time.perf_counter()
+    sc, info = build_large_scenario(params)
+    out = _path(cfg.out_dir)
+    save_scenario(sc, out / "scenario.yaml")
+    planner = params.planner().with_overrides(cfg.overrides)
+    print(f"arctic_large: {info['n_pieces']} land pieces, roadmap {info['n_vertices']} vertices / "
+          f"{info['n_edges']} edges, {info['n_test_points']} test points, budget {info['budget_km']:.0f} km, "
+          f"{info['n_measurements_at_budget']} measurements at the full budget; planning {cfg.method} ...",
+          file=sys.stderr)
+    c0 = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    with PeakSampler() as mem:
+        p0 = time.perf_counter()
+        route = plan(sc, cfg.method, planner)
+        p1 = time.perf_counter()
+        shutdown_workers()
+    c1 = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = sum(b.ru_utime + b.ru_stime - a.ru_utime - a.ru_stime for a, b in zip(c0, c1))
+    rss_self, _ = mem.window(p0, p1)
+    rss_children = c1[1].ru_maxrss / 1024.0
+    write_route(out / f"route_{cfg.method}.json", route)
+    ver = route["verification"]
+    land = ver["checks"].get("land", {})
+    st = route["stages"]
+    res = {
+        "enabled": True, "method": cfg.method, **info,
+        "plan_wall_s": p1 - p0, "plan_cpu_s": cpu, "peak_rss_mb": max(rss_self, rss_children),
+        "peak_rss_self_mb": rss_self, "peak_rss_workers_mb": rss_children,
+        "objective": route["objective"], "length_km": route["length"] * sc.scale / 1e3,
+        "n_measurements": len(route["measurements"]), "feasible": route["feasible"], "status": route["status"],
+        "violations": ver["violations"], "land_check": land,
+        "graph": {k: st.get("graph", {}).get(k) for k in ("gap", "status", "runtime_s", "optimal")},
+        "refined": f"{st.get('refinement', {}).get('n_refined', 0)}/{st.get('refinement', {}).get('n_segments', 0)}",
+        "objective_graph": st.get("selected", {}).get("objective_graph"),
+        "load_average_1min": os.getloadavg()[0], "stage_wall_s": time.perf_counter() - t0,
+    }
+    t = cfg.targets
+    res["targets"] = {
+        "roadmap_vertices": {"goal": f">= {t.min_vertices}", "measured": info["n_vertices"],
+                             "met": info["n_vertices"] >= t.min_vertices},
+        "test_points": {"goal": f">= {t.min_test_points}", "measured": info["n_test_points"],
+                        "met": info["n_test_points"] >= t.min_test_points},
+        "verified_against_true_land": {"goal": "feasible, land check ok", "measured": land.get("ok"),
+                                       "met": bool(route["feasible"] and land.get("ok"))},
+        "plan_time_s": {"goal": f"<= {t.max_plan_s:g} (wall; CPU {cpu:.0f} s)", "measured": round(p1 - p0, 1),
+                        "met": (p1 - p0) <= t.max_plan_s},
+        "peak_memory_mb": {"goal": f"<= {t.max_memory_mb:g}", "measured": round(res["peak_rss_mb"], 0),
+                           "met": res["peak_rss_mb"] <= t.max_memory_mb},
+    }
+    write_json(_path(cfg.metrics), res)
+    lines = [f"{k}: {v['measured']} (goal {v['goal']}): {'met' if v['met'] else 'MISSED'}"
+             for k, v in res["targets"].items()]
+    print("arctic_large:\n  " + "\n  ".join(lines) + f"\n  J {res['objective']:.4g} (graph-only "
+          f"{res['objective_graph']}), {res['refined']} segments refined, load {res['load_average_1min']:.1f}",
+          file=sys.stderr)
+    return res
