@@ -157,7 +157,7 @@ benchmark_random:         # random layouts; tune on split: tuning only, report o
 
 benchmark_scaling:        # cost of each hierarchical stage against one size varied at a time
   preset: default         # default: sizes (about 3 min); full: full_sizes (about an hour on 2 cores)
-  sizes: {vertices: [11, 25, 50], obstacles: [12, 100, 400], test_points: [35, 200, 1000], measurements: [60, 200, 500]}
+  sizes: {vertices: [11, 20, 40], obstacles: [12, 50, 150], test_points: [35, 200, 1000], measurements: [60, 200, 500]}
   full_sizes:
     vertices: [11, 25, 50, 100, 150, 200]
     obstacles: [12, 100, 300, 1000, 2000, 5000]
@@ -182,7 +182,7 @@ benchmark_scaling:        # cost of each hierarchical stage against one size var
 arctic_large:             # Baffin Bay to the Beaufort Sea, Natural Earth 10m (off by default: dvc exp run -S arctic_large.enabled=true)
   enabled: false
   seed: 0
-  frame: {lat_min: 66.0, lat_max: 79.0, lon_min: -145.0, lon_max: -56.0, crs: 'EPSG:3413', scale: 100000.0, grid_spacing: 0.25}
+  frame: {lat_min: 66.0, lat_max: 79.0, lon_min: -145.0, lon_max: -56.0, crs: 'EPSG:3573', scale: 100000.0, grid_spacing: 0.25}
   obstacles:
     cartopy_dir: null
     resolution: 10m

@@ -244,7 +244,7 @@ class BenchmarkScalingParams(StrictModel):
     #: ranges, about an hour on two cores).
     preset: Literal["default", "full"] = "default"
     sizes: dict[ScalingAxis, list[Annotated[Int, Field(ge=2, le=10_000)]]] = {
-        "vertices": [11, 25, 50], "obstacles": [12, 100, 400], "test_points": [35, 200, 1000],
+        "vertices": [11, 20, 40], "obstacles": [12, 50, 150], "test_points": [35, 200, 1000],
         "measurements": [60, 200, 500]}
     full_sizes: dict[ScalingAxis, list[Annotated[Int, Field(ge=2, le=10_000)]]] = {
         "vertices": [11, 25, 50, 100, 150, 200], "obstacles": [12, 100, 300, 1000, 2000, 5000],
@@ -284,7 +284,8 @@ class ArcticLargeParams(StrictModel):
     #: off by default (minutes of coastline work); ``dvc exp run -S arctic_large.enabled=true``.
     enabled: bool = False
     seed: Int = Field(0, ge=0)
-    frame: FrameParams = FrameParams(lat_min=66.0, lat_max=79.0, lon_min=-145.0, lon_max=-56.0)
+    #: EPSG:3573 (North Pole LAEA, centred on 100 W): the whole passage without the pole in the rectangle.
+    frame: FrameParams = FrameParams(lat_min=66.0, lat_max=79.0, lon_min=-145.0, lon_max=-56.0, crs="EPSG:3573")
     obstacles: ObstacleParams = ObstacleParams(resolution="10m")
     #: start in Baffin Bay, goal in the Beaufort Sea.
     roadmap: RoadmapParams = RoadmapParams(start=(73.0, -66.0), goal=(71.5, -135.0), n_vertices=100,

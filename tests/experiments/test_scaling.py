@@ -1,0 +1,123 @@
+"""The scaling benchmark's pieces: instances varied one size at a time, the exponent fit,
+the targets' met / missed logic, the stage's plan list, and the disabled large Arctic case."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pipeline.core.geometry import segments_collide
+from pipeline.experiments.scaling import (BASE_SIZES, PeakSampler, check_targets, fit_exponent,
+                                          obstacles_between_edges, scaled_instance)
+from pipeline.stages.benchmark_scaling import _expand_base, scaling_points
+from pipeline.stages.params import BenchmarkScalingParams
+
+BASE = dict(n_vertices=11, n_obstacles=12, n_test_points=35, n_measurements=60)
+
+
+def test_scaled_instance_varies_one_size_and_keeps_the_roadmap_free():
+    base = scaled_instance(3, **BASE)
+    assert len(base.graph.vertices) == 11 and len(base.obstacles) == 12
+    many = scaled_instance(3, **{**BASE, "n_obstacles": 300})
+    assert len(many.obstacles) == 300
+    np.testing.assert_array_equal(many.graph.vertices, base.graph.vertices)   # the same roadmap
+    v, e = many.graph.vertices, many.graph.edges
+    assert not segments_collide(many.obstacles, v[e[:, 0]], v[e[:, 1]]).any()
+    tp = scaled_instance(3, **{**BASE, "n_test_points": 500})
+    assert len(tp.test_points) == 500 and tp.n_measurements == 60
+    big = scaled_instance(3, **{**BASE, "n_vertices": 40})
+    assert len(big.graph.vertices) == 40 and len(big.graph.edges) >= 39
+    again = scaled_instance(3, **{**BASE, "n_obstacles": 300})
+    assert [o.signed_distance(np.zeros((1, 2)))[0] for o in again.obstacles] == \
+        [o.signed_distance(np.zeros((1, 2)))[0] for o in many.obstacles]          # deterministic
+
+
+def test_obstacles_between_edges_are_disjoint_and_clear_of_the_edges():
+    from pipeline.core.geometry import Domain
+
+    rng = np.random.default_rng(0)
+    a, b = np.array([[0.2, 0.2], [0.2, 3.0]]), np.array([[3.3, 3.3], [3.0, 0.5]])
+    obs = obstacles_between_edges(rng, 2000, Domain(0, 3.5, 0, 3.5), a, b, scale=math.sqrt(12 / 2000),
+                                  clearance=0.02)
+    assert len(obs) == 2000
+    assert not segments_collide(obs, a, b, 0.0).any()
+    pts = np.array([[0.5, 0.5], [1.7, 1.7]])
+    assert all((o.signed_distance(pts) > 0).all() for o in obs)   # points on the edges stay free
+
+
+def test_fit_exponent_recovers_a_power_law_with_its_interval():
+    rng = np.random.default_rng(1)
+    n = np.repeat([10, 30, 100, 300, 1000], 3)
+    y = 0.02 * n**1.5 * np.exp(rng.normal(scale=0.05, size=len(n)))
+    f = fit_exponent(n, y)
+    assert f["exponent"] == pytest.approx(1.5, abs=0.05)
+    assert f["ci95"][0] < 1.5 < f["ci95"][1] and f["n"] == 15 and f["n_sizes"] == 5
+    assert fit_exponent([10, 10], [1.0, 2.0])["exponent"] is None
+
+
+def _row(axis, size, **kw):
+    r = {"axis": axis, **BASE_SIZES, axis: size, "n_refined": 5, "n_segments": 5, "feasible": True, "J": 80.0,
+         "J_graph": 100.0, "graph_wall_s": 3.0, "graph_gap": 0.2}
+    r.update(kw)
+    return r
+
+
+def test_targets_met_missed_and_not_measured():
+    t = BenchmarkScalingParams().targets
+    fits = {"obstacles": {"plan_cpu_s": {"exponent": 1.3, "ci95": [1.2, 1.4], "n": 6}},
+            "test_points": {"plan_cpu_s": {"exponent": 0.9, "ci95": [0.8, 1.0], "n": 6}}}
+    rows = [_row("obstacles", 1000), _row("test_points", 2000, n_refined=4), _row("vertices", 150)]
+    got = {x["target"].split(":")[0]: x["met"] for x in check_targets(rows, fits, t)}
+    assert got["obstacles >= 1000"] is True
+    assert got["test_points >= 2000"] is False                 # a segment was not refined
+    assert got["vertices >= 150"] is True
+    assert got["hierarchical runtime exponent in obstacles <= 1.1"] is False
+    assert got["hierarchical runtime exponent in test_points <= 1.2"] is True
+    def obstacles_target(rows_):
+        return next(x for x in check_targets(rows_, fits, t) if x["target"].startswith("obstacles >= 1000"))
+
+    assert obstacles_target([_row("obstacles", 1000, J=101.0)])["met"] is False     # worse than graph-only
+    assert obstacles_target([_row("obstacles", 1000, J=95.0)])["met"] is False      # only 5% below
+    small = obstacles_target([_row("obstacles", 100)])
+    assert small["met"] is None and "not measured" in small["value"]
+
+
+def test_scaling_points_share_the_base_and_expand_to_every_axis():
+    pts = scaling_points({"vertices": [11, 25], "obstacles": [12, 100]}, [0, 1])
+    assert [p[0] for p in pts].count("base") == 2 and len(pts) == 6
+    rows = _expand_base([{"axis": "base", **BASE_SIZES}, {"axis": "vertices", **BASE_SIZES, "vertices": 25}])
+    assert sorted(r["axis"] for r in rows) == ["measurements", "obstacles", "test_points", "vertices", "vertices"]
+
+
+def test_peak_sampler_sees_a_large_allocation():
+    import time
+
+    with PeakSampler(interval=0.002) as mem:
+        t0 = time.perf_counter()
+        a = np.ones(40 * 2**20 // 8)            # 40 MiB, touched
+        time.sleep(0.05)
+        t1 = time.perf_counter()
+        del a
+        time.sleep(0.05)
+        t2 = time.perf_counter()
+    peak_alloc, _ = mem.window(t0, t1)
+    base, _ = mem.window(t1 + 0.02, t2)
+    assert peak_alloc - base >= 30.0
+
+
+def test_arctic_large_disabled_writes_how_to_enable(tmp_path, monkeypatch):
+    import json
+
+    from pipeline.stages import STAGES
+    from pipeline.stages.arctic_large import run_arctic_large
+    from pipeline.stages.params import Params, restrict
+
+    p = Params()
+    cfg = p.arctic_large.model_copy(update={"out_dir": str(tmp_path / "out"), "metrics": str(tmp_path / "m.json")})
+    res = run_arctic_large(restrict(p.model_copy(update={"arctic_large": cfg}), STAGES["arctic_large"][1],
+                                    "arctic_large"))
+    assert res["enabled"] is False
+    m = json.loads((tmp_path / "m.json").read_text())
+    assert "dvc exp run -S arctic_large.enabled=true" in m["message"]
+    assert (tmp_path / "out" / "disabled.json").is_file()
