@@ -133,7 +133,10 @@ def solve_miqp(
     cons += [alpha <= cap, alpha >= -cap]
     if others:
         cons += [indeg[others] == outdeg[others], indeg[others] <= 1]
-    quad = sum(w_t[j] * cp.sum_squares(R @ alpha[:, j]) for j in range(m))
+    if prob.weights is None:
+        quad = sum(cp.sum_squares(R @ alpha[:, j]) for j in range(m))
+    else:
+        quad = sum(float(w_t[j]) * cp.sum_squares(R @ alpha[:, j]) for j in range(m))
     obj = cp.Minimize(quad - 2 * cp.sum(cp.multiply(kvt * w_t, alpha)))
     problem = cp.Problem(obj, cons)
 

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.linalg import lapack
+from scipy.linalg import eigh, lapack
 from scipy.sparse.csgraph import dijkstra
 
 from ..core.gp import posterior_trace
@@ -53,6 +53,8 @@ __all__ = [
     "TraceOracle",
     "setup_problem",
     "root_bound",
+    "min_incident_lengths",
+    "max_new_vertices",
     "relative_gap",
     "trivial_result",
     "rollout_path",
@@ -237,7 +239,9 @@ class TraceOracle:
         self.G = (kvt * w) @ kvt.T
         self.prior = float(_diag_kernel(prob.kernel, prob.test_points) @ w)
         self.cache: dict[int, float] = {}
+        self.spectra: dict[int, np.ndarray] = {}
         self.misses = 0
+        self.eig_misses = 0
 
     def trace(self, mask: int, members: np.ndarray) -> float:
         """Trace for the set with bitmask ``mask`` and boolean membership (n,)."""
@@ -253,6 +257,30 @@ class TraceOracle:
             self.cache[mask] = val
             self.misses += 1
         return val
+
+    def bound(self, mask: int, members: np.ndarray, k: int) -> float:
+        """Lower bound on the trace of every subset of the set ``members`` with at most ``k``
+        vertices: ``prior - (sum of the k largest eigenvalues of C_SS^-1 G_SS)``.
+
+        The explained covariance ``A = W^1/2 K_TS' C_S'S'^-1 K_S'T W^1/2`` of a subset
+        ``S'`` has rank ``<= |S'|`` and ``A <= M_S`` (Loewner order: more measurements explain
+        more), so ``tr A <= sum_{i <= k} lambda_i(M_S)`` (Weyl), and the nonzero eigenvalues
+        of ``M_S`` are those of ``C_SS^-1 G_SS``. With ``k >= |S|`` this is the trace of
+        ``S`` itself. Spectra are cached by bitmask.
+        """
+        csum = self.spectra.get(mask)
+        if csum is None:
+            idx = members.nonzero()[0]
+            c_ss = self.C.take(idx, 0).take(idx, 1)
+            g_ss = self.G.take(idx, 0).take(idx, 1)
+            lam = eigh(g_ss, c_ss, eigvals_only=True, check_finite=False)
+            csum = np.cumsum(np.maximum(lam[::-1], 0.0))
+            self.spectra[mask] = csum
+            self.eig_misses += 1
+        if k >= len(csum):
+            return self.trace(mask, members)
+        # a relative margin far above the eigensolver's round-off keeps the bound safe
+        return self.prior - float(csum[max(k, 1) - 1]) * (1.0 + 1e-9)
 
     def path_trace(self, path, n: int) -> float:
         """Trace with measurements at the vertices of ``path`` (a sequence of indices)."""
@@ -275,11 +303,37 @@ def trivial_result(prob: GraphProblem, solver: str, t0: float) -> GraphPathResul
     )
 
 
-def root_bound(prob: GraphProblem, oracle: TraceOracle) -> float:
-    """Lower bound on every feasible path: trace with all vertices on some start-goal walk <= B."""
+def min_incident_lengths(prob: GraphProblem) -> np.ndarray:
+    """Shortest edge length at each vertex (n,); inf for an isolated vertex."""
+    adj = prob.adj.tocsr()
+    out = np.full(prob.n, np.inf)
+    for i in range(prob.n):
+        row = adj.data[adj.indptr[i]:adj.indptr[i + 1]]
+        if len(row):
+            out[i] = row.min()
+    return out
+
+
+def max_new_vertices(min_edge: np.ndarray, candidates: np.ndarray, remaining: float) -> int:
+    """At most how many vertices of ``candidates`` (bool (n,)) a simple path of length
+    ``<= remaining`` can add: each is entered by its own edge, at least its shortest one
+    (``min_edge``), so the count is the longest prefix of their sorted shortest edges that
+    fits into ``remaining``."""
+    e = np.sort(min_edge[candidates])
+    return int(np.searchsorted(np.cumsum(e), remaining, side="right"))
+
+
+def root_bound(prob: GraphProblem, oracle: TraceOracle, min_edge: np.ndarray | None = None) -> float:
+    """Lower bound on every feasible path: the vertices on some start-goal walk <= B, of which
+    a path visits at most ``1 + max_new_vertices`` (:meth:`TraceOracle.bound`)."""
     members = prob.dist[prob.start] + prob.dist_goal <= prob.budget + prob.slack
     members[prob.start] = True
-    return oracle.trace(_mask(members), members)
+    if min_edge is None:
+        min_edge = min_incident_lengths(prob)
+    others = members.copy()
+    others[prob.start] = False
+    k = 1 + max_new_vertices(min_edge, others, prob.budget + prob.slack)
+    return oracle.bound(_mask(members), members, k)
 
 
 def relative_gap(objective: float, lower: float) -> float:
@@ -504,7 +558,7 @@ def branch_and_bound(
     stats = dict(counts)
     stats.update(
         root_bound=float(root), lower_bound=float(lower), incumbent_trace=float(incumbent),
-        trace_evaluations=oracle.misses, cache_size=len(oracle.cache),
+        trace_evaluations=oracle.misses, spectra=oracle.eig_misses, cache_size=len(oracle.cache),
         n_vertices=prob.n, n_edges=int(prob.adj.nnz // 2), budget=prob.budget,
         shortest_distance=float(prob.dist[prob.start, prob.goal]), search=search,
     )
@@ -526,6 +580,7 @@ class _Expander:
         self.via = prob.dist + prob.dist_goal[None, :]
         self.seen: dict[tuple[int, int], float] = {}
         self.seen_cap = 5_000_000
+        self.min_edge = min_incident_lengths(prob)
 
     def children(self, path: tuple, mask: int, used: float, incumbent: float):
         """Yield ``("leaf", value, path)`` for paths reaching the goal and
@@ -558,7 +613,11 @@ class _Expander:
             members = self.via[w] <= (remaining - d) + prob.slack
             members[list(path)] = True
             members[w] = True
-            b = self.oracle.trace(_mask(members), members)
+            fresh = members.copy()
+            fresh[list(path)] = False
+            fresh[w] = False
+            k = len(path) + 1 + max_new_vertices(self.min_edge, fresh, remaining - d + prob.slack)
+            b = self.oracle.bound(_mask(members), members, k)
             if b >= cut:
                 counts["pruned_bound"] += 1
                 continue

@@ -86,6 +86,7 @@ def _summary(rows: list[dict], fits: dict) -> list[dict]:
 
 def _plot(rows: list[dict], fits: dict, stem) -> None:
     import matplotlib
+    import matplotlib.ticker
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -107,6 +108,9 @@ def _plot(rows: list[dict], fits: dict, stem) -> None:
                     lab = f"{st} ({'k=%.2f' % k if k is not None else 'k=n/a'})"
                     ax.loglog(sizes, np.maximum(med, 1e-3), "o-", color=colours[st], lw=1.4 if st == "plan" else 1,
                               ms=3, label=lab)
+                ax.set_xticks(sizes)
+                ax.set_xticklabels([str(int(n)) for n in sizes], rotation=45 if len(sizes) > 4 else 0)
+                ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
                 ax.set_xlabel(axis.replace("_", " "))
                 ax.set_title(f"{axis.replace('_', ' ')} varied alone")
                 ax.legend(loc="upper left", frameon=False)
