@@ -40,8 +40,9 @@ __all__ = ["AXES", "BASE_SIZES", "STAGE_NAMES", "scaled_instance", "obstacles_be
 #: Axes and the base (the synthetic recipe's) size on each.
 BASE_SIZES = {"vertices": 11, "obstacles": 12, "test_points": 35, "measurements": 60}
 AXES = tuple(BASE_SIZES)
-#: Stages of ``hierarchical_polish`` timed separately, then the whole plan.
-STAGE_NAMES = ("graph", "allocation", "refinement", "polish", "plan")
+#: Stages of ``hierarchical_polish`` timed separately, then ``hierarchical`` (graph, allocation
+#: and refinement: the method without the polish) and the whole plan.
+STAGE_NAMES = ("graph", "allocation", "refinement", "polish", "hierarchical", "plan")
 
 _SIZE = 3.5
 _KERNEL = SEKernel(0.35, 10.0, 0.1)
@@ -213,6 +214,10 @@ def measure_plan(scenario_dict: dict, params, route_path: str | None = None) -> 
         rss, cpu = mem.window(cur, cur + dur)
         row.update({f"{name}_wall_s": float(dur), f"{name}_cpu_s": float(cpu), f"{name}_rss_mb": float(rss)})
         cur += dur
+    parts = ("graph", "allocation", "refinement")
+    row.update(hierarchical_wall_s=sum(row[f"{p}_wall_s"] for p in parts),
+               hierarchical_cpu_s=sum(row[f"{p}_cpu_s"] for p in parts),
+               hierarchical_rss_mb=max(row[f"{p}_rss_mb"] for p in parts))
     rss, cpu = mem.window(t0, t1)
     row.update(plan_wall_s=t1 - t0, plan_cpu_s=float(cpu), plan_rss_mb=float(rss))
     g = st.get("graph", {})
@@ -279,9 +284,10 @@ def check_targets(rows: list[dict], fits: dict, targets) -> list[dict]:
                               f"refined; never worse: {never_worse}; J below graph-only by "
                               f"{min(gains):.1%}..{max(gains):.1%} (n={len(big)})" if gains else "no feasible route")})
     for axis, cap in targets.max_exponent.items():
-        f = fits.get(axis, {}).get("plan_cpu_s", {})
+        f = fits.get(axis, {}).get("hierarchical_cpu_s", {})
         k = f.get("exponent")
-        out.append({"target": f"hierarchical runtime exponent in {axis} <= {cap:g}",
+        out.append({"target": f"hierarchical runtime exponent in {axis} <= {cap:g} (CPU time of graph, "
+                              "allocation and refinement)",
                     "met": None if k is None else bool(k <= cap),
                     "value": "not measured" if k is None else
                     f"{k:.2f} (95% CI {f['ci95'][0]:.2f}..{f['ci95'][1]:.2f}, n={f['n']})" if f.get("ci95") else

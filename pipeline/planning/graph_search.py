@@ -78,6 +78,10 @@ PRUNE_RTOL = 1e-10
 #: ``search`` of :func:`branch_and_bound` -> the result's ``solver`` name.
 SEARCHES = {"anytime": "bnb", "best_first": "bnb-best-first", "depth_first": "bnb-dfs"}
 
+#: Nodes use the spectral bound (:meth:`TraceOracle.bound`) when a completion can visit
+#: fewer than this fraction of the vertices still reachable, else the cheaper set bound.
+SPECTRAL_FRACTION = 0.75
+
 #: Partial paths kept per step of the incumbent's beam search.
 BEAM_WIDTH = 4
 #: Best-first search: a shortest-path rollout from every this many popped nodes.
@@ -617,7 +621,10 @@ class _Expander:
             fresh[list(path)] = False
             fresh[w] = False
             k = len(path) + 1 + max_new_vertices(self.min_edge, fresh, remaining - d + prob.slack)
-            b = self.oracle.bound(_mask(members), members, k)
+            if k < SPECTRAL_FRACTION * members.sum():
+                b = self.oracle.bound(_mask(members), members, k)
+            else:                                # the cardinality barely cuts: the cheaper set bound
+                b = self.oracle.trace(_mask(members), members)
             if b >= cut:
                 counts["pruned_bound"] += 1
                 continue

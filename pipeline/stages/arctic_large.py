@@ -25,6 +25,7 @@ from ..arctic.assembly import build_scenario
 from ..arctic.fields import build_gp_fit, build_importance, draw_test_points
 from ..arctic.frame import build_frame
 from ..arctic.roadmap import build_arctic_roadmap, land_union, reachable_water
+from ..core.evaluation import verify_route
 from ..core.io import write_json
 from ..core.paths import project_path as _path
 from ..core.routes import write_route
@@ -115,7 +116,7 @@ def run_arctic_large(params: Params) -> dict:
     rss_self, _ = mem.window(p0, p1)
     rss_children = c1[1].ru_maxrss / 1024.0
     write_route(out / f"route_{cfg.method}.json", route)
-    ver = route["verification"]
+    ver = verify_route(sc, route)            # again, for the land check's numbers (the true 10m land)
     land = ver["checks"].get("land", {})
     st = route["stages"]
     res = {
@@ -124,7 +125,7 @@ def run_arctic_large(params: Params) -> dict:
         "peak_rss_self_mb": rss_self, "peak_rss_workers_mb": rss_children,
         "objective": route["objective"], "length_km": route["length"] * sc.scale / 1e3,
         "n_measurements": len(route["measurements"]), "feasible": route["feasible"], "status": route["status"],
-        "violations": ver["violations"], "land_check": land,
+        "violations": ver["violations"], "land_check": land, "verification_ok": ver["ok"],
         "graph": {k: st.get("graph", {}).get(k) for k in ("gap", "status", "runtime_s", "optimal")},
         "refined": f"{st.get('refinement', {}).get('n_refined', 0)}/{st.get('refinement', {}).get('n_segments', 0)}",
         "objective_graph": st.get("selected", {}).get("objective_graph"),
@@ -137,7 +138,7 @@ def run_arctic_large(params: Params) -> dict:
         "test_points": {"goal": f">= {t.min_test_points}", "measured": info["n_test_points"],
                         "met": info["n_test_points"] >= t.min_test_points},
         "verified_against_true_land": {"goal": "feasible, land check ok", "measured": land.get("ok"),
-                                       "met": bool(route["feasible"] and land.get("ok"))},
+                                       "met": bool(route["feasible"] and ver["ok"] and land.get("ok"))},
         "plan_time_s": {"goal": f"<= {t.max_plan_s:g} (wall; CPU {cpu:.0f} s)", "measured": round(p1 - p0, 1),
                         "met": (p1 - p0) <= t.max_plan_s},
         "peak_memory_mb": {"goal": f"<= {t.max_memory_mb:g}", "measured": round(res["peak_rss_mb"], 0),

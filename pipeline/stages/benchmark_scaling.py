@@ -78,8 +78,9 @@ def _summary(rows: list[dict], fits: dict) -> list[dict]:
             rec["refined"] = f"{sum(r['n_refined'] for r in sub)}/{sum(r['n_segments'] for r in sub)}"
             rec["J / J_graph"] = float(np.median([r["J"] / r["J_graph"] for r in sub]))
             rec["graph gap"] = float(np.max([r["graph_gap"] for r in sub]))
-            k = fits[axis]["plan_cpu_s"]["exponent"]
-            rec["plan CPU exponent"] = "" if i or k is None else round(k, 2)
+            for st, col in (("hierarchical", "hierarchical CPU exponent"), ("plan", "plan CPU exponent")):
+                k = fits[axis][f"{st}_cpu_s"]["exponent"]
+                rec[col] = "" if i or k is None else round(k, 2)
             out.append(rec)
     return out
 
@@ -95,7 +96,7 @@ def _plot(rows: list[dict], fits: dict, stem) -> None:
     from ..reporting.figures import STYLE, save_figure
 
     colours = {"graph": "#0072B2", "allocation": "#009E73", "refinement": "#D55E00", "polish": "#CC79A7",
-               "plan": "black"}
+               "hierarchical": "#E69F00", "plan": "black"}
     for q, label in (("cpu_s", "CPU time (s)"), ("rss_mb", "peak resident memory (MiB)")):
         with matplotlib.rc_context(STYLE):
             fig, axes = plt.subplots(1, len(AXES), figsize=(3.0 * len(AXES), 2.8), sharey=(q == "rss_mb"))
@@ -144,8 +145,9 @@ def run_benchmark_scaling(params: Params) -> dict:
     table = _summary(rows, fits)
     write_table(table, rep_dir / "scaling",
                 caption=f"Hierarchical (+ polish) cost against each size varied alone: medians over "
-                        f"{cfg.n_seeds} seeds (n per row), CPU seconds per stage, peak memory of the plan, "
-                        "J relative to the graph-only route; exponent of the plan's CPU time fitted on log-log axes.")
+                        f"{cfg.n_seeds} seeds (n per row), CPU seconds per stage (hierarchical: graph + "
+                        "allocation + refinement; plan: all, with the polish), peak memory of the plan, J "
+                        "relative to the graph-only route; CPU-time exponents fitted on log-log axes.")
     _plot(rows, fits, rep_dir / "scaling")
     targets = check_targets(rows, fits, cfg.targets)
     cpu = sum(r["plan_cpu_s"] for r in raw)
@@ -154,9 +156,9 @@ def run_benchmark_scaling(params: Params) -> dict:
               "wall_time_s": time.perf_counter() - t0, "load_average_1min": os.getloadavg()[0]}
     lines = [f"{t['target']}: {t['value']}: "
              f"{'met' if t['met'] else 'not measured' if t['met'] is None else 'MISSED'}" for t in targets]
-    exps = [f"{a}: plan CPU exponent "
-            f"{fits[a]['plan_cpu_s']['exponent']:.2f}" if fits[a]["plan_cpu_s"]["exponent"] is not None else
-            f"{a}: n/a" for a in AXES]
+    exps = [f"{a}: CPU-time exponent " + ", ".join(
+        f"{st} {fits[a][f'{st}_cpu_s']['exponent']:.2f}" if fits[a][f"{st}_cpu_s"]["exponent"] is not None
+        else f"{st} n/a" for st in STAGE_NAMES) for a in AXES]
     print(f"benchmark_scaling ({cfg.preset}, {len(raw)} plans, {cpu:.0f} CPU s in plans, "
           f"wall {result['wall_time_s']:.0f} s, load {result['load_average_1min']:.1f}):\n  "
           + "\n  ".join(exps + lines), file=sys.stderr)

@@ -65,15 +65,17 @@ def _row(axis, size, **kw):
 
 def test_targets_met_missed_and_not_measured():
     t = BenchmarkScalingParams().targets
-    fits = {"obstacles": {"plan_cpu_s": {"exponent": 1.3, "ci95": [1.2, 1.4], "n": 6}},
-            "test_points": {"plan_cpu_s": {"exponent": 0.9, "ci95": [0.8, 1.0], "n": 6}}}
+    fits = {"obstacles": {"hierarchical_cpu_s": {"exponent": 1.3, "ci95": [1.2, 1.4], "n": 6}},
+            "test_points": {"hierarchical_cpu_s": {"exponent": 0.9, "ci95": [0.8, 1.0], "n": 6}}}
     rows = [_row("obstacles", 1000), _row("test_points", 2000, n_refined=4), _row("vertices", 150)]
     got = {x["target"].split(":")[0]: x["met"] for x in check_targets(rows, fits, t)}
     assert got["obstacles >= 1000"] is True
     assert got["test_points >= 2000"] is False                 # a segment was not refined
     assert got["vertices >= 150"] is True
-    assert got["hierarchical runtime exponent in obstacles <= 1.1"] is False
-    assert got["hierarchical runtime exponent in test_points <= 1.2"] is True
+    assert got["hierarchical runtime exponent in obstacles <= 1.1 (CPU time of graph, allocation and refinement)"] \
+        is False
+    assert got["hierarchical runtime exponent in test_points <= 1.2 (CPU time of graph, allocation and refinement)"] \
+        is True
     def obstacles_target(rows_):
         return next(x for x in check_targets(rows_, fits, t) if x["target"].startswith("obstacles >= 1000"))
 
