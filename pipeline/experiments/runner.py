@@ -197,4 +197,5 @@ def read_rows(path: Path) -> list[dict]:
             r[k] = float(r[k])
         r["instance"] = int(r["instance"])
         r["feasible"] = r["feasible"] == "True"
+        r["graph_gap"] = float(r["graph_gap"]) if r.get("graph_gap") not in (None, "") else float("nan")
     return rows

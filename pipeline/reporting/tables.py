@@ -101,12 +101,21 @@ def summarise(rows: list[dict], methods: list[str], paper: dict | None = None) -
             "runtime_median_s": s_rt["median"], "runtime_mean_s": s_rt["mean"],
             "runtime_std_s": s_rt["std"],
             "runtime_excl_build_median_s": _stats(solve)["median"],
+            # the graph stage's certified optimality gap (0: proven optimal), worst over the runs
+            "graph_gap_max": max((float(r["graph_gap"]) for r in rs if _finite(r.get("graph_gap"))), default=math.nan),
         }
         if paper is not None:
             row["paper_objective_median"] = paper.get(m, {}).get("objective", math.nan)
             row["paper_runtime_median_s"] = paper.get(m, {}).get("runtime_s", math.nan)
         out.append(row)
     return out
+
+
+def _finite(v) -> bool:
+    try:
+        return math.isfinite(float(v))
+    except (TypeError, ValueError):
+        return False
 
 
 def ratios(summary: list[dict], ours: str = "hierarchical", paper: dict | None = None) -> list[dict]:
