@@ -227,6 +227,9 @@ def measure_plan(scenario_dict: dict, params, route_path: str | None = None) -> 
         graph_gap=float(g.get("gap", float("nan"))), graph_status=g.get("status", ""),
         graph_lower_bound=float(g.get("stats", {}).get("lower_bound", float("nan"))),
         n_segments=int(ref.get("n_segments", 0)), n_refined=int(ref.get("n_refined", 0)),
+        # straight on a failure (solver, collision, length, time limit); no_slack segments got no
+        # budget beyond their edge from the allocation and are straight by design
+        n_failed=sum(1 for v in ref.get("fallbacks", {}).values() if v != "no_slack"),
         fallbacks=";".join(f"{k}:{v}" for k, v in sorted(ref.get("fallbacks", {}).items())),
         J=float(route["objective"]), J_graph=float(sel.get("objective_graph", float("nan"))),
         J_hierarchical=float(polish.get("objective_before", float("nan"))),
@@ -270,18 +273,20 @@ def check_targets(rows: list[dict], fits: dict, targets) -> list[dict]:
     out = []
     for axis, size in targets.large.items():
         big = [r for r in rows if r["axis"] == axis and r[axis] >= size]
-        name = f"{axis} >= {size}: every segment refined, J <= J_graph, J >= {targets.min_improvement:.0%} below"
+        name = (f"{axis} >= {size}: every segment refined or retried to success, J <= J_graph, "
+                f"J >= {targets.min_improvement:.0%} below")
         if not big:
             out.append({"target": name, "value": "not measured (larger sizes: benchmark_scaling.preset=full)",
                         "met": None})
             continue
-        all_ref = all(r["n_refined"] == r["n_segments"] for r in big)
+        all_ref = all(r["n_failed"] == 0 for r in big)
         never_worse = all(r["feasible"] and r["J"] <= r["J_graph"] * (1 + 1e-9) for r in big)
         gains = [1 - r["J"] / r["J_graph"] for r in big if r["feasible"] and r["J_graph"] > 0]
         enough = bool(gains) and min(gains) >= targets.min_improvement
         out.append({"target": name, "met": bool(all_ref and never_worse and enough),
                     "value": (f"{sum(r['n_refined'] for r in big)}/{sum(r['n_segments'] for r in big)} segments "
-                              f"refined; never worse: {never_worse}; J below graph-only by "
+                              f"refined, {sum(r['n_failed'] for r in big)} failed (the rest: no slack); never "
+                              f"worse: {never_worse}; J below graph-only by "
                               f"{min(gains):.1%}..{max(gains):.1%} (n={len(big)})" if gains else "no feasible route")})
     for axis, cap in targets.max_exponent.items():
         f = fits.get(axis, {}).get("hierarchical_cpu_s", {})

@@ -76,6 +76,7 @@ def _summary(rows: list[dict], fits: dict) -> list[dict]:
             rec["plan wall s"] = float(np.median([r["plan_wall_s"] for r in sub]))
             rec["peak MiB"] = float(np.max([r["plan_rss_mb"] for r in sub]))
             rec["refined"] = f"{sum(r['n_refined'] for r in sub)}/{sum(r['n_segments'] for r in sub)}"
+            rec["failed"] = sum(r["n_failed"] for r in sub)
             rec["J / J_graph"] = float(np.median([r["J"] / r["J_graph"] for r in sub]))
             rec["graph gap"] = float(np.max([r["graph_gap"] for r in sub]))
             for st, col in (("hierarchical", "hierarchical CPU exponent"), ("plan", "plan CPU exponent")):

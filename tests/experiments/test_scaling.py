@@ -57,7 +57,8 @@ def test_fit_exponent_recovers_a_power_law_with_its_interval():
 
 
 def _row(axis, size, **kw):
-    r = {"axis": axis, **BASE_SIZES, axis: size, "n_refined": 5, "n_segments": 5, "feasible": True, "J": 80.0,
+    r = {"axis": axis, **BASE_SIZES, axis: size, "n_refined": 5, "n_segments": 6, "n_failed": 0, "feasible": True,
+         "J": 80.0,
          "J_graph": 100.0, "graph_wall_s": 3.0, "graph_gap": 0.2}
     r.update(kw)
     return r
@@ -67,10 +68,10 @@ def test_targets_met_missed_and_not_measured():
     t = BenchmarkScalingParams().targets
     fits = {"obstacles": {"hierarchical_cpu_s": {"exponent": 1.3, "ci95": [1.2, 1.4], "n": 6}},
             "test_points": {"hierarchical_cpu_s": {"exponent": 0.9, "ci95": [0.8, 1.0], "n": 6}}}
-    rows = [_row("obstacles", 1000), _row("test_points", 2000, n_refined=4), _row("vertices", 150)]
+    rows = [_row("obstacles", 1000), _row("test_points", 2000, n_refined=4, n_failed=1), _row("vertices", 150)]
     got = {x["target"].split(":")[0]: x["met"] for x in check_targets(rows, fits, t)}
     assert got["obstacles >= 1000"] is True
-    assert got["test_points >= 2000"] is False                 # a segment was not refined
+    assert got["test_points >= 2000"] is False                 # a segment failed
     assert got["vertices >= 150"] is True
     assert got["hierarchical runtime exponent in obstacles <= 1.1 (CPU time of graph, allocation and refinement)"] \
         is False

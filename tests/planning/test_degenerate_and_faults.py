@@ -136,7 +136,7 @@ def test_cmaes_rejected_route_falls_back(monkeypatch):
     assert "domain" in r["stages"]["fallback"]["original_violations"]
 
 
-@pytest.mark.parametrize("method", ["bnb", "miqp"])
+@pytest.mark.parametrize("method", ["bnb", "bnb_dfs", "miqp"])
 def test_graph_time_limit_zero(method, scenario):
     p = FAST.with_overrides({"graph": {"method": method, "time_limit_s": 1e-9}})
     r = plan(scenario, "graph", p)
