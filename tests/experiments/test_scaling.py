@@ -96,13 +96,18 @@ def test_scaling_points_share_the_base_and_expand_to_every_axis():
 def test_peak_sampler_sees_a_large_allocation():
     import time
 
+    def wait_for_sample(after: float) -> None:      # the sampler thread may be slow to run on a busy machine
+        deadline = time.perf_counter() + 30.0
+        while not any(s[0] > after for s in mem.samples) and time.perf_counter() < deadline:
+            time.sleep(0.01)
+
     with PeakSampler(interval=0.002) as mem:
         t0 = time.perf_counter()
         a = np.ones(40 * 2**20 // 8)            # 40 MiB, touched
-        time.sleep(0.05)
+        wait_for_sample(time.perf_counter())
         t1 = time.perf_counter()
         del a
-        time.sleep(0.05)
+        wait_for_sample(time.perf_counter() + 0.02)
         t2 = time.perf_counter()
     peak_alloc, _ = mem.window(t0, t1)
     base, _ = mem.window(t1 + 0.02, t2)
