@@ -157,7 +157,7 @@ benchmark_random:         # random layouts; tune on split: tuning only, report o
 
 benchmark_scaling:        # cost of each hierarchical stage against one size varied at a time
   preset: default         # default: sizes (about 3 min); full: full_sizes (about an hour on 2 cores)
-  sizes: {vertices: [11, 20, 40], obstacles: [12, 50, 150], test_points: [35, 200, 1000], measurements: [60, 200, 500]}
+  sizes: {vertices: [11, 20, 30], obstacles: [12, 30, 80], test_points: [35, 150, 600], measurements: [60, 150, 400]}
   full_sizes:
     vertices: [11, 25, 50, 100, 150, 200]
     obstacles: [12, 100, 300, 1000, 2000, 5000]

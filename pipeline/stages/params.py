@@ -244,8 +244,8 @@ class BenchmarkScalingParams(StrictModel):
     #: ranges, about an hour on two cores).
     preset: Literal["default", "full"] = "default"
     sizes: dict[ScalingAxis, list[Annotated[Int, Field(ge=2, le=10_000)]]] = {
-        "vertices": [11, 20, 40], "obstacles": [12, 50, 150], "test_points": [35, 200, 1000],
-        "measurements": [60, 200, 500]}
+        "vertices": [11, 20, 30], "obstacles": [12, 30, 80], "test_points": [35, 150, 600],
+        "measurements": [60, 150, 400]}
     full_sizes: dict[ScalingAxis, list[Annotated[Int, Field(ge=2, le=10_000)]]] = {
         "vertices": [11, 25, 50, 100, 150, 200], "obstacles": [12, 100, 300, 1000, 2000, 5000],
         "test_points": [35, 100, 300, 1000, 2000], "measurements": [60, 120, 250, 500, 1000]}
