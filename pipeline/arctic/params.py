@@ -15,8 +15,9 @@ from ..core.config import Float, Int, StrictModel
 from ..core.errors import PipelineError
 
 __all__ = ["ArcticError", "ArcticParams", "IngestParams", "Era5Params", "FrameParams", "ObstacleParams",
-           "RoadmapParams", "GpFitParams", "ImportanceParams", "ScenarioAssemblyParams", "VesselParams",
-           "ICE_CLASS_LIMITS", "ICE_CLASS_SOURCE", "IceClass", "KNOT_KM_H"]
+           "RoadmapParams", "GpFitParams", "ImportanceParams", "ScenarioAssemblyParams", "CaseParams",
+           "SettingParams", "ObjectiveParams", "CASE_NAME_PATTERN", "VesselParams",
+           "ICE_CLASS_LIMITS", "ICE_CLASS_SOURCE", "IceClass"]
 
 
 class ArcticError(PipelineError, ValueError):
@@ -148,26 +149,124 @@ class ImportanceParams(StrictModel):
 
 
 class ScenarioAssemblyParams(StrictModel):
+    #: scenario files are named ``<name>_<case>_<setting>``.
     name: str = "arctic_caa"
     #: budget = budget_factor x the shortest roadmap path from start to goal.
     budget_factor: Float = Field(1.5, ge=1)
-    n_measurements: Int = Field(60, ge=2, le=5000)
+
+
+class SettingParams(StrictModel):
+    """A sampling model and an objective the Arctic scenarios are planned with.
+
+    Sampling: a fixed ``n_measurements`` whatever the route's length, or
+    underway sampling, one measurement every ``measurement_spacing`` planning
+    units (0.25 = 25 km) so that the count follows the length. Objective:
+    ``trace`` (the paper's: the posterior trace at the test points drawn from
+    the importance density) or ``weighted_variance`` (the importance-weighted
+    posterior variance over the water cells of the grid, on the quadrature
+    nodes of ``arctic.objective``).
+    """
+
+    n_measurements: Optional[Int] = Field(None, ge=2, le=2000)
+    measurement_spacing: Optional[Float] = Field(None, gt=0)
+    objective: Literal["trace", "weighted_variance"] = "trace"
+    #: one line for tables and the report.
+    label: str = ""
+
+    @model_validator(mode="after")
+    def _one_sampling(self):
+        if (self.n_measurements is None) == (self.measurement_spacing is None):
+            raise ValueError("give exactly one of n_measurements (a fixed count) and measurement_spacing "
+                             "(underway sampling, planning units)")
+        return self
+
+
+class ObjectiveParams(StrictModel):
+    """The ``weighted_variance`` objective's quadrature of the water cells.
+
+    The water cells reachable from the start are grouped into ``n_nodes``
+    clusters by importance-weighted k-means (seeded by ``arctic.seed``); a
+    node sits at its cluster's weighted centroid and carries the cluster's
+    share of the importance, so ``sum_j w_j var(node_j)`` approximates
+    ``sum_cells I~ var(cell)``. The nodes are dense where the importance is
+    high; the approximation error on the graph route is in the scenario
+    stage's metrics.
+    """
+
+    n_nodes: Int = Field(150, ge=1, le=2000)
+
+
+#: A case name becomes part of file and stage names (``arctic_plan@april``).
+CASE_NAME_PATTERN = r"^[a-z][a-z0-9_]{0,31}$"
+
+
+class CaseParams(StrictModel):
+    """One ice case of the Arctic chain: its own sea-ice field, GP fit, scenarios, plans and maps."""
+
+    #: shown in tables and figures.
+    label: str
+    #: what the field is, stated next to every result of the case.
+    kind: Literal["observations", "model output", "reanalysis"] = "observations"
+    ingest: IngestParams = IngestParams()
+
+
+def _default_cases() -> dict:
+    return {
+        "summer": CaseParams(label="summer: NSIDC-0081, 2024-08-20", kind="observations",
+                             ingest=IngestParams(preset="nsidc0081_2024-08-20")),
+        "winter": CaseParams(label="winter: G02202 CDR, 2021-12-31", kind="observations",
+                             ingest=IngestParams(preset="g02202_2021-12-31")),
+        "april": CaseParams(label="April: CMIP6 CanESM5 ssp245, 2020-04", kind="model output",
+                            ingest=IngestParams(preset="cmip6_2020-04")),
+    }
+
+
+def _default_settings() -> dict:
+    return {
+        "paper": SettingParams(n_measurements=60, objective="trace",
+                               label="60 measurements, trace at the test points (the paper's)"),
+        "underway": SettingParams(measurement_spacing=0.25, objective="weighted_variance",
+                                  label="underway every 25 km, importance-weighted variance of the map"),
+    }
 
 
 class ArcticParams(StrictModel):
     #: null: the top-level data_dir, else $PIPELINE_DATA_DIR, else ../shared/data.
     data_dir: Optional[str] = None
+    #: shared outputs (frame, land, roadmap, importance) here, each case's in ``cases/<case>/``.
     out_dir: str = "data/processed/arctic"
-    metrics_dir: str = "metrics"
+    #: shared metrics here, each case's in ``<case>/``.
+    metrics_dir: str = "metrics/arctic"
     seed: Int = Field(0, ge=0)
-    ingest: IngestParams = IngestParams()
     era5: Era5Params = Era5Params()
     frame: FrameParams = FrameParams()
     obstacles: ObstacleParams = ObstacleParams()
     roadmap: RoadmapParams = RoadmapParams()
     gp: GpFitParams = GpFitParams()
     importance: ImportanceParams = ImportanceParams()
+    objective: ObjectiveParams = ObjectiveParams()
     scenario: ScenarioAssemblyParams = ScenarioAssemblyParams()
+    #: the ice cases, each with its own field; DVC runs the per-case stages once per entry.
+    cases: dict[str, CaseParams] = Field(default_factory=_default_cases, min_length=1, max_length=20)
+    #: the sampling models and objectives every case is planned with.
+    settings: dict[str, SettingParams] = Field(default_factory=_default_settings, min_length=1, max_length=10)
+
+    @field_validator("cases", "settings")
+    @classmethod
+    def _names(cls, v: dict) -> dict:
+        import re
+
+        for name in v:
+            if not re.match(CASE_NAME_PATTERN, name):
+                raise ValueError(f"name {name!r} must be lower-case letters, digits and '_', starting with a "
+                                 f"letter, at most 32 characters (it becomes part of file and stage names)")
+        return v
+
+    def case(self, name: str) -> CaseParams:
+        """The case ``name``; :class:`ArcticError` naming the cases when there is none."""
+        if name not in self.cases:
+            raise ArcticError(f"unknown case {name!r}; arctic.cases has {sorted(self.cases)}")
+        return self.cases[name]
 
 
 # --------------------------------------------------------------------------- the vessel (params ``vessel:``)
@@ -211,12 +310,9 @@ ICE_CLASS_SOURCE = ("Polar Class per IACS UR I1; concentration limit = simplifie
 
 IceClass = Literal["PC1", "PC2", "PC3", "PC4", "PC5", "PC6", "PC7"]
 
-#: One knot in km/h.
-KNOT_KM_H = 1.852
-
 
 class VesselParams(StrictModel):
-    """The ``vessel:`` section: the ice the ship may enter, buffer and speed.
+    """The ``vessel:`` section: the ice the ship may enter, buffer, speed, name and cross-track limits.
 
     ``ice_class`` maps a Polar Class (IACS Unified Requirements UR I1, "Polar Class
     Descriptions and Application") to a concentration limit through
@@ -236,8 +332,22 @@ class VesselParams(StrictModel):
     buffer_km: Float = Field(10.0, ge=0, le=500)
     #: cruising speed (knots) for the cruise plan's ETAs.
     speed_knots: Float = Field(12.0, gt=0, le=40)
+    #: the ship's name, written into the route files (RTZ ``vesselName``, GPX and KML names).
+    name: str = "Research vessel"
+    #: cross-track limits of every route leg (nautical miles; RTZ ``portsideXTD``/``starboardXTD``,
+    #: below 10 NM by the RTZ schema); route files keep their legs within the smaller one of the
+    #: verified route.
+    portside_xtd_nm: Float = Field(0.5, gt=0, lt=10)
+    starboard_xtd_nm: Float = Field(0.5, gt=0, lt=10)
     #: treat cells of unknown concentration (pole hole, missing data) as no-go.
     unknown_is_nogo: bool = True
+
+    @field_validator("name")
+    @classmethod
+    def _one_line(cls, v: str) -> str:
+        if not v.strip() or len(v) > 100 or any(ord(c) < 32 or ord(c) == 127 for c in v):
+            raise ValueError(f"{v!r} must be 1-100 characters of one line of text (no control characters)")
+        return v
 
     @model_validator(mode="after")
     def _one_limit(self):
@@ -260,5 +370,3 @@ class VesselParams(StrictModel):
             return f"{self.ice_class}: {ICE_CLASS_SOURCE}"
         return "vessel.max_concentration"
 
-    def speed_km_h(self) -> float:
-        return float(self.speed_knots) * KNOT_KM_H

@@ -6,7 +6,7 @@ to ``coupled.max_sweeps`` sweeps over the segments, segment ``e`` re-solves its
 spline NLP with the posterior trace given its own samples *and* the current
 samples of every other segment (the evaluator's arc-length measurements that
 fall on them), through the posterior kernel given those fixed samples
-(:func:`pipeline.planning.splines.conditioning_parameters`): the NLP keeps its
+(:func:`pipeline.planning.spline_nlp.conditioning_parameters`): the NLP keeps its
 size, only the objective's data change. Segment ``e``'s length bound is its
 current length plus the route's unused budget, so ``sum_e length_e <= B``
 holds after every step. A step is accepted only if the dense check passes and
@@ -24,7 +24,8 @@ from ..core.gp import posterior_covariance
 from ..core.routes import PlanResult
 from ..core.scenario import Scenario
 from .graph_stage import graph_stage, graph_stage_details
-from .refinement import assemble, best_of_graph, refine_segment, refine_segments, refinement_stages, route_objective
+from .refinement import (assemble, best_of_graph, refine_segment, refine_segments, route_objective,
+                         usable_budget)
 from .params import PlannerParams
 
 __all__ = ["own_and_other_samples", "coupled_sweeps", "plan_hierarchical_coupled"]
@@ -55,11 +56,13 @@ def coupled_sweeps(scenario: Scenario, params: PlannerParams, segs: list, u, v, 
         steps = []
         for e in range(len(segs)):
             s = segs[e]
-            left = max(0.0, float(scenario.budget) * (1 - 1e-9) - float(sum(x.length for x in segs)))
+            left = max(0.0, usable_budget(scenario) - float(sum(x.length for x in segs)))
             budget = s.length + left
             n_own, others = own_and_other_samples(scenario, segs, e)
             n_own = int(np.clip(n_own, rcfg.n_min_samples, ccfg.n_max_samples))
             weights = np.diag(posterior_covariance(scenario.kernel, others, scenario.test_points)).copy()
+            if scenario.test_weights is not None:
+                weights = weights * scenario.test_weights
             ratio = s.nlp_budget / s.length if s.refined and s.length > 0 and np.isfinite(s.nlp_budget) else 1.0
             r = refine_segment(e, u[e], v[e], budget, scenario, n_own, rcfg,
                                init_control_points=s.control_points if s.refined else None,
@@ -90,17 +93,16 @@ def coupled_route(scenario: Scenario, params: PlannerParams, *, sweeps: bool = T
     out = refine_segments(scenario, params, res.path)
     if out is None:
         return None, None, None, {"graph": graph_stage_details(res)}
-    segs, u, v, n_s, alloc, r_kernel, times, log = out
-    times = {**times, "graph_s": t_graph}
+    out.times["graph_s"] = t_graph
     log_sweeps: list = []
     if sweeps:
         t1 = time.perf_counter()
-        segs = coupled_sweeps(scenario, params, segs, u, v, log_sweeps)
-        times["coupled_s"] = time.perf_counter() - t1
-    stages = {"graph": graph_stage_details(res), **refinement_stages(segs, alloc, r_kernel, times, log)}
+        out.segments = coupled_sweeps(scenario, params, out.segments, out.u, out.v, log_sweeps)
+        out.times["coupled_s"] = time.perf_counter() - t1
+    stages = {"graph": graph_stage_details(res), **out.stages()}
     if sweeps:
         stages["coupled"] = log_sweeps
-    return segs, u, v, stages
+    return out.segments, out.u, out.v, stages
 
 
 def plan_hierarchical_coupled(scenario: Scenario, params: PlannerParams) -> PlanResult:

@@ -2,8 +2,8 @@
 
 Pipeline of :func:`plan_hierarchical`: (i) the optimal graph path
 (:func:`pipeline.planning.graph_stage.graph_stage`), (ii) budgets ``L_e`` per edge
-(:func:`pipeline.allocation.allocate_budget`), (iii) every edge ``u -> v``
-replaced by a clamped B-spline solving the :class:`pipeline.splines.SplineNLP`
+(:func:`pipeline.planning.allocation.allocate_budget`), (iii) every edge ``u -> v``
+replaced by a clamped B-spline solving the :class:`pipeline.planning.spline_nlp.SplineNLP`
 with budget ``L_e``, against only the obstacles that meet the ellipse
 ``E(u, v, L_e)`` (paper Lemma 2: a curve of length ``<= L_e`` from ``u`` to
 ``v`` never leaves ``E``). Segments are independent and may run in a process
@@ -23,7 +23,7 @@ segments are not conditioned on here (``hierarchical_coupled`` does, see
 
 Speed (defaults): IPOPT with a limited-memory Hessian, one softmin
 constraint per kept obstacle rather than one per obstacle sample, and the
-``composed`` NLP of :mod:`pipeline.splines`, whose objective and per-obstacle
+``composed`` NLP of :mod:`pipeline.planning.spline_nlp`, whose objective and per-obstacle
 pieces are differentiated once per process, so a new obstacle count costs
 milliseconds instead of a new symbolic build.
 
@@ -52,26 +52,45 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .allocation import allocate_budget
-from .graph_stage import graph_stage, graph_stage_details
+from .allocation import AllocationResult, allocate_budget
 from .params import PlannerParams, RefinementParams
 from ..core.routes import PlanResult
 from ..core.threads import one_thread, set_thread_env
 from ..core.geometry import CONTACT_TOL, Circle, Polygon, segments_collide
 from ..core.scenario import Scenario
-from .splines import (SplineShape, conditioning_parameters, get_spline_nlp, greville_abscissae, obstacle_shape,
-                      padded_count, sample_slots)
+from .bspline import greville_abscissae
+from .spline_nlp import (SplineShape, conditioning_parameters, get_spline_nlp, obstacle_shape, padded_count,
+                         sample_slots)
 
 __all__ = [
+    "BUDGET_MARGIN",
+    "usable_budget",
     "SegmentResult",
+    "RefinedSegments",
     "focal_sum_lower_bound",
     "ellipse_bounds",
     "prune_obstacles",
     "segment_sample_counts",
     "refine_segment",
+    "refine_segments",
+    "refinement_stages",
     "refine_graph_path",
     "plan_hierarchical",
 ]
+
+
+#: The planners' budget margin (relative). Redistribution, the coupled sweeps and the joint
+#: polish hand out at most :func:`usable_budget` ``= B (1 - BUDGET_MARGIN)``, so that rounding
+#: in a route's assembly never carries it past the verifier's limit ``B (1 + LENGTH_RTOL)``
+#: (:data:`pipeline.core.evaluation.LENGTH_RTOL`, the one tolerance of the budget rule). A
+#: margin on the planner's side, not a second tolerance: whether a route is within budget is
+#: the verifier's verdict alone.
+BUDGET_MARGIN = 1e-9
+
+
+def usable_budget(scenario: Scenario) -> float:
+    """The length (planning units) a planner may hand out: ``B (1 - BUDGET_MARGIN)``."""
+    return float(scenario.budget) * (1 - BUDGET_MARGIN)
 
 
 #: IPOPT statuses whose last iterate is still checked and used (the dense
@@ -318,7 +337,8 @@ def refine_segment(
     beta = cfg.lse_sharpness / scenario.kernel.lengthscale
     gamma = cfg.softmin_sharpness / scenario.kernel.lengthscale
     if n_cond:
-        condition = conditioning_parameters(scenario.kernel, condition_points, scenario.test_points, n_cond, near)
+        condition = conditioning_parameters(scenario.kernel, condition_points, scenario.test_points, n_cond, near,
+                                            test_weights=scenario.test_weights)
     nb = float(budget if nlp_budget is None else min(nlp_budget, 1.25 * budget))
     # attempts: (clearance, n_obs, init, nlp budget, label)
     clearance = cfg.clearance
@@ -343,7 +363,8 @@ def refine_segment(
         try:
             sol = nlp.solve(u, v, nbud, scenario.kernel, scenario.test_points, kept, scenario.domain,
                             clearance=clr, beta=beta, gamma=gamma, length_rtol=cfg.length_rtol,
-                            n_active=int(n_samples), init_control_points=init, condition=condition)
+                            n_active=int(n_samples), init_control_points=init, condition=condition,
+                            test_weights=scenario.test_weights)
         except (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             # a solver that raised (CasADi/IPOPT error, NaN in the data): the straight edge
             out = _straight(index, u, v, budget, f"solver_error:{type(exc).__name__}: {str(exc)[:120]}",
@@ -424,13 +445,15 @@ def route_objective(scenario: Scenario, path: np.ndarray) -> float:
 
 def straight_variances(scenario: Scenario, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Posterior variance (m,) at the test points given the evaluator's samples of the
-    straight graph path ``u[0], v[0], ..., v[-1]`` (weights of the bent initial guess)."""
+    straight graph path ``u[0], v[0], ..., v[-1]``, times the test weights (the weights of
+    the bent initial guess)."""
     from ..core.evaluation import arc_length_samples
     from ..core.gp import posterior_covariance
 
     path = np.vstack([u, v[-1:]])
     meas = arc_length_samples(path, scenario.n_measurements)
-    return np.diag(posterior_covariance(scenario.kernel, meas, scenario.test_points)).copy()
+    var = np.diag(posterior_covariance(scenario.kernel, meas, scenario.test_points)).copy()
+    return var if scenario.test_weights is None else var * scenario.test_weights
 
 
 def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n_s, log: list) -> list:
@@ -442,7 +465,7 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
     best_j = route_objective(scenario, assemble(segs, scenario))
     for rnd in range(rcfg.redistribute_rounds):
         used = float(sum(s.length for s in segs))
-        left = float(scenario.budget) * (1 - 1e-9) - used
+        left = usable_budget(scenario) - used
         recv = [s for s in segs if s.refined]
         if left <= rcfg.redistribute_min_fraction * scenario.budget or not recv:
             break
@@ -469,11 +492,37 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
     return segs
 
 
-def refine_segments(scenario: Scenario, params: PlannerParams, vertex_path):
-    """Stages (ii) and (iii) with retries and redistribution.
+@dataclass
+class RefinedSegments:
+    """Stages (ii) and (iii) of one graph path with E edges (see :func:`refine_segments`).
 
-    Returns ``(segs, u, v, n_s, alloc, r_kernel, times, log)`` or None for a
-    trivial path.
+    ``segments``: one :class:`SegmentResult` per edge, in path order; ``u``, ``v``
+    (E, 2): the edges' start and end points (planning units; the path's ends are the
+    scenario's exact start and goal); ``n_samples`` (E,): objective samples per
+    segment; ``allocation``: the budget split of stage (ii); ``r_kernel``: the kernel's
+    influence radius used by it (planning units); ``times``: seconds per step
+    (``allocation_s``, ``refinement_s``, ``redistribution_s``; callers add theirs);
+    ``redistribution``: one record per redistribution round.
+    """
+
+    segments: list
+    u: np.ndarray
+    v: np.ndarray
+    n_samples: np.ndarray
+    allocation: AllocationResult
+    r_kernel: float
+    times: dict
+    redistribution: list
+
+    def stages(self) -> dict:
+        """The route's stage records of stages (ii) and (iii) (:func:`refinement_stages`)."""
+        return refinement_stages(self.segments, self.allocation, self.r_kernel, self.times,
+                                 self.redistribution)
+
+
+def refine_segments(scenario: Scenario, params: PlannerParams, vertex_path) -> RefinedSegments | None:
+    """Stages (ii) and (iii) with retries and redistribution for ``vertex_path``
+    (indices into the scenario's graph); None for a trivial path (fewer than two vertices).
     """
     acfg, rcfg = params.allocation, params.refinement
     if len(vertex_path) < 2:
@@ -485,7 +534,7 @@ def refine_segments(scenario: Scenario, params: PlannerParams, vertex_path):
 
     t0 = time.perf_counter()
     alloc = allocate_budget(u, v, scenario.test_points, scenario.budget, r_kernel,
-                            alpha=acfg.alpha, max_iter=acfg.max_iter)
+                            alpha=acfg.alpha, max_iter=acfg.max_iter, test_weights=scenario.test_weights)
     t_alloc = time.perf_counter() - t0
 
     n_s = segment_sample_counts(alloc.lengths, scenario.n_measurements, rcfg)
@@ -500,10 +549,12 @@ def refine_segments(scenario: Scenario, params: PlannerParams, vertex_path):
     segs = redistribute(scenario, rcfg, segs, u, v, n_s, log)
     t_red = time.perf_counter() - t2
     times = {"allocation_s": t_alloc, "refinement_s": t_ref, "redistribution_s": t_red}
-    return segs, u, v, n_s, alloc, r_kernel, times, log
+    return RefinedSegments(segs, u, v, n_s, alloc, r_kernel, times, log)
 
 
-def refinement_stages(segs, alloc, r_kernel, times, log) -> dict:
+def refinement_stages(segs: list, alloc: AllocationResult, r_kernel: float, times: dict, log: list) -> dict:
+    """Stage records ``allocation``, ``refinement`` (per-segment summaries, fallbacks, retries),
+    ``redistribution`` (``log``) and ``timings`` (``times``) of the segments ``segs``."""
     fallbacks = {str(s.index): s.reason for s in segs if not s.refined}
     n_ref = sum(s.refined for s in segs)
     return {
@@ -535,8 +586,8 @@ def refine_graph_path(scenario: Scenario, params: PlannerParams, vertex_path) ->
     if out is None:      # start and goal snapped to one vertex: nothing to refine
         return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial",
                           stages={"refinement": {"n_segments": 0, "fallbacks": {}}, "timings": {}})
-    segs, u, v, n_s, alloc, r_kernel, times, log = out
-    stages = refinement_stages(segs, alloc, r_kernel, times, log)
+    stages = out.stages()
+    segs = out.segments
     n_ref = stages["refinement"]["n_refined"]
     status = "refined" if n_ref == len(segs) else f"refined_{n_ref}_of_{len(segs)}"
     return PlanResult(path=assemble(segs, scenario), status=status, stages=stages)
@@ -563,13 +614,21 @@ def plan_hierarchical(scenario: Scenario, params: PlannerParams) -> PlanResult:
     """The ``hierarchical`` method: graph path, budget allocation, spline refinement.
 
     The graph stage plans within ``graph.budget_fraction * B``; allocation and
-    refinement then share the whole budget ``B`` among the path's edges.
+    refinement then share the whole budget ``B`` among the path's edges. The
+    route is :func:`pipeline.planning.coupled.coupled_route` without the sweeps
+    (the start route that ``hierarchical_coupled`` and ``hierarchical_polish``
+    share), then :func:`best_of_graph`.
     """
+    from .coupled import coupled_route     # coupled builds on this module's segment refinement
 
     t0 = time.perf_counter()
-    res = graph_stage(scenario, params, budget_fraction=params.graph.budget_fraction)
-    t_graph = time.perf_counter() - t0
-    out = refine_graph_path(scenario, params, res.path)
-    out.stages = {"graph": graph_stage_details(res), **out.stages}
-    out.stages.setdefault("timings", {})["graph_s"] = t_graph
+    segs, _, _, stages = coupled_route(scenario, params, sweeps=False)
+    if segs is None:      # start and goal snapped to one vertex: nothing to refine
+        stages.update(refinement={"n_segments": 0, "fallbacks": {}},
+                      timings={"graph_s": time.perf_counter() - t0})
+        out = PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial", stages=stages)
+    else:
+        n_ref = stages["refinement"]["n_refined"]
+        status = "refined" if n_ref == len(segs) else f"refined_{n_ref}_of_{len(segs)}"
+        out = PlanResult(path=assemble(segs, scenario), status=status, stages=stages)
     return best_of_graph(scenario, params, out)

@@ -15,20 +15,17 @@ from pathlib import Path
 import numpy as np
 
 from ..core.scenario import Scenario
-from .figures import METHOD_STYLE, _cartopy_projection, save_figure, styled
+from .figures import _cartopy_projection, save_figure, styled
+from .styles import method_style
 
 __all__ = ["importance_map", "truth_map", "plan_map", "error_maps", "decomposition_map", "roadmap_map",
-           "baselines_map", "sweep_figure", "FIELD_CMAP", "IMPORTANCE_CMAP", "ERROR_CMAP"]
+           "baselines_map", "sweep_figure", "summary_figure", "FIELD_CMAP", "IMPORTANCE_CMAP", "ERROR_CMAP"]
 
 FIELD_CMAP = "cividis"
 IMPORTANCE_CMAP = "viridis"
 ERROR_CMAP = "inferno"
 ONE_COLUMN = (3.5, 3.9)
 TWO_COLUMN = (7.2, 3.9)
-
-
-def _style(method: str) -> dict:
-    return METHOD_STYLE.get(method, {"color": "black", "label": method})
 
 
 def _map_axes(fig, pos, scenario: Scenario, cartopy_dir):
@@ -134,10 +131,10 @@ def plan_map(scenario: Scenario, route: dict, x, y, mean, stem: str | Path, *, c
     ax, proj = _map_axes(fig, (1, 1, 1), scenario, cartopy_dir)
     m = _field(ax, proj, scenario, x, y, mean, cmap=FIELD_CMAP, vmin=0.0, vmax=1.0)
     _pieces(ax, proj, scenario)
-    st = _style(route["method"])
-    _points(ax, proj, scenario, route["path"], "-", color=st["color"], lw=1.6, zorder=5,
-            label=f"{st['label']} ({route['length'] * scenario.scale / 1e3:.0f} km)")
-    _points(ax, proj, scenario, route["measurements"], "o", color="white", mec=st["color"], ms=2.8, mew=0.8,
+    st = method_style(route["method"])
+    _points(ax, proj, scenario, route["path"], st.linestyle, color=st.color, lw=1.6, zorder=5,
+            label=f"{st.label} ({route['length'] * scenario.scale / 1e3:.0f} km)")
+    _points(ax, proj, scenario, route["measurements"], "o", color="white", mec=st.color, ms=2.8, mew=0.8,
             zorder=6, label=f"stations ({len(route['measurements'])})")
     _points(ax, proj, scenario, scenario.test_points, "x", color="#E69F00", ms=4, mew=1.1, zorder=6,
             label="test points")
@@ -216,8 +213,8 @@ def roadmap_map(scenario: Scenario, graph_route: dict | None, stem: str | Path, 
         ax.plot(*v.T, "o", color="0.2", ms=2.5, transform=proj, zorder=4,
                 label=f"roadmap vertices ({len(v)})")
     if graph_route is not None:
-        st = _style("graph")
-        _points(ax, proj, scenario, graph_route["path"], "-", color=st["color"], lw=1.8, zorder=5,
+        st = method_style("graph")
+        _points(ax, proj, scenario, graph_route["path"], st.linestyle, color=st.color, lw=1.8, zorder=5,
                 label=f"optimal graph path ({graph_route['length'] * s / 1e3:.0f} km)")
     _ends(ax, proj, scenario)
     ax.set_title(title)
@@ -239,10 +236,10 @@ def baselines_map(scenario: Scenario, panels: list[tuple[str, dict[str, dict]]],
         ax, proj = _map_axes(fig, (1, len(panels), i + 1), scenario, cartopy_dir)
         _pieces(ax, proj, scenario)
         for m, r in routes.items():
-            st = _style(m)
+            st = method_style(m)
             why = ", ".join((r.get("verification") or {}).get("violations", [])) or "?"
-            lab = st["label"] + ("" if r["feasible"] else f" (infeasible: {why})")
-            _points(ax, proj, scenario, r["path"], "-" if r["feasible"] else "--", color=st["color"], lw=1.4,
+            lab = st.label + ("" if r["feasible"] else f" (infeasible: {why})")
+            _points(ax, proj, scenario, r["path"], st.linestyle if r["feasible"] else "--", color=st.color, lw=1.4,
                     zorder=5, label=lab)
         _points(ax, proj, scenario, scenario.test_points, "x", color="#E69F00", ms=3.5, mew=1.0, zorder=6,
                 label="test points")
@@ -269,17 +266,65 @@ def sweep_figure(rows: list[dict], stem: str | Path, *, methods: list[str] | Non
                         key=lambda r: r["budget_km"])
             if not rs:
                 continue
-            st = _style(m)
+            st = method_style(m)
             b = np.array([r["budget_km"] for r in rs])
             v = np.array([r[key] for r in rs])
             ok = np.array([bool(r["feasible"]) for r in rs])
-            ax.plot(b, v, "-", color=st["color"], lw=1.3, label=st["label"])
-            ax.plot(b[ok], v[ok], "o", color=st["color"], ms=4)
+            ax.plot(b, v, st.linestyle, color=st.color, lw=1.3, label=st.label)
+            ax.plot(b[ok], v[ok], st.marker, color=st.color, ms=4)
             if (~ok).any():
-                ax.plot(b[~ok], v[~ok], "o", mfc="none", mec=st["color"], ms=5, label=f"{st['label']} (infeasible)")
+                ax.plot(b[~ok], v[~ok], st.marker, mfc="none", mec=st.color, ms=5, label=f"{st.label} (infeasible)")
         ax.set_xlabel("budget (km)")
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
     axes[0].legend(frameon=False)
+    fig.tight_layout()
+    return save_figure(fig, stem)
+
+
+@styled
+def summary_figure(case_results: dict, stem: str | Path) -> list[Path]:
+    """Weighted RMSE per case and setting: the prior-only map, graph-only and the best hierarchical
+    variant at the low and the high budget, with the 95% intervals over the simulated cruises.
+
+    ``case_results`` maps a case to its ``arctic_plan`` metrics. One panel per case (the scales of
+    the cases differ by an order of magnitude).
+    """
+    import matplotlib.pyplot as plt
+
+    from .arctic_tables import best_variant
+
+    cases = list(case_results)
+    fig, axes = plt.subplots(1, len(cases), figsize=(TWO_COLUMN[0], 2.9), squeeze=False)
+    for ax, case in zip(axes[0], cases):
+        res = case_results[case]
+        settings = list(res["settings"])
+        ax.axhline(res["prior_weighted_rmse"], color="0.4", lw=1.0, ls=":", label="prior-only map")
+        width = 0.8 / 4
+        for i, st in enumerate(settings):
+            for j, (b, level) in enumerate(((res["low_budget"], "low"), (res["high_budget"], "high"))):
+                plans = res["settings"][st]["plans"].get(b, {})
+                best = best_variant(plans)
+                for k, m in enumerate(("graph", best)):
+                    r = plans.get(m) if m else None
+                    if not r or "cruises" not in r:
+                        continue
+                    c = r["cruises"]
+                    x = i + (2 * j + k - 1.5) * width
+                    sty = method_style(m)
+                    ax.errorbar([x], [c["weighted_rmse"]],
+                                yerr=[[c["weighted_rmse"] - c["weighted_rmse_ci_low"]],
+                                      [c["weighted_rmse_ci_high"] - c["weighted_rmse"]]],
+                                fmt="o" if level == "high" else "s", color=sty.color, ms=4, capsize=2,
+                                mfc=sty.color if level == "high" else "white",
+                                label=f"{'graph only' if m == 'graph' else 'best hierarchical'}, {level} budget"
+                                if i == 0 else None)
+        ax.set_xticks(range(len(settings)))
+        ax.set_xticklabels(settings)
+        ax.set_title(res["label"], fontsize=7.5)
+        ax.set_ylabel("weighted RMSE (fraction)" if ax is axes[0][0] else "")
+        ax.grid(alpha=0.3, axis="y")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, frameon=False, fontsize=7, bbox_to_anchor=(0.5, -0.08))
     fig.tight_layout()
     return save_figure(fig, stem)

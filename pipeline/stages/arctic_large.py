@@ -10,7 +10,6 @@ time and peak memory against the targets.
 """
 from __future__ import annotations
 
-import dataclasses
 import os
 import resource
 import sys
@@ -65,9 +64,9 @@ def build_large_scenario(params: Params):
             "goal_latlon": list(cfg.roadmap.goal), "field_source": gp.get("source", ""),
             "region": {k: getattr(cfg.frame, k) for k in ("lat_min", "lat_max", "lon_min", "lon_max")}}
     rm_dict = {"vertices": rm.vertices.tolist(), "edges": rm.edges.tolist()}
-    sc = build_scenario(frame, pieces, rm_dict, gp, pts, cfg.scenario, meta)
     spacing = cfg.measurement_spacing_km * 1e3 / frame.scale
-    sc = dataclasses.replace(sc, measurement_spacing=spacing)
+    sc = build_scenario(frame, pieces, rm_dict, gp, pts, cfg.scenario, meta,
+                        sampling={"measurement_spacing": spacing}, name=cfg.scenario.name)
     info = {"n_pieces": len(pieces), "n_land_polygons": report.get("n_land_polygons"),
             "decomposition_ok": report.get("ok", report.get("covers_true_land")),
             "n_vertices": int(len(rm.vertices)), "n_edges": int(len(rm.edges)),

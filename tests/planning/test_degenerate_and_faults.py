@@ -4,6 +4,8 @@ import copy
 import numpy as np
 import pytest
 
+from pipeline.core.evaluation import LENGTH_RTOL
+from pipeline.core.geometry import CONTACT_TOL, segments_collide
 from pipeline.core.scenario import scenario_from_dict
 from pipeline.planning.registry import plan
 from pipeline.planning.params import PlannerParams
@@ -18,6 +20,33 @@ def _scen(**changes):
     d = copy.deepcopy(BASE)
     d.update(changes)
     return scenario_from_dict(d)
+
+
+def _geometry_violations(s, path) -> set:
+    """The budget, domain and obstacle rules a polyline breaks, computed here from the geometry."""
+    path = np.asarray(path, float)
+    out = set()
+    if np.sum(np.hypot(*np.diff(path, axis=0).T)) > s.budget * (1 + LENGTH_RTOL):
+        out.add("budget")
+    d = s.domain
+    if np.any((path[:, 0] < d.xmin - CONTACT_TOL) | (path[:, 0] > d.xmax + CONTACT_TOL)
+              | (path[:, 1] < d.ymin - CONTACT_TOL) | (path[:, 1] > d.ymax + CONTACT_TOL)):
+        out.add("domain")
+    if np.any(segments_collide(s.obstacles, path[:-1], path[1:], CONTACT_TOL)):
+        out.add("obstacles")
+    return out
+
+
+def _assert_verdict_is_true(s, r):
+    """``feasible`` is never wrong: a feasible route breaks no rule, a rejected one names
+    exactly the geometric rules it breaks (and at least one rule)."""
+    broken = _geometry_violations(s, r["path"])
+    named = set(r["verification"]["violations"])
+    if r["feasible"]:
+        assert not broken and not named, (r["status"], broken, named)
+    else:
+        assert named, r["status"]
+        assert broken == named & {"budget", "domain", "obstacles"}, (r["status"], broken, named)
 
 
 DEGENERATE = {
@@ -36,13 +65,13 @@ def test_degenerate_cases_give_verified_routes(case, method):
     r = plan(s, method, FAST)
     if method in ("graph", "hierarchical") or case in ("start_equals_goal", "single_edge_graph", "no_obstacles"):
         assert r["feasible"], (case, method, r["status"], r["verification"])
-    else:   # a baseline that misses at 20-30 iterations: a clear rejection, never a wrong "feasible"
-        assert r["feasible"] or (r["verification"]["violations"] and r["status"])
+    # a baseline that misses at 20-30 iterations: a clear rejection, never a wrong "feasible"
+    _assert_verdict_is_true(s, r)
     assert np.allclose(r["path"][0], s.start) and np.allclose(r["path"][-1], s.goal)
     if case == "start_equals_goal" and method in ("graph", "hierarchical", "direct_ipopt"):
         assert r["length"] == 0.0
     if case == "budget_equals_shortest_path" and r["feasible"]:
-        assert r["length"] <= s.budget * (1 + 1e-9)
+        assert r["length"] <= s.budget * (1 + LENGTH_RTOL)
 
 
 def test_start_equals_goal_statuses():
@@ -82,12 +111,12 @@ def test_refinement_iteration_limit_raise_and_time_limit(monkeypatch, scenario):
     assert r["feasible"] and set(r["stages"]["refinement"]["fallbacks"].values()) <= {"time_limit", "no_slack"}
     assert "time_limit" in r["stages"]["refinement"]["fallbacks"].values()
 
-    from pipeline.planning import splines
+    from pipeline.planning import spline_nlp
 
     def boom(self, *a, **k):
         raise RuntimeError("IPOPT exploded")
 
-    monkeypatch.setattr(splines.SplineNLP, "solve", boom)
+    monkeypatch.setattr(spline_nlp.SplineNLP, "solve", boom)
     r = plan(scenario, "hierarchical", FAST)
     assert r["feasible"]
     reasons = set(r["stages"]["refinement"]["fallbacks"].values())
@@ -98,9 +127,9 @@ def test_direct_ipopt_faults_degrade(monkeypatch):
     s = _scen(obstacles=[{"type": "circle", "center": [3.2, 0.8], "radius": 0.3}])  # straight line free
     r = plan(s, "direct_ipopt", FAST.with_overrides({"direct_ipopt": {"max_iter": 1}}))
     assert r["feasible"], r["verification"]
-    from pipeline.planning import splines
+    from pipeline.planning import spline_nlp
 
-    monkeypatch.setattr(splines.SplineNLP, "solve", lambda self, *a, **k: (_ for _ in ()).throw(RuntimeError("x")))
+    monkeypatch.setattr(spline_nlp.SplineNLP, "solve", lambda self, *a, **k: (_ for _ in ()).throw(RuntimeError("x")))
     r = plan(s, "direct_ipopt", FAST)
     assert r["feasible"] and r["status"] == "fallback_straight_line"
     assert r["stages"]["fallback"]["reason"].startswith("error: RuntimeError")
@@ -108,9 +137,9 @@ def test_direct_ipopt_faults_degrade(monkeypatch):
 
 def test_fault_without_verified_fallback_is_reported(monkeypatch, scenario):
     """Straight line through the square: no verified fallback; the route says why (exit 3 in the CLI)."""
-    from pipeline.planning import splines
+    from pipeline.planning import spline_nlp
 
-    monkeypatch.setattr(splines.SplineNLP, "solve", lambda self, *a, **k: (_ for _ in ()).throw(RuntimeError("x")))
+    monkeypatch.setattr(spline_nlp.SplineNLP, "solve", lambda self, *a, **k: (_ for _ in ()).throw(RuntimeError("x")))
     r = plan(scenario, "direct_ipopt", FAST)
     assert not r["feasible"] and r["status"] == "failed" and "RuntimeError" in r["stages"]["fault"]["reason"]
 
@@ -121,7 +150,7 @@ def test_cmaes_penalty_left_degrades(scenario):
     r = plan(scenario, "cmaes", FAST.with_overrides({"cmaes": {"max_iter": 1}}))
     stages = r["stages"].get("original_stages", r["stages"])
     assert "best_penalty_free_used" in stages["cmaes"]
-    assert r["feasible"] or r["verification"]["violations"]
+    _assert_verdict_is_true(scenario, r)
 
 
 def test_cmaes_rejected_route_falls_back(monkeypatch):
@@ -152,7 +181,8 @@ def test_nlp_memory_guard(scenario):
     p = FAST.with_overrides({"direct_ipopt": {"max_nlp_gb": 1e-6}})
     with pytest.raises(MemoryError, match=r"direct_ipopt: the NLP would need about .* GiB"):
         plan_(scenario, "direct_ipopt", p)
-    from pipeline.planning.splines import SplineShape, estimate_nlp_bytes
+    from pipeline.planning.nlp_memory import estimate_nlp_bytes
+    from pipeline.planning.spline_nlp import SplineShape
 
     big = SplineShape(n_control=14, degree=3, n_samples=60, n_obs=200, n_length=600, n_test=30,
                       n_circles=0, polygons=((3, 107), (4, 73), (5, 55), (6, 53), (7, 24), (8, 18), (9, 3),
