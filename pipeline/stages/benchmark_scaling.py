@@ -100,7 +100,7 @@ def _plot(rows: list[dict], fits: dict, stem) -> None:
                "hierarchical": "#E69F00", "plan": "black"}
     for q, label in (("cpu_s", "CPU time (s)"), ("rss_mb", "peak resident memory (MiB)")):
         with matplotlib.rc_context(STYLE):
-            fig, axes = plt.subplots(1, len(AXES), figsize=(3.0 * len(AXES), 2.8), sharey=(q == "rss_mb"))
+            fig, axes = plt.subplots(1, len(AXES), figsize=(3.0 * len(AXES), 3.4), sharey=(q == "rss_mb"))
             for ax, axis in zip(axes, AXES):
                 sub = [r for r in rows if r["axis"] == axis]
                 sizes = np.array(sorted({r[axis] for r in sub}))
@@ -115,7 +115,8 @@ def _plot(rows: list[dict], fits: dict, stem) -> None:
                 ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
                 ax.set_xlabel(axis.replace("_", " "))
                 ax.set_title(f"{axis.replace('_', ' ')} varied alone")
-                ax.legend(loc="upper left", frameon=False)
+                ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, frameon=False, fontsize=6,
+                          columnspacing=0.8, handlelength=1.2)
             axes[0].set_ylabel(label)
             save_figure(fig, f"{stem}_{q.split('_')[0]}")
 
