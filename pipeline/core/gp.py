@@ -1,6 +1,6 @@
 """Gaussian-process model: squared-exponential kernel, posterior trace, maps, fitting.
 
-All arrays are in planning units (see :mod:`pipeline.scenario`). Points are
+All arrays are in planning units (see :mod:`pipeline.core.scenario`). Points are
 ``(n, 2)`` float arrays. The objective every planner is scored on is
 :func:`posterior_trace`, the trace of the GP posterior covariance at the test
 points given noisy measurements.
