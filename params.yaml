@@ -8,7 +8,7 @@ seed: 0
 data_dir: null            # null: $PIPELINE_DATA_DIR, else ../shared/data
 
 graph:                    # stage (i): globally optimal graph path
-  method: bnb             # bnb (exact branch-and-bound) | miqp (cvxpy + SCIP)
+  method: bnb             # bnb (branch-and-bound, best first: anytime) | bnb_dfs (depth first) | miqp (cvxpy + SCIP)
   time_limit_s: 60.0
   snap_tol: 1.0e-6
   budget_fraction: 0.8    # graph stage plans within 0.8 B; allocation/refinement use all of B (paper: 1.0)
@@ -210,6 +210,78 @@ statistics:                # paired comparisons in the benchmark tables (pipelin
   n_boot: 2000              # bootstrap resamples per interval
   level: 0.95               # interval coverage
   seed: 0                   # seed of the bootstrap draws
+
+benchmark_scaling:        # cost of each hierarchical stage against one size varied at a time
+  preset: default         # default: sizes (about 3 min); full: full_sizes (about an hour on 2 cores)
+  sizes: {vertices: [11, 20, 30], obstacles: [12, 30, 80], test_points: [35, 150, 600], measurements: [60, 150, 400]}
+  full_sizes:
+    vertices: [11, 25, 50, 100, 150, 200]
+    obstacles: [12, 100, 300, 1000, 2000, 5000]
+    test_points: [35, 100, 300, 1000, 2000]
+    measurements: [60, 120, 250, 500, 1000]
+  n_seeds: 2
+  seed: 0
+  n_jobs: 2
+  backend: processes      # processes | dask (scheduler: a dask.distributed address; null: a local cluster)
+  scheduler: null
+  out_dir: data/processed/scaling
+  report_dir: reports/scaling
+  metrics: metrics/benchmark_scaling.json
+  overrides: {graph: {time_limit_s: 10.0}, refinement: {n_jobs: 1}}
+  targets:
+    large: {vertices: 150, obstacles: 1000, test_points: 2000}
+    min_improvement: 0.1
+    max_exponent: {obstacles: 1.1, test_points: 1.2}
+    graph_vertices: 150
+    graph_time_s: 60.0
+
+arctic_large:             # Baffin Bay to the Beaufort Sea, Natural Earth 10m (off by default: dvc exp run -S arctic_large.enabled=true)
+  enabled: false
+  seed: 0
+  frame: {lat_min: 66.0, lat_max: 79.0, lon_min: -145.0, lon_max: -56.0, crs: 'EPSG:3573', scale: 100000.0, grid_spacing: 0.25}
+  obstacles:
+    cartopy_dir: null
+    resolution: 10m
+    simplify_tol: 0.075
+    buffer_factors: [1.0, 1.25, 1.5, 2.0, 3.0]
+    small_islands: hull
+    small_island_area: 0.05
+  roadmap:
+    start: [73.0, -66.0]
+    goal: [71.5, -135.0]
+    scheme: geodesic
+    n_vertices: 100
+    spacing: 2.0
+    clearance: 0.1
+    candidate_spacing: 0.1
+    corridor_factor: 1.6
+    max_edge_length: 4.0
+    detour_factor: 1.3
+    max_extra_vertices: 40
+    prune_off_path: true
+  gp: {n_points: 1000, n_restarts: 2}
+  importance:
+    raster: null
+    variable: null
+    floor: 0.05
+    points:
+    - [Baffin Bay, 73.0, -66.0, 200.0, 0.6]
+    - [Lancaster Sound, 74.2, -84.0, 150.0, 1.0]
+    - [Barrow Strait, 74.4, -95.0, 150.0, 1.0]
+    - [Viscount Melville Sound, 74.0, -106.0, 200.0, 0.8]
+    - [M'Clintock Channel, 71.8, -102.0, 150.0, 0.6]
+    - [Amundsen Gulf, 70.6, -122.0, 150.0, 0.8]
+    - [Beaufort Sea, 71.5, -135.0, 250.0, 0.8]
+    n_test_points: 200
+  scenario: {name: arctic_large, budget_factor: 1.3}
+  measurement_spacing_km: 25.0
+  field: data/processed/arctic/cases/summer/seaice.nc
+  method: hierarchical
+  overrides:
+    graph: {time_limit_s: 30.0}
+  out_dir: data/processed/arctic_large
+  metrics: metrics/arctic_large.json
+  targets: {min_vertices: 100, min_test_points: 200, max_plan_s: 120.0, max_memory_mb: 4096.0}
 
 arctic:                    # the Arctic chain (pipeline/arctic/params.py)
   data_dir: null

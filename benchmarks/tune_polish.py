@@ -31,7 +31,7 @@ def _run(instances, methods, planner, out: Path, tag: str) -> list[dict]:
     cache = out / f"{tag}.pkl"
     if cache.exists():
         return pickle.loads(cache.read_bytes())
-    rows = run_pairs(instances, methods, planner, out / tag, n_jobs=2, desc=tag)
+    rows = run_pairs(instances, methods, planner, out / tag, n_jobs=2, backend="processes", desc=tag)
     for r in rows:
         r["kind"] = instances[r["instance"]].meta["layout_kind"]
     cache.parent.mkdir(parents=True, exist_ok=True)

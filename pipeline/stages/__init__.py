@@ -27,6 +27,8 @@ STAGES: dict[str, tuple[str, tuple[str, ...]]] = {
     "benchmark_synthetic": ("pipeline.stages.benchmark_synthetic:run_benchmark_synthetic",
                             _PLANNER + ("benchmark_synthetic", "statistics")),
     "benchmark_random": ("pipeline.stages.benchmark_random:run_benchmark_random", _PLANNER + ("benchmark_random", "statistics")),
+    "benchmark_scaling": ("pipeline.stages.benchmark_scaling:run_benchmark_scaling",
+                          _PLANNER + ("benchmark_scaling",)),
     "arctic_era5": ("pipeline.stages.arctic:run_era5", ("arctic.cases", "arctic.era5", "arctic.frame")),
     "arctic_frame": ("pipeline.stages.arctic:run_frame", ("arctic.frame", "arctic.out_dir")),
     "arctic_obstacles": ("pipeline.stages.arctic:run_obstacles",
@@ -62,6 +64,7 @@ STAGES: dict[str, tuple[str, tuple[str, ...]]] = {
                     "arctic_ice")),
     "arctic_ice_plan": ("pipeline.stages.arctic_ice_plan:run_arctic_ice_plan",
                         _PLANNER + ("arctic.out_dir", "arctic_ice", "arctic_plan.n_cruises", "arctic_plan.noise_seed")),
+    "arctic_large": ("pipeline.stages.arctic_large:run_arctic_large", _PLANNER + _DATA + ("arctic_large",)),
     "arctic_replan": ("pipeline.stages.arctic_replan:run_arctic_replan",
                       _PLANNER + ("replan", "vessel.speed_knots")),
 }

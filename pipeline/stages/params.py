@@ -21,6 +21,8 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ..arctic.params import ArcticParams
 from ..arctic.params import VesselParams
+from ..arctic.params import (FrameParams, GpFitParams, ImportanceParams, ObstacleParams, RoadmapParams,
+                             ScenarioAssemblyParams)
 from ..core.config import Float, Int, StrictModel, describe_validation_error
 from ..core.schema import load_yaml
 from ..core.errors import PipelineError
@@ -272,6 +274,97 @@ class StatisticsParams(StrictModel):
     seed: Int = Field(0, ge=0)
 
 
+ScalingAxis = Literal["vertices", "obstacles", "test_points", "measurements"]
+
+
+class ScalingTargets(StrictModel):
+    """The targets ``benchmark_scaling`` prints as met / missed."""
+
+    #: the large maps: at these sizes every segment is refined (or retried to success), the route
+    #: is never worse than graph-only and at least ``min_improvement`` below it in J.
+    large: dict[ScalingAxis, Annotated[Int, Field(ge=1)]] = {"vertices": 150, "obstacles": 1000, "test_points": 2000}
+    min_improvement: Float = Field(0.10, ge=0, lt=1)
+    #: fitted exponent of the whole plan's CPU time against the size, at most.
+    max_exponent: dict[ScalingAxis, Annotated[Float, Field(gt=0)]] = {"obstacles": 1.1, "test_points": 1.2}
+    #: the graph stage on a roadmap of at least this many vertices returns a path within graph_time_s.
+    graph_vertices: Int = Field(150, ge=2)
+    graph_time_s: Float = Field(60.0, gt=0)
+
+
+class BenchmarkScalingParams(StrictModel):
+    """Stage ``benchmark_scaling``: runtime and peak memory of each hierarchical stage against
+    roadmap vertices, obstacles, test points and measurements, each varied alone."""
+
+    #: ``default``: the sizes of ``sizes`` (minutes); ``full``: those of ``full_sizes`` (the issue's
+    #: ranges, about an hour on two cores).
+    preset: Literal["default", "full"] = "default"
+    sizes: dict[ScalingAxis, list[Annotated[Int, Field(ge=2, le=10_000)]]] = {
+        "vertices": [11, 20, 30], "obstacles": [12, 30, 80], "test_points": [35, 150, 600],
+        "measurements": [60, 150, 400]}
+    full_sizes: dict[ScalingAxis, list[Annotated[Int, Field(ge=2, le=10_000)]]] = {
+        "vertices": [11, 25, 50, 100, 150, 200], "obstacles": [12, 100, 300, 1000, 2000, 5000],
+        "test_points": [35, 100, 300, 1000, 2000], "measurements": [60, 120, 250, 500, 1000]}
+    #: seeds per size (instances scaling_..._s<seed>, seeds seed, seed + 1, ...).
+    n_seeds: Int = Field(2, ge=1, le=100)
+    seed: Int = Field(0, ge=0)
+    n_jobs: Int = Field(2, ge=1, le=64)
+    backend: Backend = "processes"
+    scheduler: Optional[str] = None
+    out_dir: str = "data/processed/scaling"
+    report_dir: str = "reports/scaling"
+    metrics: str = "metrics/benchmark_scaling.json"
+    #: planner params for this stage only: one process per plan (the stage runs plans in
+    #: parallel), and a graph-stage limit that keeps the default run within minutes.
+    overrides: dict[str, Any] = {"graph": {"time_limit_s": 10.0}, "refinement": {"n_jobs": 1}}
+    targets: ScalingTargets = ScalingTargets()
+
+    def axis_sizes(self) -> dict[str, list[int]]:
+        """The sizes of the selected ``preset``, per axis."""
+        return dict(self.full_sizes if self.preset == "full" else self.sizes)
+
+
+class ArcticLargeTargets(StrictModel):
+    """The large Arctic case's targets (printed as met / missed)."""
+
+    min_vertices: Int = Field(100, ge=2)
+    min_test_points: Int = Field(200, ge=1)
+    #: the hierarchical plan's wall time on this machine (s) and peak memory (MiB).
+    max_plan_s: Float = Field(120.0, gt=0)
+    max_memory_mb: Float = Field(4096.0, gt=0)
+
+
+class ArcticLargeParams(StrictModel):
+    """Stage ``arctic_large``: Baffin Bay to the Beaufort Sea on the Natural Earth 10m coastline."""
+
+    #: off by default (minutes of coastline work); ``dvc exp run -S arctic_large.enabled=true``.
+    enabled: bool = False
+    seed: Int = Field(0, ge=0)
+    #: EPSG:3573 (North Pole LAEA, centred on 100 W): the whole passage without the pole in the rectangle.
+    frame: FrameParams = FrameParams(lat_min=66.0, lat_max=79.0, lon_min=-145.0, lon_max=-56.0, crs="EPSG:3573")
+    obstacles: ObstacleParams = ObstacleParams(resolution="10m")
+    #: start in Baffin Bay, goal in the Beaufort Sea.
+    roadmap: RoadmapParams = RoadmapParams(start=(73.0, -66.0), goal=(71.5, -135.0), n_vertices=100,
+                                           max_edge_length=4.0, max_extra_vertices=40)
+    gp: GpFitParams = GpFitParams()
+    importance: ImportanceParams = ImportanceParams(
+        points=[("Baffin Bay", 73.0, -66.0, 200.0, 0.6), ("Lancaster Sound", 74.2, -84.0, 150.0, 1.0),
+                ("Barrow Strait", 74.4, -95.0, 150.0, 1.0), ("Viscount Melville Sound", 74.0, -106.0, 200.0, 0.8),
+                ("M'Clintock Channel", 71.8, -102.0, 150.0, 0.6), ("Amundsen Gulf", 70.6, -122.0, 150.0, 0.8),
+                ("Beaufort Sea", 71.5, -135.0, 250.0, 0.8)],
+        n_test_points=200)
+    scenario: ScenarioAssemblyParams = ScenarioAssemblyParams(name="arctic_large", budget_factor=1.3)
+    #: underway sampling: one measurement every this many km along the route.
+    measurement_spacing_km: Float = Field(25.0, gt=0)
+    #: the normalised sea-ice field the GP is fitted on (the arctic_ingest stage's output).
+    field: str = "data/processed/arctic/cases/summer/seaice.nc"
+    method: MethodName = "hierarchical"
+    #: planner params for this stage only.
+    overrides: dict[str, Any] = {"graph": {"time_limit_s": 30.0}}
+    out_dir: str = "data/processed/arctic_large"
+    metrics: str = "metrics/arctic_large.json"
+    targets: ArcticLargeTargets = ArcticLargeTargets()
+
+
 class Params(PlannerParams):
     """The whole of params.yaml: the planner sections plus every stage's section."""
 
@@ -308,10 +401,13 @@ class Params(PlannerParams):
     vessel: VesselParams = VesselParams()
     arctic_ice: ArcticIceParams = ArcticIceParams()
     replan: ReplanParams = ReplanParams()
+    benchmark_scaling: BenchmarkScalingParams = BenchmarkScalingParams()
+    arctic_large: ArcticLargeParams = ArcticLargeParams()
 
 
 #: Sections whose ``overrides`` are planner params to validate at load time.
-_OVERRIDE_SECTIONS = ("benchmark_synthetic", "benchmark_random", "arctic_plan", "arctic_sweep")
+_OVERRIDE_SECTIONS = ("benchmark_synthetic", "benchmark_random", "arctic_plan", "arctic_sweep", "benchmark_scaling",
+                      "arctic_large")
 
 
 def _yaml_mapping(path: Path) -> dict:
