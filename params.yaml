@@ -20,6 +20,7 @@ allocation:
   alpha: 10.0
   max_iter: 500
   mode: nlp               # nlp (the paper's) | edge_length (budget split by edge length: an ablation)
+  max_stretch: null       # an edge's budget at most this x its length (null: no cap)
 refinement:
   degree: 3
   n_control: 5

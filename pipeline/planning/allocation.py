@@ -129,6 +129,7 @@ def allocate_budget(
     alpha: float,
     max_iter: int,
     test_weights: np.ndarray | None = None,
+    max_stretch: float | None = None,
 ) -> AllocationResult:
     """Solve the allocation NLP for edges ``u -> v`` (E, 2 each) with IPOPT.
 
@@ -140,6 +141,7 @@ def allocate_budget(
     alpha : sigmoid sharpness (1 / planning units).
     max_iter : IPOPT iteration limit.
     test_weights : (m,) weights of the test points in the coverage (None: all ones).
+    max_stretch : cap on ``L_e / |u_e - v_e|`` (None: none; the cap never goes below the edge).
 
     The initial guess spreads the free budget in proportion to the edge
     lengths. If IPOPT fails its last iterate is still projected and used
@@ -155,8 +157,10 @@ def allocate_budget(
     free = budget - float(lower.sum())
     if free < 0:
         raise ValueError(f"graph path length {lower.sum():.12g} exceeds the budget {budget:.12g}")
+    upper = np.full(n_e, float(budget)) if max_stretch is None else np.minimum(budget, max_stretch * lower)
+    upper = np.maximum(upper, lower)
     w = lower / lower.sum() if lower.sum() > 0 else np.full(n_e, 1.0 / n_e)
-    x0 = lower + free * w
+    x0 = np.minimum(lower + free * w, upper)
     if free <= 1e-12 * max(1.0, budget):
         lengths = project_allocation(lower, lower, budget)
         return AllocationResult(lengths, lower, float(coverage(lengths, d, r_kernel, alpha).sum()),
@@ -167,8 +171,7 @@ def allocate_budget(
     build = time.perf_counter() - t1
     shifted = (d - 2.0 * r_kernel).reshape(-1, order="F")
     try:
-        sol = solver(x0=x0, p=np.concatenate([shifted, tw]), lbx=lower, ubx=np.full(n_e, budget),
-                     lbg=-np.inf, ubg=budget)
+        sol = solver(x0=x0, p=np.concatenate([shifted, tw]), lbx=lower, ubx=upper, lbg=-np.inf, ubg=budget)
         stats = solver.stats()
         x = np.asarray(sol["x"], float).reshape(-1)
     except (RuntimeError, ValueError, ArithmeticError) as exc:
@@ -180,7 +183,7 @@ def allocate_budget(
         stats = {**stats, "return_status": f"{stats.get('return_status', 'unknown')}:non_finite_iterate",
                  "success": False}
         x = x0
-    lengths = project_allocation(x, lower, budget)
+    lengths = project_allocation(np.minimum(x, upper), lower, budget)
     return AllocationResult(
         lengths=lengths,
         lower=lower,

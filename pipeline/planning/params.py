@@ -51,6 +51,11 @@ class AllocationParams(StrictModel):
     #: ``nlp``: the paper's max-coverage NLP; ``edge_length``: the budget split in proportion to
     #: the edge lengths (the ablation ``hierarchical_no_allocation``).
     mode: Literal["nlp", "edge_length"] = "nlp"
+    #: an edge's budget is at most this many times its length (null: no cap). The coverage model
+    #: rewards one huge ellipse over many modest ones, but a spline segment of a few control points
+    #: cannot use a budget many times its chord, so without a cap the slack of a long route can
+    #: pile up on one edge and go unused.
+    max_stretch: Optional[Float] = Field(None, ge=1)
 
 
 class RefinementParams(StrictModel):

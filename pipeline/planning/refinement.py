@@ -542,7 +542,8 @@ def refine_segments(scenario: Scenario, params: PlannerParams, vertex_path) -> R
         alloc = proportional_allocation(u, v, scenario.budget)
     else:
         alloc = allocate_budget(u, v, scenario.test_points, scenario.budget, r_kernel,
-                                alpha=acfg.alpha, max_iter=acfg.max_iter, test_weights=scenario.test_weights)
+                                alpha=acfg.alpha, max_iter=acfg.max_iter, test_weights=scenario.test_weights,
+                                max_stretch=acfg.max_stretch)
     t_alloc = time.perf_counter() - t0
 
     n_s = segment_sample_counts(alloc.lengths, scenario.n_measurements, rcfg)

@@ -103,3 +103,16 @@ def test_solver_cache_is_bounded_lru():
     assert c.stats() == {"entries": 2, "max_entries": 2, "hits": 1, "misses": 4, "evictions": 2}
     with pytest.raises(ValueError):
         SolverCache(0)
+
+
+def test_max_stretch_caps_each_edge():
+    from pipeline.planning.allocation import allocate_budget
+
+    u = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
+    v = np.array([[1.0, 0.0], [2.0, 0.0], [3.0, 0.0]])
+    tests = np.array([[1.5, 3.0]])                       # far above the middle edge only
+    free = allocate_budget(u, v, tests, 9.0, 0.3, alpha=10.0, max_iter=300)
+    capped = allocate_budget(u, v, tests, 9.0, 0.3, alpha=10.0, max_iter=300, max_stretch=2.5)
+    assert free.lengths[1] > 2.5                         # uncapped, the slack piles on one edge
+    assert np.all(capped.lengths <= 2.5 * np.linalg.norm(v - u, axis=1) + 1e-9)
+    assert np.all(capped.lengths >= np.linalg.norm(v - u, axis=1) - 1e-12) and capped.lengths.sum() <= 9.0
