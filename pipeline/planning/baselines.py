@@ -8,7 +8,7 @@ planner params (``direct_ipopt``, ``cmaes``, ``direct_ipopt_warm``,
 ``cmaes_warm``) configures each.
 
 * ``direct_ipopt`` (:func:`plan_direct_ipopt`, :func:`direct_ipopt_from`): the
-  :class:`pipeline.splines.SplineNLP` with endpoints start/goal, budget ``B``
+  :class:`pipeline.planning.spline_nlp.SplineNLP` with endpoints start/goal, budget ``B``
   and the obstacles that may meet the start-goal ellipse ``E(s, g, B)``
   (``prune: true``; a curve of length <= B never leaves it, so no feasible
   curve is lost), one smooth-minimum constraint per obstacle
