@@ -41,6 +41,23 @@ def _check_output(out: str, inputs: list, flag: str = "--out") -> None:
     check_output_path(out, [i for i in inputs if i], flag)
 
 
+def _emit(text: str) -> None:
+    """Print a command's result on stdout; a closed pipe (``verify ... | head``) is not an error.
+
+    The reader has gone, so the rest of the output is dropped (stdout is pointed at
+    ``/dev/null``, also for the interpreter's final flush) and the command keeps its
+    own exit code.
+    """
+    import os
+
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+
+
 # --------------------------------------------------------------------------- commands
 
 def _cmd_plan(args) -> int:
@@ -56,7 +73,7 @@ def _cmd_plan(args) -> int:
     route = plan(scenario, args.method, params)
     write_route(args.out, route)
     summary = {k: route[k] for k in ("method", "objective", "length", "budget", "runtime_s", "feasible", "status")}
-    print(json.dumps(summary))
+    _emit(json.dumps(summary))
     if not route["feasible"]:
         print(f"route is infeasible: {', '.join(route['verification']['violations'])}", file=sys.stderr)
         return EXIT_INFEASIBLE
@@ -70,7 +87,7 @@ def _cmd_verify(args) -> int:
 
     scenario = load_scenario(args.scenario)
     report = verify_route(scenario, read_route(args.route))
-    print(json.dumps(report, indent=2))
+    _emit(json.dumps(report, indent=2))
     return EXIT_OK if report["ok"] else EXIT_INFEASIBLE
 
 
@@ -120,16 +137,15 @@ def _cmd_stage(args) -> int:
 def _cmd_replan(args) -> int:
     from pathlib import Path
 
+    from .core.io import check_output_dir
     from .stages.params import load_params
     from .stages.arctic_replan import run_replan
 
+    check_output_dir(args.out_dir, "--out-dir")         # before any work: '' or unwritable fail here
+    if args.report_dir is not None:
+        check_output_dir(args.report_dir, "--report-dir")
     params = load_params(args.params)
     cfg = params.replan
-    for d in (args.out_dir, args.report_dir):
-        if d is not None and Path(d).exists() and not Path(d).is_dir():
-            from .core.errors import PipelineError
-
-            raise PipelineError(f"{d} exists and is not a directory")
     upd = {k: v for k, v in (("stations_per_leg", args.stations_per_leg), ("method", args.method)) if v is not None}
     if args.refit:
         upd["refit"] = True

@@ -50,19 +50,18 @@ def load_land(path, units: str = "planning", crs: str | None = None, scale: floa
     Cached per (path, modification time, units); ``units="lonlat"`` projects
     the coordinates with ``crs`` and divides by ``scale``.
     """
-    import json
-    from pathlib import Path
-
     import shapely
     from shapely.geometry import shape
 
     from .paths import project_path
 
+    from .io import read_json
+
     path = project_path(path)
     key = (str(path), path.stat().st_mtime_ns, units, crs, float(scale))
     if key in _LAND_CACHE:
         return _LAND_CACHE[key]
-    d = json.loads(Path(path).read_text())
+    d = read_json(path, "land file")           # regular file, size-bounded: a FIFO never blocks
     feats = d["features"] if d.get("type") == "FeatureCollection" else [d]
     geoms = []
     for f in feats:

@@ -16,8 +16,14 @@ import numpy as np
 
 __all__ = ["CONTACT_TOL", "Circle", "Polygon", "Obstacle", "Domain", "segments_collide"]
 
-#: Penetration depth (planning units) below which contact counts as touching.
+#: Penetration depth (planning units) below which contact counts as touching. An
+#: absolute tolerance: the scenario schema bounds the planning scale (coordinates,
+#: domain size and obstacle width, :data:`pipeline.core.scenario.LIMITS`) so that it
+#: is always far above floating-point resolution and far below any obstacle's width.
 CONTACT_TOL = 1e-7
+
+#: At most this many (segment, face) pairs are held in memory at once by the polygon test.
+_CHUNK_ELEMENTS = 1 << 20
 
 
 @dataclass(frozen=True)
@@ -89,31 +95,33 @@ class Polygon:
         return np.where(inside_depth < 0, inside_depth, outside)
 
     def segments_penetrate(self, a: np.ndarray, b: np.ndarray, tol: float = CONTACT_TOL) -> np.ndarray:
-        """True where segment ``a[i] -> b[i]`` enters the polygon deeper than ``tol``.
+        """True where segment ``a[i] -> b[i]`` (n, 2) enters the polygon deeper than ``tol``.
 
-        Exact for straight segments: the depth ``-max_faces(n.x - o)`` is concave
-        along the segment, so its maximum over the clipped parameter interval is
-        found by checking the interval's vertices of the piecewise-linear max,
-        i.e. the pairwise face crossings (k is small).
+        Exact for straight segments: the depth ``min_faces(o - n.x)`` exceeds
+        ``tol`` at a point iff the point lies strictly inside every face moved
+        inward by ``tol``, so the segment is clipped against those k half-planes
+        (Cyrus-Beck) and penetrates iff the clipped parameter interval is not
+        empty. O(n k) time and memory, in chunks of at most
+        :data:`_CHUNK_ELEMENTS` (segment, face) pairs.
         """
         a = np.asarray(a, dtype=float).reshape(-1, 2)
         b = np.asarray(b, dtype=float).reshape(-1, 2)
-        fa = a @ self.normals.T - self.offsets      # (n, k) face values at t=0
-        fb = b @ self.normals.T - self.offsets      # (n, k) at t=1
-        # candidate parameters: endpoints and all pairwise crossings f_i(t) = f_j(t)
-        slope = fb - fa
-        cand = [np.zeros(len(a)), np.ones(len(a))]
-        k = fa.shape[1]
-        for i in range(k):
-            for j in range(i + 1, k):
-                ds = slope[:, i] - slope[:, j]
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    t = (fa[:, j] - fa[:, i]) / ds
-                cand.append(np.where(np.isfinite(t), np.clip(t, 0.0, 1.0), 0.0))
-        t = np.stack(cand, axis=1)                   # (n, c)
-        vals = fa[:, None, :] + t[:, :, None] * slope[:, None, :]   # (n, c, k)
-        depth = -vals.max(axis=2).min(axis=1)        # deepest penetration along the segment
-        return depth > tol
+        out = np.zeros(len(a), dtype=bool)
+        step = max(1, _CHUNK_ELEMENTS // max(1, len(self.offsets)))
+        for i in range(0, len(a), step):
+            out[i:i + step] = self._clip_nonempty(a[i:i + step], b[i:i + step], tol)
+        return out
+
+    def _clip_nonempty(self, a: np.ndarray, b: np.ndarray, tol: float) -> np.ndarray:
+        """(n,) whether ``{t in [0, 1] : f_i(a + t (b - a)) < -tol for every face i}`` is not empty."""
+        fa = a @ self.normals.T - self.offsets + tol      # (n, k): f_i(t) + tol at t = 0
+        slope = (b - a) @ self.normals.T                   # (n, k): d f_i / dt
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = -fa / slope                                # where face i's constraint switches
+        lo = np.where(slope < 0, t, -np.inf).max(axis=1)  # entering faces: t > lo
+        hi = np.where(slope > 0, t, np.inf).min(axis=1)   # leaving faces: t < hi
+        parallel_out = ((slope == 0) & (fa >= 0)).any(axis=1)
+        return (np.maximum(lo, 0.0) < np.minimum(hi, 1.0)) & ~parallel_out
 
     def bounds(self) -> tuple[float, float, float, float]:
         v = self.vertices

@@ -56,9 +56,15 @@ def load_nogo_raster(spec: dict):
     """``(xs, ys, sic, water, unknown)`` of the raster named in an ``ice_check`` mapping."""
     if not isinstance(spec, dict) or "raster" not in spec or "limit" not in spec:
         raise IceCheckError("scenario meta.ice_check must be a mapping with 'raster' and 'limit'")
+    from .io import InputFileError, check_input_file
+
     p = _resolve(str(spec["raster"]))
-    if not p.is_file():
+    if not p.exists():
         raise IceCheckError(f"ice raster {p} named by the scenario's meta.ice_check not found")
+    try:
+        check_input_file(p, "ice raster (meta.ice_check.raster)", max_bytes=None)
+    except InputFileError as exc:
+        raise IceCheckError(str(exc)) from None
     return _load(str(p), p.stat().st_mtime, str(spec.get("variable", "sic")), spec.get("water"),
                  spec.get("unknown"))
 

@@ -1,4 +1,11 @@
-"""Small file helpers shared by every stage: atomic writes, JSON."""
+"""Small file helpers shared by every stage: atomic writes, strict JSON, safe input reads.
+
+* :func:`check_input_file` / :func:`read_input_bytes`: an input must be a regular
+  file (a FIFO, device, socket or directory is refused *before* it is opened, so a
+  read never blocks) of at most a given size (checked before parsing);
+* :func:`write_json` / :func:`read_json`: strict JSON (RFC 8259) only: ``NaN`` and
+  ``Infinity`` are never written (they become ``null``) and are refused on reading.
+"""
 from __future__ import annotations
 
 import errno
@@ -8,8 +15,78 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
+from .errors import PipelineError
+
 __all__ = ["atomic_write_text", "atomic_path", "write_json", "read_json", "write_netcdf", "umask_mode",
-           "check_output_path"]
+           "check_output_path", "InputFileError", "check_input_file", "read_input_bytes", "strict_json",
+           "MAX_TEXT_BYTES", "check_output_dir"]
+
+#: Largest text input (scenario / params YAML, route / land JSON) read, in bytes: parsing
+#: a file of this size takes seconds (docs/validation.md, "Bounds").
+MAX_TEXT_BYTES = 64 * 2**20
+
+
+class InputFileError(PipelineError, ValueError):
+    """An input path that is missing, not a regular file, unreadable or too large."""
+
+
+def _kind(mode: int) -> str:
+    import stat as _stat
+
+    for test, name in ((_stat.S_ISDIR, "a directory"), (_stat.S_ISFIFO, "a FIFO (named pipe)"),
+                       (_stat.S_ISCHR, "a character device"), (_stat.S_ISBLK, "a block device"),
+                       (_stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def check_input_file(path: str | Path, what: str = "file", max_bytes: int | None = MAX_TEXT_BYTES) -> int:
+    """Size in bytes of the regular file ``path``; :class:`InputFileError` naming it otherwise.
+
+    Refused without opening: a missing path, a broken symlink or a symlink loop,
+    a directory, FIFO, device or socket, and (when ``max_bytes`` is given) a
+    file larger than ``max_bytes``.
+    """
+    import stat as _stat
+
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise InputFileError(f"{what} {path}: symlink loop (too many levels of symbolic links)") from None
+        if exc.errno in (errno.ENOENT, errno.ENOTDIR):
+            raise InputFileError(f"{what} not found: {path}") from None
+        raise InputFileError(f"{what} {path} cannot be read: {exc.strerror}") from None
+    if not _stat.S_ISREG(st.st_mode):
+        raise InputFileError(f"{what} {path} is {_kind(st.st_mode)}, not a regular file")
+    if max_bytes is not None and st.st_size > max_bytes:
+        raise InputFileError(f"{what} {path} has {st.st_size} bytes; at most {max_bytes} "
+                             f"({max_bytes / 2**20:g} MiB) are read")
+    return int(st.st_size)
+
+
+def read_input_bytes(path: str | Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> bytes:
+    """The bytes of the regular file ``path`` (:func:`check_input_file` first).
+
+    Opened non-blocking and checked again on the open descriptor, so a path
+    swapped for a FIFO after the first check still cannot block the read; at
+    most ``max_bytes + 1`` bytes are ever read.
+    """
+    import stat as _stat
+
+    check_input_file(path, what, max_bytes)
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError as exc:
+        raise InputFileError(f"{what} {path} cannot be read: {exc.strerror}") from None
+    with os.fdopen(fd, "rb") as f:
+        if not _stat.S_ISREG(os.fstat(f.fileno()).st_mode):
+            raise InputFileError(f"{what} {path} is {_kind(os.fstat(f.fileno()).st_mode)}, not a regular file")
+        data = f.read(max_bytes + 1)
+    if len(data) > max_bytes:
+        raise InputFileError(f"{what} {path} has more than {max_bytes} bytes; at most {max_bytes} are read")
+    return data
 
 
 def umask_mode() -> int:
@@ -65,12 +142,45 @@ def atomic_write_text(path: str | Path, text: str) -> None:
         Path(tmp).write_text(text, encoding="utf-8")
 
 
+def strict_json(obj):
+    """``obj`` with every non-finite float (NaN, +-Infinity, numpy ones too) replaced by None.
+
+    Strict JSON has no NaN or Infinity; ``null`` is the one way to say "no value".
+    """
+    import math
+
+    if isinstance(obj, dict):
+        return {k: strict_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [strict_json(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if type(obj).__module__ == "numpy":
+        import numpy as np
+
+        if isinstance(obj, np.ndarray):
+            return strict_json(obj.tolist())
+        if isinstance(obj, np.generic):
+            return strict_json(obj.item())
+    return obj
+
+
 def write_json(path: str | Path, obj) -> None:
-    atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False) + "\n")
+    """Write ``obj`` as strict JSON atomically (non-finite floats as ``null``, :func:`strict_json`)."""
+    atomic_write_text(path, json.dumps(strict_json(obj), indent=2, sort_keys=False, allow_nan=False) + "\n")
 
 
-def read_json(path: str | Path):
-    return json.loads(Path(path).read_text(encoding="utf-8"))
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not valid JSON (strict JSON has no NaN or Infinity)")
+
+
+def read_json(path: str | Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES):
+    """Parse the strict-JSON file ``path`` (``NaN`` / ``Infinity`` refused with :class:`ValueError`).
+
+    The file is read with :func:`read_input_bytes` (regular file, at most ``max_bytes``).
+    """
+    text = read_input_bytes(path, what, max_bytes).decode("utf-8")
+    return json.loads(text, parse_constant=_no_constant)
 
 
 def write_netcdf(ds, path: str | Path, encoding: dict | None = None) -> None:
@@ -81,9 +191,12 @@ def write_netcdf(ds, path: str | Path, encoding: dict | None = None) -> None:
 
 
 def _same_file(a: Path, b: Path) -> bool:
+    """``a`` and ``b`` are (or would resolve to) the same file; False for a symlink loop."""
     try:
-        return a.exists() and b.exists() and os.path.samefile(a, b)
-    except OSError:
+        if a.exists() and b.exists() and os.path.samefile(a, b):
+            return True
+        return a.resolve() == b.resolve()
+    except (OSError, RuntimeError):         # RuntimeError: a symlink loop (Python < 3.13)
         return False
 
 
@@ -105,14 +218,40 @@ def check_output_path(out: str | Path, inputs=(), flag: str = "--out") -> None:
     for i in inputs:
         cands = [Path(h) for h in _glob.glob(str(i))] if _glob.has_magic(str(i)) else [Path(i)]
         for c in cands:
-            if _same_file(out, c) or out.resolve() == c.resolve():
+            if _same_file(out, c):
                 raise FileExistsError(errno.EEXIST, f"{flag} would overwrite the input {c}", str(out))
     if out.exists() and not os.access(out, os.W_OK):
         raise PermissionError(errno.EACCES, f"{flag} is not writable", str(out))
-    parent = out.resolve().parent
+    try:
+        parent = out.resolve().parent
+    except RuntimeError:                     # a symlink loop (Python < 3.13)
+        raise OSError(errno.ELOOP, f"{flag} is a symlink loop", str(out)) from None
     while not parent.exists():
         parent = parent.parent
     if not parent.is_dir():
         raise NotADirectoryError(errno.ENOTDIR, f"{flag} lies below a file, not a directory", str(parent))
     if not os.access(parent, os.W_OK | os.X_OK):
         raise PermissionError(errno.EACCES, f"cannot create {flag} in this directory", str(parent))
+
+
+def check_output_dir(d: str | Path, flag: str = "--out-dir") -> None:
+    """Cheap checks before any work: directory ``d`` exists or can be created, and is writable.
+
+    An empty ``d`` is refused (it would mean the working directory); so are a
+    path below a file and a directory without write permission.
+    """
+    if str(d).strip() == "":
+        raise FileNotFoundError(errno.ENOENT, f"{flag} is empty (give a directory)", "''")
+    d = Path(d)
+    if d.exists() and not d.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, f"{flag} exists and is not a directory", str(d))
+    try:
+        probe = d.resolve()
+    except RuntimeError:                     # a symlink loop (Python < 3.13)
+        raise OSError(errno.ELOOP, f"{flag} is a symlink loop", str(d)) from None
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, f"{flag} lies below a file, not a directory", str(probe))
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise PermissionError(errno.EACCES, f"{flag} is not writable", str(probe))

@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import PipelineError
 from .evaluation import evaluate_path, polyline_length, verify_route
-from .io import read_json, write_json
+from .io import InputFileError, read_json, strict_json, write_json
 from .scenario import LIMITS, Scenario, scenario_hash
 from .schema import check_keys
 
@@ -43,15 +43,10 @@ class PlanResult:
 
 
 def _jsonable(obj):
+    """Plain JSON types with string keys; NaN and Infinity become None (strict JSON)."""
     if isinstance(obj, dict):
         return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
+    return strict_json(obj)
 
 
 def finish_route(scenario: Scenario, method: str, result: PlanResult, runtime_s: float) -> dict:
@@ -113,16 +108,15 @@ def read_route(path: str | Path) -> dict:
     Checked here (exit code 1 at the command line): a JSON object, only known
     keys (nearest key suggested), the required keys present, ``path`` and
     ``measurements`` lists of number pairs of bounded size, ``length`` and
-    ``objective`` numbers. Whether the route is *right* is the verifier's
+    ``objective`` numbers; strict JSON (``NaN`` / ``Infinity`` refused); a regular file of
+    at most :data:`pipeline.core.io.MAX_TEXT_BYTES`. Whether the route is *right* is the verifier's
     business (:func:`pipeline.core.evaluation.verify_route`).
     """
     path = Path(path)
-    if path.is_dir():
-        raise RouteError(f"route file {path} is a directory")
-    if not path.is_file():
-        raise RouteError(f"route file not found: {path}")
     try:
-        route = read_json(path)
+        route = read_json(path, "route file")       # regular file, size-bounded, strict JSON
+    except InputFileError as exc:
+        raise RouteError(str(exc)) from None
     except UnicodeDecodeError as exc:
         raise RouteError(f"route file {path} is not UTF-8 text (byte {exc.start})") from None
     except ValueError as exc:

@@ -124,17 +124,29 @@ CIRCLE_KEYS = ("type", "center", "radius")
 POLYGON_KEYS = ("type", "vertices")
 GRAPH_KEYS = ("vertices", "edges")
 
-#: Explicit bounds where a value could exhaust memory or time (README, "Validation and exit codes").
+#: Explicit bounds where a value could exhaust memory or time (docs/validation.md, "Bounds").
 #: The evaluator factorises an n_measurements^2 matrix and multiplies it by the test points;
 #: CMA-ES does so for a whole population, direct IPOPT builds it symbolically.
+#:
+#: Scale: the geometry tolerances are absolute (contact 1e-7, the planners' clearances and
+#: snapping distances in planning units), so the planning scale is bounded instead of every
+#: tolerance being made relative: coordinates of magnitude <= 1e6 keep 1e-7 above 400
+#: floating-point steps; a domain whose larger side lies in [1, 1e6] keeps 1e-7 at most
+#: 1e-7 of it; an obstacle at least 1e-4 wide (circle radius, polygon area / perimeter, a
+#: lower bound of its inradius) is 1000 contact tolerances deep, so touching can never be
+#: mistaken for crossing. Choose ``scale`` (metres per planning unit) so a scenario fits.
 LIMITS = {
     "n_measurements": 2000,        # evaluator: 2000^2 doubles = 32 MB, Cholesky ~ 0.1 s
     "test_points": 10000,
     "obstacles": 5000,
     "polygon_vertices": 1000,
+    "total_polygon_vertices": 100_000,  # all polygons together (the file stays a few MB)
     "graph_vertices": 5000,
     "graph_edges": 50000,
-    "coordinate": 1e12,            # |x|, |y|, radius, budget, lengthscale (squares stay finite)
+    "coordinate": 1e6,             # |x|, |y|, radius (absolute tolerances stay far above rounding)
+    "extent": (1.0, 1e6),          # the domain's larger side
+    "obstacle_width": 1e-4,        # circle radius, polygon area / perimeter: >= 1000 x CONTACT_TOL
+    "budget": 1e12,
     "variance": (1e-12, 1e12),     # kernel variance and noise variance
     "lengthscale_rel": (1e-6, 1e6),  # kernel lengthscale relative to the domain's larger side
     "variance_ratio": 1e10,        # variance / noise_variance: conditioning of K + noise I
@@ -142,7 +154,7 @@ LIMITS = {
 }
 
 #: A scenario name becomes part of file names: letters, digits, ``_ - .``, not starting with a dot.
-_NAME_RE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$")
+_NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")   # used with fullmatch: no trailing newline
 
 _NO = object()
 
@@ -167,7 +179,11 @@ def _number(d: dict, key: str, fieldname: str, *, positive=False, nonneg=False,
     if key not in d:
         _fail(fieldname, "missing (required)")
     v = d[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        _fail(fieldname, "must be a finite number", v)
+    if isinstance(v, int) and abs(v) > bound:       # before float(): a 400-digit integer overflows
+        _fail(fieldname, f"must have magnitude <= {bound:g}", _short_int(v))
+    if not math.isfinite(v):
         _fail(fieldname, "must be a finite number", v)
     if positive and v <= 0:
         _fail(fieldname, "must be > 0", v)
@@ -178,6 +194,22 @@ def _number(d: dict, key: str, fieldname: str, *, positive=False, nonneg=False,
     return float(v)
 
 
+def _short_int(v: int):
+    """A huge integer as a short text for messages (``'<400-digit integer>'``)."""
+    return v if abs(v) < 10**15 else f"<{len(str(abs(v)))}-digit integer>"
+
+
+def _as_float_array(v: Any, fieldname: str, what: str) -> np.ndarray:
+    """``np.asarray(v, float)`` with every failure (wrong shape, text, a 400-digit integer) named."""
+    try:
+        return np.asarray(v, dtype=float)
+    except OverflowError:
+        _fail(fieldname, f"coordinates must have magnitude <= {LIMITS['coordinate']:g} "
+                         "(an integer too large for a float)")
+    except (TypeError, ValueError):
+        _fail(fieldname, what, v)
+
+
 def _points(v: Any, fieldname: str, *, min_count: int = 1, max_count: int | None = None) -> np.ndarray:
     if not isinstance(v, (list, tuple)) or any(isinstance(q, (str, bytes)) for q in v):
         _fail(fieldname, "must be a list of [x, y] pairs", v)
@@ -185,10 +217,7 @@ def _points(v: Any, fieldname: str, *, min_count: int = 1, max_count: int | None
         _fail(fieldname, "must hold numbers, not true/false", v)
     if max_count is not None and len(v) > max_count:
         _fail(fieldname, f"has {len(v)} entries; at most {max_count} are allowed")
-    try:
-        a = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
-        _fail(fieldname, "must be a list of [x, y] pairs of numbers", v)
+    a = _as_float_array(v, fieldname, "must be a list of [x, y] pairs of numbers")
     if a.size == 0 and min_count > 0:
         _fail(fieldname, f"needs at least {min_count} point(s), got 0")
     if a.ndim != 2 or a.shape[1] != 2:
@@ -205,10 +234,7 @@ def _points(v: Any, fieldname: str, *, min_count: int = 1, max_count: int | None
 def _point(v: Any, fieldname: str) -> np.ndarray:
     if not isinstance(v, (list, tuple)) or len(v) != 2 or any(isinstance(q, bool) for q in v):
         _fail(fieldname, "must be [x, y] with finite numbers", v)
-    try:
-        a = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
-        _fail(fieldname, "must be [x, y] with finite numbers", v)
+    a = _as_float_array(v, fieldname, "must be [x, y] with finite numbers")
     if a.shape != (2,) or not np.all(np.isfinite(a)):
         _fail(fieldname, "must be [x, y] with finite numbers", v)
     if np.any(np.abs(a) > LIMITS["coordinate"]):
@@ -234,6 +260,10 @@ def _polygon(spec: dict, fieldname: str) -> Polygon:
     turn = np.mod(np.roll(ang, -1) - ang + np.pi, 2 * np.pi) - np.pi
     if abs(turn.sum() - 2 * np.pi) > 1e-6:
         _fail(f"{fieldname}.vertices", "polygon is not convex (self-intersecting)")
+    width = 0.5 * area2 / float(np.linalg.norm(e, axis=1).sum())      # area / perimeter <= inradius
+    if width < LIMITS["obstacle_width"]:
+        _fail(f"{fieldname}.vertices", f"polygon is too thin: area / perimeter {width:.3g} < "
+                                       f"{LIMITS['obstacle_width']:g} planning units (see LIMITS; choose 'scale')")
     return Polygon(v)
 
 
@@ -246,6 +276,9 @@ def _obstacle(spec: Any, i: int) -> Obstacle:
         _keys(spec, CIRCLE_KEYS, fieldname)
         c = _point(spec.get("center"), f"{fieldname}.center")
         r = _number(spec, "radius", f"{fieldname}.radius", positive=True)
+        if r < LIMITS["obstacle_width"]:
+            _fail(f"{fieldname}.radius", f"must be >= {LIMITS['obstacle_width']:g} planning units "
+                                         "(1000 x the contact tolerance; see LIMITS, choose 'scale')", r)
         return Circle(c, r)
     if kind == "polygon":
         _keys(spec, POLYGON_KEYS, fieldname)
@@ -285,6 +318,8 @@ def _graph(spec: Any, obstacles, domain: Domain) -> Graph:
         _fail("graph.edges", f"has {len(raw)} entries; at most {LIMITS['graph_edges']} are allowed")
     try:
         e = np.asarray(raw, dtype=float)
+    except OverflowError:
+        _fail("graph.edges", f"indices must be integers in [0, {len(v) - 1}] (an integer too large for a float)")
     except (TypeError, ValueError):
         _fail("graph.edges", "must be a list of [i, j] index pairs", raw)
     if e.ndim != 2 or e.shape[1] != 2 or e.shape[0] < 1:
@@ -323,6 +358,113 @@ def _integer(v: Any, fieldname: str, lo: int, hi: int) -> int:
     return v
 
 
+def _check_extent(domain: Domain) -> None:
+    """The domain's larger side within ``LIMITS["extent"]`` (the scale bound of the module docs)."""
+    lo, hi = LIMITS["extent"]
+    extent = max(domain.xmax - domain.xmin, domain.ymax - domain.ymin)
+    if not lo <= extent <= hi:
+        _fail("domain", f"the larger side is {extent:.6g} planning units; it must lie in [{lo:g}, {hi:g}] "
+                        "(the geometry tolerances are absolute; choose 'scale', metres per unit, so it does)",
+              domain.as_dict())
+
+
+def _check_crs_extent(crs: str, domain: Domain, scale: float) -> None:
+    """The domain x ``scale`` must be valid coordinates of ``crs``.
+
+    Geographic CRS: longitudes in [-540, 540] and latitudes in [-90, 90] degrees.
+    Projected CRS: the domain boundary maps to finite lon/lat and back within 1 mm
+    (a domain far outside the projection's Earth, e.g. ``scale: 1e12``, does not).
+    """
+    from pyproj import CRS, Transformer
+
+    c = CRS.from_user_input(crs)
+    t = np.linspace(0.0, 1.0, 9)
+    x = np.concatenate([domain.xmin + t * (domain.xmax - domain.xmin), np.full(9, domain.xmax),
+                        domain.xmin + t * (domain.xmax - domain.xmin), np.full(9, domain.xmin)]) * scale
+    y = np.concatenate([np.full(9, domain.ymin), domain.ymin + t * (domain.ymax - domain.ymin),
+                        np.full(9, domain.ymax), domain.ymin + t * (domain.ymax - domain.ymin)]) * scale
+    rule = None
+    if c.is_geographic:
+        if np.abs(x).max() > 540 or np.abs(y).max() > 90:
+            rule = ("is geographic (degrees): domain x scale must lie within longitude [-540, 540] and "
+                    f"latitude [-90, 90]; got x in [{x.min():.6g}, {x.max():.6g}], y in [{y.min():.6g}, {y.max():.6g}]")
+    else:
+        tf = Transformer.from_crs(c, "EPSG:4326", always_xy=True)
+        with np.errstate(all="ignore"):
+            lon, lat = tf.transform(x, y)
+            bx, by = tf.transform(lon, lat, direction="INVERSE")
+            err = np.hypot(np.asarray(bx) - x, np.asarray(by) - y)
+        if not (np.all(np.isfinite(lat)) and np.all(np.abs(lat) <= 90) and np.all(np.isfinite(err))
+                and err.max() <= 1e-3):
+            rule = ("domain x scale lies outside the projection's valid coordinates (the boundary does not "
+                    "map to lon/lat and back within 1 mm); check 'scale' (metres per planning unit)")
+    if rule is not None:
+        _fail("scale", f"with crs {crs!r}: {rule}", scale)
+
+
+#: Types of the ``meta`` keys the pipeline reads (other keys are free-form).
+META_STR_KEYS = ("land_geojson", "truth_field", "importance_field", "obstacles_geojson")
+
+
+def _check_meta(meta: Any, crs) -> None:
+    """``meta`` is a mapping; the keys the pipeline reads have the right types (``ice_check`` too)."""
+    from .paths import project_path
+
+    if not isinstance(meta, dict):
+        _fail("meta", "must be a mapping", meta)
+    for k in META_STR_KEYS:
+        if k in meta:
+            v = meta[k]
+            if not isinstance(v, str) or not v.strip():
+                _fail(f"meta.{k}", "must be a file path (a non-empty string)", v)
+            if "\0" in v:
+                _fail(f"meta.{k}", "must not contain a NUL character", v)
+    land = meta.get("land_geojson")
+    if land is not None:
+        import os
+        import stat
+
+        try:
+            mode = os.stat(project_path(land)).st_mode
+        except OSError:
+            mode = None             # missing: the verifier's land check fails, as documented
+        if mode is not None and not stat.S_ISREG(mode):
+            _fail("meta.land_geojson", "must name a regular file (it is a directory, FIFO or device)", land)
+    units = meta.get("land_geojson_units", "planning")
+    if units not in ("planning", "lonlat"):
+        _fail("meta.land_geojson_units", "must be 'planning' or 'lonlat'", units)
+    if units == "lonlat" and crs is None:
+        _fail("meta.land_geojson_units", "'lonlat' needs the scenario's crs", units)
+    if "gp_prior_mean" in meta:
+        v = meta["gp_prior_mean"]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+            _fail("meta.gp_prior_mean", "must be a finite number", v)
+    if meta.get("ice_check") is not None:
+        _check_ice_check(meta["ice_check"])
+
+
+ICE_CHECK_KEYS = ("raster", "variable", "water", "unknown", "limit", "unknown_is_nogo")
+
+
+def _check_ice_check(spec: Any) -> None:
+    if not isinstance(spec, dict):
+        _fail("meta.ice_check", "must be a mapping with 'raster' and 'limit'", spec)
+    _keys(spec, ICE_CHECK_KEYS, "meta.ice_check")
+    for k in ("raster", "limit"):
+        if k not in spec:
+            _fail(f"meta.ice_check.{k}", "missing (required)")
+    if not isinstance(spec["raster"], str) or not spec["raster"].strip():
+        _fail("meta.ice_check.raster", "must be a file path (a non-empty string)", spec["raster"])
+    lim = spec["limit"]
+    if isinstance(lim, bool) or not isinstance(lim, (int, float)) or not 0 <= float(lim) <= 1:
+        _fail("meta.ice_check.limit", "must be a concentration in [0, 1]", lim)
+    for k in ("variable", "water", "unknown"):
+        if spec.get(k) is not None and not isinstance(spec[k], str):
+            _fail(f"meta.ice_check.{k}", "must be a variable name (a string)", spec[k])
+    if "unknown_is_nogo" in spec and not isinstance(spec["unknown_is_nogo"], bool):
+        _fail("meta.ice_check.unknown_is_nogo", "must be true or false", spec["unknown_is_nogo"])
+
+
 def _crs(v: Any):
     if v is None:
         return None
@@ -356,7 +498,7 @@ def scenario_from_dict(d: Any) -> Scenario:
     name = d.get("name")
     if not isinstance(name, str) or not name:
         _fail("name", "must be a non-empty string", name)
-    if len(name) > LIMITS["name_length"] or not _NAME_RE.match(name):
+    if len(name) > LIMITS["name_length"] or not _NAME_RE.fullmatch(name):
         _fail("name", "must be letters, digits, '_', '-' or '.', not starting with '.' "
                       f"(it becomes part of file names), at most {LIMITS['name_length']} characters", name)
     dom = d.get("domain")
@@ -366,11 +508,17 @@ def scenario_from_dict(d: Any) -> Scenario:
     domain = Domain(*(_number(dom, k, f"domain.{k}") for k in DOMAIN_KEYS))
     if domain.xmin >= domain.xmax or domain.ymin >= domain.ymax:
         _fail("domain", "needs xmin < xmax and ymin < ymax", dom)
+    _check_extent(domain)
     obs_spec = d.get("obstacles", []) or []
     if not isinstance(obs_spec, list):
         _fail("obstacles", "must be a list", obs_spec)
     if len(obs_spec) > LIMITS["obstacles"]:
         _fail("obstacles", f"has {len(obs_spec)} entries; at most {LIMITS['obstacles']} are allowed")
+    n_vert = sum(len(o.get("vertices") or ()) for o in obs_spec
+                 if isinstance(o, dict) and isinstance(o.get("vertices"), (list, tuple)))
+    if n_vert > LIMITS["total_polygon_vertices"]:
+        _fail("obstacles", f"polygons have {n_vert} vertices in all; at most "
+                           f"{LIMITS['total_polygon_vertices']} are allowed")
     obstacles = tuple(_obstacle(s, i) for i, s in enumerate(obs_spec))
     kernel = _kernel(d.get("kernel"))
     extent = max(domain.xmax - domain.xmin, domain.ymax - domain.ymin)
@@ -387,7 +535,7 @@ def scenario_from_dict(d: Any) -> Scenario:
     goal = _point(d.get("goal"), "goal")
     _free_point(start, "start", domain, obstacles)
     _free_point(goal, "goal", domain, obstacles)
-    budget = _number(d, "budget", "budget", positive=True)
+    budget = _number(d, "budget", "budget", positive=True, bound=LIMITS["budget"])
     if budget < float(np.linalg.norm(goal - start)):
         _fail("budget", f"is shorter than the straight-line distance "
                         f"{float(np.linalg.norm(goal - start)):.6g} from start to goal", budget)
@@ -395,10 +543,12 @@ def scenario_from_dict(d: Any) -> Scenario:
     weights = _test_weights(d.get("test_weights"), len(test_points))
     graph = _graph(d["graph"], obstacles, domain) if d.get("graph") is not None else None
     crs = _crs(d.get("crs"))
-    scale = _number(d, "scale", "scale", positive=True) if d.get("scale") is not None else 1.0
+    scale = (_number(d, "scale", "scale", positive=True, bound=LIMITS["budget"])
+             if d.get("scale") is not None else 1.0)
+    if crs is not None:
+        _check_crs_extent(crs, domain, scale)
     meta = d.get("meta", {}) or {}
-    if not isinstance(meta, dict):
-        _fail("meta", "must be a mapping", meta)
+    _check_meta(meta, crs)
     return Scenario(
         name=name, domain=domain, obstacles=obstacles, kernel=kernel, test_points=test_points,
         start=start, goal=goal, budget=budget, n_measurements=nm, graph=graph, crs=crs,
@@ -443,12 +593,8 @@ def _test_weights(v: Any, m: int) -> np.ndarray | None:
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario YAML file; every :class:`ScenarioError` names the file."""
     path = Path(path)
-    if path.is_dir():
-        raise ScenarioError(f"scenario file {path} is a directory")
-    if not path.is_file():
-        raise ScenarioError(f"scenario file not found: {path}")
     try:
-        d = load_yaml(path, "scenario file")
+        d = load_yaml(path, "scenario file")        # regular file, size-bounded (core.io)
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None
     try:

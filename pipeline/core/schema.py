@@ -62,10 +62,9 @@ def fmt_error(file: str | Path | None, key: str | None, rule: str, value: Any = 
     return ": ".join(parts)
 
 
-class NumberSafeLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that also reads ``1e9``, ``-2E-3``, ``1.e5`` as floats (YAML 1.2 style),
-    rejects duplicate keys (PyYAML keeps the last one silently: two ``obstacles:`` lists would
-    lose the first) and rejects aliases (``*a``: a few lines can expand to gigabytes)."""
+class _StrictMappings:
+    """Duplicate keys are an error (PyYAML keeps the last one silently: two ``obstacles:``
+    lists would lose the first)."""
 
     def construct_mapping(self, node, deep=False):
         seen = set()
@@ -81,12 +80,44 @@ class NumberSafeLoader(yaml.SafeLoader):
             seen.add(key)
         return super().construct_mapping(node, deep=deep)
 
+
+class NumberSafeLoader(_StrictMappings, yaml.SafeLoader):
+    """``yaml.SafeLoader`` that also reads ``1e9``, ``-2E-3``, ``1.e5`` as floats (YAML 1.2 style),
+    rejects duplicate keys and rejects aliases (``*a``: a few lines can expand to gigabytes)."""
+
     def compose_node(self, parent, index):
         if self.check_event(yaml.events.AliasEvent):
             event = self.peek_event()
             raise yaml.composer.ComposerError(None, None, f"aliases (*{event.anchor}) are not allowed",
                                               event.start_mark)
         return super().compose_node(parent, index)
+
+
+_CLoader = getattr(yaml, "CSafeLoader", None)
+if _CLoader is not None:
+    class _CNumberSafeLoader(_StrictMappings, _CLoader):
+        """:class:`NumberSafeLoader` on libyaml's parser (about 3x faster on large files).
+
+        libyaml composes aliases into shared nodes, so they are refused by
+        :func:`_refuse_shared_nodes` before anything is constructed."""
+else:           # pragma: no cover - PyYAML built without libyaml
+    _CNumberSafeLoader = None
+
+
+def _refuse_shared_nodes(node) -> None:
+    """ComposerError at the first node reached twice (an alias), walking each node once."""
+    seen: set[int] = set()
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if id(n) in seen:
+            raise yaml.composer.ComposerError(None, None, "aliases (*anchor) are not allowed", n.start_mark)
+        seen.add(id(n))
+        if isinstance(n, yaml.SequenceNode):
+            stack.extend(n.value)
+        elif isinstance(n, yaml.MappingNode):
+            for k, v in n.value:
+                stack.extend((k, v))
 
 
 def _int_or_text(loader, node):
@@ -102,35 +133,55 @@ def _float_or_text(loader, node):
     return yaml.SafeLoader.construct_yaml_float(loader, node)
 
 
-NumberSafeLoader.add_constructor("tag:yaml.org,2002:int", _int_or_text)
-NumberSafeLoader.add_constructor("tag:yaml.org,2002:float", _float_or_text)
-
-NumberSafeLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+_YAML12_FLOAT = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
                     |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
                     |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
                     |[-+]?\.(?:inf|Inf|INF)
-                    |\.(?:nan|NaN|NAN))$""", re.X),
-    list("-+0123456789."),
-)
+                    |\.(?:nan|NaN|NAN))$""", re.X)
+
+for _loader in (NumberSafeLoader, _CNumberSafeLoader):
+    if _loader is not None:
+        _loader.add_constructor("tag:yaml.org,2002:int", _int_or_text)
+        _loader.add_constructor("tag:yaml.org,2002:float", _float_or_text)
+        _loader.add_implicit_resolver("tag:yaml.org,2002:float", _YAML12_FLOAT, list("-+0123456789."))
 
 
 def read_text(path: str | Path, what: str = "file") -> str:
-    """UTF-8 text of ``path``; :class:`ValueError` naming the file when it is not UTF-8."""
+    """UTF-8 text of ``path``; :class:`ValueError` naming the file when it is not UTF-8.
+
+    The file must be a regular file of at most :data:`pipeline.core.io.MAX_TEXT_BYTES`
+    (checked before it is opened: a FIFO or device never blocks the read).
+    """
+    from .io import read_input_bytes
+
     path = Path(path)
-    raw = path.read_bytes()
+    raw = read_input_bytes(path, what)
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ValueError(f"{what} {path} is not UTF-8 text (byte {exc.start}: {raw[exc.start:exc.start + 1]!r})") from None
 
 
+def _parse(text: str):
+    """One YAML document with the strict number-reading loader (libyaml's when available)."""
+    if _CNumberSafeLoader is None:          # pragma: no cover
+        return yaml.load(text, Loader=NumberSafeLoader)  # noqa: S506 - a SafeLoader subclass
+    loader = _CNumberSafeLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _refuse_shared_nodes(node)
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
+
+
 def load_yaml(path: str | Path, what: str = "file"):
     """Parse a YAML file with :class:`NumberSafeLoader`; :class:`ValueError` with the file name."""
     text = read_text(path, what)
     try:
-        return yaml.load(text, Loader=NumberSafeLoader)  # noqa: S506 - a SafeLoader subclass
+        return _parse(text)
     except yaml.YAMLError as exc:
         one = " ".join(str(exc).replace('"<unicode string>"', str(path)).split())
         raise ValueError(f"{what} {path} is not valid YAML: {one}") from None

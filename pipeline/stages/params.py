@@ -321,8 +321,6 @@ def params_from_dict(d: dict, source: str = "params") -> Params:
 def load_params(path: str | Path | None = None) -> Params:
     """Read and validate params.yaml (default: the project's)."""
     path = Path(path) if path is not None else PROJECT_ROOT / "params.yaml"
-    if not path.is_file():
-        raise ParamsError(f"params file not found: {path}")
     return params_from_dict(_yaml_mapping(path), source=path.name if path.parent == PROJECT_ROOT else str(path))
 
 
