@@ -7,11 +7,13 @@ name says ``_km``.
 """
 from __future__ import annotations
 
+import re
+
 from typing import Literal, Optional, Union
 
 from pydantic import Field, field_validator, model_validator
 
-from ..core.config import Float, Int, StrictModel
+from ..core.config import Float, Int, StrictModel, check_rule
 from ..core.errors import PipelineError
 
 __all__ = ["ArcticError", "ArcticParams", "IngestParams", "Era5Params", "FrameParams", "ObstacleParams",
@@ -54,6 +56,21 @@ class Era5Params(StrictModel):
     dates: tuple[str, str] = ("2024-08-20", "2024-08-20")
     times: list[str] = ["12:00"]
     download_dir: str = "data/raw/era5"
+
+    @model_validator(mode="after")
+    def _rules(self):
+        import datetime as _dt
+
+        for i, d in enumerate(self.dates):
+            try:
+                _dt.date.fromisoformat(d)
+            except ValueError:
+                check_rule(False, f"dates[{i}]", d, "must be a date YYYY-MM-DD")
+        check_rule(self.dates[0] <= self.dates[1], "dates", list(self.dates), "must be [first, last] with first <= last")
+        for t in self.times:
+            check_rule(re.fullmatch(r"([01][0-9]|2[0-3]):[0-5][0-9]", t) is not None, "times", t,
+                       "must hold times HH:MM")
+        return self
 
 
 class FrameParams(StrictModel):
@@ -120,6 +137,11 @@ class RoadmapParams(StrictModel):
         if not (-90 <= lat <= 90 and -180 <= lon <= 180):
             raise ValueError(f"[lat, lon] = {list(v)} is out of range")
         return v
+
+    @model_validator(mode="after")
+    def _rules(self):
+        check_rule(tuple(self.start) != tuple(self.goal), "goal", list(self.goal), "must differ from start")
+        return self
 
 
 class GpFitParams(StrictModel):
@@ -228,6 +250,14 @@ def _default_settings() -> dict:
         "underway": SettingParams(measurement_spacing=0.25, objective="weighted_variance",
                                   label="underway every 25 km, importance-weighted variance of the map"),
     }
+
+    @model_validator(mode="after")
+    def _rules(self):
+        from ..core.scenario import LIMITS
+
+        check_rule(self.n_measurements <= LIMITS["n_measurements"], "n_measurements", self.n_measurements,
+                   f"must be <= {LIMITS['n_measurements']} (the scenario schema's bound)")
+        return self
 
 
 class ArcticParams(StrictModel):

@@ -22,7 +22,13 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, ValidationError
 from .schema import did_you_mean as _closest
 
 __all__ = ["StrictModel", "Float", "Int", "describe_validation_error", "did_you_mean",
-           "deep_merge"]
+           "deep_merge", "rule_error", "check_rule", "MAX_SOLVER_ITER", "MAX_TIME_LIMIT_S"]
+
+#: Upper bound of every iteration count (IPOPT reads a C int; 1e5 L-BFGS iterations are
+#: already hours): a larger value is an error when params are read, never a failed solve.
+MAX_SOLVER_ITER = 100_000
+#: Upper bound of every wall-clock limit (s): one week.
+MAX_TIME_LIMIT_S = 7 * 24 * 3600.0
 
 
 def did_you_mean(key: str, allowed) -> str:
@@ -45,6 +51,8 @@ def _number(v: Any) -> Any:
 
 def _finite(v: Any) -> Any:
     v = _number(v)
+    if isinstance(v, int) and abs(v) > 1e308:           # float(v) would overflow
+        raise ValueError("must have magnitude <= 1e308")
     if isinstance(v, float) and not math.isfinite(v):
         raise ValueError("must be finite")
     return v
@@ -56,6 +64,8 @@ def _integer(v: Any) -> Any:
         if not v.is_integer():
             raise ValueError("must be a whole number")
         v = int(v)
+    if isinstance(v, int) and not -2**63 <= v < 2**63:
+        raise ValueError("must be a 64-bit integer (magnitude < 2**63)")
     return v
 
 
@@ -69,6 +79,20 @@ class StrictModel(BaseModel):
     """Frozen pydantic model that forbids unknown keys and validates defaults."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+def rule_error(key: str, value: Any, rule: str):
+    """The error a cross-field rule raises from a model validator: reported by
+    :func:`describe_validation_error` as ``SOURCE: SECTION.KEY = VALUE: RULE``."""
+    from pydantic_core import PydanticCustomError
+
+    return PydanticCustomError("params_rule", "{rule}", {"key": key, "value": value, "rule": rule})
+
+
+def check_rule(ok: bool, key: str, value: Any, rule: str) -> None:
+    """Raise :func:`rule_error` unless ``ok``."""
+    if not ok:
+        raise rule_error(key, value, rule)
 
 
 def _rule(err: dict) -> str:
@@ -111,9 +135,20 @@ def describe_validation_error(exc: ValidationError, source: str, model: type[Bas
             where = ".".join(parent)
             lines.append(f"{source}: {where + ': ' if where else ''}unknown key '{key}'{did_you_mean(key, allowed)}")
             continue
+        if err["type"] == "params_rule":
+            ctx = err.get("ctx") or {}
+            key = ".".join([*loc, ctx.get("key", "")]).strip(".")
+            lines.append(f"{source}: {key} = {_short(ctx.get('value'))}: {ctx.get('rule', err['msg'])}")
+            continue
         where = ".".join(loc) or "(top level)"
-        lines.append(f"{source}: {where} {_rule(err)}; got {err.get('input')!r}")
+        lines.append(f"{source}: {where} {_rule(err)}; got {_short(err.get('input'))}")
     return "\n".join(lines)
+
+
+def _short(v: Any) -> str:
+    """``repr(v)``, at most 60 characters (a 400-digit integer is not repeated in full)."""
+    r = repr(v)
+    return r if len(r) <= 60 else r[:57] + "..."
 
 
 def _fields_at(model: type[BaseModel], path: list[str]) -> list[str]:

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from typing import Literal, Optional
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
-from ..core.config import Float, Int, StrictModel
+from ..core.config import MAX_SOLVER_ITER, MAX_TIME_LIMIT_S, Float, Int, StrictModel, check_rule
 
 __all__ = ["MethodName", "GraphParams", "AllocationParams", "RefinementParams", "CoupledParams", "PolishParams",
            "SgptoolsParams", "DirectIpoptParams", "CmaesParams",
@@ -21,6 +21,31 @@ __all__ = ["MethodName", "GraphParams", "AllocationParams", "RefinementParams", 
 #: The planning methods: the names of :data:`pipeline.planning.methods.METHODS` (a test checks they agree).
 MethodName = Literal["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph", "direct_ipopt",
                      "cmaes", "sgptools"]
+
+
+# --------------------------------------------------------------------------- rules of params that cannot work
+# Checked when params are read (a model validator per section, kept apart from the fields):
+# a value no solver can use is a bad-input error naming the key, never a failed solve that
+# falls back to another route.
+
+_SPLINE_RULE = "must be < {n} = {v} (a clamped B-spline of degree p needs at least p + 1 control points)"
+
+
+def _check_iter(key: str, v: int) -> None:
+    check_rule(v <= MAX_SOLVER_ITER, key, v, f"must be <= {MAX_SOLVER_ITER} (iteration counts are bounded)")
+
+
+def _check_time(key: str, v) -> None:
+    if v is not None:
+        check_rule(v <= MAX_TIME_LIMIT_S, key, v, f"must be <= {MAX_TIME_LIMIT_S:g} s (one week)")
+
+
+def _check_tol(key: str, v: float) -> None:
+    check_rule(v < 1, key, v, "must be < 1 (a convergence tolerance)")
+
+
+def _check_spline(degree: int, n_control: int, n_key: str = "n_control") -> None:
+    check_rule(degree < n_control, "degree", degree, _SPLINE_RULE.format(n=n_key, v=n_control))
 
 
 class GraphParams(StrictModel):
@@ -37,6 +62,12 @@ class GraphParams(StrictModel):
     budget_fraction: Float = Field(0.8, gt=0, le=1)
 
 
+    @model_validator(mode="after")
+    def _rules(self):
+        _check_time("time_limit_s", self.time_limit_s)
+        return self
+
+
 class AllocationParams(StrictModel):
     """Stage (ii): the smooth max-coverage split of the budget across the path's edges."""
 
@@ -45,6 +76,12 @@ class AllocationParams(StrictModel):
     #: sharpness of the smooth max-coverage (log-sum-exp) surrogate.
     alpha: Float = Field(10.0, gt=0)
     max_iter: Int = Field(500, ge=1)
+
+
+    @model_validator(mode="after")
+    def _rules(self):
+        _check_iter("max_iter", self.max_iter)
+        return self
 
 
 class RefinementParams(StrictModel):
@@ -110,6 +147,19 @@ class RefinementParams(StrictModel):
     time_limit_s: Optional[Float] = Field(None, ge=0)
 
 
+    @model_validator(mode="after")
+    def _rules(self):
+        _check_spline(self.degree, self.n_control)
+        check_rule(self.n_control <= self.max_control, "n_control", self.n_control,
+                   f"must be <= max_control = {self.max_control}")
+        check_rule(self.n_min_samples <= self.n_max_samples, "n_min_samples", self.n_min_samples,
+                   f"must be <= n_max_samples = {self.n_max_samples}")
+        _check_iter("max_iter", self.max_iter)
+        _check_tol("tol", self.tol)
+        _check_time("time_limit_s", self.time_limit_s)
+        return self
+
+
 class CoupledParams(StrictModel):
     """``hierarchical_coupled``: sweeps of segment NLPs conditioned on the other segments' samples."""
 
@@ -118,6 +168,12 @@ class CoupledParams(StrictModel):
     rel_tol: Float = Field(0.005, ge=0, lt=1)
     n_max_samples: Int = Field(16, ge=1, le=10_000)
     max_iter: Int = Field(200, ge=1)
+
+
+    @model_validator(mode="after")
+    def _rules(self):
+        _check_iter("max_iter", self.max_iter)
+        return self
 
 
 class PolishParams(StrictModel):
@@ -159,6 +215,13 @@ class PolishParams(StrictModel):
     warm_retry: bool = True
 
 
+    @model_validator(mode="after")
+    def _rules(self):
+        _check_iter("max_iter", self.max_iter)
+        _check_tol("tol", self.tol)
+        return self
+
+
 class SgptoolsParams(StrictModel):
     """Optional peer ``sgptools`` (pip install -e ".[peers]"): SGP-Tools' ContinuousSGP."""
 
@@ -168,6 +231,13 @@ class SgptoolsParams(StrictModel):
     seed: Int = Field(0, ge=0)
     #: budget-constraint weight (the tutorial's 1.0 overran the budget by 8-70% on the tuning split).
     constraint_weight: Float = Field(100.0, gt=0)
+
+
+    @model_validator(mode="after")
+    def _rules(self):
+        check_rule(self.max_steps <= 10 * MAX_SOLVER_ITER, "max_steps", self.max_steps,
+                   f"must be <= {10 * MAX_SOLVER_ITER}")
+        return self
 
 
 class DirectIpoptParams(StrictModel):
@@ -200,6 +270,15 @@ class DirectIpoptParams(StrictModel):
     max_nlp_gb: Optional[Float] = Field(None, gt=0)
 
 
+    @model_validator(mode="after")
+    def _rules(self):
+        _check_spline(self.degree, self.n_control)
+        _check_iter("max_iter", self.max_iter)
+        _check_tol("tol", self.tol)
+        _check_time("time_limit_s", self.time_limit_s)
+        return self
+
+
 class CmaesParams(StrictModel):
     """Baseline: CMA-ES over one B-spline's control points with a penalty."""
 
@@ -218,6 +297,14 @@ class CmaesParams(StrictModel):
     time_limit_s: Optional[Float] = Field(60.0, gt=0)
 
 
+    @model_validator(mode="after")
+    def _rules(self):
+        _check_spline(self.degree, self.n_control)
+        _check_iter("max_iter", self.max_iter)
+        _check_time("time_limit_s", self.time_limit_s)
+        return self
+
+
 class PlannerParams(StrictModel):
     """Everything a planning method reads: the seed and the five planner sections."""
 
@@ -230,6 +317,14 @@ class PlannerParams(StrictModel):
     sgptools: SgptoolsParams = SgptoolsParams()
     direct_ipopt: DirectIpoptParams = DirectIpoptParams()
     cmaes: CmaesParams = CmaesParams()
+
+    @model_validator(mode="after")
+    def _cross_section_rules(self):
+        # the polish re-fits each segment with refinement.degree at up to polish.max_control points
+        check_rule(self.refinement.degree < self.polish.max_control, "polish.max_control", self.polish.max_control,
+                   f"must be > refinement.degree = {self.refinement.degree} (a clamped B-spline of degree p "
+                   "needs at least p + 1 control points)")
+        return self
 
     def with_overrides(self, overrides: dict | None) -> "PlannerParams":
         """A validated copy with ``overrides`` (nested mapping) merged over these values."""

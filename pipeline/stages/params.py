@@ -21,7 +21,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ..arctic.params import ArcticParams
 from ..arctic.params import VesselParams
-from ..core.config import Float, Int, StrictModel, describe_validation_error
+from ..core.config import Float, Int, StrictModel, check_rule, describe_validation_error
 from ..core.schema import load_yaml
 from ..core.errors import PipelineError
 from ..core.paths import PROJECT_ROOT, resolve_data_dir
@@ -67,6 +67,14 @@ class BenchmarkSyntheticParams(StrictModel):
     speedup_targets: dict[str, Float] = {"direct_ipopt": 10.0, "cmaes": 20.0}
     #: planner params for this stage only, merged over the top-level sections.
     overrides: dict[str, Any] = {}
+
+    @model_validator(mode="after")
+    def _scenario_bounds(self):
+        from ..core.scenario import LIMITS
+
+        check_rule(self.n_measurements <= LIMITS["n_measurements"], "n_measurements", self.n_measurements,
+                   f"must be <= {LIMITS['n_measurements']} (the scenario schema's bound)")
+        return self
 
 
 Budget = Annotated[Float, Field(gt=0)]
@@ -242,6 +250,14 @@ class BenchmarkRandomParams(StrictModel):
         span = 100 * len(self.kinds)
         if abs(self.tuning_seed - self.reporting_seed) < span:
             raise ValueError(f"tuning_seed and reporting_seed must be >= {span} apart (disjoint layout seeds)")
+        return self
+
+    @model_validator(mode="after")
+    def _scenario_bounds(self):
+        from ..core.scenario import LIMITS
+
+        check_rule(self.n_measurements <= LIMITS["n_measurements"], "n_measurements", self.n_measurements,
+                   f"must be <= {LIMITS['n_measurements']} (the scenario schema's bound)")
         return self
 
 

@@ -68,7 +68,7 @@ def test_yaml_numbers_and_duplicate_keys(tmp_path):
 
 def test_overrides_are_validated_and_merged():
     base = PlannerParams()
-    p = base.with_overrides({"refinement": {"n_control": 7}})
+    p = base.with_overrides({"refinement": {"n_control": 7, "max_control": 7}})
     assert p.refinement.n_control == 7 and p.refinement.degree == base.refinement.degree
     assert base.refinement.n_control == 5                      # frozen: the original is untouched
     with pytest.raises(Exception):
