@@ -189,6 +189,7 @@ stages:
       - 'arctic.cases.${key}'
       - arctic.era5
       - arctic.out_dir
+      - arctic.frame
       outs:
       - 'data/processed/arctic/cases/${key}/seaice.nc'
       metrics:

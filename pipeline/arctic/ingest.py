@@ -44,6 +44,10 @@ import numpy as np
 import xarray as xr
 from ..core.paths import resolve_data_dir
 from ..core.errors import PipelineError
+from ..core.io import InputFileError, check_input_file
+
+#: Largest input file read (bytes); netCDF is read lazily, so this bounds disk reads, not memory.
+MAX_INPUT_BYTES = 8 * 2**30
 
 __all__ = [
     "IngestError",
@@ -55,6 +59,8 @@ __all__ = [
     "detect_layout",
     "select_variable",
     "decode_concentration",
+    "check_plausible",
+    "check_region",
     "parse_date_spec",
     "read_sea_ice",
     "write_field",
@@ -116,12 +122,17 @@ def resolve_inputs(spec: str | os.PathLike | Sequence, data_dir: str | os.PathLi
         )
         hits: list[str] = []
         for b in bases:
-            hits = sorted(_glob.glob(str(b))) if _glob.has_magic(s) else ([str(b)] if b.is_file() else [])
+            hits = sorted(_glob.glob(str(b))) if _glob.has_magic(s) else ([str(b)] if os.path.lexists(b) else [])
             if hits:
                 break
         if not hits:
             tried = ", ".join(str(b) for b in bases)
             raise IngestError(f"input file not found: {s} (tried {tried})")
+        for h in hits:              # a FIFO, device, directory or symlink loop is never opened
+            try:
+                check_input_file(h, "input file", MAX_INPUT_BYTES)
+            except InputFileError as exc:
+                raise IngestError(str(exc)) from None
         found.extend(Path(h) for h in hits)
     return found
 
@@ -273,7 +284,8 @@ def _units_factor(units: str | None, name: str) -> float:
     raise IngestError(f"variable {name!r} has unsupported units {units!r} (expected a fraction or percent)")
 
 
-def decode_concentration(raw: xr.DataArray, nan_code: int = 1, fill_code: int = 5) -> tuple[xr.DataArray, xr.DataArray]:
+def decode_concentration(raw: xr.DataArray, nan_code: int = 1, fill_code: int = 5,
+                         stats: dict | None = None) -> tuple[xr.DataArray, xr.DataArray]:
     """Decode a raw (undecoded) concentration variable to fraction and mask code.
 
     Applies, from ``raw.attrs``: ``_Unsigned``, ``_FillValue`` and
@@ -285,6 +297,10 @@ def decode_concentration(raw: xr.DataArray, nan_code: int = 1, fill_code: int = 
     fill value when packed), so their reader passes the land code for both.
     Returns ``(fraction float32 in [0, 1] with NaN, code int8)``, same dims.
     Values more than 1 % outside [0, 1] are masked as missing; the rest are clipped.
+    A zero or non-finite ``scale_factor`` (or non-finite ``add_offset``) is an
+    :class:`IngestError`. When ``stats`` (a dict) is given, it receives lazy counts for
+    :func:`check_plausible`: ``n_valid``, ``n_out_of_range``, ``n_fractional`` (decoded
+    values strictly between 0 and 1 before the percent conversion) and ``max``.
     """
     attrs = dict(raw.attrs)
     attrs.update({k: v for k, v in raw.encoding.items() if k in ("_FillValue", "missing_value", "scale_factor", "add_offset")})
@@ -313,12 +329,72 @@ def decode_concentration(raw: xr.DataArray, nan_code: int = 1, fill_code: int = 
         code = xr.where((data > vmax) & (code == 0), np.int8(missing), code)
     scale = float(np.asarray(attrs.get("scale_factor", 1.0)).ravel()[0])
     offset = float(np.asarray(attrs.get("add_offset", 0.0)).ravel()[0])
-    value = data.astype(np.float64) * scale + offset
-    value = value * _units_factor(attrs.get("units"), str(raw.name))
+    if scale == 0 or not np.isfinite(scale):
+        raise IngestError(f"variable {raw.name!r}: attribute 'scale_factor' = {scale!r}: must be finite and "
+                          "non-zero (every value would decode to the offset)")
+    if not np.isfinite(offset):
+        raise IngestError(f"variable {raw.name!r}: attribute 'add_offset' = {offset!r}: must be finite")
+    decoded = data.astype(np.float64) * scale + offset
+    factor = _units_factor(attrs.get("units"), str(raw.name))
+    value = decoded * factor
     out_of_range = (value < -0.01) | (value > 1.01)
+    if stats is not None:
+        ok = code == 0
+        stats.update(n_valid=ok.sum(), n_out_of_range=(out_of_range & ok).sum(),
+                     n_fractional=(ok & (decoded > 0) & (decoded < 1)).sum(), max=decoded.where(ok).max(),
+                     factor=factor, units=attrs.get("units"))
     code = xr.where(out_of_range & (code == 0), np.int8(missing), code).astype(np.int8)
     frac = xr.where(code == 0, value.clip(0.0, 1.0), np.nan).astype(np.float32)
     return frac, code
+
+
+def check_plausible(stats: dict, name: str, source: str) -> None:
+    """:class:`IngestError` when the values contradict their ``units`` (computed ``stats``
+    of :func:`decode_concentration`).
+
+    * labelled a fraction, but more than 5 % of the valid cells lie outside [0, 1]
+      (e.g. 0-100 percent values labelled ``1``): they would all be masked;
+    * labelled percent, but every value is at most 1 and more than 10 % of the
+      valid cells lie strictly between 0 and 1: a fraction labelled percent.
+    """
+    n = int(stats["n_valid"])
+    if n == 0:
+        return
+    units, vmax = stats["units"], float(stats["max"])
+    if stats["factor"] == 1.0 and int(stats["n_out_of_range"]) > 0.05 * n:
+        raise IngestError(f"{source}: variable {name!r}: attribute 'units' = {units!r} says a fraction in [0, 1], "
+                          f"but {int(stats['n_out_of_range'])} of {n} valid values lie outside it (maximum {vmax:g}); "
+                          "percent values need units '%' or 'percent'")
+    if stats["factor"] == 0.01 and vmax <= 1.0 and int(stats["n_fractional"]) > 0.1 * n:
+        raise IngestError(f"{source}: variable {name!r}: attribute 'units' = {units!r} says percent, but every "
+                          f"value is <= 1 and {int(stats['n_fractional'])} of {n} lie strictly between 0 and 1: "
+                          "a fraction needs units '1' or 'fraction'")
+
+
+def _check_coordinates(ds: xr.Dataset, latn: str, lonn: str, source: str) -> None:
+    """Latitude in [-90, 90] and the CF units of latitude / longitude (``degrees_north`` /
+    ``degrees_east``) the right way round: a swapped pair is an :class:`IngestError`."""
+    lu = str(ds[latn].attrs.get("units", "")).lower()
+    ou = str(ds[lonn].attrs.get("units", "")).lower()
+    if "east" in lu or "north" in ou:
+        raise IngestError(f"{source}: coordinate {latn!r} has units {lu!r} and {lonn!r} has units {ou!r}: "
+                          "latitude and longitude look swapped")
+    lat = np.asarray(ds[latn].values, float)
+    fin = lat[np.isfinite(lat)]
+    if fin.size and (fin.min() < -90 or fin.max() > 90):
+        raise IngestError(f"{source}: coordinate {latn!r} spans [{fin.min():g}, {fin.max():g}]: latitude must lie "
+                          "in [-90, 90] (latitude and longitude swapped?)")
+
+
+def check_region(lat: np.ndarray, lon: np.ndarray, valid: np.ndarray, region, source: str) -> None:
+    """:class:`IngestError` unless some valid cell lies in ``region`` = (lat_min, lat_max, lon_min, lon_max)."""
+    s_, n_, w_, e_ = region
+    inside = valid & (lat >= s_) & (lat <= n_) & (lon >= w_) & (lon <= e_)
+    if not inside.any():
+        fl, fo = lat[valid], lon[valid]
+        raise IngestError(f"{source}: no valid cell lies in the requested region lat [{s_:g}, {n_:g}], "
+                          f"lon [{w_:g}, {e_:g}] (valid cells span lat [{fl.min():g}, {fl.max():g}], "
+                          f"lon [{fo.min():g}, {fo.max():g}]; wrong file, or latitude and longitude swapped?)")
 
 
 # --------------------------------------------------------------------------- dates
@@ -395,6 +471,8 @@ def _select_times(ds: xr.Dataset, tdim: str | None, spec, source: str) -> tuple[
         return None, ""
     tname = next((n for n in ("valid_time", "time") if n in ds.variables and ds[n].dims == (tdim,)), tdim)
     keys = _time_keys(ds[tname].values)
+    if len(keys) == 0:
+        raise IngestError(f"{source}: time coordinate {tname!r} has length 0 (no time step to read)")
     parsed = parse_date_spec(spec)
     if parsed is None:
         return np.arange(len(keys)), f"{_fmt_key(keys.min())}..{_fmt_key(keys.max())}" if len(keys) > 1 else _fmt_key(keys[0])
@@ -465,13 +543,17 @@ def read_sea_ice(
     layout: str | None = None,
     data_dir: str | os.PathLike | None = None,
     chunks: dict | None = None,
+    region: Sequence[float] | None = None,
 ) -> xr.Dataset:
     """Read and normalise a sea-ice concentration field (see the module docstring).
 
     ``input`` is a path, glob or list; ``variable`` and ``layout`` are
     auto-detected when None; ``date`` is a day, a month or a range (mean).
     A file with several times and no ``date`` is averaged over all of them
-    (recorded in ``time_reduction``). Raises :class:`IngestError`.
+    (recorded in ``time_reduction``). ``region`` (lat_min, lat_max, lon_min, lon_max),
+    when given, must hold at least one valid cell. Implausible files (units against
+    the value range, latitude outside [-90, 90] or swapped with longitude, a zero
+    scale factor, an empty time axis) raise :class:`IngestError` too.
     """
     paths = resolve_inputs(input, data_dir)
     source = paths[0].name if len(paths) == 1 else f"{len(paths)} files ({paths[0].name} ..)"
@@ -488,7 +570,8 @@ def read_sea_ice(
             raw = raw.isel({tdim: idx})
         land_code = MASK_MEANINGS.index("land")
         fill_code = land_code if lay in ("era5", "cmip6") else MASK_MEANINGS.index("missing")
-        frac, code = decode_concentration(raw, nan_code=land_code, fill_code=fill_code)
+        stats: dict = {}
+        frac, code = decode_concentration(raw, nan_code=land_code, fill_code=fill_code, stats=stats)
         out_coords: dict = {}
         attrs: dict = {}
         if lay == "nsidc":
@@ -509,6 +592,7 @@ def read_sea_ice(
             valid_ll = np.ones(lat.shape, bool)
         else:
             latn, lonn = _lat_lon_names(ds)
+            _check_coordinates(ds, latn, lonn, source)
             if lay == "era5":
                 if ds[latn].ndim != 1 or ds[lonn].ndim != 1:
                     raise IngestError("layout 'era5' needs 1-D latitude and longitude")
@@ -542,12 +626,18 @@ def read_sea_ice(
         import dask
 
         with dask.config.set(scheduler="threads", num_workers=2):
-            fv, cv = dask.compute(frac.data, code.data) if hasattr(frac.data, "dask") else (frac.values, code.values)
+            lazy = {k: v.data for k, v in stats.items() if isinstance(v, xr.DataArray)}
+            fv, cv, got = dask.compute(frac.data, code.data, lazy)
+        stats.update({k: np.asarray(v).item() for k, v in got.items()})
+        check_plausible(stats, var, source)
         fv, cv = np.asarray(fv, np.float32), np.asarray(cv, np.int8)
         cv = np.where(valid_ll, cv, np.int8(MASK_MEANINGS.index("missing")))
         fv = np.where(cv == 0, fv, np.nan).astype(np.float32)
         if not np.any(cv == 0):
             raise IngestError(f"every cell of {var!r} in {source} is masked for date {label or 'n/a'}")
+        if region is not None:
+            check_region(np.asarray(lat, float), (np.asarray(lon, float) + 180.0) % 360.0 - 180.0, cv == 0,
+                         region, source)
         n_times = int(len(idx)) if idx is not None else 0
     finally:
         ds.close()
@@ -598,10 +688,11 @@ def ingest_file(
     *,
     layout: str | None = None,
     data_dir: str | os.PathLike | None = None,
+    region: Sequence[float] | None = None,
 ) -> xr.Dataset:
     """Read ``input`` with :func:`read_sea_ice` and, when ``out`` is given, write it."""
     ds = read_sea_ice(input, variable, date, layout=layout,
-                      data_dir=resolve_data_dir(data_dir))
+                      data_dir=resolve_data_dir(data_dir), region=region)
     if out is not None:
         write_field(ds, out)
     return ds

@@ -116,8 +116,10 @@ def run_ingest(params: Params, case: str) -> None:
     ap = params.arctic
     spec = _ingest_spec(ap, case)
     out = case_dir(ap, case) / "seaice.nc"
+    f = ap.frame                    # the field must have valid cells in the frame's lat/lon box
     ds = _ingest.ingest_file(spec["input"], spec["variable"], spec["date"], out,
-                             layout=spec["layout"], data_dir=data_dir(params))
+                             layout=spec["layout"], data_dir=data_dir(params),
+                             region=(f.lat_min, f.lat_max, f.lon_min, f.lon_max))
     print(f"ingest@{case}: {ds.attrs['source']} {ds.attrs['variable']} {ds.attrs['date']} -> {out}")
 
 
