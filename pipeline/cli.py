@@ -257,31 +257,22 @@ def classify_error(exc: BaseException) -> tuple[int, str]:
     return EXIT_INTERNAL, f"internal error: {type(exc).__name__}: {one(exc)[:300]}; rerun with --debug"
 
 
-def _sigterm_interrupts() -> None:
-    """SIGTERM (``kill``, a scheduler stopping the job) is handled like Ctrl-C: the error
-    boundary reports "interrupted", exits 130, and worker pools are stopped on the way."""
-    import signal
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        return
-
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, handler)
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the process exit code (see :data:`EPILOG`)."""
+    from .core import interrupts
     from .core.threads import set_thread_env
 
     set_thread_env()
-    _sigterm_interrupts()
+    # SIGINT and SIGTERM (``kill``, a scheduler stopping the job) are recorded and raise
+    # KeyboardInterrupt; a solver that swallows it cannot turn it into a fallback
+    # (pipeline/core/interrupts.py); worker pools are stopped on the way out.
+    interrupts.install()
     args = build_parser().parse_args(argv)
     debug = bool(getattr(args, "debug", False))
     try:
-        return args.func(args)
+        code = args.func(args)
+        interrupts.check()              # a signal some layer swallowed still ends as 130
+        return code
     except BaseException as exc:  # the one error boundary
         if isinstance(exc, SystemExit):
             raise

@@ -15,6 +15,7 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
+from . import interrupts
 from .errors import PipelineError
 
 __all__ = ["atomic_write_text", "atomic_path", "write_json", "read_json", "write_netcdf", "umask_mode",
@@ -117,7 +118,8 @@ def atomic_path(path: str | Path):
     """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
 
     On an exception the temporary file is removed, so no half-written output
-    is ever left where a reader expects a finished one.
+    is ever left where a reader expects a finished one; after SIGINT / SIGTERM
+    (:mod:`pipeline.core.interrupts`) nothing is renamed into place.
     """
     path = Path(path)
     if path.is_dir():
@@ -128,6 +130,7 @@ def atomic_path(path: str | Path):
     os.close(fd)
     try:
         yield Path(tmp)
+        interrupts.check()              # nothing is renamed into place after SIGINT / SIGTERM
         if os.path.exists(tmp):
             os.chmod(tmp, umask_mode())
         os.replace(tmp, path)

@@ -300,7 +300,9 @@ class CmaesParams(StrictModel):
     @model_validator(mode="after")
     def _rules(self):
         _check_spline(self.degree, self.n_control)
-        _check_iter("max_iter", self.max_iter)
+        # generations are cheap next to an IPOPT iteration; time_limit_s bounds the run
+        check_rule(self.max_iter <= 100 * MAX_SOLVER_ITER, "max_iter", self.max_iter,
+                   f"must be <= {100 * MAX_SOLVER_ITER} (iteration counts are bounded)")
         _check_time("time_limit_s", self.time_limit_s)
         return self
 

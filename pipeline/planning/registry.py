@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 
+from ..core import interrupts
 from ..core.errors import PipelineError
 from ..core.routes import PlanResult, finish_route
 from ..core.threads import one_thread
@@ -79,6 +80,8 @@ def _fallback_route(scenario, method, params, reason, original, runtime) -> dict
             res = fn(scenario, params)
     except PlanningError:
         return None
+    finally:
+        interrupts.check()
     route = finish_route(scenario, method, res, runtime + time.perf_counter() - t0)
     if not route["feasible"]:
         return None
@@ -104,6 +107,11 @@ def plan(scenario: Scenario, method: str, params: PlannerParams, *, fallback: bo
     line with the error in ``stages["fault"]`` (the verifier's verdict decides).
     ``fallback=False`` skips the fallback (a benchmark that wants the raw
     method's verdict); faults are still caught and reported the same way.
+
+    An interrupt (SIGINT / SIGTERM, :mod:`pipeline.core.interrupts`) is never a
+    fault: a solver that turned it into a failed solve, an exception or a
+    degraded result still ends here in :class:`KeyboardInterrupt`, before any
+    fallback is tried.
     """
     fn = _method(method)
     t0 = time.perf_counter()
@@ -114,6 +122,8 @@ def plan(scenario: Scenario, method: str, params: PlannerParams, *, fallback: bo
         raise
     except Exception as exc:  # noqa: BLE001 - a solver fault is a result to degrade from
         reason = f"error: {type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+    finally:
+        interrupts.check()              # an interrupted solve is not a failed one: never fall back
     runtime = time.perf_counter() - t0
     if route is not None and route["feasible"]:
         return route

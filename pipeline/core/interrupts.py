@@ -1,0 +1,66 @@
+"""Interrupts always win: SIGINT / SIGTERM end the command with exit 130 and no output.
+
+A signal can arrive while a solver runs in C++ (IPOPT through CasADi, SCIP through
+cvxpy). CasADi polls Python's signal handlers during the solve; the handler's
+``KeyboardInterrupt`` then ends the solve as a *failed* one (``User_Requested_Stop``
+or a ``RuntimeError``), which the planners would otherwise treat like any solver
+failure and fall back from. So the signal is recorded here, and:
+
+* :func:`install` (called once by the command line) makes SIGINT and SIGTERM record
+  the signal and raise :class:`KeyboardInterrupt`;
+* :func:`check` re-raises :class:`KeyboardInterrupt` when a signal was recorded: it is
+  called right after every solver call returns, in the method registry before any
+  fallback, and by :func:`pipeline.core.io.atomic_path` before an output is renamed
+  into place (so no output is ever written after an interrupt);
+* :func:`interrupted` tells the command line to exit 130 even if every layer in
+  between swallowed the exception.
+
+Pure standard library; safe to import anywhere.
+"""
+from __future__ import annotations
+
+import signal
+import threading
+
+__all__ = ["install", "check", "interrupted", "received", "reset", "SIGNALS"]
+
+#: The signals that interrupt a command.
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+_received: int | None = None
+
+
+def _handler(signum, frame):
+    global _received
+    _received = signum
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
+def install() -> None:
+    """Record SIGINT / SIGTERM and raise :class:`KeyboardInterrupt` (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for s in SIGNALS:
+        signal.signal(s, _handler)
+
+
+def received() -> int | None:
+    """The number of the signal recorded (None: none)."""
+    return _received
+
+
+def interrupted() -> bool:
+    """True once SIGINT or SIGTERM has been received."""
+    return _received is not None
+
+
+def check() -> None:
+    """Raise :class:`KeyboardInterrupt` if a signal was received (call after every solver call)."""
+    if _received is not None:
+        raise KeyboardInterrupt(signal.Signals(_received).name)
+
+
+def reset() -> None:
+    """Forget a recorded signal (tests; a process that handled the interrupt and goes on)."""
+    global _received
+    _received = None
