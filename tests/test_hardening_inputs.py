@@ -103,13 +103,20 @@ def test_a_fifo_swapped_in_after_the_check_still_cannot_block(tmp_path, monkeypa
 
 
 def test_file_size_checked_before_reading(tmp_path, capsys):
+    from pipeline.core.schema import MAX_YAML_BYTES
+
     big = tmp_path / "big.yaml"
     with open(big, "wb") as f:                     # sparse: nothing is written or read
-        f.truncate(65 * 2**20)
-    with pytest.raises(InputFileError, match=r"has 68157440 bytes; at most 67108864"):
-        check_input_file(big, "scenario file")
+        f.truncate(MAX_YAML_BYTES + 1)
+    with pytest.raises(InputFileError, match=rf"has {MAX_YAML_BYTES + 1} bytes; at most {MAX_YAML_BYTES}"):
+        check_input_file(big, "scenario file", MAX_YAML_BYTES)
     assert _plan(big, tmp_path / "r.json") == 1
-    assert "at most 67108864" in _one_error(capsys)
+    assert f"at most {MAX_YAML_BYTES}" in _one_error(capsys)
+    route = tmp_path / "big.json"
+    with open(route, "wb") as f:
+        f.truncate(65 * 2**20)
+    with pytest.raises(RouteError, match="at most 67108864"):
+        read_route(route)
 
 
 # --------------------------------------------------------------------------- strict JSON

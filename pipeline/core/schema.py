@@ -19,7 +19,12 @@ from typing import Any, Iterable
 import yaml
 
 __all__ = ["did_you_mean", "unknown_key_message", "check_keys", "fmt_error", "load_yaml",
-           "read_text", "NumberSafeLoader"]
+           "read_text", "NumberSafeLoader", "MAX_YAML_BYTES"]
+
+#: Largest YAML file (scenario, params) read, in bytes: a scenario at every bound of
+#: ``pipeline.core.scenario.LIMITS`` is about 10 MB, and parsing 16 MiB takes about 30 s
+#: on the reference machine (docs/validation.md, "Bounds").
+MAX_YAML_BYTES = 16 * 2**20
 
 
 def did_you_mean(key: str, valid: Iterable[str]) -> str | None:
@@ -146,16 +151,16 @@ for _loader in (NumberSafeLoader, _CNumberSafeLoader):
         _loader.add_implicit_resolver("tag:yaml.org,2002:float", _YAML12_FLOAT, list("-+0123456789."))
 
 
-def read_text(path: str | Path, what: str = "file") -> str:
+def read_text(path: str | Path, what: str = "file", max_bytes: int = MAX_YAML_BYTES) -> str:
     """UTF-8 text of ``path``; :class:`ValueError` naming the file when it is not UTF-8.
 
-    The file must be a regular file of at most :data:`pipeline.core.io.MAX_TEXT_BYTES`
-    (checked before it is opened: a FIFO or device never blocks the read).
+    The file must be a regular file of at most ``max_bytes`` (checked before it is
+    opened: a FIFO or device never blocks the read).
     """
     from .io import read_input_bytes
 
     path = Path(path)
-    raw = read_input_bytes(path, what)
+    raw = read_input_bytes(path, what, max_bytes)
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
