@@ -22,7 +22,7 @@ from __future__ import annotations
 import signal
 import threading
 
-__all__ = ["install", "check", "interrupted", "received", "reset", "SIGNALS"]
+__all__ = ["install", "check", "interrupted", "received", "reset", "SIGNALS", "INTERRUPT_STATUSES"]
 
 #: The signals that interrupt a command.
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -54,8 +54,17 @@ def interrupted() -> bool:
     return _received is not None
 
 
-def check() -> None:
-    """Raise :class:`KeyboardInterrupt` if a signal was received (call after every solver call)."""
+#: Solver statuses that only an interrupt produces: SCIP catches SIGINT itself (the Python
+#: handler never runs) and stops with ``userinterrupt``.
+INTERRUPT_STATUSES = ("userinterrupt",)
+
+
+def check(status: str | None = None) -> None:
+    """Raise :class:`KeyboardInterrupt` if a signal was received, or the solver ``status``
+    says it was interrupted (call after every solver call)."""
+    global _received
+    if _received is None and status is not None and str(status).lower() in INTERRUPT_STATUSES:
+        _received = signal.SIGINT
     if _received is not None:
         raise KeyboardInterrupt(signal.Signals(_received).name)
 

@@ -140,13 +140,14 @@ LIMITS = {
     "test_points": 10000,
     "obstacles": 5000,
     "polygon_vertices": 1000,
-    "total_polygon_vertices": 100_000,  # all polygons together (the file stays a few MB)
+    "total_polygon_vertices": 20_000,   # all polygons together (parsing stays within seconds)
     "graph_vertices": 5000,
     "graph_edges": 50000,
     "coordinate": 1e6,             # |x|, |y|, radius (absolute tolerances stay far above rounding)
     "extent": (1.0, 1e6),          # the domain's larger side
     "obstacle_width": 1e-4,        # circle radius, polygon area / perimeter: >= 1000 x CONTACT_TOL
     "budget": 1e12,
+    "weight": 1e12,                # test_weights
     "variance": (1e-12, 1e12),     # kernel variance and noise variance
     "lengthscale_rel": (1e-6, 1e6),  # kernel lengthscale relative to the domain's larger side
     "variance_ratio": 1e10,        # variance / noise_variance: conditioning of K + noise I
@@ -581,12 +582,12 @@ def _test_weights(v: Any, m: int) -> np.ndarray | None:
         _fail("test_weights", "must be a list of positive numbers, one per test point", v)
     try:
         w = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         _fail("test_weights", "must be a list of positive numbers, one per test point", v)
     if w.ndim != 1 or len(w) != m:
         _fail("test_weights", f"needs one weight per test point ({m}), got shape {w.shape}")
-    if not np.all(np.isfinite(w)) or np.any(w <= 0) or np.any(w > LIMITS["coordinate"]):
-        _fail("test_weights", f"weights must be finite, > 0 and <= {LIMITS['coordinate']:g}")
+    if not np.all(np.isfinite(w)) or np.any(w <= 0) or np.any(w > LIMITS["weight"]):
+        _fail("test_weights", f"weights must be finite, > 0 and <= {LIMITS['weight']:g}")
     return w
 
 

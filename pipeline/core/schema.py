@@ -22,9 +22,9 @@ __all__ = ["did_you_mean", "unknown_key_message", "check_keys", "fmt_error", "lo
            "read_text", "NumberSafeLoader", "MAX_YAML_BYTES"]
 
 #: Largest YAML file (scenario, params) read, in bytes: a scenario at every bound of
-#: ``pipeline.core.scenario.LIMITS`` is about 10 MB, and parsing 16 MiB takes about 30 s
+#: ``pipeline.core.scenario.LIMITS`` is about 4 MB; parsing 8 MiB takes under a minute
 #: on the reference machine (docs/validation.md, "Bounds").
-MAX_YAML_BYTES = 16 * 2**20
+MAX_YAML_BYTES = 8 * 2**20
 
 
 def did_you_mean(key: str, valid: Iterable[str]) -> str | None:

@@ -38,6 +38,7 @@ import scipy.sparse as sp
 from scipy.linalg import lapack
 from scipy.sparse.csgraph import dijkstra
 
+from ..core import interrupts
 from ..core.gp import posterior_trace
 from ..core.graph import (Graph, GraphError, adjacency, check_graph, check_vertex, delaunay_graph, neighbours,
                           path_length, shortest_path, shortest_path_lengths, snap_to_vertex)
@@ -563,6 +564,7 @@ def solve_miqp(
         scip_params["limits/gap"] = float(mip_gap)
     raw = chain.solver.solve_via_data(data, False, verbose, {"scip_params": scip_params})
     model = raw.get("model")
+    interrupts.check(model.getStatus() if model is not None else None)    # SCIP stops on SIGINT itself
     offset = float(inverse_data[-1].get("offset", 0.0))   # cvxpy's constant, 0 for this model
     v_sum = v_sum + offset
     cvx_status, err = None, None

@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import cho_factor, cho_solve
 
+from ..core import interrupts
 from ..core.errors import PipelineError
 from ..core.evaluation import arc_length_samples, polyline_length
 from ..core.geometry import segments_collide
@@ -237,6 +238,7 @@ def replan_cruise(scenario: Scenario, params: PlannerParams, measure, *, method:
     executed, legs, kernels, first_leg = 0.0, [], [], True
     leg = 0
     while True:
+        interrupts.check()              # a leg's solves may have swallowed a signal
         path = np.asarray(current["path"], float)
         meas = np.asarray(current["measurements"], float)
         new = meas if first_leg else meas[1:]          # a replanned route's first station is the ship
