@@ -79,17 +79,17 @@ def case(name: str, f: float) -> tuple[dict, list[str]]:
         d["obstacles"] = [_ngon(x, y, 2.0, L["polygon_vertices"]) for x in map(float, c) for y in map(float, c)][:n]
         d["start"], d["goal"] = [0.5, 0.5], [99.5, 0.5]
         return d, ["load", "verify"]
-    if name == "obstacles":                   # 5000 small square obstacles and a graph between them
+    if name == "obstacles":                   # one small square in every cell of a 70 x 70 grid graph
         d = _base()
-        n = max(1, int(f * L["obstacles"]))
-        side = int(np.ceil(np.sqrt(n)))
-        c = (np.arange(side) + 0.5) * 100.0 / side
-        h = 0.2 * 100.0 / side
+        side = min(70, int(np.sqrt(f * L["graph_vertices"])))
+        g = _grid_graph(side, 1e-3, 100.0 - 1e-3)
+        xs = np.linspace(1e-3, 100.0 - 1e-3, side)
+        c = (xs[:-1] + xs[1:]) / 2
+        h = float(0.2 * (xs[1] - xs[0]))
         d["obstacles"] = [{"type": "polygon", "vertices": [[x - h, y - h], [x + h, y - h], [x + h, y + h], [x - h, y + h]]}
-                          for x in map(float, c) for y in map(float, c)][:n]
-        g = _grid_graph(side + 1, 0.0 + 1e-3, 100.0 - 1e-3)
+                          for x in map(float, c) for y in map(float, c)][:L["obstacles"]]
         d["graph"] = g
-        d["start"], d["goal"] = g["vertices"][0], g["vertices"][-1]
+        d["start"], d["goal"] = list(g["vertices"][0]), list(g["vertices"][-1])
         d["budget"] = 250.0
         return d, ["load", "plan_graph", "verify"]
     if name == "graph":                       # 5000 vertices, ~50000 edges (grid with diagonals: ~4 per vertex)
@@ -97,7 +97,7 @@ def case(name: str, f: float) -> tuple[dict, list[str]]:
         side = int(np.sqrt(f * L["graph_vertices"]))
         g = _grid_graph(side, diagonals=True)
         d["graph"] = g
-        d["start"], d["goal"] = g["vertices"][0], g["vertices"][-1]
+        d["start"], d["goal"] = list(g["vertices"][0]), list(g["vertices"][-1])
         d["budget"] = 150.0
         return d, ["load", "plan_graph", "verify"]
     if name == "measurements_test_points":    # the evaluator at 2000 measurements x 10000 test points

@@ -241,9 +241,8 @@ def _scaled(s: float) -> dict:
 def test_tiny_domain_refused_by_the_scale_bound(tmp_path, capsys):
     # before: a 1e-6-wide domain with 1e-7 obstacles: an edge crossing two obstacles was
     # "feasible: true" (contact tolerance 1e-7 as deep as the obstacles) and verify agreed
-    s = 1e-6 / 4.0
-    d = _scaled(s)
-    d["graph"]["edges"].append([0, 5])                       # straight through the square obstacle
+    d = _scaled(1e-7)                                        # domain 4e-7 wide, the square 1e-7
+    d["graph"]["edges"] = [[0, 5]]                           # straight through the square (depth 5e-8)
     assert _plan(_write(tmp_path, d), tmp_path / "r.json") == 1
     msg = _one_error(capsys)
     assert "scenario key 'domain'" in msg and "must lie in [1, 1e+06]" in msg

@@ -22,7 +22,7 @@ from __future__ import annotations
 import signal
 import threading
 
-__all__ = ["install", "check", "interrupted", "received", "reset", "SIGNALS", "INTERRUPT_STATUSES"]
+__all__ = ["install", "check", "guarded", "interrupted", "received", "reset", "SIGNALS", "INTERRUPT_STATUSES"]
 
 #: The signals that interrupt a command.
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -73,3 +73,12 @@ def reset() -> None:
     """Forget a recorded signal (tests; a process that handled the interrupt and goes on)."""
     global _received
     _received = None
+
+
+def guarded(solve, *args, **kwargs):
+    """``solve(*args, **kwargs)``, then :func:`check` whether it returned or raised: the one
+    wrapper for a solver call (``sol = interrupts.guarded(solver, x0=..., lbg=...)``)."""
+    try:
+        return solve(*args, **kwargs)
+    finally:
+        check()

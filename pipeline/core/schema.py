@@ -22,9 +22,9 @@ __all__ = ["did_you_mean", "unknown_key_message", "check_keys", "fmt_error", "lo
            "read_text", "NumberSafeLoader", "MAX_YAML_BYTES"]
 
 #: Largest YAML file (scenario, params) read, in bytes: a scenario at every bound of
-#: ``pipeline.core.scenario.LIMITS`` is about 4 MB; parsing 8 MiB takes under a minute
+#: ``pipeline.core.scenario.LIMITS`` is about 2.5 MB; parsing 4 MiB takes about a minute on a loaded machine
 #: on the reference machine (docs/validation.md, "Bounds").
-MAX_YAML_BYTES = 8 * 2**20
+MAX_YAML_BYTES = 4 * 2**20
 
 
 def did_you_mean(key: str, valid: Iterable[str]) -> str | None:
