@@ -23,7 +23,7 @@ from pipeline.core.io import InputFileError, check_input_file, read_json, write_
 from pipeline.core.routes import RouteError, read_route, write_route
 from pipeline.core.scenario import LIMITS, ScenarioError, load_scenario, scenario_from_dict
 
-from conftest import BASE
+from tests.conftest import BASE
 
 SETTINGS = dict(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                         HealthCheck.function_scoped_fixture])

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from conftest import BASE, make_tiny_arctic
+from tests.conftest import BASE, make_tiny_arctic
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -76,6 +76,8 @@ def test_plan_polish_interrupted_during_ipopt_exits_130_without_output(tmp_path,
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_replan_interrupted_during_ipopt_exits_130_without_output(tmp_path, sig):
     scen = make_tiny_arctic(tmp_path)
+    if scen.is_dir():                                   # the case's directory of scenarios
+        scen = scen / "paper.yaml" if (scen / "paper.yaml").is_file() else sorted(scen.glob("*.yaml"))[0]
     params = tmp_path / "p.yaml"
     params.write_text(yaml.safe_dump({**SLOW, "data_dir": str(tmp_path / "no_data")}))
     out = tmp_path / "replan_out"

@@ -32,16 +32,50 @@ _received: int | None = None
 
 def _handler(signum, frame):
     global _received
-    _received = signum
-    raise KeyboardInterrupt(signal.Signals(signum).name)
+    first = _received is None
+    _received = _received or signum
+    if first:                       # a second signal during the shutdown is not raised again
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
+def _relay_sigterm(fd: int) -> None:
+    """Turn SIGTERM into SIGINT for code running in C++.
+
+    Python runs a signal's handler only between bytecodes, so SIGTERM would wait
+    until a long IPOPT or SCIP solve ends. Both stop on SIGINT by themselves
+    (CasADi polls it, SCIP installs its own handler), so this thread, woken by the
+    signal wakeup fd that Python's C-level handler writes to at once, sends SIGINT
+    to the process; the SIGTERM handler runs as soon as the solve returns.
+    """
+    import os
+
+    while True:
+        try:
+            b = os.read(fd, 1)
+        except OSError:
+            return
+        if not b:
+            return
+        if b[0] == signal.SIGTERM:
+            os.kill(os.getpid(), signal.SIGINT)
 
 
 def install() -> None:
-    """Record SIGINT / SIGTERM and raise :class:`KeyboardInterrupt` (main thread only)."""
+    """Record SIGINT / SIGTERM and raise :class:`KeyboardInterrupt` (main thread only);
+    SIGTERM also stops a solve running in C++ (:func:`_relay_sigterm`)."""
+    import os
+
     if threading.current_thread() is not threading.main_thread():
         return
     for s in SIGNALS:
         signal.signal(s, _handler)
+    r, w = os.pipe()
+    os.set_blocking(w, False)
+    try:
+        signal.set_wakeup_fd(w, warn_on_full_buffer=False)
+    except ValueError:              # pragma: no cover - not the main thread
+        return
+    threading.Thread(target=_relay_sigterm, args=(r,), name="sigterm-relay", daemon=True).start()
 
 
 def received() -> int | None:

@@ -34,6 +34,7 @@ import time
 
 import numpy as np
 
+from ..core import interrupts
 from ..core.evaluation import arc_length_samples_batch
 from ..core.gp import posterior_trace_batch
 from ..core.routes import PlanResult
@@ -234,6 +235,7 @@ def plan_cmaes(scenario: Scenario, params: PlannerParams, seed_offset: int = 0) 
     n_eval, time_limit_hit = 0, False
     best_free, best_free_f = None, np.inf     # best candidate with no penalty at all
     while not es.stop():
+        interrupts.check()
         if wall and time.perf_counter() - t0 > float(wall):
             time_limit_hit = True
             break

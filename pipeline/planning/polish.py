@@ -32,6 +32,7 @@ import time
 
 import numpy as np
 
+from ..core import interrupts
 from ..core.evaluation import arc_length_samples
 from ..core.geometry import CONTACT_TOL, segments_collide
 from ..core.routes import PlanResult
@@ -211,7 +212,7 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
     n_junction_vars = 2 * len(jvars)
     for attempt in range(pc.attempts):
         lbg_a = np.where(obs_rows, clearance, lbg)
-        sol = solver(x0=x0v, lbx=lbxv, ubx=ubxv, lbg=np.concatenate([[0.0], lbg_a]),
+        sol = interrupts.guarded(solver, x0=x0v, lbx=lbxv, ubx=ubxv, lbg=np.concatenate([[0.0], lbg_a]),
                      ubg=np.concatenate([[bound], ubg]))
         st = solver.stats()
         status = str(st.get("return_status"))

@@ -64,6 +64,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import interrupts
 from ..core.geometry import Circle, Polygon
 from .bspline import basis_matrix, dense_parameters, dense_polyline, midpoint_parameters, straight_control_points
 from .solver_cache import SolverCache, default_cache
@@ -700,7 +701,7 @@ class SplineNLP:
         lbg = np.concatenate([[-np.inf], np.full(self._n_g_obs, clearance)])
         ubg = np.concatenate([[budget * (1.0 - length_rtol)], np.full(self._n_g_obs, np.inf)])
         t0 = time.perf_counter()
-        sol = self._solver(x0=x0, p=pvec, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        sol = interrupts.guarded(self._solver, x0=x0, p=pvec, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         dt = time.perf_counter() - t0
         stats = self._solver.stats()
         z = np.clip(np.asarray(sol["x"]).reshape(-1), lbx, ubx)
