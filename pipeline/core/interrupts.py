@@ -28,6 +28,7 @@ __all__ = ["install", "check", "guarded", "interrupted", "received", "reset", "S
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 _received: int | None = None
+_relay_started = False
 
 
 def _handler(signum, frame):
@@ -67,8 +68,11 @@ def install() -> None:
 
     if threading.current_thread() is not threading.main_thread():
         return
+    global _relay_started
     for s in SIGNALS:
         signal.signal(s, _handler)
+    if _relay_started:              # one relay thread per process (main() may run many times)
+        return
     r, w = os.pipe()
     os.set_blocking(w, False)
     try:
@@ -76,6 +80,7 @@ def install() -> None:
     except ValueError:              # pragma: no cover - not the main thread
         return
     threading.Thread(target=_relay_sigterm, args=(r,), name="sigterm-relay", daemon=True).start()
+    _relay_started = True
 
 
 def received() -> int | None:
