@@ -101,6 +101,7 @@ def test_registry_never_falls_back_on_an_interrupt(scenario, monkeypatch):
         interrupts._received = signal.SIGINT          # what the handler records
         raise RuntimeError("Error in Function::call for 'solver' [IpoptInterface] User_Requested_Stop")
 
+    fallback = registry._fallback_route
     monkeypatch.setattr(registry, "_method", lambda name: swallowed)
     monkeypatch.setattr(registry, "_fallback_route", lambda *a, **k: pytest.fail("fell back on an interrupt"))
     try:
@@ -108,8 +109,10 @@ def test_registry_never_falls_back_on_an_interrupt(scenario, monkeypatch):
             registry.plan(scenario, "hierarchical", PlannerParams())
     finally:
         interrupts.reset()
-    monkeypatch.setattr(registry, "_method", lambda name: registry._straight_line)
-    assert registry.plan(scenario, "hierarchical", PlannerParams())["status"] in ("straight_line", "fallback_graph")
+    # the same failure without a signal is a fault the registry degrades from
+    monkeypatch.setattr(registry, "_fallback_route", fallback)
+    monkeypatch.setattr(registry, "_method", lambda name: lambda *a, **k: (_ for _ in ()).throw(RuntimeError("x")))
+    assert registry.plan(scenario, "hierarchical", PlannerParams())["status"] == "fallback_graph"
 
 
 def test_atomic_write_after_an_interrupt_leaves_nothing(tmp_path):
