@@ -164,7 +164,7 @@ def test_subprocess_no_traceback(tmp_path):
 
 
 @pytest.mark.parametrize("change", [
-    {"measurements": []}, {"path": [[1e308, 1e308], [0.5, 0.5]]}, {"objective": 1e308},
+    {"measurements": []}, {"path": [[1e308, 1e308], [0.5, 0.5]]}, {"objective": float("nan")},
     {"path": [[0.5, 0.5]]}, {"scenario_sha256": "0" * 64},
 ])
 def test_export_allow_infeasible_odd_routes(tmp_path, scenario_dict, capsys, change):

@@ -132,10 +132,10 @@ def test_route_files_are_strict_json(tmp_path, scenario):
     assert "NaN" not in text and "Infinity" not in text       # before: NaN in stages.allocation
     json.loads(text, parse_constant=lambda c: pytest.fail(f"{c} written"))
     assert read_json(p)["stages"]["allocation"] == {"gain": None, "x": None}
-    for bad in ("NaN", "Infinity", "-Infinity"):
-        p.write_text(text.replace('"budget": 8.0', f'"budget": {bad}'))
-        with pytest.raises(RouteError, match="not valid JSON"):
-            read_route(p)
+    p.write_text(text.replace('"budget": 8.0', '"budget": Infinity'))
+    with pytest.raises(ValueError, match="not valid JSON"):
+        read_json(p, strict=True)
+    assert read_route(p)["budget"] == float("inf")          # read leniently: the verifier decides
     write_json(tmp_path / "m.json", {"a": [1.0, float("nan")], "b": np.float64("inf")})
     assert json.loads((tmp_path / "m.json").read_text()) == {"a": [1.0, None], "b": None}
 

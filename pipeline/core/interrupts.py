@@ -50,6 +50,7 @@ def _relay_sigterm(fd: int) -> None:
     """
     import os
 
+    global _received
     while True:
         try:
             b = os.read(fd, 1)
@@ -57,6 +58,8 @@ def _relay_sigterm(fd: int) -> None:
             return
         if not b:
             return
+        if b[0] in SIGNALS and _received is None:
+            _received = b[0]        # recorded even if a solver consumes the signal before Python sees it
         if b[0] == signal.SIGTERM:
             os.kill(os.getpid(), signal.SIGINT)
 
@@ -93,16 +96,17 @@ def interrupted() -> bool:
     return _received is not None
 
 
-#: Solver statuses that only an interrupt produces: SCIP catches SIGINT itself (the Python
-#: handler never runs) and stops with ``userinterrupt``.
-INTERRUPT_STATUSES = ("userinterrupt",)
+#: Solver statuses that only an interrupt produces here: SCIP catches SIGINT itself (the Python
+#: handler never runs) and stops with ``userinterrupt``; CasADi consumes a SIGINT it polls
+#: during IPOPT and stops with ``User_Requested_Stop`` (no iteration callback is used).
+INTERRUPT_STATUSES = ("userinterrupt", "user_requested_stop")
 
 
 def check(status: str | None = None) -> None:
     """Raise :class:`KeyboardInterrupt` if a signal was received, or the solver ``status``
     says it was interrupted (call after every solver call)."""
     global _received
-    if _received is None and status is not None and str(status).lower() in INTERRUPT_STATUSES:
+    if _received is None and status is not None and str(status).strip().lower() in INTERRUPT_STATUSES:
         _received = signal.SIGINT
     if _received is not None:
         raise KeyboardInterrupt(signal.Signals(_received).name)
@@ -118,6 +122,14 @@ def guarded(solve, *args, **kwargs):
     """``solve(*args, **kwargs)``, then :func:`check` whether it returned or raised: the one
     wrapper for a solver call (``sol = interrupts.guarded(solver, x0=..., lbg=...)``)."""
     try:
-        return solve(*args, **kwargs)
+        out = solve(*args, **kwargs)
     finally:
         check()
+    stats = getattr(solve, "stats", None)        # a CasADi solver: its return status
+    if callable(stats):
+        try:
+            st = stats()
+        except Exception:                        # noqa: BLE001 - no stats is no status
+            st = {}
+        check(st.get("return_status") if isinstance(st, dict) else None)
+    return out

@@ -3,8 +3,9 @@
 * :func:`check_input_file` / :func:`read_input_bytes`: an input must be a regular
   file (a FIFO, device, socket or directory is refused *before* it is opened, so a
   read never blocks) of at most a given size (checked before parsing);
-* :func:`write_json` / :func:`read_json`: strict JSON (RFC 8259) only: ``NaN`` and
-  ``Infinity`` are never written (they become ``null``) and are refused on reading.
+* :func:`write_json` / :func:`read_json`: the project writes strict JSON (RFC 8259) only:
+  ``NaN`` and ``Infinity`` are never written (they become ``null``); reading refuses them
+  only when asked (``strict=True``).
 """
 from __future__ import annotations
 
@@ -177,13 +178,14 @@ def _no_constant(name: str):
     raise ValueError(f"{name} is not valid JSON (strict JSON has no NaN or Infinity)")
 
 
-def read_json(path: str | Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES):
-    """Parse the strict-JSON file ``path`` (``NaN`` / ``Infinity`` refused with :class:`ValueError`).
-
-    The file is read with :func:`read_input_bytes` (regular file, at most ``max_bytes``).
+def read_json(path: str | Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES, *, strict: bool = False):
+    """Parse the JSON file ``path``, read with :func:`read_input_bytes` (regular file, at most
+    ``max_bytes``). ``strict=True`` refuses ``NaN`` / ``Infinity`` (:class:`ValueError`); by
+    default they are read as floats, so a file with non-finite claims can still be verified
+    (the verifier's checks fail on them) and exported (export recomputes what it certifies).
     """
     text = read_input_bytes(path, what, max_bytes).decode("utf-8")
-    return json.loads(text, parse_constant=_no_constant)
+    return json.loads(text, parse_constant=_no_constant) if strict else json.loads(text)
 
 
 def write_netcdf(ds, path: str | Path, encoding: dict | None = None) -> None:

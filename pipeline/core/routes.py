@@ -108,7 +108,7 @@ def read_route(path: str | Path) -> dict:
     Checked here (exit code 1 at the command line): a JSON object, only known
     keys (nearest key suggested), the required keys present, ``path`` and
     ``measurements`` lists of number pairs of bounded size, ``length`` and
-    ``objective`` numbers; strict JSON (``NaN`` / ``Infinity`` refused); a regular file of
+    ``objective`` numbers; a regular file of
     at most :data:`pipeline.core.io.MAX_TEXT_BYTES`. Whether the route is *right* is the verifier's
     business (:func:`pipeline.core.evaluation.verify_route`).
     """

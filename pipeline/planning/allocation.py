@@ -162,7 +162,7 @@ def allocate_budget(
         stats = {"return_status": f"error:{type(exc).__name__}: {str(exc)[:120]}", "success": False,
                  "iter_count": 0}
         x = x0
-    interrupts.check()                  # an interrupted solve is not a failed one
+    interrupts.check(stats.get("return_status"))    # an interrupted solve is not a failed one
     if not np.all(np.isfinite(x)):
         stats = {**stats, "return_status": f"{stats.get('return_status', 'unknown')}:non_finite_iterate",
                  "success": False}

@@ -78,7 +78,12 @@ def test_positions_without_valid_lat_lon_are_refused(scenario_dict, tmp_path, ca
     scen = tmp_path / "s.yaml"
     scen.write_text(yaml.safe_dump(dict(scenario_dict, crs=crs, scale=scale)))
     rp = tmp_path / "r.json"
-    assert main(["plan", "--scenario", str(scen), "--method", "graph", "--out", str(rp)]) == 0
+    code = main(["plan", "--scenario", str(scen), "--method", "graph", "--out", str(rp)])
+    if code == 1:       # the scenario schema refuses a domain x scale outside the CRS's coordinates first
+        msg = _one_error(capsys)
+        assert "scenario key 'scale'" in msg and not rp.exists(), msg
+        return
+    assert code == 0
     capsys.readouterr()
     for fmt, f in FORMATS.items():
         out = tmp_path / f"x{f.suffix}"
