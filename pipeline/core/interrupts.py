@@ -28,25 +28,31 @@ __all__ = ["install", "check", "guarded", "interrupted", "received", "reset", "S
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 _received: int | None = None
+_raised = False
+_seen = threading.Event()
+#: Seconds a solve in C++ gets to return after a signal before the process exits 130 itself.
+GRACE_S = 5.0
 _relay_started = False
 
 
 def _handler(signum, frame):
-    global _received
-    first = _received is None
+    global _received, _raised
+    _seen.set()                     # Python is in control again: the error boundary will exit
     _received = _received or signum
-    if first:                       # a second signal during the shutdown is not raised again
+    if not _raised:                 # a second signal during the shutdown is not raised again
+        _raised = True
         raise KeyboardInterrupt(signal.Signals(signum).name)
 
 
 def _relay_sigterm(fd: int) -> None:
-    """Turn SIGTERM into SIGINT for code running in C++.
+    """Make a signal end the process even while code runs in C++.
 
-    Python runs a signal's handler only between bytecodes, so SIGTERM would wait
-    until a long IPOPT or SCIP solve ends. Both stop on SIGINT by themselves
-    (CasADi polls it, SCIP installs its own handler), so this thread, woken by the
-    signal wakeup fd that Python's C-level handler writes to at once, sends SIGINT
-    to the process; the SIGTERM handler runs as soon as the solve returns.
+    Python runs a signal's handler only between bytecodes, so a signal would wait
+    until a long IPOPT or SCIP solve ends. This thread is woken at once by the
+    signal wakeup fd that Python's C-level handler writes to; it records the signal,
+    turns SIGTERM into SIGINT (SCIP stops on SIGINT by itself, CasADi polls it in
+    some solves), and if Python has not regained control within :data:`GRACE_S`
+    it writes ``error: interrupted`` and exits 130 itself.
     """
     import os
 
@@ -58,10 +64,18 @@ def _relay_sigterm(fd: int) -> None:
             return
         if not b:
             return
-        if b[0] in SIGNALS and _received is None:
+        if b[0] not in SIGNALS:
+            continue
+        if _received is None:
             _received = b[0]        # recorded even if a solver consumes the signal before Python sees it
         if b[0] == signal.SIGTERM:
             os.kill(os.getpid(), signal.SIGINT)
+        if not _seen.wait(GRACE_S):
+            # a solve in C++ that polls no signal (IPOPT inside CasADi does not always) would
+            # run to its end: nothing has been written yet (outputs are written after planning,
+            # atomically), so end here with the boundary's line and code; workers die with us
+            os.write(2, b"error: interrupted\n")
+            os._exit(130)
 
 
 def install() -> None:
@@ -114,8 +128,9 @@ def check(status: str | None = None) -> None:
 
 def reset() -> None:
     """Forget a recorded signal (tests; a process that handled the interrupt and goes on)."""
-    global _received
-    _received = None
+    global _received, _raised
+    _received, _raised = None, False
+    _seen.clear()
 
 
 def guarded(solve, *args, **kwargs):
