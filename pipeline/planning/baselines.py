@@ -52,6 +52,7 @@ import time
 
 import numpy as np
 
+from ..core import interrupts
 from ..core.evaluation import arc_length_samples_batch, evaluate_path
 from ..core.gp import posterior_trace_batch
 from ..core.routes import PlanResult
@@ -367,6 +368,7 @@ def _cmaes(scenario: Scenario, params: PlannerParams, cfg, name: str, seed_offse
         es = cma.CMAEvolutionStrategy(x0, sigma0, opts)
         run_evals = 0
         while not es.stop():
+            interrupts.check()
             if wall and time.perf_counter() - t0 > float(wall):
                 time_limit_hit = True
                 break

@@ -14,6 +14,7 @@ import warnings
 import numpy as np
 import scipy.sparse as sp
 
+from ..core import interrupts
 from ..core.graph import Graph, path_length, shortest_path
 from .graph_search import GraphPathResult, TraceOracle, relative_gap, root_bound, setup_problem, trivial_result
 
@@ -148,6 +149,7 @@ def solve_miqp(
         scip_params["limits/gap"] = float(mip_gap)
     raw = chain.solver.solve_via_data(data, False, verbose, {"scip_params": scip_params})
     model = raw.get("model")
+    interrupts.check(model.getStatus() if model is not None else None)    # SCIP stops on SIGINT itself
     offset = float(inverse_data[-1].get("offset", 0.0))   # cvxpy's constant, 0 for this model
     v_sum = v_sum + offset
     cvx_status, err = None, None

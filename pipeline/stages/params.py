@@ -23,7 +23,7 @@ from ..arctic.params import ArcticParams
 from ..arctic.params import VesselParams
 from ..arctic.params import (FrameParams, GpFitParams, ImportanceParams, ObstacleParams, RoadmapParams,
                              ScenarioAssemblyParams)
-from ..core.config import Float, Int, StrictModel, describe_validation_error
+from ..core.config import Float, Int, StrictModel, check_rule, describe_validation_error
 from ..core.schema import load_yaml
 from ..core.errors import PipelineError
 from ..core.paths import PROJECT_ROOT, resolve_data_dir
@@ -71,6 +71,14 @@ class BenchmarkSyntheticParams(StrictModel):
     speedup_targets: dict[str, Float] = {"direct_ipopt": 10.0, "cmaes": 20.0}
     #: planner params for this stage only, merged over the top-level sections.
     overrides: dict[str, Any] = {}
+
+    @model_validator(mode="after")
+    def _scenario_bounds(self):
+        from ..core.scenario import LIMITS
+
+        check_rule(self.n_measurements <= LIMITS["n_measurements"], "n_measurements", self.n_measurements,
+                   f"must be <= {LIMITS['n_measurements']} (the scenario schema's bound)")
+        return self
 
 
 Budget = Annotated[Float, Field(gt=0)]
@@ -262,6 +270,14 @@ class BenchmarkRandomParams(StrictModel):
                     raise ValueError(f"{a} and {b} must be >= {span} apart (disjoint layout seeds)")
         return self
 
+    @model_validator(mode="after")
+    def _scenario_bounds(self):
+        from ..core.scenario import LIMITS
+
+        check_rule(self.n_measurements <= LIMITS["n_measurements"], "n_measurements", self.n_measurements,
+                   f"must be <= {LIMITS['n_measurements']} (the scenario schema's bound)")
+        return self
+
 
 class StatisticsParams(StrictModel):
     """Paired comparisons in every benchmark table (:mod:`pipeline.experiments.stats`)."""
@@ -445,8 +461,6 @@ def params_from_dict(d: dict, source: str = "params") -> Params:
 def load_params(path: str | Path | None = None) -> Params:
     """Read and validate params.yaml (default: the project's)."""
     path = Path(path) if path is not None else PROJECT_ROOT / "params.yaml"
-    if not path.is_file():
-        raise ParamsError(f"params file not found: {path}")
     return params_from_dict(_yaml_mapping(path), source=path.name if path.parent == PROJECT_ROOT else str(path))
 
 

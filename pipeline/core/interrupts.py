@@ -1,0 +1,150 @@
+"""Interrupts always win: SIGINT / SIGTERM end the command with exit 130 and no output.
+
+A signal can arrive while a solver runs in C++ (IPOPT through CasADi, SCIP through
+cvxpy). CasADi polls Python's signal handlers during the solve; the handler's
+``KeyboardInterrupt`` then ends the solve as a *failed* one (``User_Requested_Stop``
+or a ``RuntimeError``), which the planners would otherwise treat like any solver
+failure and fall back from. So the signal is recorded here, and:
+
+* :func:`install` (called once by the command line) makes SIGINT and SIGTERM record
+  the signal and raise :class:`KeyboardInterrupt`;
+* :func:`check` re-raises :class:`KeyboardInterrupt` when a signal was recorded: it is
+  called right after every solver call returns, in the method registry before any
+  fallback, and by :func:`pipeline.core.io.atomic_path` before an output is renamed
+  into place (so no output is ever written after an interrupt);
+* :func:`interrupted` tells the command line to exit 130 even if every layer in
+  between swallowed the exception.
+
+Pure standard library; safe to import anywhere.
+"""
+from __future__ import annotations
+
+import signal
+import threading
+
+__all__ = ["install", "check", "guarded", "interrupted", "received", "reset", "SIGNALS", "INTERRUPT_STATUSES"]
+
+#: The signals that interrupt a command.
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+_received: int | None = None
+_raised = False
+_seen = threading.Event()
+#: Seconds a solve in C++ gets to return after a signal before the process exits 130 itself.
+GRACE_S = 5.0
+_relay_started = False
+
+
+def _handler(signum, frame):
+    global _received, _raised
+    _seen.set()                     # Python is in control again: the error boundary will exit
+    _received = _received or signum
+    if not _raised:                 # a second signal during the shutdown is not raised again
+        _raised = True
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
+def _relay_sigterm(fd: int) -> None:
+    """Make a signal end the process even while code runs in C++.
+
+    Python runs a signal's handler only between bytecodes, so a signal would wait
+    until a long IPOPT or SCIP solve ends. This thread is woken at once by the
+    signal wakeup fd that Python's C-level handler writes to; it records the signal,
+    turns SIGTERM into SIGINT (SCIP stops on SIGINT by itself, CasADi polls it in
+    some solves), and if Python has not regained control within :data:`GRACE_S`
+    it writes ``error: interrupted`` and exits 130 itself.
+    """
+    import os
+
+    global _received
+    while True:
+        try:
+            b = os.read(fd, 1)
+        except OSError:
+            return
+        if not b:
+            return
+        if b[0] not in SIGNALS:
+            continue
+        if _received is None:
+            _received = b[0]        # recorded even if a solver consumes the signal before Python sees it
+        if b[0] == signal.SIGTERM:
+            os.kill(os.getpid(), signal.SIGINT)
+        if not _seen.wait(GRACE_S):
+            # a solve in C++ that polls no signal (IPOPT inside CasADi does not always) would
+            # run to its end: nothing has been written yet (outputs are written after planning,
+            # atomically), so end here with the boundary's line and code; workers die with us
+            os.write(2, b"error: interrupted\n")
+            os._exit(130)
+
+
+def install() -> None:
+    """Record SIGINT / SIGTERM and raise :class:`KeyboardInterrupt` (main thread only);
+    SIGTERM also stops a solve running in C++ (:func:`_relay_sigterm`)."""
+    import os
+
+    if threading.current_thread() is not threading.main_thread():
+        return
+    global _relay_started
+    for s in SIGNALS:
+        signal.signal(s, _handler)
+    if _relay_started:              # one relay thread per process (main() may run many times)
+        return
+    r, w = os.pipe()
+    os.set_blocking(w, False)
+    try:
+        signal.set_wakeup_fd(w, warn_on_full_buffer=False)
+    except ValueError:              # pragma: no cover - not the main thread
+        return
+    threading.Thread(target=_relay_sigterm, args=(r,), name="sigterm-relay", daemon=True).start()
+    _relay_started = True
+
+
+def received() -> int | None:
+    """The number of the signal recorded (None: none)."""
+    return _received
+
+
+def interrupted() -> bool:
+    """True once SIGINT or SIGTERM has been received."""
+    return _received is not None
+
+
+#: Solver statuses that only an interrupt produces here: SCIP catches SIGINT itself (the Python
+#: handler never runs) and stops with ``userinterrupt``; CasADi consumes a SIGINT it polls
+#: during IPOPT and stops with ``User_Requested_Stop`` (no iteration callback is used).
+INTERRUPT_STATUSES = ("userinterrupt", "user_requested_stop")
+
+
+def check(status: str | None = None) -> None:
+    """Raise :class:`KeyboardInterrupt` if a signal was received, or the solver ``status``
+    says it was interrupted (call after every solver call)."""
+    global _received
+    if _received is None and status is not None and str(status).strip().lower() in INTERRUPT_STATUSES:
+        _received = signal.SIGINT
+    if _received is not None:
+        raise KeyboardInterrupt(signal.Signals(_received).name)
+
+
+def reset() -> None:
+    """Forget a recorded signal (tests; a process that handled the interrupt and goes on)."""
+    global _received, _raised
+    _received, _raised = None, False
+    _seen.clear()
+
+
+def guarded(solve, *args, **kwargs):
+    """``solve(*args, **kwargs)``, then :func:`check` whether it returned or raised: the one
+    wrapper for a solver call (``sol = interrupts.guarded(solver, x0=..., lbg=...)``)."""
+    try:
+        out = solve(*args, **kwargs)
+    finally:
+        check()
+    stats = getattr(solve, "stats", None)        # a CasADi solver: its return status
+    if callable(stats):
+        try:
+            st = stats()
+        except Exception:                        # noqa: BLE001 - no stats is no status
+            st = {}
+        check(st.get("return_status") if isinstance(st, dict) else None)
+    return out
