@@ -40,7 +40,9 @@ Where the error is (:func:`error_split`, :func:`untouchable_error_bound`): the
 weighted squared error of a map split into cells within a radius (two kernel
 length scales) of the route's stations and beyond, and a lower bound on the
 part of the prior map's weighted squared error that no route of length ``B``
-can bring within that radius of a station.
+can bring within that radius of a station. :func:`greedy_stations` places the
+same number of stations anywhere, with no route joining them, greedily for
+the GP's expected weighted error: a reference for what a route could hope for.
 
 Everything is in field units (sea-ice fraction) and planning units.
 """
@@ -55,7 +57,7 @@ from .gp import SEKernel, posterior_trace
 
 __all__ = ["GridField", "MapSetup", "bilinear_water", "cruise_noise", "simulate_measurements", "reconstruct",
            "Reconstruction", "CruiseErrors", "repeated_cruises", "error_split", "untouchable_error_bound",
-           "NEAR_LENGTHSCALES"]
+           "greedy_stations", "NEAR_LENGTHSCALES"]
 
 #: A water cell within this many kernel length scales of a station counts as "seen" (error split).
 NEAR_LENGTHSCALES = 2.0
@@ -355,3 +357,34 @@ def untouchable_error_bound(setup: MapSetup, budget: float, radius: float, start
             "untouchable_sq_error": max(total - reachable, 0.0),
             "untouchable_share": max(total - reachable, 0.0) / total if total > 0 else 0.0,
             "max_weight_share_seen": float(min(wtop.sum(), 1.0))}
+
+
+def greedy_stations(setup: MapSetup, kernel: SEKernel, counts, candidates: np.ndarray | None = None) -> dict:
+    """Stations placed one at a time where they lower the GP's expected weighted squared error
+    ``sum_j I~_j var_post(x_j)`` the most, with no route joining them.
+
+    ``counts`` are the numbers of stations wanted (the greedy order is shared, so one run serves
+    all); ``candidates`` (c, 2) the places a station may go (default: every water cell). Returns
+    ``{n: stations (n, 2)}``. Each step picks the candidate ``k`` maximising
+    ``sum_j I~_j S_jk^2 / (S_kk + s_eps^2)`` (the exact drop of the expected error for one more
+    measurement) and updates the posterior covariance ``S`` between cells and candidates by a
+    rank-one downdate; cost O(n (g + c) c) for g water cells.
+    """
+    counts = sorted({int(n) for n in counts})
+    cand = setup.xy if candidates is None else np.asarray(candidates, float).reshape(-1, 2)
+    w = setup.weights
+    s_gc = kernel(setup.xy, cand)                      # (g, c) covariance cells x candidates
+    s_cc = kernel(cand, cand)                          # (c, c)
+    picked, out = [], {}
+    for step in range(1, counts[-1] + 1):
+        gain = (w @ (s_gc * s_gc)) / (np.diag(s_cc) + kernel.noise_variance)
+        gain[picked] = -np.inf
+        k = int(np.argmax(gain))
+        picked.append(k)
+        d = s_cc[k, k] + kernel.noise_variance
+        col_c, col_g = s_cc[:, k].copy(), s_gc[:, k].copy()
+        s_gc -= np.outer(col_g, col_c) / d
+        s_cc -= np.outer(col_c, col_c) / d
+        if step in counts:
+            out[step] = cand[np.asarray(picked)].copy()
+    return out

@@ -103,6 +103,8 @@ def error_rows(case_result: dict) -> list[dict]:
                     "prior-map error no route of this budget can bring within 2 l (bound)":
                         f"{100 * bound['untouchable_share']:.1f}%",
                     "weight any such route could see (bound)": f"{100 * bound['max_weight_share_seen']:.1f}%",
+                    "same number of stations anywhere (greedy, no route): wRMSE":
+                        bound.get("greedy_stations", {}).get("weighted_rmse", math.nan),
                 })
     return out
 

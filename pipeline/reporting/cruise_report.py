@@ -123,7 +123,10 @@ def _case_sentences(res: dict) -> list[str]:
               f"than two length scales from every station; no route of {float(high) * km:.0f} km can bring more "
               f"than {100 * bound['max_weight_share_seen']:.0f}% of the importance weight within that distance, "
               f"and at least {100 * bound['untouchable_share']:.0f}% of the prior map's weighted squared error "
-              f"stays out of its reach.")
+              f"stays out of its reach."
+            + (f" For reference, {bound['greedy_stations']['n_stations']} stations placed anywhere with no route "
+               f"joining them (greedily for the GP's expected error) give a weighted RMSE of "
+               f"{bound['greedy_stations']['weighted_rmse']:.4f}." if "greedy_stations" in bound else ""))
     return out
 
 

@@ -112,7 +112,8 @@ def _plan_rows(params: Params, case: str, out_dir: Path) -> tuple[dict, dict, li
 
 def _evaluate(params: Params, case: str, base: dict, by_key: dict, rows: list) -> tuple[dict, dict, dict, object]:
     """Route metrics, repeated cruises and comparisons, keyed ``[setting][budget][method]``."""
-    from ..core.reconstruction import NEAR_LENGTHSCALES, error_split, untouchable_error_bound
+    from ..core.reconstruction import (NEAR_LENGTHSCALES, error_split, greedy_stations, repeated_cruises,
+                                       untouchable_error_bound)
     from ..core.routes import read_route
     from ..experiments.cruises import comparisons, cruise_seeds, evaluate_routes
 
@@ -166,10 +167,17 @@ def _evaluate(params: Params, case: str, base: dict, by_key: dict, rows: list) -
     for (st, m), d in comp["high_vs_low"].items():
         high_low.setdefault(st, {})[m] = d
     bounds = {}
+    # the reference: as many stations as the route takes at the budget, placed anywhere greedily for
+    # the GP's expected weighted error, with no route joining them (candidates: every other water cell)
+    counts = {k: int(sc.n_measurements) for k, sc in by_key.items()}
+    greedy = greedy_stations(setup, first.kernel, set(counts.values()), candidates=setup.xy[::2])
+    g_err = {n: repeated_cruises(setup, first.kernel, x, test_points, seeds) for n, x in greedy.items()}
     for (st, b), sc in by_key.items():
-        bounds.setdefault(st, {})[b] = untouchable_error_bound(setup, sc.budget,
-                                                               NEAR_LENGTHSCALES * sc.kernel.lengthscale,
-                                                               sc.start, sc.goal)
+        bound = untouchable_error_bound(setup, sc.budget, NEAR_LENGTHSCALES * sc.kernel.lengthscale, sc.start, sc.goal)
+        e = g_err[counts[(st, b)]]
+        bound["greedy_stations"] = {"n_stations": counts[(st, b)], "weighted_rmse": float(e.weighted_rmse.mean()),
+                                    "expected_weighted_rmse": e.expected_weighted_rmse}
+        bounds.setdefault(st, {})[b] = bound
     return out, high_low, bounds, (setup, attrs, routes, errors, low, high)
 
 

@@ -5,7 +5,7 @@ import pytest
 from pipeline.core.gp import SEKernel
 from pipeline.core.reconstruction import (GridField, MapSetup, bilinear_water, cruise_noise, error_split,
                                          reconstruct, repeated_cruises, simulate_measurements,
-                                         untouchable_error_bound)
+                                         untouchable_error_bound, greedy_stations)
 
 
 def _field(water=None):
@@ -120,3 +120,21 @@ def test_error_split_and_bound():
     route_band = np.min(np.linalg.norm(setup.xy[:, None] - np.array([[0.2, 0.2], [0.6, 0.2]])[None], axis=2),
                         axis=1) <= 0.3
     assert prior_err[route_band].sum() <= prior_err.sum() * (1 - b1["untouchable_share"]) + 1e-15
+
+
+def test_greedy_stations_lower_the_expected_error_more_than_a_line():
+    setup, _ = _setup()
+    k = SEKernel(0.3, 0.05, 1e-3)
+    got = greedy_stations(setup, k, [3, 6])
+    assert set(got) == {3, 6} and got[3].shape == (3, 2)
+    np.testing.assert_array_equal(got[6][:3], got[3])                # one greedy order
+    line = np.column_stack([np.linspace(0.2, 1.8, 6), np.full(6, 0.7)])
+    tp = np.array([[0.5, 0.5]])
+    e_g = repeated_cruises(setup, k, got[6], tp, [0])
+    e_l = repeated_cruises(setup, k, line, tp, [0])
+    assert e_g.expected_weighted_rmse < e_l.expected_weighted_rmse
+    # the first pick is the single best station (brute force over the cells)
+    one = [repeated_cruises(setup, k, setup.xy[i:i + 1], tp, [0]).expected_weighted_rmse
+           for i in range(len(setup.xy))]
+    first = repeated_cruises(setup, k, got[3][:1], tp, [0]).expected_weighted_rmse
+    assert first == pytest.approx(min(one), rel=1e-12)
