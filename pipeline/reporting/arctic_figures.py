@@ -17,6 +17,7 @@ import numpy as np
 from ..core.scenario import Scenario
 from .figures import _cartopy_projection, save_figure, styled
 from .styles import method_style
+from .tables import finite
 
 __all__ = ["importance_map", "truth_map", "plan_map", "error_maps", "decomposition_map", "roadmap_map",
            "baselines_map", "sweep_figure", "summary_figure", "FIELD_CMAP", "IMPORTANCE_CMAP", "ERROR_CMAP"]
@@ -262,7 +263,7 @@ def sweep_figure(rows: list[dict], stem: str | Path, *, methods: list[str] | Non
     for key, ax, ylabel in (("weighted_rmse", axes[0], "importance-weighted RMSE (fraction)"),
                             ("objective", axes[1], "J = posterior trace at test points (fraction$^2$)")):
         for m in methods:
-            rs = sorted((r for r in rows if r["method"] == m and np.isfinite(r.get(key, np.nan))),
+            rs = sorted((r for r in rows if r["method"] == m and finite(r.get(key))),
                         key=lambda r: r["budget_km"])
             if not rs:
                 continue

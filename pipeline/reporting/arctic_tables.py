@@ -10,21 +10,21 @@ from __future__ import annotations
 import math
 
 from .styles import method_label
-from .tables import PAPER_ARCTIC
+from .tables import PAPER_ARCTIC, finite
 
 __all__ = ["fmt_interval", "fmt_percent", "estimation_rows", "summary_rows", "error_rows", "best_variant"]
 
 
 def fmt_interval(v: float, lo: float, hi: float, digits: int = 4) -> str:
     """``"0.0421 [0.0418, 0.0424]"``."""
-    if not all(math.isfinite(x) for x in (v, lo, hi)):
+    if not all(finite(x) for x in (v, lo, hi)):
         return "--"
     return f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
 def fmt_percent(rel: float, lo: float | None = None, hi: float | None = None) -> str:
     """A relative change as ``"-5.4% [-5.9, -4.9]"``."""
-    if rel is None or not math.isfinite(rel):
+    if not finite(rel):
         return "--"
     if lo is None or hi is None:
         return f"{100 * rel:+.1f}%"
@@ -72,8 +72,8 @@ def estimation_rows(case_result: dict) -> list[dict]:
                     "GP-expected weighted RMSE": c.get("expected_weighted_rmse", math.nan),
                     "RMSE at test points": c.get("rmse_test_points", math.nan),
                     "J": r.get("objective", math.nan),
-                    "length (km)": f"{r['length_km']:.0f}" if math.isfinite(r.get("length_km", math.nan)) else "--",
-                    "runtime (s)": f"{r['runtime_s']:.1f}" if math.isfinite(r.get("runtime_s", math.nan)) else "--",
+                    "length (km)": f"{r['length_km']:.0f}" if finite(r.get("length_km")) else "--",
+                    "runtime (s)": f"{r['runtime_s']:.1f}" if finite(r.get("runtime_s")) else "--",
                     "verified": _verified(r),
                     "paper: weighted RMSE": paper.get("weighted_rmse", math.nan),
                     "paper: RMSE at test points": paper.get("rmse_test_points", math.nan),

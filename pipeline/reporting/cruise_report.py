@@ -19,6 +19,7 @@ import math
 
 from .arctic_tables import best_variant, error_rows, estimation_rows, fmt_interval, fmt_percent, summary_rows
 from .styles import method_label
+from .tables import finite
 
 __all__ = ["report_blocks", "results_blocks", "target_rows", "resource_rows"]
 
@@ -212,8 +213,8 @@ def _ice_replan_blocks(inputs: dict, with_figures: bool) -> list:
                             f"is the mean over {ip.get('n_cruises')} simulated cruises."))
         rows = [{"budget (km)": f"{r['budget_km']:.0f}", "obstacles": r["variant"], "J": r["objective"],
                  "weighted RMSE": r.get("wrmse", math.nan),
-                 "length (km)": f"{r['length_km']:.0f}" if math.isfinite(r["length_km"]) else "--",
-                 "runtime (s)": f"{r['runtime_s']:.1f}" if math.isfinite(r["runtime_s"]) else "--",
+                 "length (km)": f"{r['length_km']:.0f}" if finite(r.get("length_km")) else "--",
+                 "runtime (s)": f"{r['runtime_s']:.1f}" if finite(r.get("runtime_s")) else "--",
                  "verified": "yes" if r["verified"] else "no",
                  "enters no-go ice": "yes" if r.get("enters_nogo_ice") else "no"} for r in ip.get("rows", [])]
         if rows:

@@ -13,6 +13,7 @@ from ..core.io import atomic_path
 from ..core.geometry import Circle
 from ..core.scenario import Scenario
 from .styles import method_style
+from .tables import finite
 
 __all__ = ["STYLE", "styled", "save_figure", "plot_map", "plot_route", "boxplots", "anytime_figure",
            "routes_figure", "two_panel_figure"]
@@ -87,7 +88,7 @@ def boxplots(rows: list[dict], methods: list[str], stem: str | Path) -> list[Pat
     fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.8))
     labels = [method_style(m).label for m in methods]
     obj = [[r["objective"] for r in rows if r["method"] == m and r["feasible"]] for m in methods]
-    rt = [[r["runtime_s"] for r in rows if r["method"] == m and np.isfinite(r["runtime_s"])] for m in methods]
+    rt = [[r["runtime_s"] for r in rows if r["method"] == m and finite(r["runtime_s"])] for m in methods]
     for ax, data, title in ((axes[0], obj, "Objective Tr(posterior cov.)"), (axes[1], rt, "Runtime (s)")):
         bp = ax.boxplot([d if d else [np.nan] for d in data], patch_artist=True, widths=0.6)
         for patch, m in zip(bp["boxes"], methods):

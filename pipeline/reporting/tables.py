@@ -11,7 +11,7 @@ import numpy as np
 from ..core.io import atomic_write_text
 from .styles import method_label
 
-__all__ = ["PAPER_SYNTHETIC", "PAPER_ARCTIC", "summarise", "ratios", "check_targets",
+__all__ = ["PAPER_SYNTHETIC", "PAPER_ARCTIC", "finite", "summarise", "ratios", "check_targets",
            "write_table", "format_table", "arctic_estimation_rows", "write_benchmark_tables"]
 
 #: The paper's medians on its cluttered synthetic map (objective; runtime in s).
@@ -79,8 +79,8 @@ def summarise(rows: list[dict], methods: list[str], paper: dict | None = None) -
     for m in methods:
         rs = [r for r in rows if r["method"] == m]
         obj = np.array([r["objective"] for r in rs if r["feasible"]], dtype=float)
-        rt = np.array([r["runtime_s"] for r in rs if np.isfinite(r["runtime_s"])], dtype=float)
-        solve = np.array([r["runtime_s"] - r.get("build_s", 0.0) for r in rs if np.isfinite(r["runtime_s"])])
+        rt = np.array([r["runtime_s"] for r in rs if finite(r["runtime_s"])], dtype=float)
+        solve = np.array([r["runtime_s"] - r.get("build_s", 0.0) for r in rs if finite(r["runtime_s"])])
         s_obj, s_rt = _stats(obj), _stats(rt)
         row = {
             "method": m,
@@ -92,7 +92,7 @@ def summarise(rows: list[dict], methods: list[str], paper: dict | None = None) -
             "runtime_std_s": s_rt["std"],
             "runtime_excl_build_median_s": _stats(solve)["median"],
             # the graph stage's certified optimality gap (0: proven optimal), worst over the runs
-            "graph_gap_max": max((float(r["graph_gap"]) for r in rs if _finite(r.get("graph_gap"))), default=math.nan),
+            "graph_gap_max": max((float(r["graph_gap"]) for r in rs if finite(r.get("graph_gap"))), default=math.nan),
         }
         if paper is not None:
             row["paper_objective_median"] = paper.get(m, {}).get("objective", math.nan)
@@ -101,7 +101,8 @@ def summarise(rows: list[dict], methods: list[str], paper: dict | None = None) -
     return out
 
 
-def _finite(v) -> bool:
+def finite(v) -> bool:
+    """True for a finite number; False for NaN, infinities, None (JSON null) and non-numbers."""
     try:
         return math.isfinite(float(v))
     except (TypeError, ValueError):
@@ -141,8 +142,8 @@ def check_targets(summary: list[dict], ratio_rows: list[dict], speedups: dict[st
     least ``speedups[m]`` over each baseline ``m``.
     """
     med = {r["method"]: r["objective_median"] for r in summary}
-    finite = {m: v for m, v in med.items() if np.isfinite(v) and (m == ours or not m.startswith("hierarchical"))}
-    lowest = bool(finite) and min(finite, key=finite.get) == ours
+    known = {m: v for m, v in med.items() if finite(v) and (m == ours or not m.startswith("hierarchical"))}
+    lowest = bool(known) and min(known, key=known.get) == ours
     by = {r["baseline"]: r for r in ratio_rows}
     speed = {m: {"required": float(x), "measured": float(by[m]["speedup"]),
                  "met": bool(by[m]["speedup"] >= x)} for m, x in speedups.items() if m in by}
@@ -179,6 +180,8 @@ def write_benchmark_tables(analysis: dict, rep_dir: str | Path, what: str) -> di
 
 
 def _fmt(v) -> str:
+    if v is None:
+        return "--"
     if isinstance(v, float):
         if math.isnan(v):
             return "--"

@@ -2,6 +2,8 @@
 import csv
 import json
 
+from pipeline.core.io import strict_json
+
 import numpy as np
 import pytest
 
@@ -96,7 +98,7 @@ def test_small_preset_outputs_complete_and_consistent(tmp_path):
         for ext in ("pdf", "png"):
             assert (tmp_path / "rep" / f"{stem}.{ext}").stat().st_size > 1000
     metrics = json.loads((tmp_path / "metrics.json").read_text())
-    assert metrics == json.loads(json.dumps(result)) and set(metrics["methods"]) == set(methods)
+    assert metrics == strict_json(json.loads(json.dumps(result))) and set(metrics["methods"]) == set(methods)
     for w in metrics["wins"].values():           # every win count comes with its interval
         assert 0 <= w["win_rate_ci_low"] <= w["win_rate"] <= w["win_rate_ci_high"] <= 1
     for r in metrics["ratios"].values():

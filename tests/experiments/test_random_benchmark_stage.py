@@ -43,7 +43,7 @@ def test_random_stage_statistics_anytime_and_targets(tmp_path):
             "cmaes_time_to_reach_best_over_best_runtime", "cmaes_runtime_over_hierarchical",
             "graph_worse_at_best_runtime", "all_hierarchical_routes_verified"} <= set(rt)
     for v in rt.values():
-        assert v["met"] == (np.isfinite(v["measured"]) and (v["measured"] >= float(v["goal"].split()[1])
+        assert v["met"] == (v["measured"] is not None and np.isfinite(v["measured"]) and (v["measured"] >= float(v["goal"].split()[1])
                             if v["goal"].startswith(">=") else v["measured"] <= float(v["goal"].split()[1])))
     # the Markdown section is rendered from these metrics: every win count it quotes is theirs
     from pipeline.reporting.benchmark_text import render_benchmark_sections
