@@ -107,11 +107,11 @@ def test_peak_sampler_sees_a_large_allocation():
         wait_for_sample(time.perf_counter())
         t1 = time.perf_counter()
         del a
-        wait_for_sample(time.perf_counter() + 0.02)
-        t2 = time.perf_counter()
+        t_freed = time.perf_counter()
+        wait_for_sample(t_freed)
     peak_alloc, _ = mem.window(t0, t1)
-    base, _ = mem.window(t1 + 0.02, t2)
-    assert peak_alloc - base >= 30.0
+    freed = [s[1] for s in mem.samples if s[0] > t_freed]    # samples taken after the array was freed
+    assert freed and peak_alloc - min(freed) >= 30.0
 
 
 def test_arctic_large_disabled_writes_how_to_enable(tmp_path, monkeypatch):
