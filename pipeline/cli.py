@@ -282,4 +282,6 @@ def main(argv: list[str] | None = None) -> int:
 
             traceback.print_exc()
         print(f"error: {msg}", file=sys.stderr)
+        if interrupts.interrupted():
+            interrupts.reported()
         return code

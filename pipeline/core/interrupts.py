@@ -22,14 +22,17 @@ from __future__ import annotations
 import signal
 import threading
 
-__all__ = ["install", "check", "guarded", "interrupted", "received", "reset", "SIGNALS", "INTERRUPT_STATUSES"]
+__all__ = ["install", "check", "guarded", "interrupted", "received", "reset", "track_temp", "untrack_temp",
+           "reported", "SIGNALS", "INTERRUPT_STATUSES"]
 
 #: The signals that interrupt a command.
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 _received: int | None = None
 _raised = False
-_seen = threading.Event()
+_exited = threading.Event()         # never set: the relay's grace period always runs out if alive
+_reported = threading.Event()
+_temps: set[str] = set()
 #: Seconds a solve in C++ gets to return after a signal before the process exits 130 itself.
 GRACE_S = 5.0
 _relay_started = False
@@ -37,7 +40,6 @@ _relay_started = False
 
 def _handler(signum, frame):
     global _received, _raised
-    _seen.set()                     # Python is in control again: the error boundary will exit
     _received = _received or signum
     if not _raised:                 # a second signal during the shutdown is not raised again
         _raised = True
@@ -48,11 +50,15 @@ def _relay_sigterm(fd: int) -> None:
     """Make a signal end the process even while code runs in C++.
 
     Python runs a signal's handler only between bytecodes, so a signal would wait
-    until a long IPOPT or SCIP solve ends. This thread is woken at once by the
-    signal wakeup fd that Python's C-level handler writes to; it records the signal,
-    turns SIGTERM into SIGINT (SCIP stops on SIGINT by itself, CasADi polls it in
-    some solves), and if Python has not regained control within :data:`GRACE_S`
-    it writes ``error: interrupted`` and exits 130 itself.
+    until a long IPOPT or SCIP solve ends; and a ``KeyboardInterrupt`` raised in a
+    Python function that C++ called back (CasADi's SWIG layer converting an array
+    while an expression is built) is swallowed there. This thread is woken at once
+    by the signal wakeup fd that Python's C-level handler writes to; it records the
+    signal, turns SIGTERM into SIGINT (SCIP stops on SIGINT by itself, CasADi polls
+    it in some solves), and if the process is still running :data:`GRACE_S` later
+    it removes the temporary files of outputs being written (:func:`track_temp`),
+    writes ``error: interrupted`` (unless the error boundary already did) and exits
+    130 itself.
     """
     import os
 
@@ -70,12 +76,33 @@ def _relay_sigterm(fd: int) -> None:
             _received = b[0]        # recorded even if a solver consumes the signal before Python sees it
         if b[0] == signal.SIGTERM:
             os.kill(os.getpid(), signal.SIGINT)
-        if not _seen.wait(GRACE_S):
-            # a solve in C++ that polls no signal (IPOPT inside CasADi does not always) would
-            # run to its end: nothing has been written yet (outputs are written after planning,
-            # atomically), so end here with the boundary's line and code; workers die with us
-            os.write(2, b"error: interrupted\n")
+        if not _exited.wait(GRACE_S):
+            # still running: a solve in C++ that polls no signal, or an interrupt some layer
+            # swallowed. Nothing finished has been written after the signal (outputs are
+            # renamed into place only after interrupts.check()); half-written ones go now
+            for tmp in list(_temps):
+                try:
+                    os.unlink(tmp)
+                except OSError:
+                    pass
+            if not _reported.is_set():
+                os.write(2, b"error: interrupted\n")
             os._exit(130)
+
+
+def track_temp(path) -> None:
+    """Record ``path`` as an output being written (removed if the process must exit at once)."""
+    _temps.add(str(path))
+
+
+def untrack_temp(path) -> None:
+    """``path`` was renamed into place or removed."""
+    _temps.discard(str(path))
+
+
+def reported() -> None:
+    """The error boundary has written the interrupt's line (the relay does not repeat it)."""
+    _reported.set()
 
 
 def install() -> None:
@@ -130,7 +157,7 @@ def reset() -> None:
     """Forget a recorded signal (tests; a process that handled the interrupt and goes on)."""
     global _received, _raised
     _received, _raised = None, False
-    _seen.clear()
+    _reported.clear()
 
 
 def guarded(solve, *args, **kwargs):

@@ -129,6 +129,7 @@ def atomic_path(path: str | Path):
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix or ".tmp", dir=path.parent)
     os.close(fd)
+    interrupts.track_temp(tmp)          # removed by the interrupt relay if the process must exit at once
     try:
         yield Path(tmp)
         interrupts.check()              # nothing is renamed into place after SIGINT / SIGTERM
@@ -139,6 +140,8 @@ def atomic_path(path: str | Path):
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+    finally:
+        interrupts.untrack_temp(tmp)
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:
