@@ -28,7 +28,7 @@ BACKENDS = ("processes", "dask")
 
 
 def check_backend(backend: str) -> str:
-    """``backend`` if it is one of :data:`BACKENDS`; otherwise a :class:`PipelineError` naming it."""
+    """``backend`` if it is one of :data:`BACKENDS`; otherwise a :class:`~pipeline.core.errors.PipelineError` naming it."""
     if backend not in BACKENDS:
         from ..core.errors import PipelineError
 

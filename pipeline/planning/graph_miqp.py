@@ -51,25 +51,23 @@ def solve_miqp(
 ) -> GraphPathResult:
     """Globally optimal path from the mixed-integer formulation of Dutta et al. (cvxpy + SCIP).
 
-    Variables
-    ---------
-    ``z_ij`` binary for each directed arc (both directions of every edge,
+    Notes
+    -----
+    **Variables.** ``z_ij`` binary for each directed arc (both directions of every edge,
     except arcs into ``start`` or out of ``goal``, which are fixed to 0 by
     omission); MTZ order ``u_i`` in [0, n-1]; estimator weights ``alpha``
     (n, m).
 
-    Constraints
-    -----------
+    **Constraints.**
+
     * one arc out of start, one into goal; ``in(i) = out(i) <= 1`` elsewhere;
     * ``sum d_ij z_ij <= B``;
     * Miller-Tucker-Zemlin: ``u_j >= u_i + 1 - n (1 - z_ij)``, ``u_start = 0``;
     * big-M linking ``|alpha_ij| <= M_j y_i``, with ``y_start = 1`` and
-      ``y_i = in(i)`` (the visited indicator) otherwise; see :func:`_big_m`
+      ``y_i = in(i)`` (the visited indicator) otherwise; see ``_big_m``
       for how ``M_j`` is derived from the data.
 
-    Objective
-    ---------
-    ``sum_j w_j (alpha_j^T C alpha_j - 2 b_j^T alpha_j + v_j)`` with
+    **Objective.** ``sum_j w_j (alpha_j^T C alpha_j - 2 b_j^T alpha_j + v_j)`` with
     ``C = K_VV + s_eps^2 I``, ``b_j = K_{V, t_j}``, ``v_j = k(t_j, t_j)``. For a
     fixed visited set the minimum over ``alpha`` is ``v_j - b_S^T C_SS^-1 b_S``,
     the posterior variance, so the optimum is the posterior trace. It is

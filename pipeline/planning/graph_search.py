@@ -198,7 +198,7 @@ class GraphProblem:
 
 
 def setup_problem(graph, kernel, test_points, start, goal, budget, weights=None) -> GraphProblem:
-    """Validate inputs and raise :class:`GraphError` if no path fits the budget."""
+    """Validate inputs and raise :class:`~pipeline.core.graph.GraphError` if no path fits the budget."""
     v, _, _ = check_graph(graph)
     start = check_vertex(graph, start, "start")
     goal = check_vertex(graph, goal, "goal")
@@ -233,7 +233,7 @@ class TraceOracle:
     """Weighted posterior trace of arbitrary vertex subsets, cached by bitmask.
 
     Precomputes ``C = K_VV + s_eps^2 I`` (n, n) and ``G = K_VT diag(w) K_TV`` (n, n), so
-    ``f(S) = sum_j w_j v_j - Tr(C_SS^-1 G_SS)`` costs O(|S|^3), independent of m.
+    ``f(S) = sum_j w_j v_j - Tr(C_SS^-1 G_SS)`` costs ``O(|S|^3)``, independent of m.
     """
 
     def __init__(self, prob: GraphProblem):
@@ -448,7 +448,7 @@ def rollout_path(prob: GraphProblem, oracle: TraceOracle, beam_width: int = BEAM
 
     Partial paths grow one edge at a time; each child ``P + w`` is scored by the
     trace of its rollout, ``P + w`` completed by a shortest path to the goal that
-    avoids ``P`` (:class:`_Completer`; children without one within the budget are
+    avoids ``P`` (``_Completer``; children without one within the budget are
     dropped), and the ``beam_width`` best distinct children go on. Every rollout is
     a feasible path; the best is returned as ``(path, trace, rollouts)``. The
     shortest path is the first candidate. Stops early at ``deadline``
@@ -520,8 +520,8 @@ def branch_and_bound(
         first; ``"depth_first"``: depth-first from the shortest path. Children are
         pushed best bound first.
 
-    Method
-    ------
+    Notes
+    -----
     A node is a partial path ``(start, ..., c)`` of length ``L``; with remaining
     budget ``r = B - L``:
 
@@ -539,7 +539,7 @@ def branch_and_bound(
 
     The search is exact up to ``PRUNE_RTOL`` relative. ``stats`` holds the node
     counts and bounds; ``gap`` is ``(incumbent - min open bound) / incumbent``.
-    Raises :class:`GraphError` on invalid input or if no path fits the budget.
+    Raises :class:`~pipeline.core.graph.GraphError` on invalid input or if no path fits the budget.
     """
     if search not in SEARCHES:
         raise GraphError(f"unknown graph search {search!r}; choose one of {list(SEARCHES)}")
@@ -821,7 +821,7 @@ def solve_graph_stage(
 
     ``method`` is one of :data:`GRAPH_METHODS`: ``"bnb"`` (:func:`branch_and_bound`,
     anytime), ``"bnb_dfs"`` (depth first from the shortest path) or ``"miqp"``
-    (:func:`pipeline.planning.graph_miqp.solve_miqp`). Raises :class:`GraphError`
+    (:func:`pipeline.planning.graph_miqp.solve_miqp`). Raises :class:`~pipeline.core.graph.GraphError`
     if a point has no vertex within ``snap_tol``, the method is unknown, or no
     path fits the budget.
     """

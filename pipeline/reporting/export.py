@@ -29,7 +29,7 @@ from ..core.scenario import Scenario
 from .routefiles import CruisePlan, CruiseSettings, VerifiedRoute, cruise_plan, verify_for_export
 
 __all__ = ["FORMATS", "EXPORT_FORMATS", "ExportError", "format_for_path", "verify_for_export", "cruise_plan",
-           "CruiseSettings", "render", "export_route", "write_export", "write_route_files", "route_to_geojson",
+           "FileFormat", "render", "export_route", "write_export", "write_route_files", "route_to_geojson",
            "describe_files"]
 
 
@@ -131,7 +131,7 @@ def route_to_geojson(route: dict, scenario: Scenario) -> dict:
 
     The polyline vertices exactly (through ``scenario.crs`` and ``scale``) and
     one Point per measurement; the properties are the certified ones, with
-    the verdict. :class:`RouteError` when the scenario has no CRS or a
+    the verdict. :class:`~pipeline.core.routes.RouteError` when the scenario has no CRS or a
     position has no valid lon/lat.
     """
     from .routefiles.geo import lonlat_transform

@@ -10,7 +10,21 @@ of :mod:`pipeline.arctic` and writes its outputs atomically.
 
 Files (``out_dir`` = ``data/processed/arctic``, ``metrics_dir`` = ``metrics/arctic``):
 
-===================================  ====================================================="""
+============================================  ===============================================================
+``frame.json``                                CRS, scale, domain rectangle, planning grid, region
+``obstacles.json``                            convex pieces (planning units) + decomposition report
+``obstacles.geojson``                         the same pieces in lon/lat; ``land.geojson`` the true land
+``roadmap.json``                              roadmap vertices / edges (start = 0, goal = 1)
+``importance.nc``                             importance field I and its density over free space
+``test_points.json``                          m test points drawn from the density (objective ``trace``)
+``objective_nodes.json``                      quadrature nodes and weights (objective ``weighted_variance``)
+``cases/<case>/seaice.nc``                    the case's normalised sea-ice field on the source grid
+``cases/<case>/truth.nc``                     the case's truth on the planning grid (NaN on land)
+``cases/<case>/scenarios/<setting>.yaml``     one scenario per setting (:mod:`pipeline.core.scenario` schema)
+``<metrics_dir>/{obstacles,roadmap}.json``    the land pieces' and the roadmap's metrics
+``<metrics_dir>/{gp,scenarios}/<case>.json``  the case's GP fit and scenario metrics
+============================================  ===============================================================
+"""
 from __future__ import annotations
 
 import time

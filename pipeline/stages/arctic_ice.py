@@ -11,13 +11,15 @@ setting, the land pieces and the land roadmap; writes (``ice_dir`` =
 ``ice_nogo.nc``         concentration, water, unknown and no-go cells (the raster
                         the verifier reads for the ice check)
 ``obstacles_ice.json``  the convex ice pieces (planning units) + report
-``roadmap_ice.json``  the roadmap over the water left by land and ice
-``scenario_ice.yaml`` the ice-limited scenario: the land scenario's test points,
-                      kernel, sampling and objective, land + ice pieces, the ice
-                      roadmap, the budget rule on its shortest path;
-                      ``meta.ice_check`` makes the verifier read the raster
-``metrics/arctic_ice.json``, ``reports/arctic_ice/ice_map.{pdf,png}``
-====================  ===================================================
+``roadmap_ice.json``    the roadmap over the water left by land and ice
+``scenario_ice.yaml``   the ice-limited scenario: the land scenario's test points,
+                        kernel, sampling and objective, land + ice pieces, the ice
+                        roadmap, the budget rule on its shortest path;
+                        ``meta.ice_check`` makes the verifier read the raster
+======================  ==========================================================
+
+and ``metrics/arctic_ice.json``, ``reports/arctic_ice/ice_map.{pdf,png}``.
+
 Start or goal in no-go ice, or no water path left, stop the stage with one line.
 """
 from __future__ import annotations

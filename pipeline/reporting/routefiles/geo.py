@@ -15,7 +15,7 @@ import numpy as np
 from ...core.routes import RouteError
 from ...core.scenario import Scenario
 
-__all__ = ["PositionError", "lonlat_transform", "normalise_lon", "NM_M", "geodesic_nm"]
+__all__ = ["PositionError", "lonlat_transform", "normalise_lon", "NM_M", "MAX_SCALE_DISTORTION", "geodesic_nm"]
 
 #: One international nautical mile in metres.
 NM_M = 1852.0
@@ -45,7 +45,7 @@ def _distortion(crs, lon: np.ndarray, lat: np.ndarray) -> np.ndarray:
 def lonlat_transform(scenario: Scenario):
     """A function mapping planning points (n, 2) to checked lon/lat (n, 2) degrees for ``scenario``.
 
-    Raises :class:`RouteError` when the scenario has no CRS or an unusable one,
+    Raises :class:`~pipeline.core.routes.RouteError` when the scenario has no CRS or an unusable one,
     and (from the returned function) :class:`PositionError` for positions
     outside the rules of the module docstring.
     """

@@ -73,7 +73,7 @@ class CruiseSettings:
 
     @classmethod
     def make(cls, speed_knots, departure, vessel_name, portside_xtd_nm, starboard_xtd_nm) -> "CruiseSettings":
-        """Checked settings; :class:`RouteError` for a non-positive speed or limit or a bad time."""
+        """Checked settings; :class:`~pipeline.core.routes.RouteError` for a non-positive speed or limit or a bad time."""
         if not (isinstance(speed_knots, (int, float)) and 0 < float(speed_knots) < float("inf")):
             raise RouteError(f"ship speed must be > 0 knots, got {speed_knots!r}")
         for k, v in (("portside_xtd_nm", portside_xtd_nm), ("starboard_xtd_nm", starboard_xtd_nm)):

@@ -17,6 +17,7 @@ from .plan import CruisePlan, iso_utc
 
 __all__ = ["schedule_rows", "schedule_csv", "schedule_tex", "degrees_minutes", "SCHEDULE_COLUMNS"]
 
+#: The columns of the station schedule, in order.
 SCHEDULE_COLUMNS = ("station", "lat", "lon", "lat_dm", "lon_dm", "arrival_utc", "leg_nm", "cumulative_nm",
                     "speed_kn", "transit_h")
 
