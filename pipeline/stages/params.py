@@ -29,7 +29,7 @@ from ..core.errors import PipelineError
 from ..core.paths import PROJECT_ROOT, resolve_data_dir
 from ..planning.params import MethodName, PlannerParams
 
-__all__ = ["ParamsError", "Params", "BenchmarkSyntheticParams", "ArcticPlanParams", "ArcticSummaryParams",
+__all__ = ["ParamsError", "Params", "ParallelStageParams", "ClusterStageParams", "PlannerStageParams", "BenchmarkSyntheticParams", "ArcticPlanParams", "ArcticSummaryParams",
            "ArcticSweepParams", "ArcticIceParams", "ReportParams", "BenchmarkRandomParams", "StatisticsParams", "RestrictedParams",
            "ReplanParams", "load_params",
            "params_from_dict", "data_dir", "restrict"]
@@ -43,7 +43,35 @@ class ParamsError(PipelineError, ValueError):
 Backend = Literal["processes", "dask"]
 
 
-class BenchmarkSyntheticParams(StrictModel):
+class ParallelStageParams(StrictModel):
+    """Base of the stage sections that plan many routes at once
+    (:func:`~pipeline.experiments.runner.run_pairs`).
+
+    Every stage section names its outputs the same way: ``out_dir`` (data outputs:
+    routes, scenarios, ``results.csv``), ``report_dir`` (tables and figures) and
+    ``metrics`` (the stage's metrics JSON file); each stage sets their defaults.
+    """
+
+    #: plans at once (worker processes, or dask tasks).
+    n_jobs: Int = Field(2, ge=1, le=64)
+    backend: Backend = "processes"
+
+
+class ClusterStageParams(ParallelStageParams):
+    """A :class:`ParallelStageParams` stage that may also run on a named dask cluster."""
+
+    #: dask scheduler address (``tcp://host:8786``); null: a local cluster.
+    scheduler: Optional[str] = None
+
+
+class PlannerStageParams(StrictModel):
+    """Base of the stage sections that plan with their own planner params on top of the shared ones."""
+
+    #: planner params for this stage only, merged over the top-level sections (validated at load).
+    overrides: dict[str, Any] = {}
+
+
+class BenchmarkSyntheticParams(ClusterStageParams, PlannerStageParams):
     """Stage ``benchmark_synthetic``: every method on seeded instances of the fixed map."""
 
     map: str = "data/scenarios/synthetic_cluttered.yaml"
@@ -57,10 +85,6 @@ class BenchmarkSyntheticParams(StrictModel):
                                        "direct_ipopt", "cmaes", "direct_ipopt_warm", "cmaes_warm",
                                        "hierarchical_no_allocation", "hierarchical_no_pruning",
                                        "hierarchical_no_graph"], min_length=1)
-    n_jobs: Int = Field(2, ge=1, le=64)
-    backend: Backend = "processes"
-    #: dask scheduler address; null: a local cluster.
-    scheduler: Optional[str] = None
     out_dir: str = "data/processed/synthetic"
     report_dir: str = "reports/synthetic"
     metrics: str = "metrics/benchmark_synthetic.json"
@@ -69,8 +93,6 @@ class BenchmarkSyntheticParams(StrictModel):
     direct_candidates: Int = Field(4, ge=1, le=100)
     #: hierarchical must be at least this many times faster (median runtime).
     speedup_targets: dict[str, Float] = {"direct_ipopt": 10.0, "cmaes": 20.0}
-    #: planner params for this stage only, merged over the top-level sections.
-    overrides: dict[str, Any] = {}
 
     @model_validator(mode="after")
     def _scenario_bounds(self):
@@ -84,7 +106,7 @@ class BenchmarkSyntheticParams(StrictModel):
 Budget = Annotated[Float, Field(gt=0)]
 
 
-class ArcticPlanParams(StrictModel):
+class ArcticPlanParams(ParallelStageParams, PlannerStageParams):
     """Stage ``arctic_plan@CASE``: every method on each setting's scenario of the case at every budget,
     each route sailed ``n_cruises`` times."""
 
@@ -102,8 +124,6 @@ class ArcticPlanParams(StrictModel):
     noise_seed: Int = Field(0, ge=0)
     #: bootstrap resamples of the paired intervals (seeded by noise_seed).
     n_boot: Int = Field(2000, ge=100, le=1_000_000)
-    n_jobs: Int = Field(2, ge=1, le=64)
-    backend: Backend = "processes"
     #: routes in ``<out_dir>/<case>``, tables and figures in ``<report_dir>/<case>``, metrics in
     #: ``<metrics_dir>/<case>.json``.
     out_dir: str = "data/processed/arctic/plans"
@@ -145,7 +165,7 @@ class ArcticSummaryParams(StrictModel):
     min_below_prior: Float = Field(0.25, ge=0, le=1)
 
 
-class ArcticSweepParams(StrictModel):
+class ArcticSweepParams(ClusterStageParams, PlannerStageParams):
     """Stage ``arctic_sweep``: hierarchical and graph on one case and setting over more budgets."""
 
     case: str = "april"
@@ -154,13 +174,9 @@ class ArcticSweepParams(StrictModel):
     #: planning units (100 km).
     budgets: list[Budget] = Field([25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0],
                                   min_length=1, max_length=200)
-    n_jobs: Int = Field(2, ge=1, le=64)
-    backend: Backend = "processes"
-    scheduler: Optional[str] = None
     out_dir: str = "data/processed/arctic/sweep"
     report_dir: str = "reports/arctic_sweep"
     metrics: str = "metrics/arctic_sweep.json"
-    overrides: dict[str, Any] = {}
 
 
 class ReportParams(StrictModel):
@@ -221,7 +237,7 @@ class ReplanParams(StrictModel):
 LayoutKinds = dict[Literal["cluttered", "sparse", "open"], Annotated[Int, Field(ge=0, le=100)]]
 
 
-class BenchmarkRandomParams(StrictModel):
+class BenchmarkRandomParams(ParallelStageParams, PlannerStageParams):
     """Stage ``benchmark_random``: every method on instances of random layouts.
 
     Three disjoint seed ranges, one per role: every tuned parameter is chosen on
@@ -249,12 +265,9 @@ class BenchmarkRandomParams(StrictModel):
                                        "hierarchical_no_graph"], min_length=1)
     #: run only when their package is importable (sgptools: pip install -e ".[peers]").
     optional_methods: list[MethodName] = ["sgptools"]
-    n_jobs: Int = Field(2, ge=1, le=64)
-    backend: Backend = "processes"
     out_dir: str = "data/processed/random"
     report_dir: str = "reports/random"
     metrics: str = "metrics/benchmark_random.json"
-    overrides: dict[str, Any] = {}
 
     @model_validator(mode="after")
     def _disjoint(self):
@@ -307,11 +320,11 @@ class ScalingTargets(StrictModel):
     graph_time_s: Float = Field(60.0, gt=0)
 
 
-class BenchmarkScalingParams(StrictModel):
+class BenchmarkScalingParams(ClusterStageParams, PlannerStageParams):
     """Stage ``benchmark_scaling``: runtime and peak memory of each hierarchical stage against
     roadmap vertices, obstacles, test points and measurements, each varied alone."""
 
-    #: ``default``: the sizes of ``sizes`` (minutes); ``full``: those of ``full_sizes`` (the issue's
+    #: ``default``: the sizes of ``sizes`` (minutes); ``full``: those of ``full_sizes`` (the full
     #: ranges, about an hour on two cores).
     preset: Literal["default", "full"] = "default"
     sizes: dict[ScalingAxis, list[Annotated[Int, Field(ge=2, le=10_000)]]] = {
@@ -323,9 +336,6 @@ class BenchmarkScalingParams(StrictModel):
     #: seeds per size (instances scaling_..._s<seed>, seeds seed, seed + 1, ...).
     n_seeds: Int = Field(2, ge=1, le=100)
     seed: Int = Field(0, ge=0)
-    n_jobs: Int = Field(2, ge=1, le=64)
-    backend: Backend = "processes"
-    scheduler: Optional[str] = None
     out_dir: str = "data/processed/scaling"
     report_dir: str = "reports/scaling"
     metrics: str = "metrics/benchmark_scaling.json"
@@ -349,7 +359,7 @@ class ArcticLargeTargets(StrictModel):
     max_memory_mb: Float = Field(4096.0, gt=0)
 
 
-class ArcticLargeParams(StrictModel):
+class ArcticLargeParams(PlannerStageParams):
     """Stage ``arctic_large``: Baffin Bay to the Beaufort Sea on the Natural Earth 10m coastline."""
 
     #: off by default (minutes of coastline work); ``dvc exp run -S arctic_large.enabled=true``.
@@ -421,9 +431,11 @@ class Params(PlannerParams):
     arctic_large: ArcticLargeParams = ArcticLargeParams()
 
 
-#: Sections whose ``overrides`` are planner params to validate at load time.
-_OVERRIDE_SECTIONS = ("benchmark_synthetic", "benchmark_random", "arctic_plan", "arctic_sweep", "benchmark_scaling",
-                      "arctic_large")
+def _override_sections() -> tuple[str, ...]:
+    """The sections whose ``overrides`` are planner params to validate at load time: every
+    :class:`PlannerStageParams` section of :class:`Params`."""
+    return tuple(name for name, f in Params.model_fields.items()
+                 if isinstance(f.annotation, type) and issubclass(f.annotation, PlannerStageParams))
 
 
 def _yaml_mapping(path: Path) -> dict:
@@ -448,7 +460,7 @@ def params_from_dict(d: dict, source: str = "params") -> Params:
         params = Params.model_validate(d or {})
     except ValidationError as exc:
         raise ParamsError(describe_validation_error(exc, source, Params).split("\n")[0]) from None
-    for sec in _OVERRIDE_SECTIONS:
+    for sec in _override_sections():
         ov = getattr(params, sec).overrides
         try:
             params.with_overrides(ov)
