@@ -12,7 +12,8 @@ import math
 from .styles import method_label
 from .tables import PAPER_ARCTIC
 
-__all__ = ["fmt_interval", "fmt_percent", "estimation_rows", "summary_rows", "error_rows", "best_variant"]
+__all__ = ["fmt_interval", "fmt_percent", "estimation_rows", "summary_rows", "error_rows", "best_variant",
+           "near_error_share"]
 
 
 def fmt_interval(v: float, lo: float, hi: float, digits: int = 4) -> str:
@@ -29,6 +30,12 @@ def fmt_percent(rel: float, lo: float | None = None, hi: float | None = None) ->
     if lo is None or hi is None:
         return f"{100 * rel:+.1f}%"
     return f"{100 * rel:+.1f}% [{100 * lo:+.1f}, {100 * hi:+.1f}]"
+
+
+def near_error_share(error_split: dict) -> float:
+    """The share of a map's weighted squared error within two length scales of the stations
+    (the complement of the plan metrics' ``far_error_share``)."""
+    return 1.0 - error_split["far_error_share"]
 
 
 def best_variant(plans_at_budget: dict) -> str | None:
@@ -98,7 +105,7 @@ def error_rows(case_result: dict) -> list[dict]:
                 out.append({
                     "setting": st_name, "budget (km)": f"{r['budget_km']:.0f}", "method": method_label(m),
                     "weight within 2 l of stations": f"{100 * es['near_weight_share']:.1f}%",
-                    "squared error within 2 l": f"{100 * (1 - es['far_error_share']):.1f}%",
+                    "squared error within 2 l": f"{100 * near_error_share(es):.1f}%",
                     "squared error beyond 2 l": f"{100 * es['far_error_share']:.1f}%",
                     "prior-map error no route of this budget can bring within 2 l (bound)":
                         f"{100 * bound['untouchable_share']:.1f}%",

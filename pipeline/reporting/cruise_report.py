@@ -17,10 +17,11 @@ from __future__ import annotations
 
 import math
 
-from .arctic_tables import best_variant, error_rows, estimation_rows, fmt_interval, fmt_percent, summary_rows
+from .arctic_tables import (best_variant, error_rows, estimation_rows, fmt_interval, fmt_percent, near_error_share,
+                            summary_rows)
 from .styles import method_label
 
-__all__ = ["report_blocks", "results_blocks", "target_rows", "resource_rows"]
+__all__ = ["report_blocks", "results_blocks", "target_rows", "resource_rows", "replan_changes", "derived_values"]
 
 
 def _lat(v) -> str:
@@ -63,6 +64,34 @@ def resource_rows(resources: list[dict]) -> tuple[list[dict], float]:
              "load average": f"{r.get('load_average_1min', math.nan):.2f}"} for r in resources]
     total = float(sum(r.get("wall_s", 0.0) for r in resources))
     return rows, total
+
+
+def replan_changes(rp: dict) -> dict:
+    """Relative changes of the replanned cruise against the non-adaptive plan (fractions, nan when the
+    reference is missing or zero): ``J_change`` of J given the stations, ``wrmse_change`` of the final
+    weighted RMSE."""
+    def rel(a, b):
+        return (rp[a] - rp[b]) / rp[b] if rp.get(b) else math.nan
+
+    return {"J_change": rel("J_stations_replanned", "J_nonadaptive"),
+            "wrmse_change": rel("final_wrmse_replanned", "final_wrmse_nonadaptive")}
+
+
+def derived_values(inputs: dict) -> dict:
+    """The numbers the report and ``docs/results.md`` print that no other stage's metrics hold, computed
+    here from them: the replanned cruise's relative changes (:func:`replan_changes`), the total wall
+    time of the stages (:func:`resource_rows`) and, per case, setting, budget and method, the share of
+    the weighted squared error near the stations
+    (:func:`~pipeline.reporting.arctic_tables.near_error_share`). The report stage writes them to its
+    metrics, so every printed number can be traced to a metrics file."""
+    near = {c: {st: {b: {m: near_error_share(r["error_split"]) for m, r in plans.items() if "error_split" in r}
+                     for b, plans in sres["plans"].items()}
+                for st, sres in res["settings"].items()}
+            for c, res in inputs["cases"].items()}
+    out = {"total_wall_s": resource_rows(inputs.get("resources", []))[1], "near_error_share": near}
+    if inputs.get("replan"):
+        out["replan"] = replan_changes(inputs["replan"])
+    return out
 
 
 def _arctic_targets(summary: dict) -> list[str]:
@@ -226,9 +255,8 @@ def _ice_replan_blocks(inputs: dict, with_figures: bool) -> list:
     rp = inputs.get("replan")
     if rp:
         blocks.append(("h2", "Replanning at sea"))
-        rel_j = (rp["J_stations_replanned"] - rp["J_nonadaptive"]) / rp["J_nonadaptive"] if rp.get("J_nonadaptive") else math.nan
-        rel_w = ((rp["final_wrmse_replanned"] - rp["final_wrmse_nonadaptive"]) / rp["final_wrmse_nonadaptive"]
-                 if rp.get("final_wrmse_nonadaptive") else math.nan)
+        ch = replan_changes(rp)
+        rel_j, rel_w = ch["J_change"], ch["wrmse_change"]
         blocks.append(("p", f"The cruise simulated leg by leg ({rp.get('stations_per_leg')} stations per leg), the "
                             f"rest replanned from the ship's position with the budget left after each leg: executed "
                             f"track {rp.get('executed_length_km', math.nan):.0f} km of "

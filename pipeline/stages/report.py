@@ -2,7 +2,12 @@
 
 Reads the metrics and figure files of the other stages, found through their own
 params sections, and hands them to :mod:`pipeline.reporting.cruise_report`;
-nothing is typed by hand.
+nothing is typed by hand. ``metrics/report.json`` holds, besides the output paths,
+everything the pages print that is no other stage's metric: the numbers computed from
+the metrics (:func:`~pipeline.reporting.cruise_report.derived_values`), the params
+context (region, sampling settings), the machine and the paper's reference values, so
+every number of ``docs/results.md`` can be traced to a file in ``metrics/``
+(``tests/reporting/test_results_numbers.py``).
 """
 from __future__ import annotations
 
@@ -95,8 +100,9 @@ def collect_inputs(params: Params) -> dict:
 
 def run_report(params: Params) -> dict:
     """Stage ``report`` (see the module docstring)."""
-    from ..reporting.cruise_report import report_blocks, results_blocks
+    from ..reporting.cruise_report import derived_values, report_blocks, results_blocks
     from ..reporting.report import render_html, render_markdown
+    from ..reporting.tables import PAPER_ARCTIC
 
     cfg = params.report
     inputs = collect_inputs(params)
@@ -107,7 +113,8 @@ def run_report(params: Params) -> dict:
     atomic_write_text(res_path, render_markdown(results_blocks(inputs), res_path.parent))
     n_fig = sum(1 for b in blocks if b[0] == "figure")
     out = {"markdown": cfg.out_md, "html": cfg.out_html, "results": cfg.results_md, "n_figures": n_fig,
-           "html_bytes": html_path.stat().st_size}
+           "html_bytes": html_path.stat().st_size, "derived": derived_values(inputs),
+           "context": {k: inputs[k] for k in ("region", "settings", "machine")}, "paper_arctic": PAPER_ARCTIC}
     write_json(_path(cfg.metrics), out)
     print(f"report: {md_path}, {html_path} ({n_fig} figures, {out['html_bytes'] / 1e6:.1f} MB) and {res_path}")
     return out
