@@ -5,7 +5,7 @@ Each ``--variant NAME=JSON`` runs ``--method`` (default ``hierarchical_polish``)
 those planner overrides over params.yaml; ``--baselines`` (run once, cached in
 ``--out``) are the reference for the win rates. Prints median J, median runtime,
 verified count and win rates against CMA-ES and graph-only, overall and per layout
-kind. Used to choose the ``polish`` defaults (README, *Random layouts*).
+kind. Used to choose the ``polish`` defaults (`docs/benchmarks.md`).
 
     python benchmarks/tune_polish.py --variant default='{}' \\
         --variant coupled='{"polish": {"start": "coupled"}}' [--out /tmp/tune_polish]

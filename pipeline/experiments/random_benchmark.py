@@ -76,7 +76,7 @@ def _target(measured, op, goal) -> dict:
 
 
 def check_random_targets(rows: list[dict], kinds: dict) -> dict:
-    """The issue's targets on the benchmark rows (one row per instance and method).
+    """The random-layout benchmark's targets on its rows (one row per instance and method).
 
     ``kinds`` maps instance index -> layout kind. ``rows`` need ``unused_budget``
     for ``hierarchical``. Returns a JSON-ready mapping with measured/goal/met.
