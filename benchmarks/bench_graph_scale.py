@@ -21,6 +21,7 @@ from pipeline.core.graph import snap_to_vertex  # noqa: E402
 from pipeline.experiments.layouts import random_layout  # noqa: E402
 from pipeline.experiments.synthetic import synthetic_instance  # noqa: E402
 from pipeline.planning.graph_search import SEARCHES, branch_and_bound  # noqa: E402
+from pipeline.stages.params import BenchmarkRandomParams  # noqa: E402
 
 
 def main() -> None:
@@ -33,7 +34,7 @@ def main() -> None:
     print(f"load average {os.getloadavg()[0]:.1f}; {a.vertices} vertices, time limit {a.time_limit:g} s")
     for seed in range(a.seeds):
         base = random_layout(seed, size=3.5 * f, n_vertices=a.vertices, n_edges=int(2.8 * a.vertices),
-                             n_obstacles=30, budget=14 * f)
+                             n_obstacles=30, budget=14 * f, n_measurements=BenchmarkRandomParams().n_measurements)
         sc = synthetic_instance(base, 1, n_test_points=350, min_separation=3.0 * f)
         v = sc.graph.vertices
         s, g = snap_to_vertex(v, sc.start, 1e-9), snap_to_vertex(v, sc.goal, 1e-9)

@@ -136,7 +136,7 @@ def graph_path(scenario: Scenario, params: dict) -> list[int]:
     try:
         from pipeline.planning.graph_stage import graph_stage
 
-        return list(graph_stage(scenario, params).path)
+        return list(graph_stage(scenario, params, budget_fraction=1.0).path)
     except ImportError:
         return best_graph_path(scenario)
 
@@ -145,12 +145,16 @@ MAP = Path(__file__).resolve().parent.parent / "data" / "scenarios" / "synthetic
 
 
 def instance(seed: int) -> Scenario:
-    """Benchmark instance ``seed``: the lead's map if present, else :func:`synthetic_like`."""
+    """Benchmark instance ``seed``: the synthetic cluttered map if present, else :func:`synthetic_like`."""
     if MAP.is_file():
         from pipeline.experiments.synthetic import synthetic_instance
         from pipeline.core.scenario import load_scenario
 
-        return synthetic_instance(load_scenario(MAP), seed, n_test_points=35, n_measurements=60)
+        from pipeline.stages.params import BenchmarkSyntheticParams
+
+        b = BenchmarkSyntheticParams()
+        return synthetic_instance(load_scenario(MAP), seed, n_test_points=b.n_test_points,
+                                  n_measurements=b.n_measurements, min_separation=b.min_separation)
     return synthetic_like(seed)
 
 

@@ -52,7 +52,9 @@ def main() -> None:
         insts = random_instances(load_params().benchmark_random, "tuning")
     else:
         base = load_scenario(PROJECT_ROOT / "data/scenarios/synthetic_cluttered.yaml")
-        insts = [synthetic_instance(base, a.first_seed + k) for k in range(a.seeds)]
+        bench = load_params().benchmark_synthetic
+        insts = [synthetic_instance(base, a.first_seed + k, n_test_points=bench.n_test_points,
+                                    min_separation=bench.min_separation) for k in range(a.seeds)]
     graph_obj = np.median([plan(s, "graph", params)["objective"] for s in insts])
     print(f"graph-only median objective: {graph_obj:.2f}")
     print("budget_fraction  eps_rel  median_J  mean_J  verified  median_runtime_s")

@@ -54,7 +54,7 @@ class ObstacleError(PipelineError, ValueError):
 
 # --------------------------------------------------------------------------- loading (I/O)
 
-def load_natural_earth_land(cartopy_dir: str | Path, resolution: str = "50m") -> list:
+def load_natural_earth_land(cartopy_dir: str | Path, resolution: str) -> list:
     """Natural Earth land polygons (lon/lat degrees) from an offline cartopy data dir.
 
     ``cartopy_dir`` is the folder holding ``shapefiles/natural_earth/physical``;
@@ -127,7 +127,7 @@ def fill_holes(geom) -> shapely.MultiPolygon:
     return _polygonal(shapely.union_all(ext)) if ext else shapely.MultiPolygon()
 
 
-def treat_small_islands(land, min_area: float, mode: str = "hull", hull_buffer: float = 0.0):
+def treat_small_islands(land, min_area: float, mode: str, hull_buffer: float = 0.0):
     """Handle islands with area below ``min_area`` (planning units squared).
 
     ``mode="hull"`` replaces each such island by its convex hull buffered by
@@ -149,7 +149,7 @@ def simplify_conservative(
     land,
     tol: float,
     rect: tuple[float, float, float, float],
-    buffer_factors: tuple[float, ...] = (1.0, 1.25, 1.5, 2.0, 3.0),
+    buffer_factors: tuple[float, ...],
     repair: bool = True,
 ) -> tuple[shapely.MultiPolygon, dict]:
     """Simplify ``land`` so that the result still contains it.

@@ -49,9 +49,9 @@ def build_requests(
     dates: Sequence[str] | str,
     area: Sequence[float],
     *,
-    dataset: str = "reanalysis-era5-single-levels",
+    dataset: str,
+    times: Sequence[str],
     variable: str = "sea_ice_cover",
-    times: Sequence[str] = ("12:00",),
     daily_statistic: str = "daily_mean",
 ) -> list[tuple[str, dict, str]]:
     """CDS requests for ``dates`` (a day or [start, end]) over ``area`` [N, W, S, E].

@@ -57,8 +57,8 @@ def unknown_cells(field, frame, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
     return np.isin(code[ok][near][j], UNKNOWN_CODES).reshape(gx.shape)
 
 
-def nogo_mask(sic: np.ndarray, water: np.ndarray, limit: float, unknown: np.ndarray | None = None,
-              unknown_is_nogo: bool = True) -> np.ndarray:
+def nogo_mask(sic: np.ndarray, water: np.ndarray, limit: float, unknown: np.ndarray | None,
+              unknown_is_nogo: bool) -> np.ndarray:
     """(ny, nx) bool: water cells above ``limit``, plus unknown cells if ``unknown_is_nogo``
     (the verifier's rule, :func:`pipeline.core.ice_check.nogo_cells`).
 
@@ -85,8 +85,7 @@ def ice_region(mask: np.ndarray, xs: np.ndarray, ys: np.ndarray, h: float, buffe
 
 
 def build_ice_pieces(mask: np.ndarray, xs: np.ndarray, ys: np.ndarray, h: float, buffer: float,
-                     simplify_tol: float, rect, buffer_factors=(1.0, 1.25, 1.5, 2.0, 3.0),
-                     land_pieces=()) -> tuple[list[np.ndarray], dict]:
+                     simplify_tol: float, rect, buffer_factors, land_pieces=()) -> tuple[list[np.ndarray], dict]:
     """Convex no-go ice pieces (CCW (k, 2) arrays) and a report.
 
     The buffered no-go region is simplified conservatively (the result contains

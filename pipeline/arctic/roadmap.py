@@ -288,20 +288,23 @@ def build_roadmap(
     start: np.ndarray,
     goal: np.ndarray,
     *,
-    scheme: str = "geodesic",
-    n_vertices: int = 36,
-    spacing: float = 2.0,
-    clearance: float = 0.1,
-    candidate_spacing: float = 0.15,
-    corridor_factor: float = 1.6,
-    max_edge_length: float = 5.0,
-    detour_factor: float = 1.5,
-    max_vertices: int = 45,
-    prune: bool = True,
+    scheme: str,
+    n_vertices: int,
+    spacing: float,
+    clearance: float,
+    candidate_spacing: float,
+    corridor_factor: float,
+    max_edge_length: float,
+    detour_factor: float,
+    max_vertices: int,
+    prune: bool,
+    seed: int,
     region=None,
-    seed: int = 0,
 ) -> Roadmap:
     """Build the roadmap over ``water`` (shapely, planning units) around ``obstacles``.
+
+    The keywords are those of :class:`~pipeline.arctic.params.RoadmapParams` (which
+    holds their defaults; :func:`build_arctic_roadmap` passes them).
 
     ``start`` / ``goal`` (2,) must lie in ``water``; ``obstacles`` are
     :mod:`pipeline.core.geometry` obstacles. ``n_vertices`` (scheme ``geodesic``,
@@ -461,7 +464,7 @@ def reachable_water(frame: PlanningFrame, land, start: np.ndarray, goal: np.ndar
     return comps[found[0]]
 
 
-def build_arctic_roadmap(frame: PlanningFrame, pieces: list[np.ndarray], rp: RoadmapParams, seed: int = 0,
+def build_arctic_roadmap(frame: PlanningFrame, pieces: list[np.ndarray], rp: RoadmapParams, seed: int,
                   true_land=None) -> tuple[Roadmap, dict]:
     """Roadmap over the water reachable from the start; returns ``(roadmap, metrics)``.
 

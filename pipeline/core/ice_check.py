@@ -69,7 +69,7 @@ def load_nogo_raster(spec: dict):
                  spec.get("unknown"))
 
 
-def nogo_cells(sic, water, unknown, limit: float, unknown_is_nogo: bool = True) -> np.ndarray:
+def nogo_cells(sic, water, unknown, limit: float, unknown_is_nogo: bool) -> np.ndarray:
     """(ny, nx) bool: water cells above ``limit`` (and unknown ones if ``unknown_is_nogo``)."""
     with np.errstate(invalid="ignore"):
         bad = water & (sic > limit)

@@ -126,11 +126,13 @@ def roadmap_over_free_space(rng: np.random.Generator, domain: Domain, obstacles,
     return Graph(v, edges)
 
 
-def random_layout(seed: int, kind: str = "cluttered", *, size: float = 3.5, n_vertices: int = 11,
-                  n_edges: int = 22, lengthscale: float = 0.35, variance: float = 10.0,
-                  noise_variance: float = 0.1, budget: float = 14.0, n_measurements: int = 60,
-                  n_obstacles: int | None = None) -> Scenario:
+def random_layout(seed: int, kind: str = "cluttered", *, n_measurements: int, size: float = 3.5,
+                  n_vertices: int = 11, n_edges: int = 22, lengthscale: float = 0.35, variance: float = 10.0,
+                  noise_variance: float = 0.1, budget: float = 14.0, n_obstacles: int | None = None) -> Scenario:
     """Layout ``seed`` of ``kind`` (see :data:`LAYOUT_KINDS`) as a scenario base.
+
+    ``n_measurements`` comes from the calling stage's params section; the other
+    keywords are the layout recipe (the paper's map: 3.5 m square, 11 vertices, ...).
 
     Start, goal and test points are placeholders (the first two roadmap
     vertices, the vertices themselves); :func:`~pipeline.experiments.synthetic.synthetic_instance`

@@ -18,7 +18,7 @@ The API (all functions take 1-D arrays of equal length ``n``, one entry per pair
   interval and the Wilcoxon p-value of ``a - b``.
 
 Each returns a :class:`PairedStat` (``estimate, ci_low, ci_high, p_value, n``).
-The interval is the percentile bootstrap at ``level`` (0.95: the 2.5% and 97.5%
+The interval is the percentile bootstrap at ``level`` (``statistics.level``; 0.95: the 2.5% and 97.5%
 order statistics of ``n_boot`` resamples of the pairs, drawn by
 ``numpy.random.default_rng(seed)``), so every number is reproducible from the seed.
 
@@ -111,7 +111,7 @@ def wilcoxon_p(d: np.ndarray) -> float:
     return float(wilcoxon(d, zero_method="wilcox", alternative="two-sided").pvalue)
 
 
-def median_ci(x, *, seed: int, n_boot: int, level: float = 0.95) -> PairedStat:
+def median_ci(x, *, seed: int, n_boot: int, level: float) -> PairedStat:
     """Median of ``x`` (n,) with its bootstrap interval (``p_value`` nan). ``+inf`` entries count
     as the largest values (the median may then be ``inf``)."""
     x = np.asarray(x, dtype=float).reshape(-1)
@@ -121,7 +121,7 @@ def median_ci(x, *, seed: int, n_boot: int, level: float = 0.95) -> PairedStat:
     return PairedStat(float(np.median(x)), lo, hi, math.nan, int(x.size))
 
 
-def paired_difference(a, b, *, seed: int, n_boot: int, level: float = 0.95,
+def paired_difference(a, b, *, seed: int, n_boot: int, level: float,
                       statistic: str = "mean") -> PairedStat:
     """``statistic`` (``"mean"`` or ``"median"``) of the per-pair differences ``a - b`` with its
     bootstrap interval and the Wilcoxon signed-rank p-value; ``a``, ``b`` (n,) finite."""
@@ -150,7 +150,7 @@ def _ratios(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return r
 
 
-def paired_ratio(a, b, *, seed: int, n_boot: int, level: float = 0.95) -> PairedStat:
+def paired_ratio(a, b, *, seed: int, n_boot: int, level: float) -> PairedStat:
     """Median of the per-pair ratios ``a / b`` (n,) with its bootstrap interval and the
     Wilcoxon p-value of the log-ratios (unverified sides as in the module docstring;
     values must be >= 0)."""
@@ -167,7 +167,7 @@ def paired_ratio(a, b, *, seed: int, n_boot: int, level: float = 0.95) -> Paired
     return PairedStat(float(np.median(r)), lo, hi, p, int(r.size))
 
 
-def win_rate(a, b, *, seed: int, n_boot: int, level: float = 0.95, tol: float = 1e-9) -> PairedStat:
+def win_rate(a, b, *, seed: int, n_boot: int, level: float, tol: float = 1e-9) -> PairedStat:
     """Share of pairs where ``a`` is lower than ``b`` by more than ``tol`` (a tie or a loss is
     no win), with its bootstrap interval and the Wilcoxon p-value of ``a - b``
     (``+inf`` = unverified, as in the module docstring)."""
@@ -181,7 +181,7 @@ def win_rate(a, b, *, seed: int, n_boot: int, level: float = 0.95, tol: float = 
     return PairedStat(float(np.mean(win)), lo, hi, wilcoxon_p(fa - fb), int(win.size))
 
 
-def ratio_of_medians(a, b, *, seed: int, n_boot: int, level: float = 0.95) -> PairedStat:
+def ratio_of_medians(a, b, *, seed: int, n_boot: int, level: float) -> PairedStat:
     """``median(a) / median(b)`` of paired samples (n,) with its paired-bootstrap interval (the
     pairs resampled together) and the Wilcoxon p-value of ``log(a / b)``; e.g. a speed-up of
     median runtimes. Values must be > 0 (``+inf`` allowed)."""

@@ -22,11 +22,12 @@ from ..planning.params import PlannerParams
 __all__ = ["synthetic_instance", "win_counts", "direct_panels"]
 
 
-def synthetic_instance(base: Scenario, seed: int, *, n_test_points: int = 35,
-                       n_measurements: int | None = None, min_separation: float = 1.0) -> Scenario:
+def synthetic_instance(base: Scenario, seed: int, *, n_test_points: int, min_separation: float,
+                       n_measurements: int | None = None) -> Scenario:
     """Instance ``seed`` of the map ``base``: random start/goal vertices and test points.
 
-    Start and goal are distinct graph vertices at least ``min_separation``
+    ``n_test_points``, ``min_separation`` and ``n_measurements`` (None: the base
+    map's) come from the calling stage's params section. Start and goal are distinct graph vertices at least ``min_separation``
     apart (planning units); test points (n_test_points, 2) are uniform over
     the free space (rejection sampling). Deterministic in ``seed``.
     """

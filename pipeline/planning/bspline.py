@@ -69,7 +69,7 @@ def greville_abscissae(n_control: int, degree: int) -> np.ndarray:
     return np.array([t[i + 1:i + degree + 1].mean() for i in range(n_control)])
 
 
-def straight_control_points(u: np.ndarray, v: np.ndarray, n_control: int, degree: int = 3) -> np.ndarray:
+def straight_control_points(u: np.ndarray, v: np.ndarray, n_control: int, degree: int) -> np.ndarray:
     """Control points (n_control, 2) on the segment ``u -> v`` (2,) at the Greville abscissae.
 
     By the linear precision of B-splines the curve is then the segment traversed

@@ -18,9 +18,12 @@ class PlanningError(PipelineError, RuntimeError):
     """The problem has no answer a planner can give (e.g. budget too short)."""
 
 
-def graph_stage(scenario: Scenario, params: PlannerParams, budget_fraction: float = 1.0):
+def graph_stage(scenario: Scenario, params: PlannerParams, *, budget_fraction: float):
     """Stage (i): the globally optimal graph path within ``budget_fraction * B``
-    (never below the shortest path). Returns a ``GraphPathResult``."""
+    (never below the shortest path). Returns a ``GraphPathResult``.
+
+    The hierarchical methods pass ``params.graph.budget_fraction``; the graph-only
+    baseline passes 1.0 (the whole budget)."""
 
     if scenario.graph is None:
         raise PlanningError(f"scenario {scenario.name!r} has no 'graph'; graph-based methods need one")

@@ -214,11 +214,13 @@ def _plan_sub(sub: Scenario, past: np.ndarray, method: str, params: PlannerParam
     return out, failed
 
 
-def replan_cruise(scenario: Scenario, params: PlannerParams, measure, *, method: str = "hierarchical",
-                  stations_per_leg: int = 10, connect_max_length: float = 5.0, refit: bool = False,
-                  refit_min_points: int = 20, seed: int = 0, progress=None) -> ReplanResult:
+def replan_cruise(scenario: Scenario, params: PlannerParams, measure, *, method: str, stations_per_leg: int,
+                  connect_max_length: float, refit: bool, refit_min_points: int, seed: int,
+                  progress=None) -> ReplanResult:
     """Simulate the cruise with replanning after every leg; see the module docstring.
 
+    The keyword arguments are those of the ``replan`` params section
+    (:class:`pipeline.stages.params.ReplanParams`, which holds their defaults).
     ``measure(points (n, 2)) -> (n,)`` returns the simulated (noisy) measurements.
     The first plan is ``method`` on ``scenario`` (``plans[0]``, the non-adaptive
     plan). Raises :class:`ReplanError` if that plan is infeasible.

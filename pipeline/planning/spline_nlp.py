@@ -518,7 +518,7 @@ class SplineNLP:
     zeroed, so a masked sample contributes nothing to the trace.
     """
 
-    def __init__(self, shape: SplineShape, max_iter: int, tol: float = 1e-6,
+    def __init__(self, shape: SplineShape, max_iter: int, tol: float,
                  ipopt_options: dict | None = None):
         import casadi as ca
 
@@ -795,7 +795,7 @@ def obstacle_row(obstacle) -> tuple:
     return k, polygon_row(obstacle, k)
 
 
-def get_spline_nlp(shape: SplineShape, max_iter: int, tol: float = 1e-6,
+def get_spline_nlp(shape: SplineShape, max_iter: int, tol: float,
                    ipopt_options: dict | None = None, cache: SolverCache | None = None) -> SplineNLP:
     """The :class:`SplineNLP` for ``(shape, max_iter, tol, ipopt_options)`` from ``cache``
     (default: the process's :func:`~pipeline.planning.solver_cache.default_cache`), built on a miss."""

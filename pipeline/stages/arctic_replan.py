@@ -37,7 +37,7 @@ def run_arctic_replan(params: Params) -> dict:
 
 
 def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Path, metrics: Path | None,
-               speed_knots: float = 12.0) -> dict:
+               speed_knots: float) -> dict:
     from ..core.evaluation import polyline_length, verify_route
     from ..core.gp import SEKernel, fit_hyperparameters
     from ..core.reconstruction import bilinear_water, cruise_noise, reconstruct

@@ -7,6 +7,7 @@ import shapely
 from hypothesis import given, settings, strategies as st
 
 from pipeline.arctic import coastline as ob
+from pipeline.arctic.params import ObstacleParams
 from pipeline.core.paths import resolve_data_dir
 from pipeline.core.scenario import scenario_from_dict
 
@@ -71,7 +72,7 @@ def test_conservative_simplification_covers_land():
     r = 1 + 0.05 * rng.standard_normal(400)
     land = shapely.MultiPolygon([shapely.Polygon(np.column_stack([r * np.cos(ang), r * np.sin(ang)])),
                                  shapely.box(2.0, 2.0, 2.01, 2.01)])
-    s, info = ob.simplify_conservative(land, 0.05, (-3, -3, 3, 3))
+    s, info = ob.simplify_conservative(land, 0.05, (-3, -3, 3, 3), tuple(ObstacleParams().buffer_factors))
     assert shapely.difference(land, s).area <= 1e-12 * land.area
     assert shapely.get_num_coordinates(s) < shapely.get_num_coordinates(land)
     assert info["uncovered_area"] == 0.0
@@ -107,7 +108,7 @@ def test_natural_earth_region_decomposition():
     rect = (-16.0, -16.0, -8.0, -8.0)
     true = ob.project_land(land, proj, rect, (-130, 60, -50, 89))
     assert true.area > 5
-    s, _ = ob.simplify_conservative(true, 0.1, rect)
+    s, _ = ob.simplify_conservative(true, 0.1, rect, tuple(ObstacleParams().buffer_factors))
     pieces = ob.convex_decomposition(s)
     rep = ob.check_decomposition(pieces, s, true)
     assert rep["true_land_uncovered_area"] <= 1e-9 * true.area

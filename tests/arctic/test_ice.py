@@ -6,7 +6,7 @@ import pytest
 import shapely
 
 from pipeline.arctic.ice import IceError, build_ice_pieces, check_endpoints_free, filter_roadmap, nogo_mask
-from pipeline.arctic.params import ICE_CLASS_LIMITS, VesselParams
+from pipeline.arctic.params import ICE_CLASS_LIMITS, ObstacleParams, VesselParams
 from pipeline.stages.params import ParamsError, params_from_dict
 
 
@@ -24,16 +24,16 @@ def _raster():
 
 def test_nogo_mask_limit_unknown_and_land():
     xs, ys, sic, water = _raster()
-    m = nogo_mask(sic, water, 0.7)
+    m = nogo_mask(sic, water, 0.7, None, True)
     assert m[2:6, 4:6].all() and m[0, 0] and not m[7, 9] and m.sum() == 9
-    assert nogo_mask(sic, water, 0.7, unknown_is_nogo=False).sum() == 8
-    assert nogo_mask(sic, water, 0.95).sum() == 1
+    assert nogo_mask(sic, water, 0.7, None, unknown_is_nogo=False).sum() == 8
+    assert nogo_mask(sic, water, 0.95, None, True).sum() == 1
 
 
 def test_ice_pieces_are_convex_and_cover_cells_and_buffer():
     xs, ys, sic, water = _raster()
-    m = nogo_mask(sic, water, 0.7, unknown_is_nogo=False)
-    pieces, rep = build_ice_pieces(m, xs, ys, 0.25, 0.1, 0.02, (0, 0, 2.5, 2.0))
+    m = nogo_mask(sic, water, 0.7, None, unknown_is_nogo=False)
+    pieces, rep = build_ice_pieces(m, xs, ys, 0.25, 0.1, 0.02, (0, 0, 2.5, 2.0), tuple(ObstacleParams().buffer_factors))
     assert rep["piece_count"] == len(pieces) >= 1 and rep["n_nogo_cells"] == 8
     u = shapely.union_all([shapely.Polygon(p) for p in pieces])
     block = shapely.box(1.0, 0.5, 1.5, 1.5)
@@ -45,7 +45,8 @@ def test_ice_pieces_are_convex_and_cover_cells_and_buffer():
 
 def test_no_ice_gives_no_pieces():
     xs, ys, sic, water = _raster()
-    pieces, rep = build_ice_pieces(np.zeros_like(water), xs, ys, 0.25, 0.1, 0.02, (0, 0, 2.5, 2.0))
+    pieces, rep = build_ice_pieces(np.zeros_like(water), xs, ys, 0.25, 0.1, 0.02, (0, 0, 2.5, 2.0),
+                                   tuple(ObstacleParams().buffer_factors))
     assert pieces == [] and rep["closed_area"] == 0.0
 
 

@@ -238,23 +238,32 @@ def test_data_dir_precedence(monkeypatch, tmp_path):
 
 # --------------------------------------------------------------------------- ERA5 requests
 
+
+def _requests(dates, area, **kw):
+    """era5.build_requests with the ``arctic.era5`` params defaults (dataset, times), updated by ``kw``."""
+    from pipeline.arctic.params import Era5Params
+
+    ep = Era5Params()
+    return era5.build_requests(dates, area, **{"dataset": ep.dataset, "times": ep.times, **kw})
+
+
 def test_era5_requests_per_month():
-    reqs = era5.build_requests(["2024-08-30", "2024-09-02"], era5.era5_area(67, 80, -130, -60))
+    reqs = _requests(["2024-08-30", "2024-09-02"], era5.era5_area(67, 80, -130, -60))
     assert [r[1]["month"] for r in reqs] == [["08"], ["09"]]
     ds, r, name = reqs[0]
     assert ds == "reanalysis-era5-single-levels"
     assert r["variable"] == ["sea_ice_cover"] and r["area"] == [80.0, -130.0, 67.0, -60.0]
     assert r["data_format"] == "netcdf" and r["day"] == ["30", "31"] and name.endswith(".nc")
-    d = era5.build_requests("2024-08-20", [80, -130, 67, -60], dataset="derived-era5-single-levels-daily-statistics")
+    d = _requests("2024-08-20", [80, -130, 67, -60], dataset="derived-era5-single-levels-daily-statistics")
     assert d[0][1]["daily_statistic"] == "daily_mean" and d[0][1]["day"] == ["20"]
     with pytest.raises(era5.Era5Error):
-        era5.build_requests("2024-08-20", [67, -130, 80, -60])
+        _requests("2024-08-20", [67, -130, 80, -60])
     with pytest.raises(era5.Era5Error):
-        era5.build_requests("2024-08-20", [80, -130, 67, -60], dataset="era6")
+        _requests("2024-08-20", [80, -130, 67, -60], dataset="era6")
 
 
 def test_era5_download_without_credentials(tmp_path):
-    reqs = era5.build_requests("2024-08-20", [80, -130, 67, -60])
+    reqs = _requests("2024-08-20", [80, -130, 67, -60])
     env = {"CDSAPI_RC": str(tmp_path / "missing_rc")}
     assert not era5.cds_config_present(env)
     with pytest.raises(era5.Era5Error, match="credentials"):
@@ -266,7 +275,7 @@ def test_era5_download_with_fake_client_then_ingest(tmp_path):
         def retrieve(self, dataset, request, target):
             write_era5(target, [f"{request['year'][0]}-{request['month'][0]}-{d}" for d in request["day"]])
 
-    reqs = era5.build_requests(["2024-08-20", "2024-08-21"], [80, -130, 67, -60])
+    reqs = _requests(["2024-08-20", "2024-08-21"], [80, -130, 67, -60])
     paths = era5.download(reqs, tmp_path / "raw", client_factory=Fake)
     ds = ingest_file(str(tmp_path / "raw" / "era5_siconc_*.nc"), date=["2024-08-20", "2024-08-21"])
     assert ds.attrs["n_times"] == 2 and len(paths) == 1

@@ -12,6 +12,15 @@ DOMAIN = shapely.box(0, 0, 10, 10)
 WALLS = [np.array([[3, 0], [4, 0], [4, 7], [3, 7]], float), np.array([[6, 3], [7, 3], [7, 10], [6, 10]], float)]
 
 
+#: build_roadmap's keywords for these small maps (each test overrides some).
+KW = dict(scheme="geodesic", n_vertices=36, spacing=2.0, clearance=0.1, candidate_spacing=0.15, corridor_factor=1.6,
+          max_edge_length=5.0, detour_factor=1.5, max_vertices=45, prune=True, seed=0)
+
+
+def _kw(**kw) -> dict:
+    return {**KW, **kw}
+
+
 def _world(pieces=WALLS):
     land = shapely.union_all([shapely.Polygon(p) for p in pieces])
     return shapely.difference(DOMAIN, land), [Polygon(p) for p in pieces]
@@ -20,8 +29,8 @@ def _world(pieces=WALLS):
 @pytest.mark.parametrize("scheme", ["geodesic", "lattice"])
 def test_roadmap_collision_free_connected(scheme):
     water, obs = _world()
-    r = rm.build_roadmap(water, obs, np.array([1.0, 1.0]), np.array([9.0, 9.0]), scheme=scheme,
-                         n_vertices=20, spacing=1.5, clearance=0.2, candidate_spacing=0.25)
+    r = rm.build_roadmap(water, obs, np.array([1.0, 1.0]), np.array([9.0, 9.0]), **_kw(scheme=scheme,
+                         n_vertices=20, spacing=1.5, clearance=0.2, candidate_spacing=0.25))
     v, e = r.vertices, r.edges
     np.testing.assert_allclose(v[0], [1, 1]) and np.testing.assert_allclose(v[1], [9, 9])
     assert not segments_collide(obs, v[e[:, 0]], v[e[:, 1]]).any()
@@ -35,7 +44,7 @@ def test_roadmap_collision_free_connected(scheme):
 
 def test_roadmap_is_deterministic():
     water, obs = _world()
-    kw = dict(n_vertices=15, clearance=0.2, candidate_spacing=0.25, seed=3)
+    kw = _kw(n_vertices=15, clearance=0.2, candidate_spacing=0.25, seed=3)
     a = rm.build_roadmap(water, obs, np.array([1.0, 1.0]), np.array([9.0, 9.0]), **kw)
     b = rm.build_roadmap(water, obs, np.array([1.0, 1.0]), np.array([9.0, 9.0]), **kw)
     np.testing.assert_array_equal(a.vertices, b.vertices)
@@ -45,11 +54,11 @@ def test_roadmap_is_deterministic():
 def test_start_on_land_and_disconnected():
     water, obs = _world()
     with pytest.raises(rm.RoadmapError, match="start"):
-        rm.build_roadmap(water, obs, np.array([3.5, 3.0]), np.array([9.0, 9.0]))
+        rm.build_roadmap(water, obs, np.array([3.5, 3.0]), np.array([9.0, 9.0]), **KW)
     wall = [np.array([[4.9, 0], [5.1, 0], [5.1, 10], [4.9, 10]], float)]
     water2, obs2 = _world(wall)
     with pytest.raises(rm.RoadmapError, match="not"):
-        rm.build_roadmap(water2, obs2, np.array([1.0, 1.0]), np.array([9.0, 9.0]), candidate_spacing=0.25)
+        rm.build_roadmap(water2, obs2, np.array([1.0, 1.0]), np.array([9.0, 9.0]), **_kw(candidate_spacing=0.25))
 
 
 def test_prune_off_path_drops_dead_ends():

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pipeline.experiments.synthetic import synthetic_instance
-from pipeline.stages.params import params_from_dict
+from pipeline.stages.params import BenchmarkSyntheticParams, params_from_dict
 from pipeline.core.evaluation import verify_route
 from pipeline.reporting.tables import check_targets, format_table, ratios, summarise
 from pipeline.core.routes import read_route
@@ -32,7 +32,9 @@ def test_synthetic_map_is_as_specified():
 
 def test_instances_are_seeded_and_valid():
     base = load_scenario(SYN)
-    a, b, c = (synthetic_instance(base, s) for s in (3, 3, 4))
+    bench = BenchmarkSyntheticParams()
+    a, b, c = (synthetic_instance(base, s, n_test_points=bench.n_test_points, min_separation=bench.min_separation)
+               for s in (3, 3, 4))
     assert np.array_equal(a.test_points, b.test_points) and np.array_equal(a.start, b.start)
     assert not np.array_equal(a.test_points, c.test_points)
     for s in (a, c):

@@ -6,12 +6,13 @@ from pipeline.core.graph import components
 from pipeline.core.scenario import scenario_from_dict, scenario_to_dict, segments_collide
 from pipeline.experiments.layouts import LAYOUT_KINDS, random_layout
 from pipeline.experiments.random_benchmark import random_instances, split_layouts
-from pipeline.stages.params import ParamsError, params_from_dict
+from pipeline.stages.params import BenchmarkRandomParams, ParamsError, params_from_dict
 
 
 @pytest.mark.parametrize("kind", sorted(LAYOUT_KINDS))
 def test_layout_valid_and_deterministic(kind):
-    a, b = random_layout(7, kind), random_layout(7, kind)
+    n = BenchmarkRandomParams().n_measurements
+    a, b = random_layout(7, kind, n_measurements=n), random_layout(7, kind, n_measurements=n)
     assert len(a.obstacles) == LAYOUT_KINDS[kind]
     assert np.array_equal(a.graph.vertices, b.graph.vertices)
     assert len(a.graph.vertices) == 11 and 15 <= len(a.graph.edges) <= 22

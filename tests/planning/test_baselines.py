@@ -74,7 +74,7 @@ def test_direct_ipopt_obstacle_free_is_feasible_and_improves():
 def test_direct_ipopt_from_custom_initial_guess():
     sc = scenario()
     p = _params()
-    init = straight_control_points(sc.start, sc.goal, 14) + np.array([0.3, -0.3])
+    init = straight_control_points(sc.start, sc.goal, 14, 3) + np.array([0.3, -0.3])
     res = direct_ipopt_from(sc, p, init)
     np.testing.assert_allclose(res.stages["direct_ipopt"]["init_control_points"][1:-1], init[1:-1])
     _check_route(sc, res, "direct_ipopt")
@@ -113,7 +113,7 @@ def test_penetration_depth_matches_signed_distance():
 def test_cmaes_fitness_equals_common_evaluator_when_feasible():
     sc = scenario(obstacles=False)
     basis = basis_matrix(14, 3, np.linspace(0, 1, 301))
-    ctrl = straight_control_points(sc.start, sc.goal, 14)
+    ctrl = straight_control_points(sc.start, sc.goal, 14, 3)
     ctrl[1:-1] += 0.1 * np.sin(np.arange(12))[:, None]
     f, viol = cmaes_fitness(sc, basis, ctrl[1:-1].reshape(1, -1), 1e3, return_violation=True)
     j, _ = evaluate_path(sc, basis @ ctrl)
@@ -135,7 +135,7 @@ WARM = {"cmaes_warm": {"n_dense": 200, "max_evals": 600, "restarts": 2, "max_ite
 
 
 def test_fit_control_points_reproduces_a_spline_and_pins_ends():
-    ctrl = straight_control_points(np.zeros(2), np.array([3.0, 1.0]), 10)
+    ctrl = straight_control_points(np.zeros(2), np.array([3.0, 1.0]), 10, 3)
     ctrl[1:-1] += 0.2 * np.cos(np.arange(8))[:, None]
     poly = basis_matrix(10, 3, np.linspace(0, 1, 2000)) @ ctrl
     fit = fit_control_points(poly, 10, 3)
@@ -194,7 +194,7 @@ def test_cmaes_fitness_honours_underway_sampling_and_test_weights():
     basis = basis_matrix(14, 3, np.linspace(0, 1, 301))
     z = []
     for amp in (0.0, 0.3, 0.6):                       # three candidates of different lengths
-        ctrl = straight_control_points(sc.start, sc.goal, 14)
+        ctrl = straight_control_points(sc.start, sc.goal, 14, 3)
         ctrl[1:-1] += amp * np.sin(np.arange(12))[:, None]
         z.append(ctrl)
     w = np.linspace(0.5, 2.0, len(sc.test_points))

@@ -212,7 +212,7 @@ def test_masked_cholesky_objective_equals_posterior_trace():
 
     shape = SplineShape(n_control=5, degree=3, n_samples=8, n_obs=20, n_length=100, n_test=6,
                         n_circles=1, polygons=(), length_form="energy")
-    nlp = SplineNLP(shape, max_iter=50)
+    nlp = SplineNLP(shape, max_iter=50, tol=1e-6)
     rng = np.random.default_rng(3)
     t = rng.uniform(0, 2, (6, 2))
     k = SEKernel(0.4, 2.0, 0.1)
@@ -250,7 +250,7 @@ def test_composed_backend_equals_scalar_graph(obstacle_form):
         shape = SplineShape(n_control=5, degree=3, n_samples=8, n_obs=20, n_length=100, n_test=6,
                             n_circles=2, polygons=((4, 2), (8, 1)), length_form="energy",
                             hessian="limited-memory", obstacle_form=obstacle_form, backend=backend)
-        nlp = SplineNLP(shape, max_iter=50)
+        nlp = SplineNLP(shape, max_iter=50, tol=1e-6)
         fs[backend] = [nlp._solver.get_function(n) for n in ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g")]
     rng = np.random.default_rng(0)
     for _ in range(3):
@@ -269,7 +269,7 @@ def test_softmin_rows_bound_the_sample_minimum():
         shape = SplineShape(n_control=5, degree=3, n_samples=4, n_obs=20, n_length=100, n_test=6,
                             n_circles=2, polygons=((4, 2), (8, 1)), hessian="limited-memory",
                             obstacle_form=form)
-        nlp = SplineNLP(shape, max_iter=50)
+        nlp = SplineNLP(shape, max_iter=50, tol=1e-6)
         rows[form] = nlp._solver.get_function("nlp_g")
     rng = np.random.default_rng(1)
     gamma = 400.0

@@ -55,6 +55,15 @@ def test_cut_polyline():
     assert polyline_length(h) == pytest.approx(1.0) and len(t) >= 2
 
 
+def _replan(**kw) -> dict:
+    """replan_cruise's keyword arguments: the ``replan`` params defaults, updated by ``kw``."""
+    from pipeline.stages.params import ReplanParams
+
+    d = ReplanParams().model_dump()
+    return {**{k: d[k] for k in ("method", "stations_per_leg", "connect_max_length", "refit", "refit_min_points",
+                                 "seed")}, **kw}
+
+
 def _measure(p):
     p = np.asarray(p)
     return np.sin(p[:, 0]) * np.cos(p[:, 1])
@@ -63,7 +72,7 @@ def _measure(p):
 @pytest.mark.parametrize("method", ["graph", "hierarchical"])
 def test_replanned_cruise_verifies_and_stays_within_budget(scenario, method):
     params = PlannerParams()
-    res = replan_cruise(scenario, params, _measure, method=method, stations_per_leg=4, connect_max_length=3.0)
+    res = replan_cruise(scenario, params, _measure, **_replan(method=method, stations_per_leg=4, connect_max_length=3.0))
     assert len(res.stations) == scenario.n_measurements and len(res.legs) == 3
     assert len(res.plans) == 3 and all(p["feasible"] for p in res.plans)
     assert all(verify_route(s, p)["ok"] for s, p in zip(res.scenarios, res.plans))
@@ -83,7 +92,7 @@ def test_replanned_cruise_with_underway_sampling(scenario):
     """Underway sampling: no fixed station count; the cruise ends at the goal with one measurement
     every spacing (at least) along the executed track, and it verifies."""
     sc = dataclasses.replace(scenario, measurement_spacing=0.6)
-    res = replan_cruise(sc, PlannerParams(), _measure, method="graph", stations_per_leg=4, connect_max_length=3.0)
+    res = replan_cruise(sc, PlannerParams(), _measure, **_replan(method="graph", stations_per_leg=4, connect_max_length=3.0))
     assert np.allclose(res.stations[-1], sc.goal) and np.allclose(res.stations[0], sc.start)
     assert all(verify_route(s, p)["ok"] for s, p in zip(res.scenarios, res.plans))
     assert polyline_length(res.track) <= sc.budget * (1 + LENGTH_RTOL)
@@ -104,6 +113,6 @@ def test_replanned_cruise_with_underway_sampling(scenario):
 
 def test_replan_errors(scenario):
     with pytest.raises(ReplanError, match="stations_per_leg must be >= 1"):
-        replan_cruise(scenario, PlannerParams(), _measure, stations_per_leg=0)
+        replan_cruise(scenario, PlannerParams(), _measure, **_replan(stations_per_leg=0))
     with pytest.raises(ReplanError, match="has no roadmap"):
-        replan_cruise(dataclasses.replace(scenario, graph=None), PlannerParams(), _measure)
+        replan_cruise(dataclasses.replace(scenario, graph=None), PlannerParams(), _measure, **_replan())

@@ -19,7 +19,7 @@ def test_nlp_objective_is_the_weighted_trace(scenario):
     for backend in ("sx", "mx", "composed"):
         shape = SplineShape(n_control=5, degree=3, n_samples=8, n_obs=10, n_length=50, n_test=3, n_circles=0,
                             polygons=(), hessian="limited-memory", length_form="energy", backend=backend)
-        nlp = SplineNLP(shape, max_iter=30)
+        nlp = SplineNLP(shape, max_iter=30, tol=1e-6)
         sol = nlp.solve([0.5, 0.5], [3.5, 3.5], 6.0, k, tp, [], scenario.domain, clearance=0.0, beta=1.0,
                         length_rtol=1e-7, n_active=6, test_weights=w)
         x = basis_matrix(5, 3, midpoint_parameters(6)) @ sol.control_points

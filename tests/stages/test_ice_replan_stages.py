@@ -12,6 +12,7 @@ import xarray as xr
 import yaml
 
 from pipeline.arctic.ice import IceError, build_ice_pieces, nogo_mask
+from pipeline.arctic.params import ObstacleParams
 from pipeline.cli import main
 from pipeline.core.ice_check import route_ice_check
 from pipeline.core.routes import PlanResult, finish_route
@@ -29,7 +30,8 @@ def _ice_scenario(tmp_path, base: dict, with_ice: bool = True):
     xr.Dataset({"sic": (("y", "x"), sic.astype(np.float32)), "water": (("y", "x"), water.astype(np.int8)),
                 "unknown": (("y", "x"), np.zeros((16, 16), np.int8))},
                coords={"x": xs, "y": xs}).to_netcdf(tmp_path / "ice.nc")
-    pieces, _ = build_ice_pieces(nogo_mask(sic, water, 0.7), xs, xs, 0.25, 0.05, 0.01, (0, 0, 4, 4))
+    pieces, _ = build_ice_pieces(nogo_mask(sic, water, 0.7, None, True), xs, xs, 0.25, 0.05, 0.01, (0, 0, 4, 4),
+                                 tuple(ObstacleParams().buffer_factors))
     d = copy.deepcopy(base)
     d["obstacles"] = [{"type": "polygon", "vertices": p.tolist()} for p in pieces] if with_ice else []
     d["graph"] = {"vertices": [[0.5, 0.5], [3.5, 3.5], [0.5, 3.7], [3.5, 0.3], [2.0, 3.7], [2.0, 0.3], [2.0, 2.0]],
