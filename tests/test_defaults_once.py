@@ -48,12 +48,12 @@ def _keyword_defaults(tree):
                     continue
 
 
-def mirrored_defaults(root=PROJECT_ROOT) -> list[str]:
-    """``path:function(keyword=value)`` of every signature default that mirrors a param."""
+def mirrored_defaults(package=PROJECT_ROOT / "pipeline") -> list[str]:
+    """``path:function(keyword=value)`` of every signature default in ``package`` that mirrors a param."""
     params = _param_defaults()
     out = []
-    for path in sorted((root / "pipeline").rglob("*.py")):
-        rel = str(path.relative_to(root))
+    for path in sorted(package.rglob("*.py")):
+        rel = str(path.relative_to(package.parent))
         for fn, name, value in _keyword_defaults(ast.parse(path.read_text(encoding="utf-8"))):
             if value is None or (rel, fn, name) in ALLOWED:
                 continue
@@ -71,7 +71,7 @@ def test_no_signature_default_mirrors_a_param():
 
 
 def test_the_scan_finds_a_mirrored_default(tmp_path):
-    (tmp_path / "pipeline").mkdir()
-    (tmp_path / "pipeline" / "m.py").write_text("def ci(x, *, level: float = 0.95, seed=0, other=7.5):\n    pass\n"
+    (tmp_path / "pkg").mkdir()
+    (tmp_path / "pkg" / "m.py").write_text("def ci(x, *, level: float = 0.95, seed=0, other=7.5):\n    pass\n"
                                                 "def ok(x, level=0.9, tol=None):\n    pass\n")
-    assert mirrored_defaults(tmp_path) == ["pipeline/m.py:ci(level=0.95)", "pipeline/m.py:ci(seed=0)"]
+    assert mirrored_defaults(tmp_path / "pkg") == ["pkg/m.py:ci(level=0.95)", "pkg/m.py:ci(seed=0)"]
