@@ -48,5 +48,17 @@ nitpick_ignore_regex = [
                r"FileNotFoundError|ArithmeticError|ContextManager|Generator|os\.PathLike|PathLike)"),
 ]
 
+
+
+def _public_bases(app, name, obj, options, bases):
+    """List only documented (public) base classes: a private base such as a mixin has no page to
+    link to."""
+    bases[:] = [b for b in bases if not getattr(b, "__name__", "").startswith("_")]
+
+
+def setup(app):
+    app.connect("autodoc-process-bases", _public_bases)
+
+
 html_theme = "alabaster"
 html_static_path: list = []

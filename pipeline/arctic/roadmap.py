@@ -59,6 +59,7 @@ __all__ = [
     "string_pull",
     "shortest_path",
     "build_roadmap",
+    "build_arctic_roadmap",
 ]
 
 

@@ -102,7 +102,7 @@ class Polygon:
         inward by ``tol``, so the segment is clipped against those k half-planes
         (Cyrus-Beck) and penetrates iff the clipped parameter interval is not
         empty. O(n k) time and memory, in chunks of at most
-        :data:`_CHUNK_ELEMENTS` (segment, face) pairs.
+        ``_CHUNK_ELEMENTS`` (segment, face) pairs.
         """
         a = np.asarray(a, dtype=float).reshape(-1, 2)
         b = np.asarray(b, dtype=float).reshape(-1, 2)

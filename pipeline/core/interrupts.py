@@ -80,7 +80,7 @@ def _relay_sigterm(fd: int) -> None:
 
 def install() -> None:
     """Record SIGINT / SIGTERM and raise :class:`KeyboardInterrupt` (main thread only);
-    SIGTERM also stops a solve running in C++ (:func:`_relay_sigterm`)."""
+    SIGTERM also stops a solve running in C++ (``_relay_sigterm``)."""
     import os
 
     if threading.current_thread() is not threading.main_thread():
