@@ -6,7 +6,7 @@ harness gives ``cmaes_warm`` and ``direct_ipopt_warm`` a search of the same size
 the configurations in :data:`SEARCH` (planner overrides of the method's own section),
 each over every tuning instance, beside one run of the reference methods
 (``hierarchical_polish``, ``hierarchical``) on the same instances (the cold baselines'
-tuning-split numbers are in the README; rerunning them here would double the cost of
+tuning-split numbers are in CHANGELOG.md; rerunning them here would double the cost of
 the search on a shared machine). Every configuration's row gives the median J with its bootstrap 95%
 interval, the verified count, the win rate against the reference's best variant
 with its interval and Wilcoxon p-value, the median machine-independent cost

@@ -22,7 +22,7 @@ import sys
 
 __all__ = ["main", "EPILOG"]
 
-#: Exit codes (README, "Validation and exit codes").
+#: Exit codes (docs/validation.md, "Validation and exit codes").
 EXIT_OK = 0            # success
 EXIT_ERROR = 1         # bad input, unanswerable problem, OS / decoding / numerical error
 EXIT_USAGE = 2         # bad command line (argparse)
@@ -251,7 +251,7 @@ def classify_error(exc: BaseException) -> tuple[int, str]:
     if isinstance(exc, RecursionError):
         return EXIT_ERROR, "input nested too deeply"
     if isinstance(exc, MemoryError):
-        return EXIT_ERROR, "out of memory (the problem is too large for this machine; see the README's bounds)"
+        return EXIT_ERROR, "out of memory (the problem is too large for this machine; see the bounds in docs/validation.md)"
     if isinstance(exc, (FloatingPointError, OverflowError, ZeroDivisionError, np.linalg.LinAlgError)):
         return EXIT_ERROR, f"numerical error: {type(exc).__name__}: {one(exc)} (check kernel and coordinate magnitudes)"
     return EXIT_INTERNAL, f"internal error: {type(exc).__name__}: {one(exc)[:300]}; rerun with --debug"
