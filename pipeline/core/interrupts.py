@@ -107,7 +107,7 @@ def reported() -> None:
 
 def install() -> None:
     """Record SIGINT / SIGTERM and raise :class:`KeyboardInterrupt` (main thread only);
-    SIGTERM also stops a solve running in C++ (:func:`_relay_sigterm`)."""
+    SIGTERM also stops a solve running in C++ (``_relay_sigterm``)."""
     import os
 
     if threading.current_thread() is not threading.main_thread():
