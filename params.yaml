@@ -43,6 +43,8 @@ refinement:
   min_slack: 1.0e-06
   hessian: limited-memory
   lbfgs_history: 4
+  mu_strategy: adaptive   # IPOPT barrier strategy of a segment solve (monotone | adaptive)
+  mu_init: 0.1            # IPOPT's initial barrier parameter
   tol: 1.0e-04
   max_iter: 200
   n_jobs: 1
@@ -53,7 +55,10 @@ refinement:
   shorter_retry: 1
   redistribute_rounds: 3
   redistribute_min_fraction: 0.005
+  redistribute_warm: true # re-solves start from the segment's last IPOPT primal-dual point
+  redistribute_min_share: 0.0  # re-solve only segments whose share >= this fraction of their length
   graph_safeguard: true
+  graph_safeguard_time_limit_s: 10.0  # its full-budget graph search's own limit (null: graph.time_limit_s)
   extra_control_per_slack: 0.0
   max_control: 5
   near_lengthscales: 5.0
@@ -108,6 +113,7 @@ direct_ipopt:
   time_limit_s: 60.0        # IPOPT max_wall_time; a hit is reported in the route's status
   max_nlp_gb: null          # refuse NLPs estimated above this (GiB); null: available memory
   start: straight           # initial guess: straight start->goal line (the paper's) | graph (the graph route)
+  anytime_every: 5          # check every 5th IPOPT iterate for the anytime record (0: final only)
 cmaes:
   n_control: 14
   degree: 3
@@ -147,6 +153,7 @@ direct_ipopt_warm:
   tol: 1.0e-06
   max_nlp_gb: null
   start: graph
+  anytime_every: 5
 cmaes_warm:
   n_control: 14
   degree: 3

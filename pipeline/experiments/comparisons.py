@@ -7,11 +7,11 @@ unverified route scores ``J = +inf`` (worse than any verified route), as in
 
 Anytime profiles. A method's profile on an instance is a list of ``(t, J)``
 pairs: J of the best verified route it holds ``t`` seconds after it started
-(:func:`route_profile`): the planner's own record (``stages[method]["anytime"]``:
-CMA-ES per generation, IPOPT per feasible iterate, the hierarchical methods at
-each stage boundary) where it has one, else the graph stage's route when that
-stage ended (the graph-based methods) and the final route at ``runtime_s`` when
-it verified. ``J(t)`` is a step function (``+inf`` before the first entry).
+(:func:`route_profile`): the planner's own record (``[t_s, J, label]`` entries in
+``stages[method]["anytime"]`` or ``stages["anytime"]``: CMA-ES per generation,
+IPOPT per verified iterate, the hierarchical methods at each stage boundary) where
+it has one, else the graph stage's route when that stage ended (the graph-based
+methods); then the final route at ``runtime_s`` when it verified. ``J(t)`` is a step function (``+inf`` before the first entry).
 """
 from __future__ import annotations
 
@@ -27,7 +27,8 @@ __all__ = ["objective_vectors", "paired_comparisons", "route_profile", "best_so_
            "median_profiles"]
 
 #: stage timings a route may carry in ``stages["timings"]`` (seconds), in pipeline order.
-STAGE_TIME_KEYS = ("graph_s", "allocation_s", "refinement_s", "redistribution_s", "coupled_s", "polish_s")
+STAGE_TIME_KEYS = ("graph_s", "allocation_s", "refinement_s", "redistribution_s", "coupled_s", "polish_s",
+                   "safeguard_s")
 
 
 def objective_vectors(rows: list[dict], methods: list[str]) -> tuple[list[int], dict[str, np.ndarray]]:
@@ -75,7 +76,7 @@ def route_profile(route: dict, graph_objective: float | None = None) -> np.ndarr
     own = st.get(method, {}).get("anytime") if isinstance(st.get(method), dict) else None
     if own is None:
         own = st.get("anytime")
-    pts = [list(map(float, p)) for p in own] if own is not None else []
+    pts = [[float(p[0]), float(p[1])] for p in own] if own is not None else []   # [t, J(, label)]
     if own is None:
         g = st.get("timings", {}).get("graph_s")
         if g is not None and graph_objective is not None and math.isfinite(graph_objective):

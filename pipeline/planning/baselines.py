@@ -40,10 +40,15 @@ planner params (``direct_ipopt``, ``cmaes``, ``direct_ipopt_warm``,
   returns whichever of it and the optimiser's best penalty-free result scores the
   lower J (``stages["selected"]``).
 
-Anytime record. ``stages[name]["anytime"]`` lists ``[t_s, J]`` pairs: seconds
-since the method started and J of the best penalty-free route so far, one
-entry each time it improves (CMA-ES: per generation; warm starts: the graph
-route when the graph stage ends).
+Anytime record. ``stages[name]["anytime"]`` lists ``[t_s, J, label]`` entries:
+seconds since the method started and J of the best verified route so far, one
+entry each time it improves: the graph route when the graph stage ends (warm
+starts, ``graph``); CMA-ES per generation (``generation``, its best penalty-free
+candidate); IPOPT at every ``anytime_every``-th iterate whose dense polyline
+passes the verifier's rules (``iterate``, :class:`pipeline.planning.anytime.IterateTracker`),
+and the final iterate (``final``). Direct IPOPT returns the best verified route it
+saw, so when the final iterate fails (or an earlier iterate scores better) the best
+verified iterate is returned and the status says so.
 """
 from __future__ import annotations
 
@@ -60,6 +65,7 @@ from ..core.geometry import Circle, Polygon
 from ..core.scenario import Scenario, measurement_count
 from .bspline import basis_matrix, straight_control_points
 from .nlp_memory import check_nlp_memory
+from .anytime import AnytimeLog, IterateTracker, verified_objective
 from .spline_nlp import SplineShape, get_spline_nlp, obstacle_shape
 
 __all__ = [
@@ -157,7 +163,7 @@ def _select_warm(scenario: Scenario, result: PlanResult, name: str, warm: dict) 
 # --------------------------------------------------------------------------- direct IPOPT
 
 def direct_ipopt_from(scenario: Scenario, params: PlannerParams, init_control_points: np.ndarray,
-                      cfg=None, name: str = "direct_ipopt") -> PlanResult:
+                      cfg=None, name: str = "direct_ipopt", log: AnytimeLog | None = None) -> PlanResult:
     """Direct spline optimisation by IPOPT from ``init_control_points`` (n_control, 2).
 
     ``cfg``: the section to read (None: ``params.direct_ipopt``); ``name``: the
@@ -165,8 +171,16 @@ def direct_ipopt_from(scenario: Scenario, params: PlannerParams, init_control_po
     methods and by the two-panel figure (two nearby initial guesses, different
     local minima). ``stages[name]`` holds the IPOPT status, iterations, NLP
     objective, build/solve times and the initial/final control points.
+
+    Iterates (``cfg.anytime_every > 0``): every ``anytime_every``-th IPOPT iterate's dense
+    polyline is checked by the verifier's rules (:class:`~pipeline.planning.anytime.IterateTracker`);
+    each that lowers the best J is recorded in ``log`` (label ``iterate``; default: a log
+    started now). The method returns the best verified route it saw: the final iterate, or
+    the best verified earlier iterate when the final one does not verify or scores a higher
+    J (status ``best_iterate_<k>:<IPOPT status>``, ``stages[name]["returned"]`` says which).
     """
     cfg = params.direct_ipopt if cfg is None else cfg
+    log = AnytimeLog(scenario) if log is None else log
     n_control, degree = cfg.n_control, cfg.degree
     init = np.array(init_control_points, dtype=float).reshape(n_control, 2)
     init[0], init[-1] = scenario.start, scenario.goal
@@ -183,20 +197,36 @@ def direct_ipopt_from(scenario: Scenario, params: PlannerParams, init_control_po
     check_nlp_memory(shape, name, None if cfg.max_nlp_gb is None else cfg.max_nlp_gb * 2**30)
     wall = cfg.time_limit_s
     ipopt = {"max_wall_time": float(wall)} if wall else {}
+    track = cfg.anytime_every > 0
     t0 = time.perf_counter()
-    nlp = get_spline_nlp(shape, cfg.max_iter, cfg.tol, ipopt)
+    nlp = get_spline_nlp(shape, cfg.max_iter, cfg.tol, ipopt, record_iterates=track)
     build = time.perf_counter() - t0
+    tracker = IterateTracker(log, nlp.dense_polyline, cfg.anytime_every, "iterate") if track else None
     sol = nlp.solve(
         scenario.start, scenario.goal, scenario.budget, scenario.kernel, scenario.test_points,
         kept, scenario.domain, clearance=cfg.clearance,
         beta=cfg.lse_sharpness / scenario.kernel.lengthscale,
         gamma=cfg.softmin_sharpness / scenario.kernel.lengthscale,
         length_rtol=cfg.length_rtol, init_control_points=init, test_weights=scenario.test_weights,
+        on_iterate=tracker,
     )
     path = nlp.dense_polyline(sol.control_points)
     path[0], path[-1] = scenario.start, scenario.goal
     time_limit_hit = "walltime" in sol.status.lower()
     status = f"time_limit_{float(wall):g}s:{sol.status}" if time_limit_hit else sol.status
+    ctrl = sol.control_points
+    returned = "final_iterate"
+    j_final = verified_objective(scenario, path)
+    if tracker is not None and tracker.best_x is not None and tracker.best_j < j_final:
+        # the final iterate does not verify, or an earlier verified iterate scores better
+        ctrl = tracker.best_x
+        path = nlp.dense_polyline(ctrl)
+        path[0], path[-1] = scenario.start, scenario.goal
+        k_best = tracker.best_count - 1         # IPOPT's iteration number (0: the initial guess)
+        returned = f"iterate {k_best}"
+        status = f"best_iterate_{k_best}:{status}"
+    elif j_final < log.best:
+        log.record_value("final", j_final)
     stages = {
         name: {
             "status": sol.status, "success": sol.success, "iterations": sol.iterations,
@@ -205,7 +235,10 @@ def direct_ipopt_from(scenario: Scenario, params: PlannerParams, init_control_po
             "n_samples": n_samples, "n_obstacles_kept": len(kept),
             "n_obstacles_total": len(scenario.obstacles), "obstacle_form": obstacle_form,
             "time_limit_s": wall, "time_limit_hit": time_limit_hit, "start": cfg.start,
-            "init_control_points": init, "control_points": sol.control_points,
+            "init_control_points": init, "control_points": ctrl, "returned": returned,
+            "final_iterate_verified": bool(np.isfinite(j_final)),
+            "anytime_every": cfg.anytime_every,
+            "iterates_checked": tracker.checked if tracker is not None else 0,
         }
     }
     return PlanResult(path=path, status=status, stages=stages)
@@ -225,24 +258,18 @@ def baseline_obstacles(scenario: Scenario, cfg) -> list:
 
 def _direct_ipopt(scenario: Scenario, params: PlannerParams, cfg, name: str) -> PlanResult:
     """:func:`direct_ipopt_from` the initial guess ``cfg.start`` asks for; warm: the better of
-    the result and the graph route (:func:`_select_warm`), anytime record in ``stages[name]``."""
+    the result and the graph route (:func:`_select_warm`); anytime record in ``stages[name]``."""
     if _same_point(scenario.start, scenario.goal):
         return _stay_put(scenario, name)
-    t0 = time.perf_counter()
+    log = AnytimeLog(scenario)
     init, warm = initial_control_points(scenario, params, cfg)
-    res = direct_ipopt_from(scenario, params, init, cfg, name)
-    anytime = [[warm["graph_time_s"], warm["graph_objective"]]] if warm else []
+    if warm:
+        log.entries.append([warm["graph_time_s"], warm["graph_objective"], "graph"])
+    res = direct_ipopt_from(scenario, params, init, cfg, name, log=log)
     if warm:
         res = _select_warm(scenario, res, name, warm)
         res.stages[name]["graph_time_s"] = warm["graph_time_s"]
-    sel = res.stages.get("selected", {})
-    if not warm or sel.get("route") == name:
-        from ..core.routes import finish_route
-
-        checked = finish_route(scenario, name, res, 0.0)
-        if checked["feasible"]:
-            anytime.append([time.perf_counter() - t0, float(checked["objective"])])
-    res.stages[name]["anytime"] = anytime
+    res.stages[name]["anytime"] = log.entries
     return res
 
 
@@ -352,7 +379,7 @@ def _cmaes(scenario: Scenario, params: PlannerParams, cfg, name: str, seed_offse
     n_eval, n_iter, time_limit_hit = 0, 0, False
     best_free, best_free_f = None, np.inf     # best candidate with no penalty at all
     best_any, best_any_f = None, np.inf
-    anytime = [[warm["graph_time_s"], warm["graph_objective"]]] if warm else []
+    anytime = [[warm["graph_time_s"], warm["graph_objective"], "graph"]] if warm else []
     best_so_far = warm["graph_objective"] if warm else np.inf
     runs, popsize = [], cfg.popsize
     for run in range(int(cfg.restarts) + 1):
@@ -384,7 +411,7 @@ def _cmaes(scenario: Scenario, params: PlannerParams, cfg, name: str, seed_offse
                     best_free, best_free_f = np.array(xs[i], float), float(f[i])
             if best_free_f < best_so_far:
                 best_so_far = best_free_f
-                anytime.append([time.perf_counter() - t0, best_free_f])
+                anytime.append([time.perf_counter() - t0, best_free_f, "generation"])
             es.tell(xs, f.tolist())
         n_iter += int(es.countiter)
         runs.append({"popsize": int(es.popsize), "iterations": int(es.countiter), "evaluations": run_evals,

@@ -24,7 +24,8 @@ from ..core.gp import posterior_covariance
 from ..core.routes import PlanResult
 from ..core.scenario import Scenario
 from .graph_stage import graph_stage, graph_stage_details
-from .refinement import (assemble, best_of_graph, refine_segment, refine_segments, route_objective,
+from .anytime import AnytimeLog
+from .refinement import (assemble, best_of_graph, graph_route, refine_segment, refine_segments, route_objective,
                          usable_budget)
 from .params import PlannerParams
 
@@ -45,8 +46,10 @@ def own_and_other_samples(scenario: Scenario, segs: list, e: int) -> tuple[int, 
     return int(own.sum()), meas[~own]
 
 
-def coupled_sweeps(scenario: Scenario, params: PlannerParams, segs: list, u, v, log: list) -> list:
-    """Coordinate sweeps of conditioned segment NLPs (see the module docstring)."""
+def coupled_sweeps(scenario: Scenario, params: PlannerParams, segs: list, u, v, log: list,
+                   anytime: AnytimeLog | None = None) -> list:
+    """Coordinate sweeps of conditioned segment NLPs (see the module docstring); the route
+    held after each sweep goes to ``anytime``."""
     ccfg = params.coupled
     # the refinement's own retries (measured better than none on the tuning seeds)
     rcfg = params.refinement.model_copy(update={"max_iter": ccfg.max_iter})
@@ -79,27 +82,38 @@ def coupled_sweeps(scenario: Scenario, params: PlannerParams, segs: list, u, v, 
             steps.append(rec)
         log.append({"sweep": sweep, "objective_before": j_start, "objective_after": j_cur,
                     "accepted": int(sum(x.get("accepted", False) for x in steps)), "steps": steps})
+        if anytime is not None:
+            if j_cur < j_start:
+                anytime.record(f"coupled_{sweep}", assemble(segs, scenario))
+            else:
+                anytime.record_value(f"coupled_{sweep}", j_cur)
         if j_start - j_cur < ccfg.rel_tol * j_start:
             break
     return segs
 
 
-def coupled_route(scenario: Scenario, params: PlannerParams, *, sweeps: bool = True):
+def coupled_route(scenario: Scenario, params: PlannerParams, *, sweeps: bool = True,
+                  anytime: AnytimeLog | None = None):
     """Graph stage, allocation, refinement and (``sweeps``) the coupled sweeps:
-    ``(segs, u, v, stages)``; ``segs`` is None for a trivial path."""
+    ``(segs, u, v, stages)``; ``segs`` is None for a trivial path. ``anytime`` (default: a
+    log started now) gets the route held at each stage boundary; ``stages["anytime"]``
+    is its record."""
+    anytime = AnytimeLog(scenario) if anytime is None else anytime
     t0 = time.perf_counter()
     res = graph_stage(scenario, params, budget_fraction=params.graph.budget_fraction)
     t_graph = time.perf_counter() - t0
-    out = refine_segments(scenario, params, res.path)
+    if len(res.path) >= 2:
+        anytime.record("graph", graph_route(scenario, res.path))
+    out = refine_segments(scenario, params, res.path, anytime)
     if out is None:
-        return None, None, None, {"graph": graph_stage_details(res)}
+        return None, None, None, {"graph": graph_stage_details(res), "anytime": anytime.entries}
     out.times["graph_s"] = t_graph
     log_sweeps: list = []
     if sweeps:
         t1 = time.perf_counter()
-        out.segments = coupled_sweeps(scenario, params, out.segments, out.u, out.v, log_sweeps)
+        out.segments = coupled_sweeps(scenario, params, out.segments, out.u, out.v, log_sweeps, anytime)
         out.times["coupled_s"] = time.perf_counter() - t1
-    stages = {"graph": graph_stage_details(res), **out.stages()}
+    stages = {"graph": graph_stage_details(res), **out.stages(), "anytime": anytime.entries}
     if sweeps:
         stages["coupled"] = log_sweeps
     return out.segments, out.u, out.v, stages
@@ -107,9 +121,11 @@ def coupled_route(scenario: Scenario, params: PlannerParams, *, sweeps: bool = T
 
 def plan_hierarchical_coupled(scenario: Scenario, params: PlannerParams) -> PlanResult:
     """The ``hierarchical_coupled`` method (see the module docstring)."""
-    segs, u, v, stages = coupled_route(scenario, params)
+    anytime = AnytimeLog(scenario)
+    segs, u, v, stages = coupled_route(scenario, params, anytime=anytime)
     if segs is None:
         return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial", stages=stages)
     n_ref = sum(s.refined for s in segs)
     status = "coupled" if n_ref == len(segs) else f"coupled_{n_ref}_of_{len(segs)}"
-    return best_of_graph(scenario, params, PlanResult(path=assemble(segs, scenario), status=status, stages=stages))
+    return best_of_graph(scenario, params, PlanResult(path=assemble(segs, scenario), status=status, stages=stages),
+                         anytime)

@@ -87,6 +87,9 @@ class RefinementParams(StrictModel):
     hessian: Literal["limited-memory", "exact"] = "limited-memory"
     #: IPOPT limited_memory_max_history (IPOPT's default: 6).
     lbfgs_history: Int = Field(4, ge=1, le=100)
+    #: IPOPT's barrier-parameter strategy and initial barrier parameter of a segment solve.
+    mu_strategy: Literal["monotone", "adaptive"] = "adaptive"
+    mu_init: Float = Field(0.1, gt=0)
     tol: Float = Field(1e-4, gt=0)
     max_iter: Int = Field(200, ge=1)
     n_jobs: Int = Field(1, ge=1, le=64)
@@ -102,8 +105,16 @@ class RefinementParams(StrictModel):
     redistribute_rounds: Int = Field(3, ge=0, le=20)
     #: redistribute while more than this fraction of B is unused.
     redistribute_min_fraction: Float = Field(0.005, ge=0, lt=1)
+    #: a redistribution re-solve starts from the segment's last IPOPT primal-dual point.
+    redistribute_warm: bool = True
+    #: a redistribution round re-solves only the segments whose share of the unused budget is
+    #: at least this fraction of their length (the others keep their curves).
+    redistribute_min_share: Float = Field(0.0, ge=0)
     #: never return a route worse than the graph-only one.
     graph_safeguard: bool = True
+    #: time limit (s) of the safeguard's full-budget graph search when graph.budget_fraction < 1
+    #: (null: graph.time_limit_s); its best path so far is used on the limit.
+    graph_safeguard_time_limit_s: Optional[Float] = Field(10.0, gt=0)
     #: extra control points per unit of ``L_e / |u - v| - 1`` (0: the paper's fixed count).
     extra_control_per_slack: Float = Field(0.0, ge=0)
     max_control: Int = Field(5, ge=2, le=64)
@@ -207,6 +218,9 @@ class DirectIpoptParams(StrictModel):
     #: initial guess: ``straight`` start->goal line (the paper's), or ``graph``: the spline
     #: fitted to the graph stage's route within graph.budget_fraction * B.
     start: Literal["straight", "graph"] = "straight"
+    #: check every k-th IPOPT iterate by the verifier's rules for the anytime record and the
+    #: best verified iterate (0: only the final one).
+    anytime_every: Int = Field(5, ge=0)
 
 
 class CmaesParams(StrictModel):

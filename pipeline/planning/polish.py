@@ -36,6 +36,7 @@ from ..core.evaluation import arc_length_samples
 from ..core.geometry import CONTACT_TOL, segments_collide
 from ..core.routes import PlanResult
 from ..core.scenario import Scenario
+from .anytime import AnytimeLog
 from .coupled import coupled_route
 from .refinement import SegmentResult, assemble, best_of_graph, prune_obstacles, route_objective, usable_budget
 from .params import PlannerParams, PolishParams
@@ -74,9 +75,11 @@ def polish_control_count(pc: PolishParams, length: float, n_current: int, length
     return int(max(n_current, min(pc.max_control, want)))
 
 
-def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v) -> tuple[list | None, dict]:
+def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v,
+                    anytime: AnytimeLog | None = None) -> tuple[list | None, dict]:
     """The joint NLP (module docstring), repeated for up to ``polish.rounds`` rounds while
-    each round lowers J by at least ``polish.rel_tol``. Returns ``(new segments or None, info)``."""
+    each round lowers J by at least ``polish.rel_tol``. Returns ``(new segments or None, info)``;
+    the route held after each round goes to ``anytime``."""
     pc = params.polish
     t0 = time.perf_counter()
     j_cur = route_objective(scenario, assemble(segs, scenario))
@@ -85,6 +88,11 @@ def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v)
     for _ in range(pc.rounds):
         new, rec = _polish_round(scenario, params, cur, u_cur, v_cur, j_cur)
         info["rounds"].append(rec)
+        if anytime is not None:
+            if new is None:
+                anytime.record_value(f"polish_{len(info['rounds']) - 1}", j_cur)
+            else:
+                anytime.record(f"polish_{len(info['rounds']) - 1}", assemble(new, scenario))
         if new is None:
             break
         j_old, j_cur = j_cur, rec["objective"]
@@ -278,11 +286,12 @@ def plan_hierarchical_polish(scenario: Scenario, params: PlannerParams) -> PlanR
     if not from_coupled and rounds is not None:   # the joint polish moves budget between segments itself
         params = params.model_copy(update={"refinement": params.refinement.model_copy(
             update={"redistribute_rounds": rounds})})
-    segs, u, v, stages = coupled_route(scenario, params, sweeps=from_coupled)
+    anytime = AnytimeLog(scenario)
+    segs, u, v, stages = coupled_route(scenario, params, sweeps=from_coupled, anytime=anytime)
     if segs is None:
         return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial", stages=stages)
-    new, info = polish_segments(scenario, params, segs, u, v)
+    new, info = polish_segments(scenario, params, segs, u, v, anytime)
     stages["polish"] = info
     status = "polished" if new is not None else "unpolished"
     return best_of_graph(scenario, params, PlanResult(path=assemble(new or segs, scenario), status=status,
-                                                      stages=stages))
+                                                      stages=stages), anytime)

@@ -53,6 +53,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .allocation import AllocationResult, allocate_budget, proportional_allocation
+from .anytime import AnytimeLog
 from .graph_stage import graph_stage, graph_stage_details
 from .params import PlannerParams, RefinementParams
 from ..core.routes import PlanResult
@@ -70,6 +71,7 @@ __all__ = [
     "RefinedSegments",
     "focal_sum_lower_bound",
     "ellipse_bounds",
+    "prune_indices",
     "prune_obstacles",
     "segment_sample_counts",
     "refine_segment",
@@ -78,6 +80,7 @@ __all__ = [
     "refine_graph_path",
     "assemble",
     "route_objective",
+    "graph_route",
     "redistribute",
     "best_of_graph",
     "plan_hierarchical",
@@ -130,11 +133,12 @@ class SegmentResult:
     control_points: np.ndarray | None = None
     nlp_budget: float = float("nan")
     retries: tuple = ()
+    #: the warm start of a re-solve: ``(kept obstacle indices, SplineShape, lam_x, lam_g)`` of the
+    #: solve that produced ``control_points`` (None for a straight edge)
+    warm: tuple | None = None
 
     def summary(self) -> dict:
-        d = asdict(self)
-        d.pop("polyline")
-        d.pop("control_points")
+        d = {k: v for k, v in asdict(self).items() if k not in ("polyline", "control_points", "warm")}
         d["retries"] = list(self.retries)
         d["n_points"] = int(len(self.polyline))
         return d
@@ -199,8 +203,9 @@ def ellipse_bounds(u: np.ndarray, v: np.ndarray, budget: float) -> tuple[float, 
     return c[0] - hx, c[1] - hy, c[0] + hx, c[1] + hy
 
 
-def prune_obstacles(obstacles, u: np.ndarray, v: np.ndarray, budget: float) -> list:
-    """Obstacles that may meet the ellipse ``E(u, v, budget)`` (never drops one that does).
+def prune_indices(obstacles, u: np.ndarray, v: np.ndarray, budget: float) -> list[int]:
+    """Indices (in order) of the ``obstacles`` that may meet the ellipse ``E(u, v, budget)``
+    (never drops one that does).
 
     An obstacle whose bounding box misses the ellipse's (grown by a relative
     1e-9) is dropped at once; the rest by :func:`focal_sum_lower_bound`.
@@ -208,13 +213,19 @@ def prune_obstacles(obstacles, u: np.ndarray, v: np.ndarray, budget: float) -> l
     x0, y0, x1, y1 = ellipse_bounds(u, v, budget)
     pad = 1e-9 * max(1.0, float(budget))
     kept = []
-    for o in obstacles:
+    for i, o in enumerate(obstacles):
         ox0, oy0, ox1, oy1 = o.bounds()
         if ox0 > x1 + pad or ox1 < x0 - pad or oy0 > y1 + pad or oy1 < y0 - pad:
             continue
         if focal_sum_lower_bound(o, u, v) <= budget * (1 + 1e-12):
-            kept.append(o)
+            kept.append(i)
     return kept
+
+
+def prune_obstacles(obstacles, u: np.ndarray, v: np.ndarray, budget: float) -> list:
+    """The obstacles of :func:`prune_indices` (those that may meet ``E(u, v, budget)``)."""
+    obstacles = list(obstacles)
+    return [obstacles[i] for i in prune_indices(obstacles, u, v, budget)]
 
 
 # --------------------------------------------------------------------------- segments
@@ -292,6 +303,7 @@ def refine_segment(
     nlp_budget: float | None = None,
     bend_weights: np.ndarray | None = None,
     condition_points: np.ndarray | None = None,
+    warm_start: tuple | None = None,
 ) -> SegmentResult:
     """Refine edge ``u -> v`` (2,) into a spline of dense-polyline length ``<= budget``.
 
@@ -306,6 +318,9 @@ def refine_segment(
     (posterior variance), then with a 3% shorter NLP bound; every attempt is
     listed in ``retries``. ``condition_points`` (k, 2): other segments' fixed
     samples, conditioned on through the posterior kernel (coupled refinement).
+    ``warm_start``: the :attr:`SegmentResult.warm` of an earlier solve of this segment
+    whose solution is ``init_control_points``; when the NLP is the same (same kept
+    obstacles and shape) the first attempt starts from its multipliers too.
     """
     u = np.asarray(u, float)
     v = np.asarray(v, float)
@@ -314,7 +329,8 @@ def refine_segment(
     duv = float(np.linalg.norm(v - u))
     if budget - duv <= cfg.min_slack * max(1.0, duv):
         return _straight(index, u, v, budget, "no_slack", n_total=n_total)
-    kept = prune_obstacles(obstacles, u, v, budget) if cfg.prune else obstacles
+    kept_idx = tuple(prune_indices(obstacles, u, v, budget) if cfg.prune else range(n_total))
+    kept = [obstacles[i] for i in kept_idx]
     n_test = int(len(scenario.test_points))
     n_cond = 0
     condition = None
@@ -338,7 +354,9 @@ def refine_segment(
         n_cond = max(8, padded_count(int(near.sum())))
     n_ctrl = (len(init_control_points) if init_control_points is not None
               else segment_control_count(cfg, u, v, budget))
-    ipopt = {"limited_memory_max_history": cfg.lbfgs_history} if cfg.hessian == "limited-memory" else {}
+    ipopt = {"mu_strategy": cfg.mu_strategy, "mu_init": cfg.mu_init}
+    if cfg.hessian == "limited-memory":
+        ipopt["limited_memory_max_history"] = cfg.lbfgs_history
     beta = cfg.lse_sharpness / scenario.kernel.lengthscale
     gamma = cfg.softmin_sharpness / scenario.kernel.lengthscale
     if n_cond:
@@ -365,11 +383,14 @@ def refine_segment(
         t0 = time.perf_counter()
         nlp = get_spline_nlp(shape, cfg.max_iter, cfg.tol, ipopt)
         build += time.perf_counter() - t0
+        warm = None
+        if k == 0 and warm_start is not None and warm_start[0] == kept_idx and warm_start[1] == shape:
+            warm = warm_start[2:]
         try:
             sol = nlp.solve(u, v, nbud, scenario.kernel, scenario.test_points, kept, scenario.domain,
                             clearance=clr, beta=beta, gamma=gamma, length_rtol=cfg.length_rtol,
                             n_active=int(n_samples), init_control_points=init, condition=condition,
-                            test_weights=scenario.test_weights)
+                            test_weights=scenario.test_weights, warm_start=warm)
         except (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             # a solver that raised (CasADi/IPOPT error, NaN in the data): the straight edge
             out = _straight(index, u, v, budget, f"solver_error:{type(exc).__name__}: {str(exc)[:120]}",
@@ -397,7 +418,8 @@ def refine_segment(
         if not np.any(segments_collide(obstacles, poly[:-1], poly[1:], CONTACT_TOL)):
             return SegmentResult(index, poly, float(budget), length, True, None, sol.status, iters,
                                  solve_time, build, int(n_samples), len(kept), n_total, sol.objective,
-                                 sol.control_points, nbud, tuple(retries))
+                                 sol.control_points, nbud, tuple(retries),
+                                 (kept_idx, shape, sol.lam_x, sol.lam_g))
         reason = "collision"
     out = _straight(index, u, v, budget, reason, **common)
     out.retries = tuple(retries)
@@ -461,12 +483,18 @@ def straight_variances(scenario: Scenario, u: np.ndarray, v: np.ndarray) -> np.n
     return var if scenario.test_weights is None else var * scenario.test_weights
 
 
-def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n_s, log: list) -> list:
+def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n_s, log: list,
+                 anytime: AnytimeLog | None = None) -> list:
     """Hand the budget the segments did not use (``B - sum of achieved lengths``: the
     energy bound's slack and the allocations of fallen-back segments) to the refined
     segments in proportion to their allocations, and re-refine those warm-started with
     a raised NLP bound; a round is kept only if the route's J drops. Appends one
-    record per round to ``log``."""
+    record per round to ``log`` and the route held after each round to ``anytime``.
+
+    Only the segments the round changes are re-solved: a segment whose share is below
+    ``redistribute_min_share`` of its length keeps its curve (``skipped`` in the round's
+    record). A re-solve starts from the segment's last IPOPT primal-dual point
+    (``redistribute_warm``); with ``n_jobs > 1`` the re-solves run in parallel."""
     best_j = route_objective(scenario, assemble(segs, scenario))
     for rnd in range(rcfg.redistribute_rounds):
         used = float(sum(s.length for s in segs))
@@ -477,20 +505,33 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
         w = np.array([s.budget for s in recv])
         share = left * w / w.sum()
         new = list(segs)
-        moves = []
+        moves, tasks, skipped = [], [], []
         for s, add in zip(recv, share):
+            if add < rcfg.redistribute_min_share * s.length:
+                skipped.append(int(s.index))
+                continue
             target = s.length + float(add)
             ratio = (s.nlp_budget / s.length) if s.length > 0 and np.isfinite(s.nlp_budget) else 1.0
-            r = refine_segment(s.index, u[s.index], v[s.index], target, scenario, int(n_s[s.index]), rcfg,
-                               init_control_points=s.control_points, nlp_budget=target * ratio)
+            tasks.append((s.index, u[s.index], v[s.index], target, scenario, int(n_s[s.index]), rcfg,
+                          s.control_points, target * ratio, None, None,
+                          s.warm if rcfg.redistribute_warm else None))
+        if not tasks:
+            break
+        for t, r in zip(tasks, _run_segments(tasks, rcfg.n_jobs)):
             if r.refined:
-                new[s.index] = r
-            moves.append({"segment": int(s.index), "from": float(s.budget), "to": float(target),
-                          "refined": bool(r.refined), "length": float(r.length)})
-        j = route_objective(scenario, assemble(new, scenario))
+                new[r.index] = r
+            moves.append({"segment": int(r.index), "from": float(segs[r.index].budget), "to": float(t[3]),
+                          "refined": bool(r.refined), "length": float(r.length), "iterations": int(r.iterations)})
+        path = assemble(new, scenario)
+        j = route_objective(scenario, path)
         accepted = j < best_j
-        log.append({"round": rnd, "unused_before": left, "moves": moves, "objective_before": best_j,
-                    "objective_after": j, "accepted": bool(accepted)})
+        log.append({"round": rnd, "unused_before": left, "moves": moves, "skipped": skipped,
+                    "objective_before": best_j, "objective_after": j, "accepted": bool(accepted)})
+        if anytime is not None:
+            if accepted:
+                anytime.record(f"redistribution_{rnd}", path)
+            else:
+                anytime.record_value(f"redistribution_{rnd}", best_j)
         if not accepted:
             break
         segs, best_j = new, j
@@ -525,9 +566,12 @@ class RefinedSegments:
                                  self.redistribution)
 
 
-def refine_segments(scenario: Scenario, params: PlannerParams, vertex_path) -> RefinedSegments | None:
+def refine_segments(scenario: Scenario, params: PlannerParams, vertex_path,
+                    anytime: AnytimeLog | None = None) -> RefinedSegments | None:
     """Stages (ii) and (iii) with retries and redistribution for ``vertex_path``
     (indices into the scenario's graph); None for a trivial path (fewer than two vertices).
+    ``anytime``: gets the route held at the end of the allocation (the one held before,
+    unchanged), of the refinement and of each redistribution round.
     """
     acfg, rcfg = params.allocation, params.refinement
     if len(vertex_path) < 2:
@@ -544,6 +588,8 @@ def refine_segments(scenario: Scenario, params: PlannerParams, vertex_path) -> R
         alloc = allocate_budget(u, v, scenario.test_points, scenario.budget, r_kernel,
                                 alpha=acfg.alpha, max_iter=acfg.max_iter, test_weights=scenario.test_weights)
     t_alloc = time.perf_counter() - t0
+    if anytime is not None:
+        anytime.record_value("allocation", anytime.best)
 
     n_s = segment_sample_counts(alloc.lengths, scenario.n_measurements, rcfg)
     weights = straight_variances(scenario, u, v)
@@ -552,9 +598,11 @@ def refine_segments(scenario: Scenario, params: PlannerParams, vertex_path) -> R
     t1 = time.perf_counter()
     segs = _run_segments(tasks, rcfg.n_jobs, rcfg.time_limit_s)
     t_ref = time.perf_counter() - t1
+    if anytime is not None:
+        anytime.record("refinement", assemble(segs, scenario))
     log: list = []
     t2 = time.perf_counter()
-    segs = redistribute(scenario, rcfg, segs, u, v, n_s, log)
+    segs = redistribute(scenario, rcfg, segs, u, v, n_s, log, anytime)
     t_red = time.perf_counter() - t2
     times = {"allocation_s": t_alloc, "refinement_s": t_ref, "redistribution_s": t_red}
     return RefinedSegments(segs, u, v, n_s, alloc, r_kernel, times, log)
@@ -587,34 +635,79 @@ def refine_graph_path(scenario: Scenario, params: PlannerParams, vertex_path) ->
 
     The first and last vertices are replaced by the scenario's exact start and
     goal. Returns a :class:`~pipeline.core.routes.PlanResult` whose ``stages`` hold ``allocation``,
-    ``refinement`` (per-segment summaries, retries, fallbacks, timings) and
-    ``redistribution`` (the budget moved after refinement, per round).
+    ``refinement`` (per-segment summaries, retries, fallbacks, timings),
+    ``redistribution`` (the budget moved after refinement, per round) and ``anytime``
+    (the route held at each stage boundary, :class:`~pipeline.planning.anytime.AnytimeLog`).
     """
-    out = refine_segments(scenario, params, vertex_path)
+    anytime = AnytimeLog(scenario)
+    out = refine_segments(scenario, params, vertex_path, anytime)
     if out is None:      # start and goal snapped to one vertex: nothing to refine
         return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial",
-                          stages={"refinement": {"n_segments": 0, "fallbacks": {}}, "timings": {}})
+                          stages={"refinement": {"n_segments": 0, "fallbacks": {}}, "timings": {},
+                                  "anytime": anytime.entries})
     stages = out.stages()
+    stages["anytime"] = anytime.entries
     segs = out.segments
     n_ref = stages["refinement"]["n_refined"]
     status = "refined" if n_ref == len(segs) else f"refined_{n_ref}_of_{len(segs)}"
     return PlanResult(path=assemble(segs, scenario), status=status, stages=stages)
 
 
-def best_of_graph(scenario: Scenario, params: PlannerParams, result: PlanResult) -> PlanResult:
-    """Keep ``result`` unless the graph-only route (optimal path within the full budget,
-    always feasible) scores a lower J; the choice is recorded in ``stages['selected']``."""
-    from .graph_stage import plan_graph
+def graph_route(scenario: Scenario, vertex_path) -> np.ndarray:
+    """The polyline (k, 2) through the graph vertices ``vertex_path``, ends the scenario's
+    exact start and goal."""
+    path = np.asarray(scenario.graph.vertices, float)[np.asarray(vertex_path, int)].copy()
+    path[0], path[-1] = scenario.start, scenario.goal
+    return path
+
+
+def best_of_graph(scenario: Scenario, params: PlannerParams, result: PlanResult,
+                  anytime: AnytimeLog | None = None) -> PlanResult:
+    """Keep ``result`` unless a graph route (always feasible) scores a lower J: the graph-only
+    route (the optimal path within the full budget) or the graph stage's own route
+    (``result.stages["graph"]``, within ``graph.budget_fraction * B``). The choice is
+    recorded in ``stages['selected']``, the route held then in ``anytime``.
+
+    With ``graph.budget_fraction == 1`` the graph stage's search was the graph-only one and
+    its route is reused; otherwise the full-budget search runs with its own time limit
+    (``refinement.graph_safeguard_time_limit_s``; null: ``graph.time_limit_s``), so a graph
+    stage that hits its limit does not cost twice that limit.
+    """
+    from .graph_stage import graph_stage
 
     if not params.refinement.graph_safeguard:
         return result
-    g = plan_graph(scenario, params)
-    j_res, j_g = route_objective(scenario, result.path), route_objective(scenario, g.path)
-    if j_g < j_res:
-        result.stages["selected"] = {"route": "graph_full_budget", "objective_refined": j_res,
-                                     "objective_graph": j_g}
-        return PlanResult(path=g.path, status="graph_fallback", stages=result.stages)
-    result.stages["selected"] = {"route": "refined", "objective_refined": j_res, "objective_graph": j_g}
+    j_res = route_objective(scenario, result.path)
+    first = result.stages.get("graph", {}).get("path_vertices")
+    cands = {}
+    if first is not None:
+        cands["graph_stage"] = graph_route(scenario, first)
+    t0 = time.perf_counter()
+    if first is None or params.graph.budget_fraction < 1.0:
+        limit = params.refinement.graph_safeguard_time_limit_s
+        g = graph_stage(scenario, params.with_overrides(
+            {"graph": {"time_limit_s": params.graph.time_limit_s if limit is None else limit}}), 1.0)
+        cands["graph_full_budget"] = graph_route(scenario, g.path)
+        search = {"status": g.status, "gap": float(g.gap), "runtime_s": float(g.runtime_s)}
+    else:
+        cands["graph_full_budget"] = cands["graph_stage"]
+        search = {"status": "reused_graph_stage"}
+    j = {k: route_objective(scenario, p) for k, p in cands.items()}
+    best = min(j, key=j.get)
+    timings = result.stages.setdefault("timings", {})
+    timings["safeguard_s"] = time.perf_counter() - t0
+    sel = {"objective_refined": j_res, "objective_graph": j["graph_full_budget"],
+           "objective_graph_stage": j.get("graph_stage", float("nan")), "search": search}
+    if j[best] < j_res:
+        result.stages["selected"] = {"route": best, **sel}
+        if anytime is not None:
+            anytime.record("safeguard", cands[best])
+            result.stages["anytime"] = anytime.entries
+        return PlanResult(path=cands[best], status="graph_fallback", stages=result.stages)
+    result.stages["selected"] = {"route": "refined", **sel}
+    if anytime is not None:
+        anytime.record_value("safeguard", min(j_res, anytime.best))
+        result.stages["anytime"] = anytime.entries
     return result
 
 
@@ -625,18 +718,19 @@ def plan_hierarchical(scenario: Scenario, params: PlannerParams) -> PlanResult:
     refinement then share the whole budget ``B`` among the path's edges. The
     route is :func:`pipeline.planning.coupled.coupled_route` without the sweeps
     (the start route that ``hierarchical_coupled`` and ``hierarchical_polish``
-    share), then :func:`best_of_graph`.
+    share), then :func:`best_of_graph`. ``stages["anytime"]``: the route held at each
+    stage boundary (:class:`~pipeline.planning.anytime.AnytimeLog`).
     """
     from .coupled import coupled_route     # coupled builds on this module's segment refinement
 
-    t0 = time.perf_counter()
-    segs, _, _, stages = coupled_route(scenario, params, sweeps=False)
+    anytime = AnytimeLog(scenario)
+    segs, _, _, stages = coupled_route(scenario, params, sweeps=False, anytime=anytime)
     if segs is None:      # start and goal snapped to one vertex: nothing to refine
         stages.update(refinement={"n_segments": 0, "fallbacks": {}},
-                      timings={"graph_s": time.perf_counter() - t0})
+                      timings={"graph_s": time.perf_counter() - anytime.t0})
         out = PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial", stages=stages)
     else:
         n_ref = stages["refinement"]["n_refined"]
         status = "refined" if n_ref == len(segs) else f"refined_{n_ref}_of_{len(segs)}"
         out = PlanResult(path=assemble(segs, scenario), status=status, stages=stages)
-    return best_of_graph(scenario, params, out)
+    return best_of_graph(scenario, params, out, anytime)

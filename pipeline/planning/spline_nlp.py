@@ -192,7 +192,12 @@ class SplineShape:
 
 @dataclass
 class SplineSolveResult:
-    """One IPOPT solve: full control points (n_control, 2), status and timings."""
+    """One IPOPT solve: full control points (n_control, 2), status and timings.
+
+    ``lam_x`` (2 (n_control - 2),) and ``lam_g`` (1 + obstacle rows,) are IPOPT's
+    final multipliers of the bounds and constraints, the warm start of a re-solve
+    of the same NLP (:meth:`SplineNLP.solve`'s ``warm_start``).
+    """
 
     control_points: np.ndarray
     status: str
@@ -200,6 +205,58 @@ class SplineSolveResult:
     iterations: int
     objective: float
     solve_time_s: float
+    lam_x: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
+
+
+#: IPOPT options of a warm-started re-solve (:meth:`SplineNLP.solve` with ``warm_start``):
+#: start from the given primal point and multipliers, barely pushed off the bounds, with a
+#: small barrier parameter, so a nearby problem (a slightly longer length bound) converges in
+#: a few iterations instead of re-entering the interior from scratch.
+WARM_START_OPTIONS = {
+    "warm_start_init_point": "yes",
+    "warm_start_bound_push": 1e-6,
+    "warm_start_bound_frac": 1e-6,
+    "warm_start_slack_bound_push": 1e-6,
+    "warm_start_slack_bound_frac": 1e-6,
+    "warm_start_mult_bound_push": 1e-6,
+    "mu_init": 1e-5,
+}
+
+
+def _iterate_recorder(n_x: int, n_g: int, n_p: int):
+    """A ``casadi.Callback`` for nlpsol's ``iteration_callback``: each IPOPT iteration calls
+    its ``sink(x (n_x,), f)`` (when set) with the current iterate; never stops the solver."""
+    import casadi as ca
+
+    class IterateRecorder(ca.Callback):
+        def __init__(self):
+            ca.Callback.__init__(self)
+            self.sink = None
+            self.construct("iterate_recorder", {})
+
+        def get_n_in(self):
+            return ca.nlpsol_n_out()
+
+        def get_n_out(self):
+            return 1
+
+        def get_name_in(self, i):
+            return ca.nlpsol_out(i)
+
+        def get_name_out(self, i):
+            return "ret"
+
+        def get_sparsity_in(self, i):
+            size = {"x": n_x, "f": 1, "g": n_g, "lam_x": n_x, "lam_g": n_g, "lam_p": n_p}[ca.nlpsol_out(i)]
+            return ca.Sparsity.dense(size, 1)
+
+        def eval(self, arg):
+            if self.sink is not None:
+                self.sink(np.asarray(arg[0], float).reshape(-1), float(arg[1]))
+            return [0]
+
+    return IterateRecorder()
 
 
 def _kernel_sym(ca, a, b, lengthscale, variance):
@@ -518,7 +575,7 @@ class SplineNLP:
     """
 
     def __init__(self, shape: SplineShape, max_iter: int, tol: float = 1e-6,
-                 ipopt_options: dict | None = None):
+                 ipopt_options: dict | None = None, record_iterates: bool = False):
         import casadi as ca
 
         t0 = time.perf_counter()
@@ -598,9 +655,27 @@ class SplineNLP:
             "ipopt.linear_solver": "mumps",
         }
         opts.update({f"ipopt.{k}": v for k, v in (ipopt_options or {}).items()})
+        #: with ``record_iterates``, a ``casadi.Callback`` called at every IPOPT iteration;
+        #: :meth:`solve`'s ``on_iterate`` receives the iterate's control points
+        self.recorder = None
+        if record_iterates:
+            n_p = int(nlp["p"].numel())
+            self.recorder = _iterate_recorder(2 * n_free, int(nlp["g"].numel()), n_p)
+            opts["iteration_callback"] = self.recorder
+        self._nlp, self._opts = nlp, opts
         self._solver = ca.nlpsol("spline_ipp", "ipopt", nlp, opts)
+        self._warm_solver = None
         self._ca = ca
         self.build_time_s = time.perf_counter() - t0
+
+    def _solver_for(self, warm: bool):
+        """The cold solver, or (``warm``) the warm-start one (built on first use)."""
+        if not warm:
+            return self._solver
+        if self._warm_solver is None:
+            opts = {**self._opts, **{f"ipopt.{k}": v for k, v in WARM_START_OPTIONS.items()}}
+            self._warm_solver = self._ca.nlpsol("spline_ipp_warm", "ipopt", self._nlp, opts)
+        return self._warm_solver
 
     def _composed_nlp(self, ca, sizes) -> dict:
         """The NLP as an MX graph of the cached SX pieces (:func:`objective_piece`,
@@ -672,6 +747,8 @@ class SplineNLP:
         n_active: int | None = None,
         condition: tuple | None = None,
         test_weights: np.ndarray | None = None,
+        warm_start: tuple | None = None,
+        on_iterate=None,
     ) -> SplineSolveResult:
         """Solve for the spline from ``u`` to ``v`` with polyline length <= ``budget``.
 
@@ -684,6 +761,12 @@ class SplineNLP:
         when the shape's ``obstacle_form`` is ``"softmin"``. ``test_weights`` (m,)
         weight the test points in the objective (None: the plain trace); a
         ``condition`` must have been built with the same weights.
+
+        ``warm_start`` ``(lam_x, lam_g)``: the multipliers of an earlier solve of this NLP
+        (:class:`SplineSolveResult`), with ``init_control_points`` its solution: IPOPT
+        then starts from that primal-dual point (:data:`WARM_START_OPTIONS`).
+        ``on_iterate(control_points (n, 2))``: called at every IPOPT iteration (the NLP
+        must be built with ``record_iterates``).
         """
         sh = self.shape
         n = sh.n_control
@@ -713,10 +796,27 @@ class SplineNLP:
         x0 = np.clip(x0, lbx, ubx)
         lbg = np.concatenate([[-np.inf], np.full(self._n_g_obs, clearance)])
         ubg = np.concatenate([[budget * (1.0 - length_rtol)], np.full(self._n_g_obs, np.inf)])
+        args = dict(x0=x0, p=pvec, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        warm = warm_start is not None
+        if warm:
+            lam_x0, lam_g0 = (np.asarray(a, float).reshape(-1) for a in warm_start)
+            if lam_x0.shape != x0.shape or lam_g0.shape != lbg.shape:
+                raise ValueError(f"warm start multipliers of shapes {lam_x0.shape}, {lam_g0.shape} do not fit "
+                                 f"this NLP ({x0.shape}, {lbg.shape})")
+            args.update(lam_x0=lam_x0, lam_g0=lam_g0)
+        if on_iterate is not None:
+            if self.recorder is None:
+                raise ValueError("on_iterate needs an NLP built with record_iterates=True")
+            self.recorder.sink = lambda z, f: on_iterate(np.vstack([u, np.clip(z, lbx, ubx).reshape(n - 2, 2), v]))
+        solver = self._solver_for(warm)
         t0 = time.perf_counter()
-        sol = self._solver(x0=x0, p=pvec, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        try:
+            sol = solver(**args)
+        finally:
+            if self.recorder is not None:
+                self.recorder.sink = None
         dt = time.perf_counter() - t0
-        stats = self._solver.stats()
+        stats = solver.stats()
         z = np.clip(np.asarray(sol["x"]).reshape(-1), lbx, ubx)
         ctrl = np.vstack([u, z.reshape(n - 2, 2), v])
         return SplineSolveResult(
@@ -726,6 +826,8 @@ class SplineNLP:
             iterations=int(stats.get("iter_count", -1)),
             objective=float(sol["f"]),
             solve_time_s=dt,
+            lam_x=np.asarray(sol["lam_x"], float).reshape(-1),
+            lam_g=np.asarray(sol["lam_g"], float).reshape(-1),
         )
 
     def dense_polyline(self, control_points: np.ndarray) -> np.ndarray:
@@ -795,10 +897,14 @@ def obstacle_row(obstacle) -> tuple:
 
 
 def get_spline_nlp(shape: SplineShape, max_iter: int, tol: float = 1e-6,
-                   ipopt_options: dict | None = None, cache: SolverCache | None = None) -> SplineNLP:
-    """The :class:`SplineNLP` for ``(shape, max_iter, tol, ipopt_options)`` from ``cache``
-    (default: the process's :func:`~pipeline.planning.solver_cache.default_cache`), built on a miss."""
-    key = ("spline", shape, int(max_iter), float(tol), tuple(sorted((ipopt_options or {}).items())))
-    return (cache or default_cache()).get(key, lambda: SplineNLP(shape, max_iter, tol, ipopt_options))
+                   ipopt_options: dict | None = None, cache: SolverCache | None = None,
+                   record_iterates: bool = False) -> SplineNLP:
+    """The :class:`SplineNLP` for ``(shape, max_iter, tol, ipopt_options, record_iterates)`` from
+    ``cache`` (default: the process's :func:`~pipeline.planning.solver_cache.default_cache`),
+    built on a miss."""
+    key = ("spline", shape, int(max_iter), float(tol), tuple(sorted((ipopt_options or {}).items())),
+           bool(record_iterates))
+    return (cache or default_cache()).get(
+        key, lambda: SplineNLP(shape, max_iter, tol, ipopt_options, record_iterates))
 
 

@@ -161,7 +161,7 @@ def test_warm_baselines_start_from_the_graph_route_and_never_lose_to_it(scenario
         assert route["objective"] <= sel["objective_graph"] + 1e-9
         assert st["start"] == "graph" and st["graph_time_s"] >= 0
         # anytime: times and J non-decreasing / non-increasing, ending at the returned J
-        t, j = np.array(st["anytime"]).T
+        t, j = np.array([e[:2] for e in st["anytime"]], float).T
         assert np.all(np.diff(t) >= 0) and np.all(np.diff(j) <= 0)
         assert j[0] == pytest.approx(sel["objective_graph"])
         assert j[-1] == pytest.approx(route["objective"], rel=1e-9)
