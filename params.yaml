@@ -363,7 +363,7 @@ arctic:                    # the Arctic chain (pipeline/arctic/params.py)
 
 arctic_plan:                # every method on each case and setting, each route sailed n_cruises times
   methods: [hierarchical, hierarchical_coupled, hierarchical_polish, graph]
-  baselines: [direct_ipopt, cmaes]   # on baseline_case with baseline_setting only
+  baselines: [direct_ipopt_warm, cmaes_warm]   # on baseline_case with baseline_setting only
   baseline_case: april
   baseline_setting: paper
   budgets: [40.0, 65.0]     # planning units (100 km): the paper's 4,000 and 6,500 km
@@ -375,9 +375,14 @@ arctic_plan:                # every method on each case and setting, each route 
   out_dir: data/processed/arctic/plans
   report_dir: reports/arctic
   metrics_dir: metrics/arctic/plans
-  # the composed NLP (cached SX pieces) keeps direct IPOPT over all 341 pieces small;
-  # the polish starts from the coupled route here (never worse than hierarchical_coupled)
-  overrides: {direct_ipopt: {backend: composed}, polish: {start: coupled}}
+  # the composed NLP (cached SX pieces) keeps direct IPOPT over all 341 pieces small; the
+  # baselines start from the graph route and stop at an iteration / evaluation cap (the wall
+  # caps are a safety net only, so the routes do not depend on the machine's speed); the
+  # polish starts from the coupled route here (never worse than hierarchical_coupled)
+  overrides:
+    direct_ipopt_warm: {backend: composed, max_iter: 150, time_limit_s: 1800.0}
+    cmaes_warm: {max_evals: 1500, time_limit_s: 1800.0}
+    polish: {start: coupled}
   departure: '2024-08-20T00:00:00Z'   # cruise-plan ETAs (ship speed: vessel.speed_knots)
 
 arctic_summary:             # one table and figure across the cases; the Arctic targets

@@ -687,7 +687,7 @@ def best_of_graph(scenario: Scenario, params: PlannerParams, result: PlanResult,
     if first is None or params.graph.budget_fraction < 1.0:
         limit = params.refinement.graph_safeguard_time_limit_s
         g = graph_stage(scenario, params.with_overrides(
-            {"graph": {"time_limit_s": params.graph.time_limit_s if limit is None else limit}}), 1.0)
+            {"graph": {"time_limit_s": params.graph.time_limit_s if limit is None else limit}}), budget_fraction=1.0)
         cands["graph_full_budget"] = graph_route(scenario, g.path)
         search = {"status": g.status, "gap": float(g.gap), "runtime_s": float(g.runtime_s)}
     else:
