@@ -114,7 +114,7 @@ class ArcticPlanParams(ParallelStageParams, PlannerStageParams):
     methods: list[MethodName] = Field(["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph"],
                                       min_length=1)
     #: the slow whole-route baselines, planned on ``baseline_case`` with ``baseline_setting`` only.
-    baselines: list[MethodName] = ["direct_ipopt", "cmaes"]
+    baselines: list[MethodName] = ["direct_ipopt_warm", "cmaes_warm"]
     baseline_case: str = "april"
     baseline_setting: str = "paper"
     #: planning units (100 km): the paper's 4,000 and 6,500 km.
@@ -131,7 +131,9 @@ class ArcticPlanParams(ParallelStageParams, PlannerStageParams):
     metrics_dir: str = "metrics/arctic/plans"
     #: planner params for this stage only: the composed NLP (cached SX pieces) keeps direct
     #: IPOPT over all 341 Arctic pieces small; the polish starts from the coupled route.
-    overrides: dict[str, Any] = {"direct_ipopt": {"backend": "composed"}, "polish": {"start": "coupled"}}
+    overrides: dict[str, Any] = {"direct_ipopt_warm": {"backend": "composed", "max_iter": 150, "time_limit_s": 1800.0},
+                                 "cmaes_warm": {"max_evals": 1500, "time_limit_s": 1800.0},
+                                 "polish": {"start": "coupled"}}
     #: departure of the cruise (ISO 8601, UTC) for the cruise-plan ETAs.
     departure: str = "2024-08-20T00:00:00Z"
 

@@ -93,25 +93,41 @@ def test_scaling_points_share_the_base_and_expand_to_every_axis():
     assert sorted(r["axis"] for r in rows) == ["measurements", "obstacles", "test_points", "vertices", "vertices"]
 
 
+PEAK_SCRIPT = """
+import time
+import numpy as np
+from pipeline.experiments.scaling import PeakSampler
+
+
+def wait_for_sample(after):          # the sampler thread may be slow to run on a busy machine
+    deadline = time.perf_counter() + 30.0
+    while not any(s[0] > after for s in mem.samples) and time.perf_counter() < deadline:
+        time.sleep(0.01)
+
+
+with PeakSampler(interval=0.002) as mem:
+    t0 = time.perf_counter()
+    a = np.ones(40 * 2**20 // 8)            # 40 MiB, touched
+    wait_for_sample(time.perf_counter())
+    t1 = time.perf_counter()
+    del a
+    t_freed = time.perf_counter()
+    wait_for_sample(t_freed)
+peak_alloc, _ = mem.window(t0, t1)
+freed = [s[1] for s in mem.samples if s[0] > t_freed]   # samples taken after the array was freed
+print(peak_alloc - min(freed))
+"""
+
+
 def test_peak_sampler_sees_a_large_allocation():
-    import time
+    """In a fresh process: a long-lived one (the test session) may serve the array from
+    memory it already holds, so its resident size would not move."""
+    import subprocess
+    import sys
 
-    def wait_for_sample(after: float) -> None:      # the sampler thread may be slow to run on a busy machine
-        deadline = time.perf_counter() + 30.0
-        while not any(s[0] > after for s in mem.samples) and time.perf_counter() < deadline:
-            time.sleep(0.01)
-
-    with PeakSampler(interval=0.002) as mem:
-        t0 = time.perf_counter()
-        a = np.ones(40 * 2**20 // 8)            # 40 MiB, touched
-        wait_for_sample(time.perf_counter())
-        t1 = time.perf_counter()
-        del a
-        t_freed = time.perf_counter()
-        wait_for_sample(t_freed)
-    peak_alloc, _ = mem.window(t0, t1)
-    freed = [s[1] for s in mem.samples if s[0] > t_freed]    # samples taken after the array was freed
-    assert freed and peak_alloc - min(freed) >= 30.0
+    out = subprocess.run([sys.executable, "-c", PEAK_SCRIPT], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert float(out.stdout.strip().splitlines()[-1]) >= 30.0
 
 
 def test_arctic_large_disabled_writes_how_to_enable(tmp_path, monkeypatch):
