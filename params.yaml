@@ -173,14 +173,13 @@ cmaes_warm:
 
 benchmark_synthetic:
   map: data/scenarios/synthetic_cluttered.yaml
-  n_instances: 20
+  n_instances: 6            # instances of the default run (each runs every method; about 4 min on 2 cores)
   seed: 0
   n_test_points: 35
   n_measurements: 60
   min_separation: 1.0
   methods: [hierarchical, hierarchical_coupled, hierarchical_polish, graph, direct_ipopt, cmaes,
-            direct_ipopt_warm, cmaes_warm, hierarchical_no_allocation, hierarchical_no_pruning,
-            hierarchical_no_graph]
+            direct_ipopt_warm, cmaes_warm]   # the ablations run in benchmark_random
   n_jobs: 2
   backend: processes       # processes (worker processes here) | dask (needs 'distributed')
   scheduler: null          # dask scheduler address; null: a local cluster
@@ -188,7 +187,7 @@ benchmark_synthetic:
   report_dir: reports/synthetic
   metrics: metrics/benchmark_synthetic.json
   figure_instance: 0
-  direct_candidates: 4
+  direct_candidates: 2
   speedup_targets: {direct_ipopt: 10.0, cmaes: 20.0}
   overrides: {}            # planner params for this stage only
 
@@ -198,8 +197,8 @@ benchmark_random:         # random layouts; three disjoint seed ranges, one per 
   validation_seed: 5000   # validation layouts: seeds 5000.., 5100.., 5200..
   test_seed: 9000         # test layouts: seeds 9000.., 9100.., 9200..
   kinds: {cluttered: 2, sparse: 2, open: 2}        # layouts per kind (tuning, validation)
-  test_kinds: {cluttered: 4, sparse: 4, open: 4}   # layouts per kind (test)
-  instances_per_layout: 5
+  test_kinds: {cluttered: 2, sparse: 2, open: 2}   # layouts per kind (test); more: a longer run
+  instances_per_layout: 1
   n_test_points: 35
   n_measurements: 60
   min_separation: 1.0
@@ -227,7 +226,7 @@ benchmark_scaling:        # cost of each hierarchical stage against one size var
     obstacles: [12, 100, 300, 1000, 2000, 5000]
     test_points: [35, 100, 300, 1000, 2000]
     measurements: [60, 120, 250, 500, 1000]
-  n_seeds: 2
+  n_seeds: 1
   seed: 0
   n_jobs: 2
   backend: processes      # processes | dask (scheduler: a dask.distributed address; null: a local cluster)
@@ -362,7 +361,7 @@ arctic:                    # the Arctic chain (pipeline/arctic/params.py)
       label: underway every 25 km, importance-weighted variance of the map
 
 arctic_plan:                # every method on each case and setting, each route sailed n_cruises times
-  methods: [hierarchical, hierarchical_coupled, hierarchical_polish, graph]
+  methods: [hierarchical, hierarchical_coupled, graph]   # + hierarchical_polish: about 2 min more per case
   baselines: [direct_ipopt_warm, cmaes_warm]   # on baseline_case with baseline_setting only
   baseline_case: april
   baseline_setting: paper
@@ -396,7 +395,7 @@ arctic_sweep:               # hierarchical and graph on one case and setting ove
   case: april
   setting: paper
   methods: [hierarchical, graph]
-  budgets: [25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0]
+  budgets: [25.0, 35.0, 45.0, 55.0, 65.0, 75.0]
   n_jobs: 2
   backend: processes
   scheduler: null

@@ -26,9 +26,15 @@ def _faces(shape: SplineShape) -> int:
 
 def estimate_nlp_bytes(shape: SplineShape) -> float:
     """Rough memory (bytes) of building the NLP of ``shape``: faces x samples x control points,
-    plus the objective's ``n_samples^2 x n_control`` part."""
+    plus the objective's ``n_samples^2 x n_control`` part. The ``composed`` backend calls one
+    cached function per obstacle row instead of expanding the faces into the graph, so only
+    the objective part counts there (the Arctic plan stage, direct IPOPT over all 341 pieces
+    with it, peaks at about 0.5 GiB)."""
+    objective = 8.0 * (int(shape.n_samples) ** 2) * int(shape.n_control) * 64
+    if shape.backend == "composed":
+        return objective
     return BYTES_PER_FACE_SAMPLE * max(_faces(shape), 1) * int(shape.n_obs) * int(shape.n_control) / 14.0 \
-        + 8.0 * (int(shape.n_samples) ** 2) * int(shape.n_control) * 64
+        + objective
 
 
 def available_memory_bytes() -> float:

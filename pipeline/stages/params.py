@@ -75,22 +75,21 @@ class BenchmarkSyntheticParams(ClusterStageParams, PlannerStageParams):
     """Stage ``benchmark_synthetic``: every method on seeded instances of the fixed map."""
 
     map: str = "data/scenarios/synthetic_cluttered.yaml"
-    n_instances: Int = Field(20, ge=1, le=10_000)
+    n_instances: Int = Field(6, ge=1, le=10_000)
     seed: Int = Field(0, ge=0)
     n_test_points: Int = Field(35, ge=1, le=5000)
     #: 60 samples over a 14 m budget are 0.23 m apart (0.67 kernel lengthscales).
     n_measurements: Int = Field(60, ge=2, le=5000)
     min_separation: Float = Field(1.0, ge=0)
+    #: the ablations run on the random layouts (``benchmark_random``) only.
     methods: list[MethodName] = Field(["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph",
-                                       "direct_ipopt", "cmaes", "direct_ipopt_warm", "cmaes_warm",
-                                       "hierarchical_no_allocation", "hierarchical_no_pruning",
-                                       "hierarchical_no_graph"], min_length=1)
+                                       "direct_ipopt", "cmaes", "direct_ipopt_warm", "cmaes_warm"], min_length=1)
     out_dir: str = "data/processed/synthetic"
     report_dir: str = "reports/synthetic"
     metrics: str = "metrics/benchmark_synthetic.json"
     figure_instance: Int = Field(0, ge=0)
     #: nearby initial-guess pairs tried for the two-panel figure.
-    direct_candidates: Int = Field(4, ge=1, le=100)
+    direct_candidates: Int = Field(2, ge=1, le=100)
     #: hierarchical must be at least this many times faster (median runtime).
     speedup_targets: dict[str, Float] = {"direct_ipopt": 10.0, "cmaes": 20.0}
 
@@ -111,8 +110,7 @@ class ArcticPlanParams(ParallelStageParams, PlannerStageParams):
     each route sailed ``n_cruises`` times."""
 
     #: planned on every case and setting: the hierarchical variants and graph-only (the reference).
-    methods: list[MethodName] = Field(["hierarchical", "hierarchical_coupled", "hierarchical_polish", "graph"],
-                                      min_length=1)
+    methods: list[MethodName] = Field(["hierarchical", "hierarchical_coupled", "graph"], min_length=1)
     #: the slow whole-route baselines, planned on ``baseline_case`` with ``baseline_setting`` only.
     baselines: list[MethodName] = ["direct_ipopt_warm", "cmaes_warm"]
     baseline_case: str = "april"
@@ -174,7 +172,7 @@ class ArcticSweepParams(ClusterStageParams, PlannerStageParams):
     setting: str = "paper"
     methods: list[MethodName] = Field(["hierarchical", "graph"], min_length=1)
     #: planning units (100 km).
-    budgets: list[Budget] = Field([25.0, 30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0],
+    budgets: list[Budget] = Field([25.0, 35.0, 45.0, 55.0, 65.0, 75.0],
                                   min_length=1, max_length=200)
     out_dir: str = "data/processed/arctic/sweep"
     report_dir: str = "reports/arctic_sweep"
@@ -256,8 +254,8 @@ class BenchmarkRandomParams(ParallelStageParams, PlannerStageParams):
     #: layouts per kind of the tuning and validation splits.
     kinds: LayoutKinds = {"cluttered": 2, "sparse": 2, "open": 2}
     #: layouts per kind of the test split (the same kinds, fresh seeds).
-    test_kinds: LayoutKinds = {"cluttered": 4, "sparse": 4, "open": 4}
-    instances_per_layout: Int = Field(5, ge=1, le=1000)
+    test_kinds: LayoutKinds = {"cluttered": 2, "sparse": 2, "open": 2}
+    instances_per_layout: Int = Field(1, ge=1, le=1000)
     n_test_points: Int = Field(35, ge=1, le=5000)
     n_measurements: Int = Field(60, ge=2, le=5000)
     min_separation: Float = Field(1.0, ge=0)
@@ -336,7 +334,7 @@ class BenchmarkScalingParams(ClusterStageParams, PlannerStageParams):
         "vertices": [11, 25, 50, 100, 150, 200], "obstacles": [12, 100, 300, 1000, 2000, 5000],
         "test_points": [35, 100, 300, 1000, 2000], "measurements": [60, 120, 250, 500, 1000]}
     #: seeds per size (instances scaling_..._s<seed>, seeds seed, seed + 1, ...).
-    n_seeds: Int = Field(2, ge=1, le=100)
+    n_seeds: Int = Field(1, ge=1, le=100)
     seed: Int = Field(0, ge=0)
     out_dir: str = "data/processed/scaling"
     report_dir: str = "reports/scaling"
