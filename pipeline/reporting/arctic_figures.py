@@ -29,6 +29,38 @@ ONE_COLUMN = (3.5, 3.9)
 TWO_COLUMN = (7.2, 3.9)
 
 
+_LAND_CACHE: dict = {}
+
+
+def _land_in_view(proj, extent, cartopy_dir: str, cfeature) -> dict:
+    """Natural Earth 50m land and coastline north of 45 N, projected to ``proj`` and clipped to
+    ``extent`` (x0, x1, y0, y1 in metres, padded by a tenth), once per process: every map of a
+    stage shares them instead of re-projecting the world's coastlines at each draw."""
+    key = (proj.proj4_init, tuple(round(float(v)) for v in extent), cartopy_dir)
+    if key not in _LAND_CACHE:
+        import cartopy.crs as ccrs
+        import shapely.geometry as sg
+
+        x0, x1, y0, y1 = extent
+        px, py = 0.1 * (x1 - x0), 0.1 * (y1 - y0)
+        box = sg.box(x0 - px, y0 - py, x1 + px, y1 + py)
+        out = {}
+        for name in ("land", "coastline"):
+            kept = []
+            for g in cfeature.NaturalEarthFeature("physical", name, "50m").geometries():
+                if g.bounds[3] < 45.0:
+                    continue
+                pg = proj.project_geometry(g, ccrs.PlateCarree())
+                if pg.is_empty or not pg.intersects(box):
+                    continue
+                pg = pg.intersection(box)
+                if not pg.is_empty:
+                    kept.append(pg)
+            out[name] = kept
+        _LAND_CACHE[key] = out
+    return _LAND_CACHE[key]
+
+
 def _map_axes(fig, pos, scenario: Scenario, cartopy_dir):
     import cartopy
     import cartopy.feature as cfeature
@@ -39,10 +71,9 @@ def _map_axes(fig, pos, scenario: Scenario, cartopy_dir):
     ax.set_extent([d.xmin * s, d.xmax * s, d.ymin * s, d.ymax * s], crs=proj)
     if cartopy_dir is not None:
         cartopy.config["pre_existing_data_dir"] = str(cartopy_dir)
-        ax.add_feature(cfeature.NaturalEarthFeature("physical", "land", "50m"), facecolor="0.88",
-                       edgecolor="none", zorder=0.5)
-        ax.add_feature(cfeature.NaturalEarthFeature("physical", "coastline", "50m"), edgecolor="0.2",
-                       facecolor="none", lw=0.35, zorder=3)
+        geoms = _land_in_view(proj, (d.xmin * s, d.xmax * s, d.ymin * s, d.ymax * s), str(cartopy_dir), cfeature)
+        ax.add_geometries(geoms["land"], crs=proj, facecolor="0.88", edgecolor="none", zorder=0.5)
+        ax.add_geometries(geoms["coastline"], crs=proj, edgecolor="0.2", facecolor="none", lw=0.35, zorder=3)
     import matplotlib.ticker as mticker
 
     gl = ax.gridlines(draw_labels=True, lw=0.3, color="0.45", alpha=0.6, x_inline=False, y_inline=False,
@@ -57,7 +88,7 @@ def _map_axes(fig, pos, scenario: Scenario, cartopy_dir):
 def _field(ax, proj, scenario, x, y, values, **kw):
     s = scenario.scale
     return ax.pcolormesh(np.asarray(x) * s, np.asarray(y) * s, np.asarray(values, float), transform=proj,
-                         shading="auto", zorder=1, **kw)
+                         shading="auto", zorder=1, rasterized=True, **kw)   # a PDF embeds the grid as an image
 
 
 def _pieces(ax, proj, scenario, **kw):

@@ -168,9 +168,9 @@ def _evaluate(params: Params, case: str, base: dict, by_key: dict, rows: list) -
         high_low.setdefault(st, {})[m] = d
     bounds = {}
     # the reference: as many stations as the route takes at the budget, placed anywhere greedily for
-    # the GP's expected weighted error, with no route joining them (candidates: every other water cell)
+    # the GP's expected weighted error, with no route joining them (candidates: every fourth water cell)
     counts = {k: int(sc.n_measurements) for k, sc in by_key.items()}
-    greedy = greedy_stations(setup, first.kernel, set(counts.values()), candidates=setup.xy[::2])
+    greedy = greedy_stations(setup, first.kernel, set(counts.values()), candidates=setup.xy[::4])
     g_err = {n: repeated_cruises(setup, first.kernel, x, test_points, seeds) for n, x in greedy.items()}
     for (st, b), sc in by_key.items():
         bound = untouchable_error_bound(setup, sc.budget, NEAR_LENGTHSCALES * sc.kernel.lengthscale, sc.start, sc.goal)

@@ -194,6 +194,12 @@ def test_nlp_memory_guard(scenario):
                                              (10, 6), (11, 1), (12, 1)),   # the Arctic's 341 pieces
                       polygon_form="lse", hessian="limited-memory", length_form="energy", backend="mx")
     assert 10 * 2**30 < estimate_nlp_bytes(big) < 18 * 2**30     # measured build: ~12 GB
+    # the composed backend calls cached per-row functions: the faces do not multiply the graph
+    # (the Arctic plan stage with it peaks at ~0.5 GiB), so only the objective part is counted
+    import dataclasses
+
+    composed = dataclasses.replace(big, backend="composed", n_control=28)
+    assert estimate_nlp_bytes(composed) < 2**30 < estimate_nlp_bytes(dataclasses.replace(big, n_control=28))
     assert not issubclass(MemoryError, PipelineError)
 
 
