@@ -38,16 +38,23 @@ def _layout_seeds(bench, split):
     return {base + 100 * k + j for k, n in enumerate(kinds.values()) for j in range(n)}
 
 
-def test_three_splits_disjoint_and_test_split_large():
-    """The default test split has >= 60 instances over every layout kind, on seeds no other
-    split uses (checked from the seed arithmetic: no test instance is built here)."""
-    bench = params_from_dict({}).benchmark_random
+#: the long test split (60 instances over the six layout kinds); the default run's split is
+#: smaller (6 instances) so that the whole dvc repro stays near its time budget.
+LONG_TEST_SPLIT = {"test_kinds": {"cluttered": 4, "sparse": 4, "open": 4}, "instances_per_layout": 5}
+
+
+@pytest.mark.parametrize("overrides", [{}, LONG_TEST_SPLIT], ids=["default", "long"])
+def test_three_splits_disjoint_and_test_split_sizes(overrides):
+    """The test split covers every layout kind on seeds no other split uses (checked from the
+    seed arithmetic: no test instance is built here); the long split has >= 60 instances."""
+    bench = params_from_dict({"benchmark_random": overrides}).benchmark_random
     assert bench.split == "test"
     seeds = {s: _layout_seeds(bench, s) for s in ("tuning", "validation", "test")}
     assert not seeds["test"] & (seeds["tuning"] | seeds["validation"])
     assert not seeds["tuning"] & seeds["validation"]
     _, test_kinds = split_layouts(bench, "test")
-    assert sum(test_kinds.values()) * bench.instances_per_layout >= 60
+    n = sum(test_kinds.values()) * bench.instances_per_layout
+    assert n == (60 if overrides else 6)
     assert set(test_kinds) == set(bench.kinds) and min(test_kinds.values()) >= 1
     with pytest.raises(ParamsError, match="test_seed"):
         params_from_dict({"benchmark_random": {"test_seed": 5100}})
