@@ -70,9 +70,15 @@ def _win_rate(rows, ours, other) -> float:
     return w["wins"] / n if n else math.nan
 
 
-def _target(measured, op, goal) -> dict:
-    ok = bool(np.isfinite(measured) and (measured <= goal if op == "<=" else measured >= goal))
-    return {"measured": float(measured), "goal": f"{op} {goal:g}", "met": ok}
+def _target(measured, op, goal, *, never_ok: bool = False) -> dict:
+    """``{"measured", "goal", "met"}``; NaN never meets a goal. With ``never_ok`` a measured
+    +infinity (a baseline that never reached our J) meets a ``>=`` goal, and the record says
+    ``never_reached`` (strict JSON writes the infinity as null)."""
+    m = float(measured)
+    if never_ok and op == ">=" and m == np.inf:
+        return {"measured": m, "goal": f"{op} {goal:g}", "met": True, "never_reached": True}
+    ok = bool(np.isfinite(m) and (m <= goal if op == "<=" else m >= goal))
+    return {"measured": m, "goal": f"{op} {goal:g}", "met": ok}
 
 
 def check_random_targets(rows: list[dict], kinds: dict) -> dict:
@@ -160,7 +166,7 @@ def reviewer_targets(analysis: dict, rows: list[dict]) -> dict:
             "ci": [a["worse_ci_low"], a["worse_ci_high"]], "n": a["n"]}
         if a["baseline"] in ("cmaes", "cmaes_warm"):
             t[f"{a['baseline']}_time_to_reach_best_over_best_runtime"] = {
-                **_target(a["reach_ratio_median"], ">=", 20.0),
+                **_target(a["reach_ratio_median"], ">=", 20.0, never_ok=True),
                 "ci": [a["reach_ratio_ci_low"], a["reach_ratio_ci_high"]], "n": a["n"],
                 "reached_share": a["reached_share"]}
     summ = {s["method"]: s for s in analysis["summary"]}

@@ -88,6 +88,7 @@ __all__ = [
     "conditioned_objective_piece",
     "length_piece",
     "obstacle_piece",
+    "WARM_START_OPTIONS",
 ]
 
 #: Smoothing of ``sqrt`` in the polyline length, relative to the segment scale.

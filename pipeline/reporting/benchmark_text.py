@@ -109,7 +109,8 @@ def _targets(targets: dict, title: str) -> list[str]:
     out = ["", f"**{title}:**", ""]
     for k, v in targets.items():
         ci = f" (95% CI {_ci(v['ci'][0], v['ci'][1])}, n = {v['n']})" if "ci" in v else ""
-        out.append(f"- `{k}`: {_f(v['measured'])}{ci}, goal {v['goal']}: **{'met' if v['met'] else 'missed'}**")
+        shown = "never reached" if v.get("never_reached") else _f(v["measured"])
+        out.append(f"- `{k}`: {shown}{ci}, goal {v['goal']}: **{'met' if v['met'] else 'missed'}**")
     return out
 
 

@@ -47,10 +47,15 @@ def target_rows(targets: dict) -> list[dict]:
         if not isinstance(t, dict) or "met" not in t:
             continue
         measured = t.get("measured", t.get("best_measured"))
-        if isinstance(measured, list):
+        if t.get("never_reached"):
+            measured = "never reached"
+        elif isinstance(measured, list):
             measured = ", ".join("--" if v is None else f"{v:.4g}" for v in measured)
         elif isinstance(measured, float):
             measured = f"{measured:.4g}"
+            ci = t.get("ci")
+            if isinstance(ci, list) and len(ci) == 2 and all(isinstance(v, float) for v in ci):
+                measured += f" [{ci[0]:.4g}, {ci[1]:.4g}], n = {t.get('n', '?')}"
         goal = t.get("goal", t.get("required", ""))
         rows.append({"target": name.replace("_", " "), "goal": goal if not isinstance(goal, float) else f"{goal:g}",
                      "measured": "--" if measured is None else measured, "verdict": _yes(t["met"])})
@@ -226,6 +231,10 @@ def _benchmark_blocks(inputs: dict) -> list:
         rows = target_rows(m.get("targets", {}))
         if rows:
             blocks.append(("table", rows, f"Targets of {name}, as the stage measured them."))
+        rows = target_rows(m.get("reviewer_targets", {}))
+        if rows:
+            blocks.append(("table", rows, f"Targets of {name} against the tuned, warm-started baselines "
+                                          f"(95% bootstrap interval and instances where given)."))
     return blocks
 
 

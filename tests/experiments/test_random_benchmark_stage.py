@@ -42,7 +42,10 @@ def test_random_stage_statistics_anytime_and_targets(tmp_path):
     assert {"best_win_rate_vs_cmaes_warm", "best_win_rate_ci_low_vs_direct_ipopt_warm",
             "cmaes_time_to_reach_best_over_best_runtime", "cmaes_runtime_over_hierarchical",
             "graph_worse_at_best_runtime", "all_hierarchical_routes_verified"} <= set(rt)
-    for v in rt.values():
+    for k, v in rt.items():
+        if v.get("never_reached"):         # the median baseline never reached our J: infinite ratio
+            assert v["met"] and v["measured"] is None and k.endswith("_time_to_reach_best_over_best_runtime")
+            continue
         assert v["met"] == (v["measured"] is not None and np.isfinite(v["measured"]) and (v["measured"] >= float(v["goal"].split()[1])
                             if v["goal"].startswith(">=") else v["measured"] <= float(v["goal"].split()[1])))
     # the Markdown section is rendered from these metrics: every win count it quotes is theirs
