@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import signal
 import threading
+import time
 
 __all__ = ["install", "check", "guarded", "interrupted", "received", "reset", "track_temp", "untrack_temp",
            "reported", "SIGNALS", "INTERRUPT_STATUSES"]
@@ -30,7 +31,6 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 _received: int | None = None
 _raised = False
-_exited = threading.Event()         # never set: the relay's grace period always runs out if alive
 _reported = threading.Event()
 _temps: set[str] = set()
 #: Seconds a solve in C++ gets to return after a signal before the process exits 130 itself.
@@ -76,18 +76,19 @@ def _relay_sigterm(fd: int) -> None:
             _received = b[0]        # recorded even if a solver consumes the signal before Python sees it
         if b[0] == signal.SIGTERM:
             os.kill(os.getpid(), signal.SIGINT)
-        if not _exited.wait(GRACE_S):
-            # still running: a solve in C++ that polls no signal, or an interrupt some layer
-            # swallowed. Nothing finished has been written after the signal (outputs are
-            # renamed into place only after interrupts.check()); half-written ones go now
-            for tmp in list(_temps):
-                try:
-                    os.unlink(tmp)
-                except OSError:
-                    pass
-            if not _reported.is_set():
-                os.write(2, b"error: interrupted\n")
-            os._exit(130)
+        time.sleep(GRACE_S)
+        # still running (a daemon thread dies with its process): a solve in C++ that polls
+        # no signal, or an interrupt some layer swallowed. Nothing finished has been written
+        # after the signal (outputs are renamed into place only after interrupts.check());
+        # half-written ones go now
+        for tmp in list(_temps):
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+        if not _reported.is_set():
+            os.write(2, b"error: interrupted\n")
+        os._exit(130)
 
 
 def track_temp(path) -> None:

@@ -21,7 +21,7 @@ from ..core.graph import Graph, components, delaunay_graph
 from ..core.gp import SEKernel
 from ..core.scenario import Scenario
 
-__all__ = ["LAYOUT_KINDS", "random_layout", "random_obstacles", "roadmap_over_free_space"]
+__all__ = ["LAYOUT_KINDS", "random_layout", "random_obstacles", "random_shape", "roadmap_over_free_space"]
 
 #: Obstacle count per layout kind.
 LAYOUT_KINDS = {"cluttered": 12, "sparse": 4, "open": 0}
@@ -35,6 +35,25 @@ def _clearance(obstacles, p: np.ndarray) -> np.ndarray:
     return d
 
 
+def random_shape(rng: np.random.Generator, centre: np.ndarray, radius: float,
+                 circle_fraction: float = 0.33) -> Circle | Polygon | None:
+    """One convex obstacle of bounding radius ``radius`` around ``centre`` (2,): a circle of
+    radius ``0.75 radius`` with probability ``circle_fraction``, else the convex hull
+    (counter-clockwise) of 6 to 9 points at radii in ``[0.6, 1] radius``; None for a
+    degenerate hull. Draws from ``rng`` in a fixed order (the recipes' seeds depend on it).
+    """
+    from scipy.spatial import ConvexHull
+
+    if rng.random() < circle_fraction:
+        return Circle(center=centre, radius=float(0.75 * radius))
+    k = int(rng.integers(3, 7))
+    ang = np.sort(rng.uniform(0, 2 * np.pi, k + 3))
+    rad = radius * rng.uniform(0.6, 1.0, k + 3)
+    pts = centre + np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1)
+    v = pts[ConvexHull(pts).vertices]            # scipy gives 2-D hulls counter-clockwise
+    return Polygon(vertices=v) if len(v) >= 3 else None
+
+
 def random_obstacles(rng: np.random.Generator, n: int, domain: Domain, *, r_min: float = 0.15,
                      r_max: float = 0.32, gap: float = 0.15, circle_fraction: float = 0.33,
                      margin: float = 0.25, max_tries: int = 5000) -> list:
@@ -44,8 +63,6 @@ def random_obstacles(rng: np.random.Generator, n: int, domain: Domain, *, r_min:
     inside the domain. Rejection sampling; fewer than ``n`` only if ``max_tries``
     run out (never on the default 3.5 m domain).
     """
-    from scipy.spatial import ConvexHull
-
     obs, discs = [], []          # discs: bounding (centre, radius) for the spacing test
     for _ in range(max_tries):
         if len(obs) >= n:
@@ -55,18 +72,10 @@ def random_obstacles(rng: np.random.Generator, n: int, domain: Domain, *, r_min:
                         [domain.xmax - margin - r, domain.ymax - margin - r])
         if any(np.hypot(*(c - c2)) < r + r2 + gap for c2, r2 in discs):
             continue
-        if rng.random() < circle_fraction:
-            obs.append(Circle(center=c, radius=float(0.75 * r)))
-        else:
-            k = int(rng.integers(3, 7))
-            ang = np.sort(rng.uniform(0, 2 * np.pi, k + 3))
-            rad = r * rng.uniform(0.6, 1.0, k + 3)
-            pts = c + np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1)
-            hull = ConvexHull(pts)
-            v = pts[hull.vertices]            # scipy gives 2-D hulls counter-clockwise
-            if len(v) < 3:
-                continue
-            obs.append(Polygon(vertices=v))
+        shape = random_shape(rng, c, r, circle_fraction)
+        if shape is None:
+            continue
+        obs.append(shape)
         discs.append((c, r))
     return obs
 

@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from ..core.geometry import Circle, Domain, Polygon
+from ..core.geometry import Domain
 from ..core.gp import SEKernel
 from ..core.scenario import Scenario
 from .layouts import random_obstacles, roadmap_over_free_space
@@ -64,7 +64,7 @@ def obstacles_between_edges(rng: np.random.Generator, n: int, domain: Domain, a:
     from each other. Candidates are drawn in vectorised batches and spaced on a grid hash,
     so thousands cost seconds. Fewer than ``n`` only if ``max_tries`` batches run out.
     """
-    from scipy.spatial import ConvexHull
+    from .layouts import random_shape
 
     r_min, r_max, gap = 0.15 * scale, 0.32 * scale, 0.15 * scale
     cell = 2 * r_max + gap
@@ -86,14 +86,10 @@ def obstacles_between_edges(rng: np.random.Generator, n: int, domain: Domain, a:
             near = [q for dx in (-1, 0, 1) for dy in (-1, 0, 1) for q in grid.get((key[0] + dx, key[1] + dy), ())]
             if any(np.hypot(*(ci - c2)) < ri + r2 + gap for c2, r2 in near):
                 continue
-            if rng.random() < 0.33:
-                obs.append(Circle(center=ci, radius=float(0.75 * ri)))
-            else:
-                m = int(rng.integers(3, 7))
-                ang = np.sort(rng.uniform(0, 2 * np.pi, m + 3))
-                rad = ri * rng.uniform(0.6, 1.0, m + 3)
-                pts = ci + np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1)
-                obs.append(Polygon(vertices=pts[ConvexHull(pts).vertices]))
+            shape = random_shape(rng, ci, ri, 0.33)
+            if shape is None:
+                continue
+            obs.append(shape)
             grid.setdefault(key, []).append((ci, ri))
     return obs
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 
 from .styles import method_label
+from .tables import finite
 
 __all__ = ["render_benchmark_sections", "render_benchmark"]
 
@@ -42,7 +43,7 @@ def _ci(lo, hi, fmt=_f) -> str:
 
 def _summary_table(summary: list[dict]) -> list[str]:
     stages = [k for k in ("graph", "allocation", "refinement", "redistribution", "coupled", "polish")
-              if any(_f(s.get(f"{k}_median_s")) != "--" for s in summary)]
+              if any(finite(s.get(f"{k}_median_s")) for s in summary)]
     head = ["method", "verified", "median J [95% CI]", "median runtime s [95% CI]"] + [f"{k} s" for k in stages]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for s in summary:
