@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.scenario import Scenario
-from .runner import run_pairs
+from .runner import run_pair_list
 
 __all__ = ["budget_label", "shortest_path_length", "budget_scenarios", "plan_budgets"]
 
@@ -60,17 +60,23 @@ def budget_scenarios(scenario: Scenario, budgets) -> tuple[list[Scenario], dict[
     return out, skipped
 
 
-def plan_budgets(scenarios: list[Scenario], methods: list[str], params, out_dir: Path, *,
-                 n_jobs: int, backend: str, desc: str = "budgets") -> list[dict]:
-    """Every (budget scenario, method) pair on the parallel backend of :func:`~pipeline.experiments.runner.run_pairs`.
-
-    The slowest methods go first so that the pool stays busy; rows come back
-    in (scenario, method) order with ``budget_label`` added.
+def plan_budgets(groups: list[tuple[list[Scenario], list[str]]], params, out_dir: Path, *,
+                 n_jobs: int, backend: str, desc: str = "budgets") -> list[list[dict]]:
+    """Every (budget scenario, method) pair of every group ``(scenarios, methods)`` in one pool
+    of :func:`~pipeline.experiments.runner.run_pair_list` (the slowest pairs first, so the pool
+    stays busy). Per group, its rows in (scenario, method) order, each with ``instance`` (the
+    scenario's index in its group) and ``budget_label``.
     """
-    slow = {"direct_ipopt": 0, "cmaes": 1}
-    order = sorted(methods, key=lambda m: slow.get(m, 2))
-    rows = run_pairs(scenarios, order, params, out_dir, n_jobs=n_jobs, backend=backend, desc=desc)
-    rank = {m: i for i, m in enumerate(methods)}
+    pairs, index, sizes = [], [], []
+    for scens, methods in groups:
+        pairs += [(s, m) for s in scens for m in methods]
+        index += [k for k in range(len(scens)) for _ in methods]
+        sizes.append(len(scens) * len(methods))
+    rows = run_pair_list(pairs, params, out_dir, n_jobs=n_jobs, backend=backend, index=index, desc=desc)
     for r in rows:
         r["budget_label"] = budget_label(r["budget"])
-    return sorted(rows, key=lambda r: (r["instance"], rank[r["method"]]))
+    out, at = [], 0
+    for n in sizes:
+        out.append(rows[at:at + n])
+        at += n
+    return out

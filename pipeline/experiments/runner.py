@@ -13,8 +13,8 @@ from pathlib import Path
 from ..core.scenario import Scenario, scenario_to_dict
 from ..planning.params import PlannerParams
 
-__all__ = ["run_pairs", "run_jobs", "check_backend", "BACKENDS", "ROW_FIELDS", "write_rows", "read_rows",
-           "solver_build_seconds"]
+__all__ = ["run_pairs", "run_pair_list", "run_jobs", "submission_order", "COST_RANK", "check_backend", "BACKENDS",
+           "ROW_FIELDS", "write_rows", "read_rows", "solver_build_seconds"]
 
 
 ROW_FIELDS = [
@@ -109,16 +109,44 @@ def _plan_one(scenario_dict: dict, method: str, params: PlannerParams, route_pat
     return row
 
 
+#: Expected cost rank of a method (0: slowest). :func:`run_pairs` submits the slow jobs first
+#: (longest-processing-time order) so that no core idles behind one long job at the end.
+COST_RANK = {"cmaes": 0, "cmaes_warm": 0, "direct_ipopt": 1, "direct_ipopt_warm": 1,
+             "hierarchical_coupled": 2, "hierarchical_polish": 2, "graph": 9}
+
+
+def submission_order(pairs: list[tuple[Scenario, str]]) -> list[int]:
+    """Indices of ``pairs`` (scenario, method) slowest first: by :data:`COST_RANK` (unlisted
+    methods rank 3), then the larger budget, then the input order."""
+    return sorted(range(len(pairs)), key=lambda i: (COST_RANK.get(pairs[i][1], 3), -float(pairs[i][0].budget), i))
+
+
+def run_pair_list(pairs: list[tuple[Scenario, str]], params: PlannerParams, out_dir: Path, *, n_jobs: int,
+                  backend: str, scheduler: str | None = None, index: list[int] | None = None,
+                  desc: str = "benchmark") -> list[dict]:
+    """Plan each (scenario, method) of ``pairs`` in one pool (:func:`run_jobs`), the slow pairs
+    submitted first (:func:`submission_order`); rows come back in ``pairs`` order, each with
+    ``instance`` = ``index[i]`` (default: ``i``). Routes go to ``out_dir/routes/<scenario>__<method>.json``."""
+    index = list(range(len(pairs))) if index is None else list(index)
+    order = submission_order(pairs)
+    jobs = [(scenario_to_dict(pairs[i][0]), pairs[i][1], params,
+             str(Path(out_dir) / "routes" / f"{pairs[i][0].name}__{pairs[i][1]}.json"), index[i]) for i in order]
+    done = run_jobs(_plan_one, jobs, n_jobs=n_jobs, backend=backend, scheduler=scheduler, desc=desc)
+    rows: list = [None] * len(pairs)
+    for i, row in zip(order, done):
+        rows[i] = row
+    return rows
+
+
 def run_pairs(instances: list[Scenario], methods: list[str], params: PlannerParams, out_dir: Path,
               *, n_jobs: int, backend: str, scheduler: str | None = None,
               desc: str = "benchmark") -> list[dict]:
-    """Plan every (instance, method) pair in parallel (:func:`run_jobs`); returns CSV rows in a
-    fixed order (instance-major, then ``methods``), whatever order the workers finish in."""
-    jobs = [
-        (scenario_to_dict(s), m, params, str(Path(out_dir) / "routes" / f"{s.name}__{m}.json"), k)
-        for k, s in enumerate(instances) for m in methods
-    ]
-    return run_jobs(_plan_one, jobs, n_jobs=n_jobs, backend=backend, scheduler=scheduler, desc=desc)
+    """Plan every (instance, method) pair in parallel (:func:`run_pair_list`, slow pairs first);
+    returns CSV rows in a fixed order (instance-major, then ``methods``), whatever order the
+    workers finish in."""
+    pairs = [(s, m) for s in instances for m in methods]
+    return run_pair_list(pairs, params, out_dir, n_jobs=n_jobs, backend=backend, scheduler=scheduler,
+                         index=[k for k in range(len(instances)) for _ in methods], desc=desc)
 
 
 def run_jobs(fn, jobs: list[tuple], *, n_jobs: int, backend: str, scheduler: str | None = None,

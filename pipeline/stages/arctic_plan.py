@@ -89,24 +89,27 @@ def _plan_rows(params: Params, case: str, out_dir: Path) -> tuple[dict, dict, li
 
     cfg = params.arctic_plan
     planner = params.planner().with_overrides(cfg.overrides)
-    base, by_key, rows, skipped = {}, {}, [], {}
+    base, by_key, skipped, groups, group_setting = {}, {}, {}, [], []
     for setting in params.arctic.settings:
         sc, scens, sk = load_budget_scenarios(f"arctic_plan@{case}", scenario_path(params.arctic, case, setting),
                                               cfg.budgets)
         base[setting], skipped[setting] = sc, sk
-        groups = [list(cfg.methods)]
+        groups.append((scens, list(cfg.methods)))
+        group_setting.append(setting)
         if case == cfg.baseline_case and setting == cfg.baseline_setting and cfg.baselines:
-            groups.append([m for m in cfg.baselines if m not in cfg.methods])
-        for methods in groups:
-            if not methods:
-                continue
-            got = plan_budgets(scens, methods, planner, out_dir, n_jobs=cfg.n_jobs, backend=cfg.backend,
-                               desc=f"arctic_plan@{case} {setting}")
-            for r in got:
-                r["setting"] = setting
-            rows += got
+            extra = [m for m in cfg.baselines if m not in cfg.methods]
+            if extra:
+                groups.append((scens, extra))
+                group_setting.append(setting)
         for s in scens:
             by_key[(setting, budget_label(s.budget))] = s
+    # every setting's plans in one pool, the slowest first: no core waits for one setting's last plan
+    got = plan_budgets(groups, planner, out_dir, n_jobs=cfg.n_jobs, backend=cfg.backend, desc=f"arctic_plan@{case}")
+    rows = []
+    for setting, group_rows in zip(group_setting, got):
+        for r in group_rows:
+            r["setting"] = setting
+        rows += group_rows
     return base, by_key, rows, skipped
 
 

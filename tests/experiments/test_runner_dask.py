@@ -52,5 +52,5 @@ def test_unknown_backend_is_an_error_everywhere(scenario, tmp_path):
     with pytest.raises(PipelineError, match="unknown parallel backend 'loky'"):
         run_pairs([scenario], ["graph"], PlannerParams(), tmp_path, n_jobs=1, backend="loky")
     with pytest.raises(PipelineError, match="unknown parallel backend 'threads'"):
-        plan_budgets([scenario], ["graph"], PlannerParams(), tmp_path, n_jobs=1, backend="threads")
+        plan_budgets([([scenario], ["graph"])], PlannerParams(), tmp_path, n_jobs=1, backend="threads")
     assert not (tmp_path / "routes").exists()      # refused before any work

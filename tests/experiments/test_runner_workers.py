@@ -92,3 +92,30 @@ def test_interrupt_stops_the_workers(tmp_path, scenario_dict):
     for k in left:
         os.kill(k, signal.SIGKILL)
     assert not left
+
+
+def test_slow_pairs_are_submitted_first_and_rows_keep_their_order(tmp_path, scenario_dict):
+    """Longest-processing-time order: baselines, then the coupled variants, then the rest, the
+    larger budget first within a rank; the rows still come back in (scenario, method) order, and
+    each group of plan_budgets gets its own rows."""
+    import dataclasses
+
+    from pipeline.core.scenario import scenario_from_dict
+    from pipeline.experiments.budgets import plan_budgets
+    from pipeline.experiments.runner import submission_order
+    from pipeline.planning.params import PlannerParams
+
+    sc = scenario_from_dict(scenario_dict)
+    lo = dataclasses.replace(sc, name="lo", budget=sc.budget)
+    hi = dataclasses.replace(sc, name="hi", budget=sc.budget * 1.5)
+    pairs = [(lo, "graph"), (lo, "hierarchical"), (lo, "cmaes_warm"), (hi, "hierarchical"), (hi, "graph"),
+             (hi, "hierarchical_coupled")]
+    order = submission_order(pairs)
+    assert [pairs[i][1] for i in order] == ["cmaes_warm", "hierarchical_coupled", "hierarchical", "hierarchical",
+                                            "graph", "graph"]
+    assert [pairs[i][0].name for i in order][2:] == ["hi", "lo", "hi", "lo"]
+    a, b = plan_budgets([([lo, hi], ["graph"]), ([hi, lo], ["graph"])], PlannerParams(), tmp_path / "p",
+                        n_jobs=1, backend="processes")
+    assert [(r["instance"], r["method"], r["budget_label"]) for r in a] == [
+        (0, "graph", f"{lo.budget:g}"), (1, "graph", f"{hi.budget:g}")]
+    assert [(r["instance"], r["budget_label"]) for r in b] == [(0, f"{hi.budget:g}"), (1, f"{lo.budget:g}")]
