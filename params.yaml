@@ -242,8 +242,8 @@ benchmark_scaling:        # cost of each hierarchical stage against one size var
     graph_vertices: 150
     graph_time_s: 60.0
 
-arctic_large:             # Baffin Bay to the Beaufort Sea, Natural Earth 10m (off by default: dvc exp run -S arctic_large.enabled=true)
-  enabled: false
+arctic_large:             # Baffin Bay to the Beaufort Sea, Natural Earth 10m (about 40 s; off: dvc exp run -S arctic_large.enabled=false)
+  enabled: true
   seed: 0
   frame: {lat_min: 66.0, lat_max: 79.0, lon_min: -145.0, lon_max: -56.0, crs: 'EPSG:3573', scale: 100000.0, grid_spacing: 0.25}
   obstacles:
@@ -283,7 +283,7 @@ arctic_large:             # Baffin Bay to the Beaufort Sea, Natural Earth 10m (o
   scenario: {name: arctic_large, budget_factor: 1.3}
   measurement_spacing_km: 25.0
   field: data/processed/arctic/cases/summer/seaice.nc
-  method: hierarchical
+  methods: [hierarchical, hierarchical_coupled]   # each planned and timed alone
   overrides:
     graph: {time_limit_s: 30.0}
   out_dir: data/processed/arctic_large

@@ -1,12 +1,13 @@
 """Stage ``arctic_large``: the whole Northwest Passage, Baffin Bay to the Beaufort Sea, on the
 Natural Earth 10m coastline, planned ``hierarchical`` and verified against the true 10m land.
 
-Off by default (``arctic_large.enabled: false`` writes a metrics file saying so and how to
-enable it). Enabled, it builds its own frame, convex land pieces, roadmap (at least
+On by default (about 40 s on 2 cores); ``arctic_large.enabled: false`` writes a metrics file
+saying so and how to enable it again. Enabled, it builds its own frame, convex land pieces, roadmap (at least
 ``roadmap.n_vertices`` vertices), GP fit (on the ingested sea-ice field), importance-drawn
 test points and scenario (underway sampling every ``measurement_spacing_km``) with the
-library functions of :mod:`pipeline.arctic`, plans, and records the plan's wall and CPU
-time and peak memory against the targets.
+library functions of :mod:`pipeline.arctic`, plans with each of ``arctic_large.methods`` in
+turn, and records each plan's wall and CPU time, peak memory, J against graph-only and the
+check against the true land, against the targets.
 """
 from __future__ import annotations
 
@@ -87,11 +88,45 @@ def _disabled(cfg) -> dict:
     return out
 
 
-def run_arctic_large(params: Params) -> dict:
-    """Stage ``arctic_large`` (see the module docstring)."""
+def _plan_measured(sc, method: str, planner) -> tuple[dict, dict]:
+    """Plan ``sc`` with ``method`` in this process; the route and its wall time, CPU time (this
+    process and its workers) and peak RSS over the plan."""
     from ..planning.registry import plan
     from .resources import shutdown_workers
 
+    c0 = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    with PeakSampler() as mem:
+        p0 = time.perf_counter()
+        route = plan(sc, method, planner)
+        p1 = time.perf_counter()
+        shutdown_workers()
+    c1 = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = sum(b.ru_utime + b.ru_stime - a.ru_utime - a.ru_stime for a, b in zip(c0, c1))
+    rss_self, _ = mem.window(p0, p1)
+    rss_children = c1[1].ru_maxrss / 1024.0
+    return route, {"plan_wall_s": p1 - p0, "plan_cpu_s": cpu, "peak_rss_mb": max(rss_self, rss_children),
+                   "peak_rss_self_mb": rss_self, "peak_rss_workers_mb": rss_children}
+
+
+def _method_record(sc, route: dict, cost: dict) -> dict:
+    """One method's row of the metrics: cost, objective, length, verification against the true land."""
+    ver = verify_route(sc, route)            # again, for the land check's numbers (the true 10m land)
+    land = ver["checks"].get("land", {})
+    st = route["stages"]
+    j_graph = st.get("selected", {}).get("objective_graph")
+    ref = st.get("refinement", {})
+    return {**cost, "objective": route["objective"], "objective_graph": j_graph,
+            "vs_graph": (route["objective"] / j_graph - 1.0) if j_graph else None,
+            "length_km": route["length"] * sc.scale / 1e3, "n_measurements": len(route["measurements"]),
+            "feasible": route["feasible"], "status": route["status"], "violations": ver["violations"],
+            "land_check": land, "verification_ok": ver["ok"],
+            "verified": bool(route["feasible"] and ver["ok"] and land.get("ok")),
+            "refined": f"{ref.get('n_refined', 0)}/{ref.get('n_segments', 0)}",
+            "graph": {k: st.get("graph", {}).get(k) for k in ("gap", "status", "runtime_s", "optimal")}}
+
+
+def run_arctic_large(params: Params) -> dict:
+    """Stage ``arctic_large`` (see the module docstring)."""
     cfg = params.arctic_large
     if not cfg.enabled:
         return _disabled(cfg)
@@ -102,51 +137,38 @@ def run_arctic_large(params: Params) -> dict:
     planner = params.planner().with_overrides(cfg.overrides)
     print(f"arctic_large: {info['n_pieces']} land pieces, roadmap {info['n_vertices']} vertices / "
           f"{info['n_edges']} edges, {info['n_test_points']} test points, budget {info['budget_km']:.0f} km, "
-          f"{info['n_measurements_at_budget']} measurements at the full budget; planning {cfg.method} ...",
-          file=sys.stderr)
-    c0 = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    with PeakSampler() as mem:
-        p0 = time.perf_counter()
-        route = plan(sc, cfg.method, planner)
-        p1 = time.perf_counter()
-        shutdown_workers()
-    c1 = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = sum(b.ru_utime + b.ru_stime - a.ru_utime - a.ru_stime for a, b in zip(c0, c1))
-    rss_self, _ = mem.window(p0, p1)
-    rss_children = c1[1].ru_maxrss / 1024.0
-    write_route(out / f"route_{cfg.method}.json", route)
-    ver = verify_route(sc, route)            # again, for the land check's numbers (the true 10m land)
-    land = ver["checks"].get("land", {})
-    st = route["stages"]
-    res = {
-        "enabled": True, "method": cfg.method, **info,
-        "plan_wall_s": p1 - p0, "plan_cpu_s": cpu, "peak_rss_mb": max(rss_self, rss_children),
-        "peak_rss_self_mb": rss_self, "peak_rss_workers_mb": rss_children,
-        "objective": route["objective"], "length_km": route["length"] * sc.scale / 1e3,
-        "n_measurements": len(route["measurements"]), "feasible": route["feasible"], "status": route["status"],
-        "violations": ver["violations"], "land_check": land, "verification_ok": ver["ok"],
-        "graph": {k: st.get("graph", {}).get(k) for k in ("gap", "status", "runtime_s", "optimal")},
-        "refined": f"{st.get('refinement', {}).get('n_refined', 0)}/{st.get('refinement', {}).get('n_segments', 0)}",
-        "objective_graph": st.get("selected", {}).get("objective_graph"),
-        "load_average_1min": os.getloadavg()[0], "stage_wall_s": time.perf_counter() - t0,
-    }
+          f"{info['n_measurements_at_budget']} measurements at the full budget; planning "
+          f"{', '.join(cfg.methods)} ...", file=sys.stderr)
+    methods = {}
+    for m in cfg.methods:
+        route, cost = _plan_measured(sc, m, planner)
+        write_route(out / f"route_{m}.json", route)
+        methods[m] = _method_record(sc, route, cost)
+    first = methods[cfg.methods[0]]
+    res = {"enabled": True, "methods_planned": list(cfg.methods), **info, "methods": methods,
+           "graph": first["graph"], "objective_graph": first["objective_graph"],
+           "load_average_1min": os.getloadavg()[0], "stage_wall_s": time.perf_counter() - t0}
     t = cfg.targets
+    slowest = max(r["plan_wall_s"] for r in methods.values())
+    peak = max(r["peak_rss_mb"] for r in methods.values())
     res["targets"] = {
         "roadmap_vertices": {"goal": f">= {t.min_vertices}", "measured": info["n_vertices"],
                              "met": info["n_vertices"] >= t.min_vertices},
         "test_points": {"goal": f">= {t.min_test_points}", "measured": info["n_test_points"],
                         "met": info["n_test_points"] >= t.min_test_points},
-        "verified_against_true_land": {"goal": "feasible, land check ok", "measured": land.get("ok"),
-                                       "met": bool(route["feasible"] and ver["ok"] and land.get("ok"))},
-        "plan_time_s": {"goal": f"<= {t.max_plan_s:g} (wall; CPU {cpu:.0f} s)", "measured": round(p1 - p0, 1),
-                        "met": (p1 - p0) <= t.max_plan_s},
-        "peak_memory_mb": {"goal": f"<= {t.max_memory_mb:g}", "measured": round(res["peak_rss_mb"], 0),
-                           "met": res["peak_rss_mb"] <= t.max_memory_mb},
+        "verified_against_true_land": {"goal": "every method: feasible, land check ok",
+                                       "measured": all(r["verified"] for r in methods.values()),
+                                       "met": all(r["verified"] for r in methods.values())},
+        "plan_time_s": {"goal": f"<= {t.max_plan_s:g} (wall, slowest method)", "measured": round(slowest, 1),
+                        "met": slowest <= t.max_plan_s},
+        "peak_memory_mb": {"goal": f"<= {t.max_memory_mb:g}", "measured": round(peak, 0),
+                           "met": peak <= t.max_memory_mb},
     }
     write_json(_path(cfg.metrics), res)
     lines = [f"{k}: {v['measured']} (goal {v['goal']}): {'met' if v['met'] else 'MISSED'}"
              for k, v in res["targets"].items()]
-    print("arctic_large:\n  " + "\n  ".join(lines) + f"\n  J {res['objective']:.4g} (graph-only "
-          f"{res['objective_graph']}), {res['refined']} segments refined, load {res['load_average_1min']:.1f}",
-          file=sys.stderr)
+    lines += [f"{m}: J {r['objective']:.4g} ({100 * (r['vs_graph'] or 0):+.1f}% vs graph-only "
+              f"{r['objective_graph']:.4g}), {r['refined']} segments refined, {r['status']}, "
+              f"{r['plan_wall_s']:.1f} s wall" for m, r in methods.items()]
+    print("arctic_large:\n  " + "\n  ".join(lines) + f"\n  load {res['load_average_1min']:.1f}", file=sys.stderr)
     return res

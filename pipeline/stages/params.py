@@ -362,8 +362,8 @@ class ArcticLargeTargets(StrictModel):
 class ArcticLargeParams(PlannerStageParams):
     """Stage ``arctic_large``: Baffin Bay to the Beaufort Sea on the Natural Earth 10m coastline."""
 
-    #: off by default (minutes of coastline work); ``dvc exp run -S arctic_large.enabled=true``.
-    enabled: bool = False
+    #: on by default (about 40 s on 2 cores); ``dvc exp run -S arctic_large.enabled=false`` skips it.
+    enabled: bool = True
     seed: Int = Field(0, ge=0)
     #: EPSG:3573 (North Pole LAEA, centred on 100 W): the whole passage without the pole in the rectangle.
     frame: FrameParams = FrameParams(lat_min=66.0, lat_max=79.0, lon_min=-145.0, lon_max=-56.0, crs="EPSG:3573")
@@ -383,7 +383,8 @@ class ArcticLargeParams(PlannerStageParams):
     measurement_spacing_km: Float = Field(25.0, gt=0)
     #: the normalised sea-ice field the GP is fitted on (the arctic_ingest stage's output).
     field: str = "data/processed/arctic/cases/summer/seaice.nc"
-    method: MethodName = "hierarchical"
+    #: planned in turn, each timed alone: the paper's method and the coupled variant.
+    methods: list[MethodName] = Field(default_factory=lambda: ["hierarchical", "hierarchical_coupled"], min_length=1)
     #: planner params for this stage only.
     overrides: dict[str, Any] = {"graph": {"time_limit_s": 30.0}}
     out_dir: str = "data/processed/arctic_large"

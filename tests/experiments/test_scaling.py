@@ -138,7 +138,8 @@ def test_arctic_large_disabled_writes_how_to_enable(tmp_path, monkeypatch):
     from pipeline.stages.params import Params, restrict
 
     p = Params()
-    cfg = p.arctic_large.model_copy(update={"out_dir": str(tmp_path / "out"), "metrics": str(tmp_path / "m.json")})
+    cfg = p.arctic_large.model_copy(update={"out_dir": str(tmp_path / "out"), "metrics": str(tmp_path / "m.json"),
+                                            "enabled": False})
     res = run_arctic_large(restrict(p.model_copy(update={"arctic_large": cfg}), STAGES["arctic_large"][1],
                                     "arctic_large"))
     assert res["enabled"] is False
