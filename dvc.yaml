@@ -583,12 +583,15 @@ stages:
     - reports/replan
     - reports/synthetic
     - reports/random
+    - reports/scaling
     - metrics/arctic_sweep.json
     - metrics/arctic_ice.json
     - metrics/arctic_ice_plan.json
     - metrics/replan.json
     - metrics/benchmark_synthetic.json
     - metrics/benchmark_random.json
+    - metrics/benchmark_scaling.json
+    - metrics/arctic_large.json
     - pipeline/core
     - pipeline/reporting
     - pipeline/planning

@@ -10,8 +10,9 @@ those of :mod:`pipeline.reporting.report`.
 metrics), ``gp`` (case -> GP fit), ``obstacles``, ``roadmap``, ``summary``
 (``arctic_summary``), ``sweep``, ``ice`` / ``ice_plan``, ``replan``,
 ``benchmarks`` (name -> metrics), ``benchmark_tables`` (name -> Markdown text),
-``resources`` (rows per stage), ``figures`` (name -> PNG path) and ``settings``
-(setting -> params).
+``resources`` (rows per stage), ``figures`` (name -> PNG path), ``settings``
+(setting -> params), ``scaling`` (the ``benchmark_scaling`` metrics) and ``arctic_large``
+(the ``arctic_large`` metrics); a missing section is left out.
 """
 from __future__ import annotations
 
@@ -22,7 +23,8 @@ from .arctic_tables import (best_variant, error_rows, estimation_rows, fmt_inter
 from .styles import method_label
 from .tables import finite
 
-__all__ = ["report_blocks", "results_blocks", "target_rows", "resource_rows", "replan_changes", "derived_values"]
+__all__ = ["report_blocks", "results_blocks", "target_rows", "resource_rows", "replan_changes", "derived_values",
+           "scaling_blocks", "large_arctic_blocks"]
 
 
 def _lat(v) -> str:
@@ -238,6 +240,156 @@ def _benchmark_blocks(inputs: dict) -> list:
     return blocks
 
 
+def _num(v, spec: str) -> str:
+    """``v`` formatted with ``spec``, or ``"--"`` for NaN, infinities and None."""
+    return format(float(v), spec) if finite(v) else "--"
+
+
+def _verdict(met) -> str:
+    """``met`` / ``missed`` / ``not measured`` (``met`` None)."""
+    return "not measured" if met is None else _yes(met)
+
+
+def scaling_blocks(m: dict | None, figures: dict | None = None) -> list:
+    """The "Scaling" section from the ``benchmark_scaling`` metrics.
+
+    Parameters
+    ----------
+    m : dict or None
+        The stage's metrics: ``preset``, ``sizes`` (axis -> list of sizes), ``seeds`` (list),
+        ``n_plans``, ``fits`` (axis -> quantity -> ``{"exponent", "ci95", "n", "n_sizes"}``),
+        ``targets`` (list of ``{"target", "value", "met"}``, ``met`` None when not measured),
+        ``plans_cpu_s`` and ``wall_time_s`` (s). None or empty: no section.
+    figures : dict, optional
+        ``"scaling_cpu"`` / ``"scaling_rss"`` -> PNG path of the stage's log-log plots; only the
+        present ones are shown (none on the results page).
+
+    Returns
+    -------
+    list
+        Report blocks (see :mod:`pipeline.reporting.report`): a heading, a paragraph, the table
+        of the fitted exponents of the wall and CPU times (one row per axis and quantity), the
+        figures given and the table of the targets.
+    """
+    if not m:
+        return []
+    figures = figures or {}
+    sizes = "; ".join(f"{a.replace('_', ' ')} {', '.join(str(n) for n in ns)}"
+                      for a, ns in m.get("sizes", {}).items())
+    seeds = m.get("seeds", [])
+    blocks: list = [("h2", "Scaling")]
+    blocks.append(("p", f"The hierarchical planner (and the polish) on synthetic instances with one size varied at "
+                        f"a time: preset `{m.get('preset', '?')}`, sizes {sizes or '--'}; "
+                        f"{'seed' if len(seeds) == 1 else 'seeds'} {', '.join(str(s) for s in seeds) or '--'}; "
+                        f"{m.get('n_plans', '--')} plans, {_num(m.get('plans_cpu_s'), '.0f')} CPU s in the plans "
+                        f"and {_num(m.get('wall_time_s'), '.0f')} s of wall time for the stage. The times are those "
+                        f"of the machine recorded under Time and memory, with the load it had; another machine of "
+                        f"this kind may be about 3x slower. Each exponent is a least-squares slope on log-log axes "
+                        f"over the few sizes of its axis"
+                        + (" and one seed" if len(seeds) == 1 else "")
+                        + ", so its 95% interval is wide: read the exponents as rough, not as measured laws."))
+    rows = []
+    for axis, qs in m.get("fits", {}).items():
+        for q, f in qs.items():
+            if not q.endswith(("_wall_s", "_cpu_s")):
+                continue
+            ci = f.get("ci95")
+            ok = isinstance(ci, (list, tuple)) and len(ci) == 2 and all(finite(v) for v in ci)
+            stage, _, kind = q.rpartition("_")[0].rpartition("_")
+            rows.append({"axis": axis.replace("_", " "),
+                         "quantity": f"{stage} {'wall' if kind == 'wall' else 'CPU'} time",
+                         "exponent": _num(f.get("exponent"), ".2f"),
+                         "95% interval": f"[{ci[0]:.2f}, {ci[1]:.2f}]" if ok else "--",
+                         "n points": str(f.get("n", "--")), "sizes": str(f.get("n_sizes", "--"))})
+    if rows:
+        blocks.append(("table", rows, "Fitted exponents k of time ~ size^k per axis (each size varied alone; "
+                                      "hierarchical = graph + allocation + refinement, plan = all with the "
+                                      "polish), with the 95% interval of the slope (-- where too few points)."))
+    for key, cap in (("scaling_cpu", "CPU time of each stage against each size (log-log), fitted exponents k "
+                                     "in the legend."),
+                     ("scaling_rss", "Peak resident memory against each size (log-log).")):
+        if figures.get(key):
+            blocks.append(("figure", figures[key], cap))
+    trows = [{"target": t.get("target", "?"), "value": "--" if t.get("value") is None else str(t["value"]),
+              "verdict": _verdict(t.get("met"))} for t in m.get("targets", [])]
+    if trows:
+        blocks.append(("table", trows, "Targets of benchmark_scaling, as the stage measured them (not measured: "
+                                       "the value says why)."))
+    return blocks
+
+
+def _large_targets(targets: dict) -> list[dict]:
+    rows = target_rows({k: ({**t, "measured": "yes" if t["measured"] else "no"}
+                            if isinstance(t, dict) and isinstance(t.get("measured"), bool) else t)
+                        for k, t in targets.items()})
+    for r, t in zip(rows, (t for t in targets.values() if isinstance(t, dict) and "met" in t)):
+        r["verdict"] = _verdict(t["met"])
+    return rows
+
+
+def _is_graph_route(r: dict) -> bool:
+    return "fallback" in str(r.get("status", "")) or (finite(r.get("vs_graph")) and float(r["vs_graph"]) == 0.0)
+
+
+def large_arctic_blocks(m: dict | None) -> list:
+    """The "The large Arctic case" section from the ``arctic_large`` metrics.
+
+    Parameters
+    ----------
+    m : dict or None
+        The stage's metrics: disabled, ``{"enabled": False, "message": str}``; enabled, the
+        problem size (``n_pieces``, ``n_vertices``, ``n_edges``, ``n_test_points``,
+        ``n_measurements_at_budget``, ``budget_km`` in km), ``methods`` (method -> its record:
+        ``objective``, ``objective_graph``, ``vs_graph`` as a fraction, ``refined``, ``status``,
+        ``verified``, ``plan_wall_s`` and ``plan_cpu_s`` in s, ``peak_rss_mb`` in MiB) and
+        ``targets`` (name -> ``{"goal", "measured", "met"}``). None or empty: no section.
+
+    Returns
+    -------
+    list
+        Report blocks (see :mod:`pipeline.reporting.report`): a heading and either the
+        message or a paragraph, the table of the methods and the table of the targets.
+    """
+    if not m:
+        return []
+    blocks: list = [("h2", "The large Arctic case")]
+    if not m.get("enabled"):
+        blocks.append(("p", f"Not run: {m.get('message', 'the stage is disabled')}."))
+        return blocks
+    methods = m.get("methods", {})
+    blocks.append(("p", f"Baffin Bay to the Beaufort Sea on the Natural Earth 10m coastline: "
+                        f"{m.get('n_pieces', '--')} convex land pieces, a roadmap of {m.get('n_vertices', '--')} "
+                        f"vertices and {m.get('n_edges', '--')} edges, {m.get('n_test_points', '--')} test points, "
+                        f"{m.get('n_measurements_at_budget', '--')} measurements at the full budget of "
+                        f"{_num(m.get('budget_km'), '.0f')} km (underway sampling); J of the graph-only route "
+                        f"{_num(m.get('objective_graph'), '.4f')}. Each method is planned alone and timed on the "
+                        f"machine recorded under Time and memory; routes are verified against the true 10m land."))
+    rows, notes = [], []
+    for name, r in methods.items():
+        rows.append({"method": method_label(name), "J": _num(r.get("objective"), ".4f"),
+                     "J vs graph-only": fmt_percent(r["vs_graph"]) if finite(r.get("vs_graph")) else "--",
+                     "segments refined": str(r.get("refined", "--")), "status": str(r.get("status", "--")),
+                     "verified": "yes" if r.get("verified") else "no",
+                     "plan wall (s)": _num(r.get("plan_wall_s"), ".1f"), "CPU (s)": _num(r.get("plan_cpu_s"), ".1f"),
+                     "peak (MiB)": _num(r.get("peak_rss_mb"), ".0f")})
+        if _is_graph_route(r):
+            notes.append(f"{method_label(name)} returned the graph-only route (status {r.get('status', '--')}, "
+                         f"{r.get('refined', '--')} segments refined): on this case it gains nothing over "
+                         f"graph-only.")
+        elif finite(r.get("vs_graph")):
+            notes.append(f"{method_label(name)}: J {fmt_percent(r['vs_graph'])} against graph-only "
+                         f"({r.get('refined', '--')} segments refined, status {r.get('status', '--')}).")
+    if rows:
+        blocks.append(("table", rows, "The large Arctic case per method: J (lower is better), its relative change "
+                                      "against the graph-only route, plan wall and CPU time and peak memory."))
+    if notes:
+        blocks.append(("ul", notes))
+    trows = _large_targets(m.get("targets", {}))
+    if trows:
+        blocks.append(("table", trows, "Targets of the large Arctic case."))
+    return blocks
+
+
 def _ice_replan_blocks(inputs: dict, with_figures: bool) -> list:
     blocks: list = []
     ice, ip = inputs.get("ice"), inputs.get("ice_plan")
@@ -314,7 +466,8 @@ def _setup_blocks(inputs: dict) -> list:
 
 def report_blocks(inputs: dict) -> list:
     """The cruise report: set-up, what the plan buys for the map (all cases), ice, replanning, the
-    sweep, the benchmarks, the cruise-plan files, time and memory, how to reproduce."""
+    sweep, the benchmarks, scaling, the large Arctic case, the cruise-plan files, time and memory,
+    how to reproduce."""
     blocks = [("h1", "Arctic cruise report: informative sea-ice sampling in the Canadian Arctic Archipelago"),
               ("p", "Generated by the `report` stage from the pipeline's metrics and figure files; reproduce it "
                     "with `dvc repro`.")]
@@ -322,6 +475,8 @@ def report_blocks(inputs: dict) -> list:
     blocks += _arctic_blocks(inputs, with_figures=True)
     blocks += _ice_replan_blocks(inputs, with_figures=True)
     blocks += _benchmark_blocks(inputs)
+    blocks += scaling_blocks(inputs.get("scaling"), inputs.get("figures", {}))
+    blocks += large_arctic_blocks(inputs.get("arctic_large"))
     files = inputs.get("cruise_files", [])
     blocks.append(("h2", "Cruise-plan files"))
     blocks.append(("table", files, "Files for the bridge, the cruise office and the GIS (every verified route).")
@@ -345,6 +500,8 @@ def results_blocks(inputs: dict) -> list:
     blocks += _arctic_blocks(inputs, with_figures=False)
     blocks += _ice_replan_blocks(inputs, with_figures=False)
     blocks += _benchmark_blocks(inputs)
+    blocks += scaling_blocks(inputs.get("scaling"))
+    blocks += large_arctic_blocks(inputs.get("arctic_large"))
     rows, total = resource_rows(inputs.get("resources", []))
     if rows:
         blocks.append(("h2", "Time and memory"))

@@ -78,6 +78,12 @@ def collect_inputs(params: Params) -> dict:
             md = _path(cfg.report_dir) / "summary.md"
             if md.is_file():
                 bench_tables[name] = md.read_text()
+    scaling = _optional(_path(params.benchmark_scaling.metrics))
+    if scaling is not None:
+        for key in ("scaling_cpu", "scaling_rss"):
+            png = _path(params.benchmark_scaling.report_dir) / f"{key}.png"
+            if png.is_file():
+                figures[key] = str(png)
     from ..reporting.export import describe_files
 
     cruise_files = [{"case": c, "file": f"`{path}`", "format": fmt, "for": purpose}
@@ -91,6 +97,7 @@ def collect_inputs(params: Params) -> dict:
         "ice_plan": _optional(_path(params.arctic_ice.metrics)),
         "replan": _optional(_path(params.replan.metrics)),
         "benchmarks": benchmarks, "benchmark_tables": bench_tables,
+        "scaling": scaling, "arctic_large": _optional(_path(params.arctic_large.metrics)),
         "settings": {k: v.model_dump() for k, v in ap.settings.items()},
         "region": {k: getattr(ap.frame, k) for k in ("lat_min", "lat_max", "lon_min", "lon_max")},
         "figures": figures, "cruise_files": cruise_files, "resources": _resources(),
