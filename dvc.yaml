@@ -626,6 +626,9 @@ stages:
     - benchmark_synthetic.report_dir
     - benchmark_random.metrics
     - benchmark_random.report_dir
+    - benchmark_scaling.metrics
+    - benchmark_scaling.report_dir
+    - arctic_large.metrics
     outs:
     - reports/report.md: {cache: false}
     - reports/report.html: {cache: false}

@@ -150,6 +150,8 @@ def tiny_params(root, **plan):
         "replan": {"report_dir": f"{r}/reports/replan", "metrics": f"{r}/metrics/replan.json"},
         "benchmark_synthetic": {"metrics": f"{r}/metrics/benchmark_synthetic.json", "report_dir": f"{r}/reports/synthetic"},
         "benchmark_random": {"metrics": f"{r}/metrics/benchmark_random.json", "report_dir": f"{r}/reports/random"},
+        "benchmark_scaling": {"metrics": f"{r}/metrics/benchmark_scaling.json", "report_dir": f"{r}/reports/scaling"},
+        "arctic_large": {"metrics": f"{r}/metrics/arctic_large.json"},
         "report": {"out_md": f"{r}/reports/report.md", "out_html": f"{r}/reports/report.html",
                    "results_md": f"{r}/docs/results.md", "metrics": f"{r}/metrics/report.json"},
     }

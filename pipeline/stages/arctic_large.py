@@ -80,8 +80,8 @@ def build_large_scenario(params: Params):
 
 def _disabled(cfg) -> dict:
     out = {"enabled": False,
-           "message": "the large Arctic case (Baffin Bay to the Beaufort Sea, Natural Earth 10m) is off by "
-                      "default; enable it with: dvc exp run -S arctic_large.enabled=true"}
+           "message": "the large Arctic case (Baffin Bay to the Beaufort Sea, Natural Earth 10m) is switched "
+                      "off (arctic_large.enabled: false); enable it with: dvc exp run -S arctic_large.enabled=true"}
     write_json(_path(cfg.out_dir) / "disabled.json", out)
     write_json(_path(cfg.metrics), out)
     print(f"arctic_large: disabled ({out['message'].split('; ')[1]})", file=sys.stderr)
