@@ -592,6 +592,8 @@ stages:
     - metrics/benchmark_random.json
     - metrics/benchmark_scaling.json
     - metrics/arctic_large.json
+    - metrics/benchmark_random_long.json
+    - reports/random_long/summary.md
     - pipeline/core
     - pipeline/reporting
     - pipeline/planning

@@ -409,6 +409,10 @@ report:                     # reports/report.md and .html, docs/results.md, from
   out_html: reports/report.html
   results_md: docs/results.md
   metrics: metrics/report.json
+  # the long test split of benchmark_random (60 instances), run once by hand, not by dvc repro:
+  #   python -m pipeline stage benchmark_random --params benchmarks/long_test_split.yaml
+  long_benchmark_metrics: metrics/benchmark_random_long.json
+  long_benchmark_report_dir: reports/random_long
 
 vessel:                    # the ship (pipeline/arctic/params.py VesselParams)
   max_concentration: 0.7   # highest sea-ice concentration it may enter; null when ice_class is given

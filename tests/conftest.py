@@ -153,7 +153,9 @@ def tiny_params(root, **plan):
         "benchmark_scaling": {"metrics": f"{r}/metrics/benchmark_scaling.json", "report_dir": f"{r}/reports/scaling"},
         "arctic_large": {"metrics": f"{r}/metrics/arctic_large.json"},
         "report": {"out_md": f"{r}/reports/report.md", "out_html": f"{r}/reports/report.html",
-                   "results_md": f"{r}/docs/results.md", "metrics": f"{r}/metrics/report.json"},
+                   "results_md": f"{r}/docs/results.md", "metrics": f"{r}/metrics/report.json",
+                   "long_benchmark_metrics": f"{r}/metrics/benchmark_random_long.json",
+                   "long_benchmark_report_dir": f"{r}/reports/random_long"},
     }
     return params_from_dict(p)
 

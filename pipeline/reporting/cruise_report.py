@@ -227,6 +227,9 @@ def _benchmark_blocks(inputs: dict) -> list:
     blocks: list = []
     for name, m in inputs.get("benchmarks", {}).items():
         blocks.append(("h2", f"Benchmark: {name}"))
+        note = inputs.get("benchmark_notes", {}).get(name)
+        if note:
+            blocks.append(("p", note))
         md = inputs.get("benchmark_tables", {}).get(name)
         if md:
             blocks.append(("raw_md", md))

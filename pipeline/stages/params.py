@@ -192,6 +192,11 @@ class ReportParams(StrictModel):
     #: the results page of the documentation, written from the metrics on every run.
     results_md: str = "docs/results.md"
     metrics: str = "metrics/report.json"
+    #: the long test split of ``benchmark_random`` (60 instances, run once by hand:
+    #: ``python -m pipeline stage benchmark_random --params benchmarks/long_test_split.yaml``);
+    #: its section appears when this metrics file exists.
+    long_benchmark_metrics: str = "metrics/benchmark_random_long.json"
+    long_benchmark_report_dir: str = "reports/random_long"
 
 
 class ArcticIceParams(StrictModel):

@@ -100,3 +100,29 @@ def test_report_markdown_html_and_results(tiny_outputs):
     assert "missing figure" not in html and "<table>" in html
     res = (root / "docs" / "results.md").read_text()
     assert res.startswith("# Results") and "do not edit by hand" in res and "](" not in res   # no images
+
+
+def test_long_test_split_section_appears_with_its_note(tiny_outputs, tmp_path):
+    """The long test split (run by hand) gets its own benchmark section, headed by a note that
+    says how it was run and how many instances it has, only when its metrics file exists."""
+    from pipeline.core.io import write_json
+    from pipeline.stages.report import LONG_SPLIT, collect_inputs
+
+    root, params, _ = tiny_outputs
+    assert LONG_SPLIT not in collect_inputs(params)["benchmarks"]
+    from pathlib import Path
+
+    path = Path(params.report.long_benchmark_metrics)
+    assert path.is_absolute() and path.is_relative_to(root)        # the tiny project's, not the repository's
+    write_json(path, {"n_instances": 60, "n_layouts": 12, "wall_time_s": 1234.4, "targets": {}})
+    try:
+        inputs = collect_inputs(params)
+        assert LONG_SPLIT in inputs["benchmarks"]
+        note = inputs["benchmark_notes"][LONG_SPLIT]
+        assert "60 instances on 12 layouts" in note and "1234 s of wall time" in note
+        assert "benchmarks/long_test_split.yaml" in note
+        run_report(params)
+        md = (root / "reports" / "report.md").read_text()
+        assert f"Benchmark: {LONG_SPLIT}" in md and "60 instances on 12 layouts" in md
+    finally:
+        path.unlink(missing_ok=True)
