@@ -594,6 +594,7 @@ stages:
     - metrics/arctic_large.json
     - metrics/benchmark_random_long.json
     - reports/random_long/summary.md
+    - metrics/benchmark_scaling_full.json
     - pipeline/core
     - pipeline/reporting
     - pipeline/planning

@@ -413,6 +413,9 @@ report:                     # reports/report.md and .html, docs/results.md, from
   #   python -m pipeline stage benchmark_random --params benchmarks/long_test_split.yaml
   long_benchmark_metrics: metrics/benchmark_random_long.json
   long_benchmark_report_dir: reports/random_long
+  # the full sizes of benchmark_scaling (about an hour), run once by hand:
+  #   python -m pipeline stage benchmark_scaling --params benchmarks/scaling_full.yaml
+  full_scaling_metrics: metrics/benchmark_scaling_full.json
 
 vessel:                    # the ship (pipeline/arctic/params.py VesselParams)
   max_concentration: 0.7   # highest sea-ice concentration it may enter; null when ice_class is given

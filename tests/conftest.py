@@ -155,7 +155,8 @@ def tiny_params(root, **plan):
         "report": {"out_md": f"{r}/reports/report.md", "out_html": f"{r}/reports/report.html",
                    "results_md": f"{r}/docs/results.md", "metrics": f"{r}/metrics/report.json",
                    "long_benchmark_metrics": f"{r}/metrics/benchmark_random_long.json",
-                   "long_benchmark_report_dir": f"{r}/reports/random_long"},
+                   "long_benchmark_report_dir": f"{r}/reports/random_long",
+                   "full_scaling_metrics": f"{r}/metrics/benchmark_scaling_full.json"},
     }
     return params_from_dict(p)
 

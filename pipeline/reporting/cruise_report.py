@@ -253,7 +253,16 @@ def _verdict(met) -> str:
     return "not measured" if met is None else _yes(met)
 
 
-def scaling_blocks(m: dict | None, figures: dict | None = None) -> list:
+#: The heading and the first paragraph of the full-sizes scaling run (made by hand, not by dvc repro).
+FULL_SCALING_TITLE = "Scaling, full sizes"
+FULL_SCALING_NOTE = ("The full sizes (`benchmark_scaling.preset: full`, up to 200 roadmap vertices, 5,000 obstacles, "
+                     "2,000 test points and 1,000 measurements), run once by hand because it takes about an hour "
+                     "on two cores: `python -m pipeline stage benchmark_scaling --params "
+                     "benchmarks/scaling_full.yaml`, not by `dvc repro`. The large-map targets are measured here.")
+
+
+def scaling_blocks(m: dict | None, figures: dict | None = None, title: str = "Scaling",
+                   note: str | None = None) -> list:
     """The "Scaling" section from the ``benchmark_scaling`` metrics.
 
     Parameters
@@ -266,6 +275,10 @@ def scaling_blocks(m: dict | None, figures: dict | None = None) -> list:
     figures : dict, optional
         ``"scaling_cpu"`` / ``"scaling_rss"`` -> PNG path of the stage's log-log plots; only the
         present ones are shown (none on the results page).
+    title : str, optional
+        The section's heading.
+    note : str, optional
+        A paragraph placed first (how the run was made, when it is not ``dvc repro``'s).
 
     Returns
     -------
@@ -280,7 +293,7 @@ def scaling_blocks(m: dict | None, figures: dict | None = None) -> list:
     sizes = "; ".join(f"{a.replace('_', ' ')} {', '.join(str(n) for n in ns)}"
                       for a, ns in m.get("sizes", {}).items())
     seeds = m.get("seeds", [])
-    blocks: list = [("h2", "Scaling")]
+    blocks: list = [("h2", title)] + ([("p", note)] if note else [])
     blocks.append(("p", f"The hierarchical planner (and the polish) on synthetic instances with one size varied at "
                         f"a time: preset `{m.get('preset', '?')}`, sizes {sizes or '--'}; "
                         f"{'seed' if len(seeds) == 1 else 'seeds'} {', '.join(str(s) for s in seeds) or '--'}; "
@@ -479,6 +492,7 @@ def report_blocks(inputs: dict) -> list:
     blocks += _ice_replan_blocks(inputs, with_figures=True)
     blocks += _benchmark_blocks(inputs)
     blocks += scaling_blocks(inputs.get("scaling"), inputs.get("figures", {}))
+    blocks += scaling_blocks(inputs.get("scaling_full"), title=FULL_SCALING_TITLE, note=FULL_SCALING_NOTE)
     blocks += large_arctic_blocks(inputs.get("arctic_large"))
     files = inputs.get("cruise_files", [])
     blocks.append(("h2", "Cruise-plan files"))
@@ -504,6 +518,7 @@ def results_blocks(inputs: dict) -> list:
     blocks += _ice_replan_blocks(inputs, with_figures=False)
     blocks += _benchmark_blocks(inputs)
     blocks += scaling_blocks(inputs.get("scaling"))
+    blocks += scaling_blocks(inputs.get("scaling_full"), title=FULL_SCALING_TITLE, note=FULL_SCALING_NOTE)
     blocks += large_arctic_blocks(inputs.get("arctic_large"))
     rows, total = resource_rows(inputs.get("resources", []))
     if rows:

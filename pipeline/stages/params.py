@@ -197,6 +197,9 @@ class ReportParams(StrictModel):
     #: its section appears when this metrics file exists.
     long_benchmark_metrics: str = "metrics/benchmark_random_long.json"
     long_benchmark_report_dir: str = "reports/random_long"
+    #: the full sizes of ``benchmark_scaling`` (about an hour, run once by hand:
+    #: ``python -m pipeline stage benchmark_scaling --params benchmarks/scaling_full.yaml``).
+    full_scaling_metrics: str = "metrics/benchmark_scaling_full.json"
 
 
 class ArcticIceParams(StrictModel):

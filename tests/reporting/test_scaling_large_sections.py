@@ -171,3 +171,21 @@ def test_report_figures_from_inputs(monkeypatch):
     rep = [b for b in report_blocks(_inputs(scaling=SCALING, figures=figs)) if b[0] == "figure"]
     assert [b[1] for b in rep] == list(figs.values())
     assert not any(b[0] == "figure" for b in results_blocks(_inputs(scaling=SCALING, figures=figs)))
+
+
+@pytest.mark.parametrize("build", [report_blocks, results_blocks])
+def test_full_sizes_run_is_its_own_section_with_its_note(build, monkeypatch):
+    """The full-sizes run (made by hand) follows the default run's section, headed by the note
+    that says how it was made; without its metrics it is left out."""
+    import pipeline.reporting.cruise_report as cr
+
+    monkeypatch.setattr(cr, "_arctic_blocks", lambda inputs, with_figures: [])
+    full = {**SCALING, "preset": "full"}
+    blocks = build(_inputs(scaling=SCALING, scaling_full=full))
+    heads = [b[1] for b in blocks if b[0] == "h2"]
+    i = heads.index("Scaling")
+    assert heads[i + 1] == cr.FULL_SCALING_TITLE
+    j = [k for k, b in enumerate(blocks) if b == ("h2", cr.FULL_SCALING_TITLE)][0]
+    assert blocks[j + 1] == ("p", cr.FULL_SCALING_NOTE) and "benchmarks/scaling_full.yaml" in cr.FULL_SCALING_NOTE
+    assert "preset `full`" in blocks[j + 2][1]
+    assert cr.FULL_SCALING_TITLE not in [b[1] for b in build(_inputs(scaling=SCALING)) if b[0] == "h2"]

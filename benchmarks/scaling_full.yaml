@@ -1,0 +1,14 @@
+# The full sizes of the scaling benchmark (issue 22: up to 200 roadmap vertices, 5,000 obstacles,
+# 2,000 test points, 1,000 measurements), run once by hand; about an hour on 2 cores, so not part
+# of the default `dvc repro`:
+#   python -m pipeline stage benchmark_scaling --params benchmarks/scaling_full.yaml
+# Keys left out take the defaults of params.yaml. The report stage adds its section when
+# metrics/benchmark_scaling_full.json exists. The graph stage gets the issue's 60 s limit.
+benchmark_scaling:
+  preset: full
+  out_dir: data/processed/scaling_full
+  report_dir: reports/scaling_full
+  metrics: metrics/benchmark_scaling_full.json
+  overrides:
+    graph: {time_limit_s: 60.0}
+    refinement: {n_jobs: 1}
