@@ -119,10 +119,10 @@ def render_benchmark(metrics: dict, title: str) -> str:
     """One benchmark's section (Markdown) from its metrics mapping."""
     lines = [f"## {title}", ""]
     if "split" in metrics:
-        lines.append(f"Split `{metrics['split']}`: {metrics['n_instances']} instances on "
+        lines.append(f"Split `{metrics['split']}`: {metrics.get('n_instances', '--')} instances on "
                      f"{metrics.get('n_layouts', '--')} layouts.")
     else:
-        lines.append(f"{metrics['n_instances']} instances.")
+        lines.append(f"{metrics.get('n_instances', '--')} instances.")
     st = metrics.get("statistics", {})
     if st:
         lines.append(f"Intervals: percentile bootstrap over instances, {st['n_boot']} resamples, "

@@ -20,6 +20,8 @@ import math
 
 from .arctic_tables import (best_variant, error_rows, estimation_rows, fmt_interval, fmt_percent, near_error_share,
                             summary_rows)
+from .benchmark_text import render_benchmark
+from .report import md_to_blocks
 from .styles import method_label
 from .tables import finite
 
@@ -230,16 +232,15 @@ def _benchmark_blocks(inputs: dict) -> list:
         note = inputs.get("benchmark_notes", {}).get(name)
         if note:
             blocks.append(("p", note))
+        # per method J and runtime with intervals and stage times, every paired comparison (win
+        # rate, ratio, interval, Wilcoxon p), where our variants lose, ablations, anytime, targets
+        body = render_benchmark(m, name).split("\n", 1)[1]
+        blocks += md_to_blocks(body)
         md = inputs.get("benchmark_tables", {}).get(name)
         if md:
+            blocks.append(("p", "The stage's summary table (means, spreads, time without solver builds"
+                                + (", the paper's medians beside ours" if "paper" in md else "") + "):"))
             blocks.append(("raw_md", md))
-        rows = target_rows(m.get("targets", {}))
-        if rows:
-            blocks.append(("table", rows, f"Targets of {name}, as the stage measured them."))
-        rows = target_rows(m.get("reviewer_targets", {}))
-        if rows:
-            blocks.append(("table", rows, f"Targets of {name} against the tuned, warm-started baselines "
-                                          f"(95% bootstrap interval and instances where given)."))
     return blocks
 
 

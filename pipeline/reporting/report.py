@@ -19,7 +19,7 @@ from pathlib import Path
 
 from .tables import format_table
 
-__all__ = ["render_markdown", "render_html", "md_table_to_rows"]
+__all__ = ["md_to_blocks", "render_markdown", "render_html", "md_table_to_rows"]
 
 
 def _rel(path: str | Path, base: Path) -> str:
@@ -53,6 +53,33 @@ def render_markdown(blocks: list, base_dir: str | Path) -> str:
         else:
             raise ValueError(f"unknown report block {kind!r}")
     return "\n\n".join(out) + "\n"
+
+
+def md_to_blocks(text: str) -> list:
+    """Simple Markdown (paragraphs, ``- `` lists, pipe tables, ``#`` headings, separated by
+    blank lines) as report blocks, so that both renderers show it: a table becomes a
+    ``raw_md`` block of its own, a list a ``ul`` block, anything else a ``p`` block."""
+    blocks: list = []
+    for chunk in (c.strip("\n") for c in text.split("\n\n")):
+        lines = [ln for ln in chunk.splitlines() if ln.strip()]
+        if not lines:
+            continue
+        if all(ln.lstrip().startswith("|") for ln in lines):
+            blocks.append(("raw_md", "\n".join(lines)))
+            continue
+        if len(lines) == 1 and lines[0].startswith("#"):
+            level = min(len(lines[0]) - len(lines[0].lstrip("#")), 3)
+            blocks.append((f"h{level}", lines[0].lstrip("#").strip()))
+            continue
+        run: list[str] = []                 # consecutive lines of one kind: list items or text
+        for ln in lines + [None]:
+            if run and (ln is None or ln.startswith("- ") != run[0].startswith("- ")):
+                blocks.append(("ul", [r[2:] for r in run]) if run[0].startswith("- ")
+                              else ("p", " ".join(r.strip() for r in run)))
+                run = []
+            if ln is not None:
+                run.append(ln)
+    return blocks
 
 
 def md_table_to_rows(text: str) -> tuple[str, list[list[str]]]:
