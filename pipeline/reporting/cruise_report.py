@@ -26,7 +26,7 @@ from .styles import method_label
 from .tables import finite
 
 __all__ = ["report_blocks", "results_blocks", "target_rows", "resource_rows", "replan_changes", "derived_values",
-           "scaling_blocks", "large_arctic_blocks"]
+           "scaling_blocks", "large_arctic_blocks", "LONG_SPLIT"]
 
 
 def _lat(v) -> str:
@@ -43,9 +43,15 @@ def _yes(b) -> str:
     return "met" if b else "missed"
 
 
+def _verdict(met) -> str:
+    """``met`` / ``missed`` / ``not measured`` (``met`` None)."""
+    return "not measured" if met is None else _yes(met)
+
+
 def target_rows(targets: dict) -> list[dict]:
     """Rows ``target, goal, measured, verdict`` from a metrics ``targets`` mapping whose entries
-    carry ``goal``/``measured``/``met`` (benchmarks) or the Arctic summary's form."""
+    carry ``goal``/``measured``/``met`` (benchmarks) or the Arctic summary's form; a ``met`` of
+    None is "not measured", a yes/no ``measured`` reads yes or no."""
     rows = []
     for name, t in targets.items():
         if not isinstance(t, dict) or "met" not in t:
@@ -53,6 +59,8 @@ def target_rows(targets: dict) -> list[dict]:
         measured = t.get("measured", t.get("best_measured"))
         if t.get("never_reached"):
             measured = "never reached"
+        elif isinstance(measured, bool):
+            measured = "yes" if measured else "no"
         elif isinstance(measured, list):
             measured = ", ".join("--" if v is None else f"{v:.4g}" for v in measured)
         elif isinstance(measured, float):
@@ -62,7 +70,7 @@ def target_rows(targets: dict) -> list[dict]:
                 measured += f" [{ci[0]:.4g}, {ci[1]:.4g}], n = {t.get('n', '?')}"
         goal = t.get("goal", t.get("required", ""))
         rows.append({"target": name.replace("_", " "), "goal": goal if not isinstance(goal, float) else f"{goal:g}",
-                     "measured": "--" if measured is None else measured, "verdict": _yes(t["met"])})
+                     "measured": "--" if measured is None else measured, "verdict": _verdict(t["met"])})
     return rows
 
 
@@ -225,13 +233,26 @@ def _figure_caption(key: str, res: dict) -> str:
     return key
 
 
+#: The name of the long test split's benchmark section (``inputs["benchmarks"]`` key).
+LONG_SPLIT = "random layouts, long test split"
+
+
+def _long_split_note(m: dict) -> str:
+    """How the long test split was run, from its metrics."""
+    wall = m.get("wall_time_s")
+    return (f"The long test split: {m.get('n_instances', '--')} instances on {m.get('n_layouts', '--')} layouts of "
+            f"the test seed range, every method, run once by hand (`python -m pipeline stage benchmark_random "
+            f"--params benchmarks/long_test_split.yaml`; {_num(wall, '.0f')} s of wall time when it ran), not by "
+            f"`dvc repro`. These are the benchmark's published numbers; the section above is the default run's "
+            f"short test split.")
+
+
 def _benchmark_blocks(inputs: dict) -> list:
     blocks: list = []
     for name, m in inputs.get("benchmarks", {}).items():
         blocks.append(("h2", f"Benchmark: {name}"))
-        note = inputs.get("benchmark_notes", {}).get(name)
-        if note:
-            blocks.append(("p", note))
+        if name == LONG_SPLIT:
+            blocks.append(("p", _long_split_note(m)))
         # per method J and runtime with intervals and stage times, every paired comparison (win
         # rate, ratio, interval, Wilcoxon p), where our variants lose, ablations, anytime, targets
         body = render_benchmark(m, name).split("\n", 1)[1]
@@ -247,11 +268,6 @@ def _benchmark_blocks(inputs: dict) -> list:
 def _num(v, spec: str) -> str:
     """``v`` formatted with ``spec``, or ``"--"`` for NaN, infinities and None."""
     return format(float(v), spec) if finite(v) else "--"
-
-
-def _verdict(met) -> str:
-    """``met`` / ``missed`` / ``not measured`` (``met`` None)."""
-    return "not measured" if met is None else _yes(met)
 
 
 #: The heading and the first paragraph of the full-sizes scaling run (made by hand, not by dvc repro).
@@ -335,15 +351,6 @@ def scaling_blocks(m: dict | None, figures: dict | None = None, title: str = "Sc
     return blocks
 
 
-def _large_targets(targets: dict) -> list[dict]:
-    rows = target_rows({k: ({**t, "measured": "yes" if t["measured"] else "no"}
-                            if isinstance(t, dict) and isinstance(t.get("measured"), bool) else t)
-                        for k, t in targets.items()})
-    for r, t in zip(rows, (t for t in targets.values() if isinstance(t, dict) and "met" in t)):
-        r["verdict"] = _verdict(t["met"])
-    return rows
-
-
 def _is_graph_route(r: dict) -> bool:
     return "fallback" in str(r.get("status", "")) or (finite(r.get("vs_graph")) and float(r["vs_graph"]) == 0.0)
 
@@ -401,7 +408,7 @@ def large_arctic_blocks(m: dict | None) -> list:
                                       "against the graph-only route, plan wall and CPU time and peak memory."))
     if notes:
         blocks.append(("ul", notes))
-    trows = _large_targets(m.get("targets", {}))
+    trows = target_rows(m.get("targets", {}))
     if trows:
         blocks.append(("table", trows, "Targets of the large Arctic case."))
     return blocks
@@ -462,6 +469,13 @@ def _ice_replan_blocks(inputs: dict, with_figures: bool) -> list:
     return blocks
 
 
+def _scale_blocks(inputs: dict, with_figures: bool) -> list:
+    """Scaling (the default run's, then the full sizes') and the large Arctic case."""
+    return (scaling_blocks(inputs.get("scaling"), inputs.get("figures", {}) if with_figures else None)
+            + scaling_blocks(inputs.get("scaling_full"), title=FULL_SCALING_TITLE, note=FULL_SCALING_NOTE)
+            + large_arctic_blocks(inputs.get("arctic_large")))
+
+
 def _setup_blocks(inputs: dict) -> list:
     obs, rm = inputs.get("obstacles", {}), inputs.get("roadmap", {})
     first = next(iter(inputs["cases"].values()))
@@ -492,9 +506,7 @@ def report_blocks(inputs: dict) -> list:
     blocks += _arctic_blocks(inputs, with_figures=True)
     blocks += _ice_replan_blocks(inputs, with_figures=True)
     blocks += _benchmark_blocks(inputs)
-    blocks += scaling_blocks(inputs.get("scaling"), inputs.get("figures", {}))
-    blocks += scaling_blocks(inputs.get("scaling_full"), title=FULL_SCALING_TITLE, note=FULL_SCALING_NOTE)
-    blocks += large_arctic_blocks(inputs.get("arctic_large"))
+    blocks += _scale_blocks(inputs, with_figures=True)
     files = inputs.get("cruise_files", [])
     blocks.append(("h2", "Cruise-plan files"))
     blocks.append(("table", files, "Files for the bridge, the cruise office and the GIS (every verified route).")
@@ -518,9 +530,7 @@ def results_blocks(inputs: dict) -> list:
     blocks += _arctic_blocks(inputs, with_figures=False)
     blocks += _ice_replan_blocks(inputs, with_figures=False)
     blocks += _benchmark_blocks(inputs)
-    blocks += scaling_blocks(inputs.get("scaling"))
-    blocks += scaling_blocks(inputs.get("scaling_full"), title=FULL_SCALING_TITLE, note=FULL_SCALING_NOTE)
-    blocks += large_arctic_blocks(inputs.get("arctic_large"))
+    blocks += _scale_blocks(inputs, with_figures=False)
     rows, total = resource_rows(inputs.get("resources", []))
     if rows:
         blocks.append(("h2", "Time and memory"))

@@ -50,10 +50,6 @@ def _resources() -> list[dict]:
     return [r for r in rows if r.get("stage") != "report"]
 
 
-#: The name of the long test split's benchmark section.
-LONG_SPLIT = "random layouts, long test split"
-
-
 def collect_inputs(params: Params) -> dict:
     """Everything the report shows, read from the stages' outputs."""
     from .arctic_paths import case_metrics, shared_metrics
@@ -74,7 +70,9 @@ def collect_inputs(params: Params) -> dict:
                    ("replan_rmse", _path(params.replan.report_dir) / "replan_rmse.png")):
         if p.is_file():
             figures[key] = str(p)
-    benchmarks, bench_tables, bench_notes = {}, {}, {}
+    from ..reporting.cruise_report import LONG_SPLIT
+
+    benchmarks, bench_tables = {}, {}
     rc = params.report
     for name, metrics, report_dir in (
             ("synthetic map", params.benchmark_synthetic.metrics, params.benchmark_synthetic.report_dir),
@@ -86,14 +84,6 @@ def collect_inputs(params: Params) -> dict:
             md = _path(report_dir) / "summary.md"
             if md.is_file():
                 bench_tables[name] = md.read_text()
-    if LONG_SPLIT in benchmarks:
-        m = benchmarks[LONG_SPLIT]
-        bench_notes[LONG_SPLIT] = (
-            f"The long test split: {m.get('n_instances', '--')} instances on {m.get('n_layouts', '--')} layouts of "
-            f"the test seed range, every method, run once by hand (`python -m pipeline stage benchmark_random "
-            f"--params benchmarks/long_test_split.yaml`; {m.get('wall_time_s', float('nan')):.0f} s of wall time when "
-            f"it ran), not by `dvc repro`. These are the benchmark's published numbers; the section above "
-            f"is the default run's short test split.")
     scaling = _optional(_path(params.benchmark_scaling.metrics))
     if scaling is not None:
         for key in ("scaling_cpu", "scaling_rss"):
@@ -112,7 +102,7 @@ def collect_inputs(params: Params) -> dict:
         "ice": _optional(_path(params.arctic_ice.ice_metrics)),
         "ice_plan": _optional(_path(params.arctic_ice.metrics)),
         "replan": _optional(_path(params.replan.metrics)),
-        "benchmarks": benchmarks, "benchmark_tables": bench_tables, "benchmark_notes": bench_notes,
+        "benchmarks": benchmarks, "benchmark_tables": bench_tables,
         "scaling": scaling, "scaling_full": _optional(_path(params.report.full_scaling_metrics)),
         "arctic_large": _optional(_path(params.arctic_large.metrics)),
         "settings": {k: v.model_dump() for k, v in ap.settings.items()},

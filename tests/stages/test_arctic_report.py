@@ -106,7 +106,8 @@ def test_long_test_split_section_appears_with_its_note(tiny_outputs, tmp_path):
     """The long test split (run by hand) gets its own benchmark section, headed by a note that
     says how it was run and how many instances it has, only when its metrics file exists."""
     from pipeline.core.io import write_json
-    from pipeline.stages.report import LONG_SPLIT, collect_inputs
+    from pipeline.reporting.cruise_report import LONG_SPLIT, report_blocks
+    from pipeline.stages.report import collect_inputs
 
     root, params, _ = tiny_outputs
     assert LONG_SPLIT not in collect_inputs(params)["benchmarks"]
@@ -118,7 +119,8 @@ def test_long_test_split_section_appears_with_its_note(tiny_outputs, tmp_path):
     try:
         inputs = collect_inputs(params)
         assert LONG_SPLIT in inputs["benchmarks"]
-        note = inputs["benchmark_notes"][LONG_SPLIT]
+        blocks = report_blocks(inputs)
+        note = blocks[blocks.index(("h2", f"Benchmark: {LONG_SPLIT}")) + 1][1]
         assert "60 instances on 12 layouts" in note and "1234 s of wall time" in note
         assert "benchmarks/long_test_split.yaml" in note
         run_report(params)
