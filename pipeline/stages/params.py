@@ -409,6 +409,7 @@ class Params(PlannerParams):
         from ..core.schema import did_you_mean
 
         cases, settings = self.arctic.cases, self.arctic.settings
+        bad = []
         for where, name, known, what in (
                 ("arctic_plan.baseline_case", self.arctic_plan.baseline_case, cases, "arctic.cases"),
                 ("arctic_plan.baseline_setting", self.arctic_plan.baseline_setting, settings, "arctic.settings"),
@@ -420,7 +421,10 @@ class Params(PlannerParams):
             if name not in known:
                 guess = did_you_mean(name, known)
                 hint = f"; did you mean {guess!r}?" if guess else ""
-                raise ValueError(f"{where} = {name!r} is not one of {what} {sorted(known)}{hint}")
+                bad.append(f"{where} = {name!r} is not one of {what} {sorted(known)}{hint}")
+        if bad:
+            # every stage that names a missing case at once: renaming the cases is one edit, not one per run
+            raise ValueError("; ".join(bad))
         return self
 
     #: null: $PIPELINE_DATA_DIR, else ../shared/data beside the project.

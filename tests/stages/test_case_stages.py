@@ -37,6 +37,16 @@ def test_bad_case_params(d, match):
         params_from_dict(d)
 
 
+def test_renamed_cases_list_every_stage_that_names_a_missing_case_at_once():
+    """Replacing arctic.cases leaves four stages naming old cases: one error lists them all."""
+    cases = {"september": {"label": "x", "ingest": {"source": "preset", "preset": "cmip6_2020-04"}}}
+    with pytest.raises(ParamsError) as exc:
+        params_from_dict({"arctic": {"cases": cases}})
+    msg = str(exc.value)
+    for where in ("arctic_plan.baseline_case", "arctic_sweep.case", "arctic_ice.case", "arctic_summary.target_case"):
+        assert f"{where} = " in msg
+
+
 def test_a_case_stage_reads_only_its_own_case():
     from pipeline.stages.params import restrict
 
