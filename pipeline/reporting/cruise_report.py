@@ -112,6 +112,34 @@ def derived_values(inputs: dict) -> dict:
     return out
 
 
+def _headroom_sentence(bg: dict) -> str:
+    """Why the best change is what it is (a missed target's reason), from ``best_row``'s numbers:
+    the GP's expected weighted RMSE, which the planner lowers, and stations placed with no route."""
+    r = bg.get("best_row") or {}
+    ex, gr = r.get("expected_vs_graph"), r.get("greedy_vs_graph")
+    if bg.get("met") or ex is None:
+        return ""
+    out = (f" Why: on that route ({r['setting']}, {r.get('budget_km', math.nan):.0f} km) the GP's own expected "
+           f"weighted RMSE, the quantity the planner lowers, changes by {fmt_percent(ex)} against graph-only"
+           + (", so even a realised error that matched the model exactly would miss the goal"
+              if ex > bg.get("goal", -math.inf) else ""))
+    if gr is not None:
+        out += (f"; as many stations placed anywhere with no route joining them would give {fmt_percent(gr)}: most "
+                f"of the gap lies in tying the stations to one connected path along the roadmap's corridors within "
+                f"the budget (and in how well the planner lays that path), not in the measurement noise")
+    return out + "."
+
+
+def _prior_sentence(bp: dict) -> str:
+    """A missed below-prior target's reason: how far below the prior stations with no route would be."""
+    r = bp.get("best_row") or {}
+    g = r.get("greedy_vs_prior")
+    if bp.get("met") or g is None:
+        return ""
+    return (f" As many stations placed anywhere with no route joining them would be {100 * -g:.1f}% below: "
+            f"tying the stations to one route, not the field, holds the map back.")
+
+
 def _arctic_targets(summary: dict) -> list[str]:
     """Sentences for the Arctic targets, with the numbers, met or missed."""
     t = summary.get("targets", {})
@@ -122,7 +150,7 @@ def _arctic_targets(summary: dict) -> list[str]:
         best = bg.get("best_measured")
         out.append(f"{case}: best hierarchical variant at least {100 * -bg['goal']:.0f}% below graph-only with the "
                    f"interval excluding zero: {_yes(bg['met'])} (best paired change "
-                   f"{fmt_percent(best) if best is not None else '--'}).")
+                   f"{fmt_percent(best) if best is not None else '--'})." + _headroom_sentence(bg))
     hl = t.get("high_below_low")
     if hl:
         meas = ", ".join(fmt_percent(v) for v in hl.get("measured", []) if v is not None) or "--"
@@ -132,7 +160,7 @@ def _arctic_targets(summary: dict) -> list[str]:
     if bp:
         best = bp.get("best_measured")
         out.append(f"{case}: at the high budget at least {100 * bp['goal']:.0f}% below the prior-only map: "
-                   f"{_yes(bp['met'])} (best {100 * best:.1f}% below)." if best is not None else
+                   f"{_yes(bp['met'])} (best {100 * best:.1f}% below)." + _prior_sentence(bp) if best is not None else
                    f"{case}: at the high budget below the prior-only map: no verified route.")
     for c, v in t.get("every_case_below_graph", {}).items():
         out.append(f"{c}: best variant below graph-only at the high budget (interval excluding zero): "

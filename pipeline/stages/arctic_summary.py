@@ -15,6 +15,22 @@ from .params import Params
 
 __all__ = ["run_arctic_summary", "evaluate_targets"]
 
+def _headroom(best: dict, graph: dict, bound: dict) -> dict:
+    """What limits the best variant's change against graph-only, as relative changes of the same
+    cruise means: ``expected_vs_graph`` (the GP's own expected weighted RMSE, which the planner
+    lowers) and ``greedy_vs_graph`` (the realised weighted RMSE of as many stations placed
+    anywhere, with no route joining them; ``greedy_vs_prior`` against the prior-only map); None where a
+    number is missing."""
+    def rel(a, b):
+        return None if a is None or not b else float(a / b - 1.0)
+
+    gc, bc = graph.get("cruises", {}), best.get("cruises", {})
+    greedy = bound.get("greedy_stations", {})
+    return {"expected_vs_graph": rel(bc.get("expected_weighted_rmse"), gc.get("expected_weighted_rmse")),
+            "greedy_vs_graph": rel(greedy.get("weighted_rmse"), gc.get("weighted_rmse")),
+            "greedy_vs_prior": rel(greedy.get("weighted_rmse"), bc.get("prior_weighted_rmse"))}
+
+
 def evaluate_targets(case_results: dict, target_case: str, min_below_graph: float, min_below_prior: float) -> dict:
     """Each Arctic target with its numbers and ``met``: on every case the best variant below graph-only
     at the high budget; on ``target_case`` at least ``min_below_graph`` (a fraction) below graph-only,
@@ -40,12 +56,13 @@ def evaluate_targets(case_results: dict, target_case: str, min_below_graph: floa
                     continue
                 vs = plans[best]["vs_graph"]
                 hl = sres.get("high_vs_low", {}).get(best) if b == high else None
-                rows.append({"setting": st, "budget": b, "best": best, "relative_vs_graph": vs["relative"],
+                rows.append({"setting": st, "budget": b, "budget_km": float(b) * res["budget_unit_km"], "best": best, "relative_vs_graph": vs["relative"],
                              "ci": [vs["relative_ci_low"], vs["relative_ci_high"]],
                              "below_graph": bool(vs["ci_high"] < 0),
                              "reduction_vs_prior": plans[best]["vs_prior"]["reduction"],
                              "high_vs_low_relative": None if hl is None else hl["relative"],
-                             "high_below_low": None if hl is None else bool(hl["ci_high"] < 0)})
+                             "high_below_low": None if hl is None else bool(hl["ci_high"] < 0),
+                             **_headroom(plans[best], plans.get("graph", {}), sres.get("bound", {}).get(b, {}))})
         out["every_case_below_graph"][case] = {"met": any(r["below_graph"] and r["budget"] == high for r in rows),
                                                "rows": rows}
         if case == target_case:
@@ -54,12 +71,15 @@ def evaluate_targets(case_results: dict, target_case: str, min_below_graph: floa
             out["below_graph_by_goal"] = {
                 "goal": -min_below_graph, "met": any(r["below_graph"] and r["relative_vs_graph"] <= -min_below_graph
                                                      for r in rows),
-                "best_measured": min((r["relative_vs_graph"] for r in rows), default=None)}
+                "best_measured": min((r["relative_vs_graph"] for r in rows), default=None),
+                # the row of the best measured change, with what limits it (see _headroom)
+                "best_row": min(rows, key=lambda r: r["relative_vs_graph"], default=None)}
             out["high_below_low"] = {"met": any(r["high_below_low"] for r in at_high),
                                              "measured": [r["high_vs_low_relative"] for r in at_high]}
             out["below_prior_at_high"] = {
                 "goal": min_below_prior, "met": any(r["reduction_vs_prior"] >= min_below_prior for r in at_high),
-                "best_measured": max((r["reduction_vs_prior"] for r in at_high), default=None)}
+                "best_measured": max((r["reduction_vs_prior"] for r in at_high), default=None),
+                "best_row": max(at_high, key=lambda r: r["reduction_vs_prior"], default=None)}
     return out
 
 

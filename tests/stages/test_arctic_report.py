@@ -68,6 +68,24 @@ def test_summary_and_targets(tiny_outputs):
     assert t["target_case"] == "tiny" and isinstance(t["below_graph_by_goal"]["met"], bool)
     assert "tiny" in t["every_case_below_graph"]
     assert (root / "reports" / "arctic" / "summary" / "summary.png").is_file()
+    # the best row carries what limits it: the GP's expected change and stations with no route
+    best = t["below_graph_by_goal"]["best_row"]
+    assert best["relative_vs_graph"] == t["below_graph_by_goal"]["best_measured"]
+    plans = json.loads((root / "metrics" / "arctic" / "plans" / "tiny.json").read_text())
+    sres = plans["settings"][best["setting"]]
+    exp = {m: sres["plans"][best["budget"]][m]["cruises"]["expected_weighted_rmse"] for m in (best["best"], "graph")}
+    assert best["expected_vs_graph"] == pytest.approx(exp[best["best"]] / exp["graph"] - 1)
+
+
+def test_a_missed_arctic_target_says_why_with_its_numbers():
+    from pipeline.reporting.cruise_report import _headroom_sentence
+
+    row = {"setting": "underway", "budget_km": 6500.0, "expected_vs_graph": -0.111, "greedy_vs_graph": -0.346}
+    text = _headroom_sentence({"met": False, "goal": -0.15, "best_row": row})
+    assert "-11.1%" in text and "-34.6%" in text and "6500 km" in text and "would miss the goal" in text
+    # an expected change beyond the goal does not claim the model rules the goal out
+    assert "would miss" not in _headroom_sentence({"met": False, "goal": -0.05, "best_row": row})
+    assert _headroom_sentence({"met": True, "goal": -0.15, "best_row": row}) == ""
 
 
 def test_all_budgets_too_short_is_an_error(tmp_path):
