@@ -70,7 +70,7 @@ coupled:                  # hierarchical_coupled sweeps
   n_max_samples: 16
   max_iter: 200
 polish:                   # hierarchical_polish joint NLP
-  n_samples: 32
+  n_samples: 60           # objective samples, at most n_measurements (then J is the evaluator's own)
   margin: 0.3
   unused_share: 2.0       # a segment may also take 2x its share of the unused budget
   max_iter: 150
@@ -195,7 +195,7 @@ benchmark_random:         # random layouts; three disjoint seed ranges, one per 
   split: test             # tuning: choose parameters | validation: look sparingly | test: run once (dvc repro)
   tuning_seed: 0          # tuning layouts: seeds 0.., 100.., 200.. (per kind)
   validation_seed: 5000   # validation layouts: seeds 5000.., 5100.., 5200..
-  test_seed: 9000         # test layouts: seeds 9000.., 9100.., 9200..
+  test_seed: 13000        # test layouts: seeds 13000.., 13100.., 13200.. (9000..: the first test split, retired)
   kinds: {cluttered: 2, sparse: 2, open: 2}        # layouts per kind (tuning, validation)
   test_kinds: {cluttered: 2, sparse: 2, open: 2}   # layouts per kind (test); more: a longer run
   instances_per_layout: 1

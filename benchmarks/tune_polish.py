@@ -9,6 +9,16 @@ kind. Used to choose the ``polish`` defaults (`docs/benchmarks.md`).
 
     python benchmarks/tune_polish.py --variant default='{}' \\
         --variant coupled='{"polish": {"start": "coupled"}}' [--out /tmp/tune_polish]
+
+``--layouts K --instances N`` takes K layouts per kind and N instances per layout from the
+split's seed range (more instances than the split's default, never another split's seeds);
+``--split validation`` is the one look at the validation split; ``--log FILE.md`` also writes
+the overall table as Markdown (win rates and the geometric-mean J ratio against every baseline).
+The polish's ``n_samples`` was chosen this way (``benchmarks/tune_polish.md``):
+
+    python benchmarks/tune_polish.py --layouts 4 --instances 2 --baselines graph,direct_ipopt_warm,cmaes_warm \\
+        --variant s32='{"polish": {"n_samples": 32}}' --variant s60='{"polish": {"n_samples": 60}}' \\
+        --log benchmarks/tune_polish.md
 """
 from __future__ import annotations
 
@@ -61,15 +71,53 @@ def _table(rows: list[dict]) -> None:
                   + "  ".join(f"wins vs {b} {w:.0%}" for b, w in wins.items()))
 
 
+def _log(rows: list[dict], baselines: list[str], path: Path, header: str) -> None:
+    """The overall table as Markdown: per label median J and runtime, verified count, and per
+    baseline the win rate and the geometric mean of the per-instance J ratio."""
+    by = {(r["label"], r["instance"]): r for r in rows}
+    inst = sorted({r["instance"] for r in rows})
+
+    def j(label, i):
+        r = by.get((label, i))
+        return r["objective"] if r and r["feasible"] else np.inf
+
+    labels = [lab for lab in dict.fromkeys(r["label"] for r in rows) if lab not in baselines]
+    head = ["variant", "median J", "median runtime (s)", "verified"]
+    for b in baselines:
+        head += [f"wins vs {b}", f"J / {b} (geometric mean)"]
+    lines = [header, "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for lab in [*baselines, *labels]:
+        js = np.array([j(lab, i) for i in inst])
+        ts = [by[(lab, i)]["runtime_s"] for i in inst if (lab, i) in by]
+        cells = [lab, f"{np.median(js):.2f}", f"{np.median(ts):.2f}", f"{int(np.isfinite(js).sum())}/{len(inst)}"]
+        for b in baselines:
+            jb = np.array([j(b, i) for i in inst])
+            ok = np.isfinite(js) & np.isfinite(jb)
+            cells += ["--", "--"] if lab == b else [f"{np.mean(js < jb):.0%}",
+                                                    f"{np.exp(np.mean(np.log(js[ok] / jb[ok]))):.3f}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    path.write_text("\n".join(lines) + "\n")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--variant", action="append", default=[], help="NAME=JSON planner overrides")
     ap.add_argument("--method", default="hierarchical_polish")
     ap.add_argument("--baselines", default="graph,cmaes,hierarchical")
     ap.add_argument("--out", default="/tmp/tune_polish")
+    ap.add_argument("--split", default="tuning", choices=["tuning", "validation"])
+    ap.add_argument("--layouts", type=int, default=None, help="layouts per kind (default: the split's)")
+    ap.add_argument("--instances", type=int, default=None, help="instances per layout")
+    ap.add_argument("--log", default=None, help="also write the overall table here (Markdown)")
     a = ap.parse_args()
     params = load_params()
-    instances = random_instances(params.benchmark_random, "tuning")
+    bench = params.benchmark_random
+    upd = {}
+    if a.layouts:
+        upd["kinds"] = {k: a.layouts for k in bench.kinds}
+    if a.instances:
+        upd["instances_per_layout"] = a.instances
+    instances = random_instances(bench.model_copy(update=upd), a.split)
     out = Path(a.out)
     rows = []
     for r in _run(instances, a.baselines.split(","), params.planner(), out, "baselines"):
@@ -80,6 +128,13 @@ def main() -> None:
         for r in _run(instances, [a.method], planner, out, f"variant_{name}"):
             rows.append({**r, "label": f"{name}:{r['method']}"})
     _table(rows)
+    if a.log:
+        import platform
+
+        _log(rows, a.baselines.split(","), Path(a.log),
+             f"Written by `python benchmarks/{Path(__file__).name}` on the {a.split} split ({len(instances)} "
+             f"instances; {platform.machine()}, {os.cpu_count()} cores, 2 plans at a time). Method "
+             f"`{a.method}`; variants: " + "; ".join(f"`{v}`" for v in (a.variant or ["default={}"])) + ".")
 
 
 if __name__ == "__main__":

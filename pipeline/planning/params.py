@@ -201,7 +201,10 @@ class CoupledParams(StrictModel):
 class PolishParams(StrictModel):
     """``hierarchical_polish``: one joint NLP over all segments with the single budget."""
 
-    n_samples: Int = Field(32, ge=2, le=10_000)
+    #: objective samples of the joint NLP, at most the route's n_measurements (with as many as the
+    #: measurements, the NLP's objective is the evaluator's). 60 chosen on the tuning split against
+    #: direct_ipopt_warm (docs/benchmarks.md); fewer are faster and a coarser proxy.
+    n_samples: Int = Field(60, ge=2, le=10_000)
     #: each segment keeps the obstacles of the ellipse of its current length plus this margin.
     margin: Float = Field(0.3, ge=0)
     #: ... plus unused_share times its length's share of the budget the route leaves unused.

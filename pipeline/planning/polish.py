@@ -9,9 +9,10 @@ to more control points, up to ``max_control``) and, with ``free_junctions``,
 the path's inner vertices, each in a box of half-width ``junction_step``
 lengthscales around its vertex (the route may leave the graph's vertices where
 the information is). Objective: the posterior trace at the test points given
-``polish.n_samples`` samples spread over the route in proportion to segment
-length, each standing for ``n_measurements / n_samples`` measurements
-(``density_noise``: noise variance scaled by the inverse). Constraints: the
+``min(polish.n_samples, n_measurements)`` samples spread over the route in
+proportion to segment length, each standing for ``n_measurements / n_samples``
+measurements (``density_noise``: noise variance scaled by the inverse); with as
+many samples as measurements the objective is the evaluator's own. Constraints: the
 single budget ``sum_e energy_e <= B`` (each dense polyline is no longer than
 its energy bound; budget moves between segments), per segment ``length_e <=
 current length + margin_e`` with ``margin_e = margin + unused_share x`` its
@@ -120,7 +121,9 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
         return None, {"accepted": False, "reason": "no refined segment"}
     lengths = np.array([s.length for s in segs])
     total = float(lengths.sum())
-    n_slots = max(pc.n_samples, n_seg)          # at least one objective sample per segment
+    # never more samples than the route's measurements (then the objective is the evaluator's
+    # own); at least one objective sample per segment
+    n_slots = max(min(pc.n_samples, int(scenario.n_measurements)), n_seg)
     n_e = np.maximum(1, np.floor(n_slots * lengths / max(total, 1e-12)).astype(int))
     while n_e.sum() > n_slots:
         n_e[np.argmax(n_e)] -= 1

@@ -265,11 +265,24 @@ def _figure_caption(key: str, res: dict) -> str:
 LONG_SPLIT = "random layouts, long test split"
 
 
+def _seed_runs(seeds) -> str:
+    """Sorted integers as runs: ``[1, 2, 3, 7]`` -> ``"1-3, 7"``."""
+    runs: list[list[int]] = []
+    for x in sorted(int(v) for v in seeds):
+        if runs and x == runs[-1][1] + 1:
+            runs[-1][1] = x
+        else:
+            runs.append([x, x])
+    return ", ".join(f"{a}-{b}" if b > a else f"{a}" for a, b in runs)
+
+
 def _long_split_note(m: dict) -> str:
     """How the long test split was run, from its metrics."""
     wall = m.get("wall_time_s")
-    return (f"The long test split: {m.get('n_instances', '--')} instances on {m.get('n_layouts', '--')} layouts of "
-            f"the test seed range, every method, run once by hand (`python -m pipeline stage benchmark_random "
+    seeds = m.get("layout_seeds")
+    where = f"layout seeds {_seed_runs(seeds)}" if seeds else "the test seed range"
+    return (f"The long test split: {m.get('n_instances', '--')} instances on {m.get('n_layouts', '--')} layouts "
+            f"({where}), every method, run once by hand (`python -m pipeline stage benchmark_random "
             f"--params benchmarks/long_test_split.yaml`; {_num(wall, '.0f')} s of wall time when it ran), not by "
             f"`dvc repro`. These are the benchmark's published numbers; the section above is the default run's "
             f"short test split.")

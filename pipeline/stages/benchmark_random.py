@@ -63,6 +63,7 @@ def run_benchmark_random(params: Params) -> dict:
     analysis = benchmark_analysis(rows, routes, instances, methods, st)
     result = {"split": bench.split, "n_instances": len(instances),
               "n_layouts": len({s.meta["layout_seed"] for s in instances}),
+              "layout_seeds": sorted({int(s.meta["layout_seed"]) for s in instances}),
               "statistics": {"n_boot": st.n_boot, "level": st.level, "seed": st.seed},
               "methods": methods, "skipped_optional_methods": skipped, "by_kind": {}}
     summary = add_median_intervals(report.summarise(rows, methods), rows, st)

@@ -258,7 +258,8 @@ class BenchmarkRandomParams(ParallelStageParams, PlannerStageParams):
     split: Literal["tuning", "validation", "test"] = "test"
     tuning_seed: Int = Field(0, ge=0)
     validation_seed: Int = Field(5000, ge=0)
-    test_seed: Int = Field(9000, ge=0)
+    #: 13000: a fresh test split after the polish was re-tuned (9000.., the first one, was run once and retired).
+    test_seed: Int = Field(13000, ge=0)
     #: layouts per kind of the tuning and validation splits.
     kinds: LayoutKinds = {"cluttered": 2, "sparse": 2, "open": 2}
     #: layouts per kind of the test split (the same kinds, fresh seeds).

@@ -252,3 +252,14 @@ def test_new_variants_fall_back_to_the_graph_route(monkeypatch, scenario, method
     r = plan(scenario, method, FAST.with_overrides({"polish": {"start": "coupled"}}))
     assert r["feasible"] and r["status"] == "fallback_graph"
     assert "RuntimeError" in r["stages"]["fallback"]["reason"]
+
+
+def test_polish_never_samples_more_than_the_route_measures(scenario_dict):
+    """polish.n_samples is a cap: a route of 12 measurements is polished with 12 samples
+    (more would credit the route with information it never gathers)."""
+    d = dict(scenario_dict, n_measurements=12)
+    r = plan(scenario_from_dict(d), "hierarchical_polish",
+             FAST.with_overrides({"polish": {"n_samples": 60}}), fallback=False)
+    rounds = r["stages"]["polish"]["rounds"]
+    assert rounds and all(rec["n_samples"] <= 12 for rec in rounds if "n_samples" in rec)
+    assert any("n_samples" in rec for rec in rounds)

@@ -189,3 +189,14 @@ def test_full_sizes_run_is_its_own_section_with_its_note(build, monkeypatch):
     assert blocks[j + 1] == ("p", cr.FULL_SCALING_NOTE) and "benchmarks/scaling_full.yaml" in cr.FULL_SCALING_NOTE
     assert "preset `full`" in blocks[j + 2][1]
     assert cr.FULL_SCALING_TITLE not in [b[1] for b in build(_inputs(scaling=SCALING)) if b[0] == "h2"]
+
+
+def test_the_long_split_note_names_its_layout_seeds():
+    from pipeline.reporting.cruise_report import _long_split_note, _seed_runs
+
+    assert _seed_runs([13002, 13000, 13001, 13100, 13200, 13201]) == "13000-13002, 13100, 13200-13201"
+    note = _long_split_note({"n_instances": 60, "n_layouts": 3, "layout_seeds": [13000, 13100, 13101],
+                             "wall_time_s": 901.4})
+    assert "60 instances on 3 layouts (layout seeds 13000, 13100-13101)" in note and "901 s" in note
+    # metrics written before the seeds were recorded still render
+    assert "the test seed range" in _long_split_note({"n_instances": 60, "n_layouts": 12})
