@@ -78,6 +78,10 @@ def test_replan_interrupted_during_ipopt_exits_130_without_output(tmp_path, sig)
     scen = make_tiny_arctic(tmp_path)
     if scen.is_dir():                                   # the case's directory of scenarios
         scen = scen / "paper.yaml" if (scen / "paper.yaml").is_file() else sorted(scen.glob("*.yaml"))[0]
+    # the polish samples at most the route's measurements: as many as SLOW's samples keep it slow
+    d = yaml.safe_load(scen.read_text())
+    d["n_measurements"] = SLOW["polish"]["n_samples"]
+    scen.write_text(yaml.safe_dump(d))
     params = tmp_path / "p.yaml"
     params.write_text(yaml.safe_dump({**SLOW, "data_dir": str(tmp_path / "no_data")}))
     out = tmp_path / "replan_out"
