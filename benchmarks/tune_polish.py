@@ -49,14 +49,22 @@ def _run(instances, methods, planner, out: Path, tag: str) -> list[dict]:
     return rows
 
 
-def _table(rows: list[dict]) -> None:
+def _lookup(rows: list[dict]):
+    """``(by, j)``: the rows by (label, instance), and ``j(label, instance)``, the row's J or
+    infinity when it is missing or unverified."""
     by = {(r["label"], r["instance"]): r for r in rows}
-    labels = list(dict.fromkeys(r["label"] for r in rows))
-    kinds = {r["instance"]: r["kind"] for r in rows}
 
     def j(label, i):
         r = by.get((label, i))
         return r["objective"] if r and r["feasible"] else np.inf
+
+    return by, j
+
+
+def _table(rows: list[dict]) -> None:
+    by, j = _lookup(rows)
+    labels = list(dict.fromkeys(r["label"] for r in rows))
+    kinds = {r["instance"]: r["kind"] for r in rows}
 
     for kind in [None, *dict.fromkeys(kinds.values())]:
         sub = sorted(i for i in kinds if kind is None or kinds[i] == kind)
@@ -74,13 +82,8 @@ def _table(rows: list[dict]) -> None:
 def _log(rows: list[dict], baselines: list[str], path: Path, header: str) -> None:
     """The overall table as Markdown: per label median J and runtime, verified count, and per
     baseline the win rate and the geometric mean of the per-instance J ratio."""
-    by = {(r["label"], r["instance"]): r for r in rows}
+    by, j = _lookup(rows)
     inst = sorted({r["instance"] for r in rows})
-
-    def j(label, i):
-        r = by.get((label, i))
-        return r["objective"] if r and r["feasible"] else np.inf
-
     labels = [lab for lab in dict.fromkeys(r["label"] for r in rows) if lab not in baselines]
     head = ["variant", "median J", "median runtime (s)", "verified"]
     for b in baselines:
@@ -119,8 +122,9 @@ def main() -> None:
         upd["instances_per_layout"] = a.instances
     instances = random_instances(bench.model_copy(update=upd), a.split)
     out = Path(a.out)
+    baselines = a.baselines.split(",")
     rows = []
-    for r in _run(instances, a.baselines.split(","), params.planner(), out, "baselines"):
+    for r in _run(instances, baselines, params.planner(), out, "baselines"):
         rows.append({**r, "label": r["method"]})
     for v in a.variant or ["default={}"]:
         name, _, spec = v.partition("=")
@@ -131,7 +135,7 @@ def main() -> None:
     if a.log:
         import platform
 
-        _log(rows, a.baselines.split(","), Path(a.log),
+        _log(rows, baselines, Path(a.log),
              f"Written by `python benchmarks/{Path(__file__).name}` on the {a.split} split ({len(instances)} "
              f"instances; {platform.machine()}, {os.cpu_count()} cores, 2 plans at a time). Method "
              f"`{a.method}`; variants: " + "; ".join(f"`{v}`" for v in (a.variant or ["default={}"])) + ".")

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.scenario import Scenario
-from .runner import run_pair_list
+from .runner import grid_pairs, run_pair_list
 
 __all__ = ["budget_label", "shortest_path_length", "budget_scenarios", "plan_budgets"]
 
@@ -69,9 +69,10 @@ def plan_budgets(groups: list[tuple[list[Scenario], list[str]]], params, out_dir
     """
     pairs, index, sizes = [], [], []
     for scens, methods in groups:
-        pairs += [(s, m) for s in scens for m in methods]
-        index += [k for k in range(len(scens)) for _ in methods]
-        sizes.append(len(scens) * len(methods))
+        p, i = grid_pairs(scens, methods)
+        pairs += p
+        index += i
+        sizes.append(len(p))
     rows = run_pair_list(pairs, params, out_dir, n_jobs=n_jobs, backend=backend, index=index, desc=desc)
     for r in rows:
         r["budget_label"] = budget_label(r["budget"])

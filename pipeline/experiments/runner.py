@@ -13,7 +13,7 @@ from pathlib import Path
 from ..core.scenario import Scenario, scenario_to_dict
 from ..planning.params import PlannerParams
 
-__all__ = ["run_pairs", "run_pair_list", "run_jobs", "submission_order", "COST_RANK", "check_backend", "BACKENDS",
+__all__ = ["run_pairs", "run_pair_list", "grid_pairs", "run_jobs", "submission_order", "COST_RANK", "check_backend", "BACKENDS",
            "ROW_FIELDS", "write_rows", "read_rows", "solver_build_seconds"]
 
 
@@ -138,15 +138,22 @@ def run_pair_list(pairs: list[tuple[Scenario, str]], params: PlannerParams, out_
     return rows
 
 
+def grid_pairs(instances: list[Scenario], methods: list[str]) -> tuple[list[tuple[Scenario, str]], list[int]]:
+    """Every (instance, method) pair, instance-major, and each pair's instance index: the
+    ``pairs`` and ``index`` of :func:`run_pair_list` for an instances x methods grid."""
+    return ([(s, m) for s in instances for m in methods],
+            [k for k in range(len(instances)) for _ in methods])
+
+
 def run_pairs(instances: list[Scenario], methods: list[str], params: PlannerParams, out_dir: Path,
               *, n_jobs: int, backend: str, scheduler: str | None = None,
               desc: str = "benchmark") -> list[dict]:
     """Plan every (instance, method) pair in parallel (:func:`run_pair_list`, slow pairs first);
     returns CSV rows in a fixed order (instance-major, then ``methods``), whatever order the
     workers finish in."""
-    pairs = [(s, m) for s in instances for m in methods]
+    pairs, index = grid_pairs(instances, methods)
     return run_pair_list(pairs, params, out_dir, n_jobs=n_jobs, backend=backend, scheduler=scheduler,
-                         index=[k for k in range(len(instances)) for _ in methods], desc=desc)
+                         index=index, desc=desc)
 
 
 def run_jobs(fn, jobs: list[tuple], *, n_jobs: int, backend: str, scheduler: str | None = None,

@@ -56,7 +56,8 @@ def evaluate_targets(case_results: dict, target_case: str, min_below_graph: floa
                     continue
                 vs = plans[best]["vs_graph"]
                 hl = sres.get("high_vs_low", {}).get(best) if b == high else None
-                rows.append({"setting": st, "budget": b, "budget_km": float(b) * res["budget_unit_km"], "best": best, "relative_vs_graph": vs["relative"],
+                rows.append({"setting": st, "budget": b, "budget_km": float(b) * res["budget_unit_km"], "best": best,
+                             "relative_vs_graph": vs["relative"],
                              "ci": [vs["relative_ci_low"], vs["relative_ci_high"]],
                              "below_graph": bool(vs["ci_high"] < 0),
                              "reduction_vs_prior": plans[best]["vs_prior"]["reduction"],
@@ -68,18 +69,20 @@ def evaluate_targets(case_results: dict, target_case: str, min_below_graph: floa
         if case == target_case:
             at_high = [r for r in rows if r["budget"] == high]
             out["target_case_rows"] = rows
+            # the rows of the best measured changes, with what limits them (see _headroom)
+            best_vs_graph = min(rows, key=lambda r: r["relative_vs_graph"], default=None)
+            best_vs_prior = max(at_high, key=lambda r: r["reduction_vs_prior"], default=None)
             out["below_graph_by_goal"] = {
                 "goal": -min_below_graph, "met": any(r["below_graph"] and r["relative_vs_graph"] <= -min_below_graph
                                                      for r in rows),
-                "best_measured": min((r["relative_vs_graph"] for r in rows), default=None),
-                # the row of the best measured change, with what limits it (see _headroom)
-                "best_row": min(rows, key=lambda r: r["relative_vs_graph"], default=None)}
+                "best_measured": None if best_vs_graph is None else best_vs_graph["relative_vs_graph"],
+                "best_row": best_vs_graph}
             out["high_below_low"] = {"met": any(r["high_below_low"] for r in at_high),
                                              "measured": [r["high_vs_low_relative"] for r in at_high]}
             out["below_prior_at_high"] = {
                 "goal": min_below_prior, "met": any(r["reduction_vs_prior"] >= min_below_prior for r in at_high),
-                "best_measured": max((r["reduction_vs_prior"] for r in at_high), default=None),
-                "best_row": max(at_high, key=lambda r: r["reduction_vs_prior"], default=None)}
+                "best_measured": None if best_vs_prior is None else best_vs_prior["reduction_vs_prior"],
+                "best_row": best_vs_prior}
     return out
 
 
