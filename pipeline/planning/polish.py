@@ -44,10 +44,13 @@ from .refinement import SegmentResult, assemble, best_of_graph, prune_obstacles,
 from .params import PlannerParams, PolishParams
 from .bspline import (basis_matrix, dense_polyline, midpoint_parameters, refit_control_points,
                       straight_control_points)
-from .spline_nlp import (length_piece, objective_piece, obstacle_piece, obstacle_row, padding_points,
-                         test_sqrt_weights)
+from .spline_nlp import (length_piece, objective_form, objective_piece, obstacle_piece, obstacle_row,
+                         padding_points, test_sqrt_weights)
 
 __all__ = ["polish_segments", "plan_hierarchical_polish"]
+
+#: IPOPT's Hessian in the joint NLP (first derivatives only: the NumPy objective serves it).
+_HESSIAN = "limited-memory"
 
 
 
@@ -192,7 +195,7 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
     far = padding_points(pad) if pad > 0 else np.zeros((0, 2))
     xall = ca.vertcat(*x_parts, ca.DM(np.vstack(fixed_pts + [far]) if fixed_pts or pad else np.zeros((0, 2))))
     w = np.concatenate([np.ones(n_real), np.zeros(max(pad, 0))])
-    obj = objective_piece(n_slots, n_slots, len(scenario.test_points))
+    obj = objective_piece(n_slots, n_slots, len(scenario.test_points), objective_form(n_slots, _HESSIAN))
     sw = test_sqrt_weights(scenario.test_points, scenario.test_weights)
     f = obj(xall, ca.DM(kern), ca.DM(scenario.test_points), ca.DM(sw), ca.DM(w), ca.DM(np.eye(n_slots)))
     fixed_len = float(sum(lengths[e] for e in range(n_seg) if e not in free))
@@ -202,7 +205,7 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
     nlp = {"x": ca.vertcat(*xs), "f": f, "g": ca.vertcat(ca.sum1(ca.vertcat(*lens)), *g)}
     opts = {"print_time": False, "show_eval_warnings": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
             "ipopt.max_iter": pc.max_iter, "ipopt.tol": pc.tol,
-            "ipopt.constr_viol_tol": 1e-8, "ipopt.hessian_approximation": "limited-memory",
+            "ipopt.constr_viol_tol": 1e-8, "ipopt.hessian_approximation": _HESSIAN,
             "ipopt.limited_memory_max_history": rc.lbfgs_history, "ipopt.linear_solver": "mumps"}
     solver = ca.nlpsol("polish", "ipopt", nlp, opts)
     t_build = time.perf_counter() - t0

@@ -53,9 +53,11 @@ The NLP (all lengths in planning units)::
   (masked exactly), so one scenario needs only a handful of solver builds.
 
 The pieces (:func:`objective_piece`, :func:`conditioned_objective_piece`,
-:func:`length_piece`, :func:`obstacle_piece`) are the SX functions the
+:func:`length_piece`, :func:`obstacle_piece`) are the CasADi functions the
 ``composed`` backend calls, cached once per process; the joint polish
-(:mod:`pipeline.planning.polish`) builds its NLP from the same pieces.
+(:mod:`pipeline.planning.polish`) builds its NLP from the same pieces. The
+objective is an SX graph for a few samples or an exact Hessian, else the NumPy
+trace with its analytic gradient (:func:`objective_form`).
 """
 from __future__ import annotations
 
@@ -68,6 +70,7 @@ from ..core import interrupts
 from ..core.geometry import Circle, Polygon
 from .bspline import basis_matrix, dense_parameters, dense_polyline, midpoint_parameters, straight_control_points
 from .solver_cache import SolverCache, default_cache
+from .trace_callback import TraceCallback
 
 __all__ = [
     "SplineShape",
@@ -86,6 +89,8 @@ __all__ = [
     "test_sqrt_weights",
     "objective_piece",
     "conditioned_objective_piece",
+    "objective_form",
+    "CALLBACK_MIN_SAMPLES",
     "length_piece",
     "obstacle_piece",
     "WARM_START_OPTIONS",
@@ -492,7 +497,20 @@ def _cached_piece(key: tuple, build):
     return default_cache().get(("piece",) + tuple(key), build)
 
 
-def objective_piece(n_control: int, n_samples: int, n_test: int):
+#: Sample slots from which the NumPy objective (:mod:`pipeline.planning.trace_callback`) replaces
+#: the SX one. Measured on this project's machine (value and gradient, 35 test points): 16 slots
+#: 0.66 ms (SX) against 0.72 ms (NumPy, mostly the Python call), 64 slots 13 ms against 0.6 ms.
+CALLBACK_MIN_SAMPLES = 32
+
+
+def objective_form(n_samples: int, hessian: str) -> str:
+    """``"callback"`` (NumPy objective) for a limited-memory Hessian and at least
+    :data:`CALLBACK_MIN_SAMPLES` sample slots, else ``"sx"`` (the scalar graph, which an
+    exact Hessian needs and which is as fast for a few samples)."""
+    return "callback" if hessian == "limited-memory" and n_samples >= CALLBACK_MIN_SAMPLES else "sx"
+
+
+def objective_piece(n_control: int, n_samples: int, n_test: int, form: str = "callback"):
     """Cached CasADi function ``(ctrl, kern, T, sw, w, B_obj) -> trace``: the (weighted) posterior trace.
 
     Inputs: control points ``ctrl`` (n_control, 2) (planning units), kernel
@@ -503,24 +521,34 @@ def objective_piece(n_control: int, n_samples: int, n_test: int):
     n_control); the samples are ``B_obj @ ctrl``. Output:
     ``sum_j sw_j^2 (K_TT - K_TX (K_XX + noise I)^-1 K_XT)_jj`` over the unmasked
     samples (variance units). An identity ``B_obj`` (n_control = n_samples) takes the
-    sample points themselves as ``ctrl``.
+    sample points themselves as ``ctrl``. ``form`` ``"callback"``: NumPy with the
+    analytic gradient (:mod:`pipeline.planning.trace_callback`; first derivatives
+    only, for a limited-memory Hessian); ``"sx"``: the scalar graph (any order of
+    derivative, for an exact Hessian). Same values.
     """
     import casadi as ca
 
+    if form == "callback":
+        return _cached_piece(("objective_cb", n_control, n_samples, n_test),
+                             lambda: TraceCallback.function(n_control, n_samples, n_test))
     return _cached_piece(("objective", n_control, n_samples, n_test),
                          lambda: _objective_function(ca, n_control, n_samples, n_test))
 
 
-def conditioned_objective_piece(n_control: int, n_samples: int, n_test: int, n_cond: int):
+def conditioned_objective_piece(n_control: int, n_samples: int, n_test: int, n_cond: int,
+                                form: str = "callback"):
     """Cached CasADi function ``(ctrl, kern, T, sw, w, B_obj, Z, P, Q, c) -> trace``: the
     (weighted) posterior trace given the own samples and ``n_cond`` fixed points.
 
     The first six inputs are those of :func:`objective_piece`; ``Z`` (n_cond, 2),
     ``P`` (n_cond, n_cond), ``Q`` (n_cond, n_test) and ``c`` (1,) come from
-    :func:`conditioning_parameters`.
+    :func:`conditioning_parameters`. ``form`` as in :func:`objective_piece`.
     """
     import casadi as ca
 
+    if form == "callback":
+        return _cached_piece(("objective_cond_cb", n_control, n_samples, n_test, n_cond),
+                             lambda: TraceCallback.function(n_control, n_samples, n_test, n_cond))
     return _cached_piece(("objective_cond", n_control, n_samples, n_test, n_cond),
                          lambda: _conditioned_objective_function(ca, n_control, n_samples, n_test, n_cond))
 
@@ -695,16 +723,18 @@ class SplineNLP:
         part = [pm[int(sizes[i]):int(sizes[i + 1])] for i in range(len(sizes) - 1)]
         u, v, kern, beta_all = part[0], part[1], part[2], part[3]
         ctrl = ca.vertcat(u.T, ca.reshape(zm, 2, n_free).T, v.T)
+        form = objective_form(sh.n_samples, sh.hessian)
         if sh.n_cond:
             m_c = sh.n_cond
             zc, pc, qc, cc = part[-4], part[-3], part[-2], part[-1]
-            f = conditioned_objective_piece(n, sh.n_samples, sh.n_test, m_c)(
+            f = conditioned_objective_piece(n, sh.n_samples, sh.n_test, m_c, form)(
                 ctrl, kern, ca.reshape(part[4], sh.n_test, 2), part[5], part[6],
                 ca.reshape(part[7], sh.n_samples, n),
                 ca.reshape(zc, m_c, 2), ca.reshape(pc, m_c, m_c), ca.reshape(qc, m_c, sh.n_test), cc)
         else:
-            f = objective_piece(n, sh.n_samples, sh.n_test)(ctrl, kern, ca.reshape(part[4], sh.n_test, 2),
-                                                            part[5], part[6], ca.reshape(part[7], sh.n_samples, n))
+            f = objective_piece(n, sh.n_samples, sh.n_test, form)(
+                ctrl, kern, ca.reshape(part[4], sh.n_test, 2), part[5], part[6],
+                ca.reshape(part[7], sh.n_samples, n))
         g = [length_piece(n, d, sh.n_length, sh.length_form)(ctrl, u, v)]
         groups = [("circle", 3, sh.n_circles, part[8])]
         groups += [(k, 3 * k, slots, part[9 + i]) for i, (k, slots) in enumerate(sh.polygons)]

@@ -1,5 +1,6 @@
 """Conditioned segment objective, retries/redistribution, coupled and polish methods."""
 import numpy as np
+import pytest
 
 from pipeline.core.evaluation import LENGTH_RTOL
 from pipeline.core.gp import SEKernel, posterior_trace
@@ -11,7 +12,8 @@ from pipeline.planning.params import PlannerParams
 DEFAULTS = PlannerParams()
 
 
-def test_conditioned_objective_is_exact_posterior_trace(rng):
+@pytest.mark.parametrize("form", ["callback", "sx"])
+def test_conditioned_objective_is_exact_posterior_trace(rng, form):
     k = SEKernel(0.35, 10.0, 0.1)
     ctrl, t, others = rng.uniform(0, 3, (5, 2)), rng.uniform(0, 3, (9, 2)), rng.uniform(0, 3, (11, 2))
     n, n_act = 8, 5
@@ -19,7 +21,7 @@ def test_conditioned_objective_is_exact_posterior_trace(rng):
     w[:n_act] = 1
     b = np.zeros((n, 5))
     b[:n_act] = basis_matrix(5, 3, (np.arange(n_act) + 0.5) / n_act)
-    f = conditioned_objective_piece(5, n, len(t), 16)
+    f = conditioned_objective_piece(5, n, len(t), 16, form)
     z, p, q, c = conditioning_parameters(k, others, t, 16)
     got = float(f(ctrl, [0.35, 10.0, 0.1], t, np.ones(len(t)), w, b, z, p, q, c))
     assert abs(got - posterior_trace(k, np.vstack([others, b[:n_act] @ ctrl]), t)) < 1e-8
