@@ -78,10 +78,10 @@ polish:                   # hierarchical_polish joint NLP
   attempts: 3             # collision: retry with clearance x refinement.retry_clearance_factor
   start: hierarchical     # polish the hierarchical route (coupled: the hierarchical_coupled one)
   free_junctions: true    # the path's inner vertices move, within junction_step lengthscales
-  junction_step: 1.0
+  junction_step: 3.0      # chosen with rounds on the tuning split (benchmarks/tune_polish_rounds.md)
   control_spacing: 1.0    # one control interval per lengthscale of segment length ...
   max_control: 12         # ... at most this many control points per segment
-  rounds: 2               # re-prune and re-solve while J drops by rel_tol
+  rounds: 4               # re-prune and re-solve while J drops by rel_tol
   rel_tol: 0.01
   bound: budget           # energy bounds' sum <= budget left (start: warm start's, rescaled)
   density_noise: true     # noise x n_samples / n_measurements
@@ -195,7 +195,7 @@ benchmark_random:         # random layouts; three disjoint seed ranges, one per 
   split: test             # tuning: choose parameters | validation: look sparingly | test: run once (dvc repro)
   tuning_seed: 0          # tuning layouts: seeds 0.., 100.., 200.. (per kind)
   validation_seed: 5000   # validation layouts: seeds 5000.., 5100.., 5200..
-  test_seed: 13000        # test layouts: seeds 13000.., 13100.., 13200.. (9000..: the first test split, retired)
+  test_seed: 17000        # test layouts: seeds 17000.., 17100.., 17200.. (9000.., 13000..: earlier test splits, retired)
   kinds: {cluttered: 2, sparse: 2, open: 2}        # layouts per kind (tuning, validation)
   test_kinds: {cluttered: 2, sparse: 2, open: 2}   # layouts per kind (test); more: a longer run
   instances_per_layout: 1

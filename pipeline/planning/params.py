@@ -218,14 +218,16 @@ class PolishParams(StrictModel):
     #: the path's inner vertices (segment junctions) become variables, each in a box of
     #: half-width junction_step kernel lengthscales around its vertex (pruning stays exact).
     free_junctions: bool = True
-    junction_step: Float = Field(1.0, ge=0)
+    #: 3 and ``rounds`` 4 chosen on the tuning split once the NumPy objective made rounds cheap
+    #: (benchmarks/tune_polish_rounds.md; 1 and 2 before).
+    junction_step: Float = Field(3.0, ge=0)
     #: one control interval per control_spacing lengthscales of segment length (0: keep the
     #: refinement's control points), at most max_control points per segment.
     control_spacing: Float = Field(1.0, ge=0)
     max_control: Int = Field(12, ge=4, le=64)
     #: rebuild (re-prune around the new lengths) and re-solve while a round lowers J by
     #: at least rel_tol, at most rounds times.
-    rounds: Int = Field(2, ge=1, le=20)
+    rounds: Int = Field(4, ge=1, le=20)
     rel_tol: Float = Field(0.01, ge=0)
     #: ``budget``: the energy bounds' sum is held below the budget left (always within B);
     #: ``start``: begin at the warm start's energy bounds, rescale after an overrun.

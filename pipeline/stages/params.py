@@ -258,8 +258,9 @@ class BenchmarkRandomParams(ParallelStageParams, PlannerStageParams):
     split: Literal["tuning", "validation", "test"] = "test"
     tuning_seed: Int = Field(0, ge=0)
     validation_seed: Int = Field(5000, ge=0)
-    #: 13000: a fresh test split after the polish was re-tuned (9000.., the first one, was run once and retired).
-    test_seed: Int = Field(13000, ge=0)
+    #: 17000: a fresh test split after the NumPy objective and the polish's rounds and junction
+    #: box were re-tuned (9000.. and 13000.., each run once for an earlier polish, are retired).
+    test_seed: Int = Field(17000, ge=0)
     #: layouts per kind of the tuning and validation splits.
     kinds: LayoutKinds = {"cluttered": 2, "sparse": 2, "open": 2}
     #: layouts per kind of the test split (the same kinds, fresh seeds).
