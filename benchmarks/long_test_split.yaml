@@ -1,5 +1,5 @@
 # The long test split of the random-layout benchmark (issue 18: at least 60 instances), run once
-# for the published numbers; too long for the default `dvc repro` (about 20-30 min on 2 cores):
+# for the published numbers; too long for the default `dvc repro` (about 15 min on 2 cores):
 #   python -m pipeline stage benchmark_random --params benchmarks/long_test_split.yaml
 # Keys left out take the defaults of params.yaml. The report stage adds its section when
 # metrics/benchmark_random_long.json exists.
