@@ -37,12 +37,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import cho_solve, solve_triangular
 
+from ..core.gp import SEKernel
+
 __all__ = ["trace_value_and_grad", "TraceCallback"]
-
-
-def _sqdist(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Squared distances (p, q) between rows of ``a`` (p, 2) and ``b`` (q, 2)."""
-    return (a[:, None, 0] - b[None, :, 0]) ** 2 + (a[:, None, 1] - b[None, :, 1]) ** 2
 
 
 def _pull(h: np.ndarray, x: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -69,20 +66,18 @@ def trace_value_and_grad(x: np.ndarray, kern, tp: np.ndarray, sw: np.ndarray, w:
     zeros when ``S`` is not positive definite (IPOPT then backtracks).
     """
     ell, s2, noise = (float(k) for k in np.ravel(kern)[:3])
-    inv_l2 = 1.0 / (2.0 * ell * ell)
+    kernel = SEKernel(ell, s2, noise)
     w = np.ravel(w).astype(float)
     sw = np.ravel(sw).astype(float)
-    kxx = s2 * np.exp(-_sqdist(x, x) * inv_l2)
-    kxt = s2 * np.exp(-_sqdist(x, tp) * inv_l2)
-    mask_xt = np.outer(w, sw)
-    s_mat = np.outer(w, w) * kxx + np.diag(w * noise + (1.0 - w))
-    r_mat = mask_xt * kxt
+    kxx_w = np.outer(w, w) * kernel(x, x)                         # masked K_XX
+    kxt_w = np.outer(w, sw) * kernel(x, tp)                       # masked, weighted K_XT
+    s_mat = kxx_w + np.diag(w * noise + (1.0 - w))
+    r_mat = kxt_w
     c = 0.0
     if cond is not None:
         z, pm, qm, c = cond
         c = float(np.ravel(c)[0])
-        kxz = s2 * np.exp(-_sqdist(x, z) * inv_l2)
-        kxz_w = w[:, None] * kxz                                   # K_XZ^w (N, M)
+        kxz_w = w[:, None] * kernel(x, z)                          # K_XZ^w (N, M)
         s_mat = s_mat - kxz_w @ pm @ kxz_w.T
         r_mat = r_mat - kxz_w @ qm
     try:
@@ -95,7 +90,7 @@ def trace_value_and_grad(x: np.ndarray, kern, tp: np.ndarray, sw: np.ndarray, w:
         return value, None
     m = cho_solve((low, True), r_mat, check_finite=False)       # S^-1 R (N, m)
     g_s = m @ m.T                                                 # weight on dS
-    grad = _pull(-2.0 * m * mask_xt * kxt, x, tp) + 2.0 * _pull(g_s * np.outer(w, w) * kxx, x, x)
+    grad = _pull(-2.0 * m * kxt_w, x, tp) + 2.0 * _pull(g_s * kxx_w, x, x)
     if cond is not None:
         # dR = -dK_XZ^w Q and dS = -dK_XZ^w P K_ZX^w - (.)^T: weight on K_XZ^w
         wz = 2.0 * m @ qm.T - 2.0 * g_s @ kxz_w @ pm
@@ -103,10 +98,9 @@ def trace_value_and_grad(x: np.ndarray, kern, tp: np.ndarray, sw: np.ndarray, w:
     return value, -grad / (ell * ell)
 
 
-def _dense(a, shape=None) -> np.ndarray:
-    """A CasADi DM input as a dense float array (its own shape, or ``shape``)."""
-    arr = np.array(a, dtype=float)
-    return arr.reshape(shape) if shape is not None else arr
+def _dense(a) -> np.ndarray:
+    """A CasADi DM input as a dense float array of its own shape."""
+    return np.array(a, dtype=float)
 
 
 class TraceCallback:
@@ -134,7 +128,7 @@ class TraceCallback:
 
         last = {}
 
-        def evaluate(args, grad):
+        def evaluate(args):
             """``(J, dJ/dX)`` at ``args``; the last point's pair is kept, since CasADi asks for
             the value and then the adjoint at the same point (one factorisation serves both)."""
             arrays = [_dense(a) for a in args[:n_in]]
@@ -172,7 +166,7 @@ class TraceCallback:
                 return ca.Sparsity(r, c * self.nadj)             # structurally zero: a parameter
 
             def eval(self, args):
-                gx = evaluate(args, True)[1]
+                gx = evaluate(args)[1]
                 seed = _dense(args[n_in + 1]).reshape(-1)
                 return [ca.DM(np.hstack([s * gx for s in seed]))] + self._zeros[1:]
 
@@ -195,7 +189,7 @@ class TraceCallback:
                 return ca.Sparsity.dense(1, 1)
 
             def eval(self, args):
-                return [ca.DM(evaluate(args, False)[0])]
+                return [ca.DM(evaluate(args)[0])]
 
             def has_reverse(self, nadj):
                 return True
