@@ -63,6 +63,7 @@ refinement:
   extra_control_per_slack: 0.0
   max_control: 5
   near_lengthscales: 5.0
+  max_kept_obstacles: 128   # obstacles per segment NLP at most; beyond it an edge-frame corridor (null: the ellipse alone)
   cond_slots: 32
 coupled:                  # hierarchical_coupled sweeps
   max_sweeps: 2

@@ -162,6 +162,10 @@ class RefinementParams(StrictModel):
     max_control: Int = Field(5, ge=2, le=64)
     #: coupled: other segments' samples within this many length scales of the ellipse enter the NLP.
     near_lengthscales: Float = Field(5.0, gt=0)
+    #: at most this many obstacles per segment NLP: beyond it the curve is held in an
+    #: edge-frame rectangle narrow enough to meet only that many (refinement.corridor_indices);
+    #: null: the ellipse alone prunes
+    max_kept_obstacles: Int | None = Field(128, ge=1, le=100_000)
     #: ... at most this many (nearest first); the rest only through constants.
     cond_slots: Int = Field(32, ge=1, le=1024)
     #: wall-clock limit of the whole refinement (s); segments not started by then keep

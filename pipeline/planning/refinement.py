@@ -7,7 +7,10 @@ replaced by a clamped B-spline solving the :class:`pipeline.planning.spline_nlp.
 with budget ``L_e``, against only the obstacles that meet the ellipse
 ``E(u, v, L_e)`` (paper Lemma 2: a curve of length ``<= L_e`` from ``u`` to
 ``v`` never leaves ``E``). Segments are independent and may run in a process
-pool.
+pool. Where the ellipse still holds more than ``max_kept_obstacles`` obstacles (dense
+clutter, or a long segment over a whole coastline), the curve is also held in the narrowest
+edge-frame rectangle that meets that many (:func:`corridor_indices`), and only those are kept:
+a bounded NLP whatever the obstacle count, at the price of a narrower search.
 
 Per-segment objective and the common evaluator: the route is scored with
 ``n_measurements`` points equally spaced by arc length over the *whole* route,
@@ -73,6 +76,8 @@ __all__ = [
     "ellipse_bounds",
     "prune_indices",
     "prune_obstacles",
+    "edge_frame_gaps",
+    "corridor_indices",
     "segment_sample_counts",
     "refine_segment",
     "refine_segments",
@@ -136,6 +141,9 @@ class SegmentResult:
     #: the warm start of a re-solve: ``(kept obstacle indices, SplineShape, lam_x, lam_g)`` of the
     #: solve that produced ``control_points`` (None for a straight edge)
     warm: tuple | None = None
+    #: half-width (planning units) of the edge-frame rectangle the curve was kept in
+    #: (:func:`corridor_indices`); None when the ellipse alone pruned the obstacles
+    corridor: float | None = None
 
     def summary(self) -> dict:
         d = {k: v for k, v in asdict(self).items() if k not in ("polyline", "control_points", "warm")}
@@ -228,6 +236,53 @@ def prune_obstacles(obstacles, u: np.ndarray, v: np.ndarray, budget: float) -> l
     return [obstacles[i] for i in prune_indices(obstacles, u, v, budget)]
 
 
+def edge_frame_gaps(obstacles, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Per obstacle, the smallest ``r >= 0`` (planning units) at which its bounding box in
+    the frame of the edge ``u -> v`` (``t`` along the edge from ``u``, ``n`` across it) meets
+    the rectangle ``[-r, |uv| + r] x [-r, r]``; (k,) for k obstacles. Conservative: an
+    obstacle with gap ``g`` never meets the rectangle of any half-width below ``g``."""
+    u = np.asarray(u, float)
+    d = np.asarray(v, float) - u
+    duv = float(np.hypot(*d))
+    e = d / duv if duv > 0 else np.array([1.0, 0.0])
+    frame = np.array([e, [-e[1], e[0]]])                       # rows: t and n axes
+    out = np.empty(len(obstacles))
+    for i, o in enumerate(obstacles):
+        if isinstance(o, Circle):
+            c = frame @ (np.asarray(o.center, float) - u)
+            lo, hi = c - o.radius, c + o.radius
+        elif isinstance(o, Polygon):
+            q = (np.asarray(o.vertices, float) - u) @ frame.T
+            lo, hi = q.min(axis=0), q.max(axis=0)
+        else:
+            raise TypeError(f"unknown obstacle type {type(o).__name__}")
+        out[i] = max(0.0, lo[0] - duv, -hi[0], lo[1], -hi[1])
+    return out
+
+
+def corridor_indices(obstacles, indices, u: np.ndarray, v: np.ndarray,
+                     max_kept: int) -> tuple[tuple, float | None]:
+    """Cap the obstacles a segment keeps: ``(kept indices, half-width r)``.
+
+    ``indices`` (those :func:`prune_indices` kept) pass unchanged with ``r = None`` when at most
+    ``max_kept``. Otherwise ``r`` is the largest half-width whose edge-frame rectangle
+    (:func:`edge_frame_gaps`) meets at most ``max_kept`` of them, shrunk by a relative 1e-6 (and
+    1e-7 absolute) so that IPOPT's constraint tolerance stays inside; only the obstacles with a
+    gap below the unshrunk width are kept. The NLP then holds its interior control points in that
+    rectangle (:class:`~pipeline.planning.spline_nlp.SplineShape` ``corridor``); the curve lies in
+    their convex hull, so it cannot meet a dropped obstacle. In dense clutter this bounds a
+    segment's NLP size whatever the obstacle count, at the price of a narrower search.
+    """
+    indices = tuple(indices)
+    if len(indices) <= max_kept:
+        return indices, None
+    obstacles = list(obstacles)
+    gaps = edge_frame_gaps([obstacles[i] for i in indices], u, v)
+    width = float(np.sort(gaps)[max_kept])
+    kept = tuple(i for i, g in zip(indices, gaps) if g < width)
+    return kept, max(0.0, width - max(1e-6 * width, 1e-7))
+
+
 # --------------------------------------------------------------------------- segments
 
 def segment_sample_counts(budgets: np.ndarray, n_measurements: int, cfg: RefinementParams) -> np.ndarray:
@@ -270,7 +325,7 @@ def bent_control_points(u, v, budget, test_points, weights, n_control, degree):
     return out
 
 
-def _segment_shape(cfg, kept, n_samples, n_test, n_obs=None, n_cond=0, n_control=None):
+def _segment_shape(cfg, kept, n_samples, n_test, n_obs=None, n_cond=0, n_control=None, corridor=False):
     n_circ, polys = obstacle_shape(kept)
     return SplineShape(
         n_control=int(n_control or cfg.n_control), degree=cfg.degree,
@@ -278,7 +333,7 @@ def _segment_shape(cfg, kept, n_samples, n_test, n_obs=None, n_cond=0, n_control
         n_test=int(n_test), n_circles=n_circ, polygons=polys,
         polygon_form=cfg.polygon_form, hessian=cfg.hessian,
         length_form=cfg.length_form, obstacle_form=cfg.obstacle_form,
-        backend=cfg.backend, n_cond=int(n_cond),
+        backend=cfg.backend, n_cond=int(n_cond), corridor=bool(corridor),
     )
 
 
@@ -330,6 +385,9 @@ def refine_segment(
     if budget - duv <= cfg.min_slack * max(1.0, duv):
         return _straight(index, u, v, budget, "no_slack", n_total=n_total)
     kept_idx = tuple(prune_indices(obstacles, u, v, budget) if cfg.prune else range(n_total))
+    corridor = None
+    if cfg.max_kept_obstacles is not None:
+        kept_idx, corridor = corridor_indices(obstacles, kept_idx, u, v, cfg.max_kept_obstacles)
     kept = [obstacles[i] for i in kept_idx]
     n_test = int(len(scenario.test_points))
     n_cond = 0
@@ -379,7 +437,8 @@ def refine_segment(
     solve_time = build = 0.0
     iters, reason, retries, common = 0, None, [], {}
     for k, (clr, n_obs, init, nbud, label) in enumerate(attempts):
-        shape = _segment_shape(cfg, kept, n_samples, n_test, n_obs=n_obs, n_cond=n_cond, n_control=n_ctrl)
+        shape = _segment_shape(cfg, kept, n_samples, n_test, n_obs=n_obs, n_cond=n_cond, n_control=n_ctrl,
+                               corridor=corridor is not None)
         t0 = time.perf_counter()
         nlp = get_spline_nlp(shape, cfg.max_iter, cfg.tol, ipopt)
         build += time.perf_counter() - t0
@@ -390,7 +449,7 @@ def refine_segment(
             sol = nlp.solve(u, v, nbud, scenario.kernel, scenario.test_points, kept, scenario.domain,
                             clearance=clr, beta=beta, gamma=gamma, length_rtol=cfg.length_rtol,
                             n_active=int(n_samples), init_control_points=init, condition=condition,
-                            test_weights=scenario.test_weights, warm_start=warm)
+                            test_weights=scenario.test_weights, warm_start=warm, corridor=corridor)
         except (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             # a solver that raised (CasADi/IPOPT error, NaN in the data): the straight edge
             out = _straight(index, u, v, budget, f"solver_error:{type(exc).__name__}: {str(exc)[:120]}",
@@ -419,7 +478,7 @@ def refine_segment(
             return SegmentResult(index, poly, float(budget), length, True, None, sol.status, iters,
                                  solve_time, build, int(n_samples), len(kept), n_total, sol.objective,
                                  sol.control_points, nbud, tuple(retries),
-                                 (kept_idx, shape, sol.lam_x, sol.lam_g))
+                                 (kept_idx, shape, sol.lam_x, sol.lam_g), corridor)
         reason = "collision"
     out = _straight(index, u, v, budget, reason, **common)
     out.retries = tuple(retries)

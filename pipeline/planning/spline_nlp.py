@@ -179,6 +179,15 @@ class SplineShape:
         objective is the posterior trace given the own samples *and* ``n_cond``
         fixed points ``Z`` (other segments' samples), through the posterior
         kernel given ``Z``.
+    corridor : bool
+        With ``corridor`` (composed backend only) the NLP has ``2 (n_control - 2)``
+        linear rows more: each interior control point's coordinates ``(t, n)`` in the
+        frame of the edge ``u -> v`` (``t`` along it, ``n`` across it), bounded per solve
+        to the rectangle ``[-r, |uv| + r] x [-r, r]`` (:meth:`SplineNLP.solve`'s
+        ``corridor=r``). The rectangle is convex and holds ``u`` and ``v``, so by the
+        convex-hull property of the clamped B-spline the whole curve stays in it, and
+        obstacles that miss it can be pruned safely
+        (:func:`pipeline.planning.refinement.corridor_indices`).
     """
 
     n_control: int
@@ -195,6 +204,7 @@ class SplineShape:
     backend: str = "sx"
     obstacle_form: str = "samples"
     n_cond: int = 0
+    corridor: bool = False
 
 
 @dataclass
@@ -229,6 +239,19 @@ WARM_START_OPTIONS = {
     "warm_start_mult_bound_push": 1e-6,
     "mu_init": 1e-5,
 }
+
+
+def _corridor_rows(ca, z, u, v, n_free: int):
+    """Edge-frame coordinates ``(t_1..t_k, n_1..n_k)`` (2 k,) of the ``k = n_free`` interior
+    control points ``z`` (row-major, 2 k) relative to ``u``: ``t`` along ``(v - u) / |v - u|``,
+    ``n`` along its left normal (planning units)."""
+    d = v - u
+    e = d / ca.sqrt(ca.dot(d, d) + 1e-300)
+    p = ca.reshape(z, 2, n_free)                   # (2, k): columns are points
+    rel = p - ca.repmat(u, 1, n_free)
+    t = e[0] * rel[0, :] + e[1] * rel[1, :]
+    nrm = -e[1] * rel[0, :] + e[0] * rel[1, :]
+    return ca.vertcat(t.T, nrm.T)
 
 
 def _iterate_recorder(n_x: int, n_g: int, n_p: int):
@@ -642,6 +665,8 @@ class SplineNLP:
                 raise ValueError("conditioning (n_cond > 0) needs the composed backend")
             params += [ca.SX.sym("Z", sh.n_cond * 2), ca.SX.sym("P", sh.n_cond ** 2),
                        ca.SX.sym("Q", sh.n_cond * sh.n_test), ca.SX.sym("c", 1)]
+        if sh.corridor and sh.backend != "composed":
+            raise ValueError("a corridor needs the composed backend")
         sizes = np.cumsum([0] + [int(p.numel()) for p in params])
         if sh.backend == "composed":
             nlp = self._composed_nlp(ca, sizes)
@@ -747,6 +772,8 @@ class SplineNLP:
             # direction, ~4x slower to evaluate here)
             table = ca.reshape(values, slots, width).T                        # (width, slots)
             g += [fun(ctrl, table[:, i], beta_all) for i in range(slots)]
+        if sh.corridor:
+            g.append(_corridor_rows(ca, zm, u, v, n_free))
         return {"x": zm, "p": pm, "f": f, "g": ca.vertcat(*g)}
 
     def objective_parameters(self, n_active: int) -> tuple[np.ndarray, np.ndarray]:
@@ -781,6 +808,7 @@ class SplineNLP:
         test_weights: np.ndarray | None = None,
         warm_start: tuple | None = None,
         on_iterate=None,
+        corridor: float | None = None,
     ) -> SplineSolveResult:
         """Solve for the spline from ``u`` to ``v`` with polyline length <= ``budget``.
 
@@ -798,7 +826,9 @@ class SplineNLP:
         (:class:`SplineSolveResult`), with ``init_control_points`` its solution: IPOPT
         then starts from that primal-dual point (:data:`WARM_START_OPTIONS`).
         ``on_iterate(control_points (n, 2))``: called at every IPOPT iteration (the NLP
-        must be built with ``record_iterates``).
+        must be built with ``record_iterates``). ``corridor`` ``r >= 0`` (planning units): the
+        half-width of the edge-frame rectangle the interior control points stay in; required
+        by, and only allowed for, a shape built with ``corridor``.
         """
         sh = self.shape
         n = sh.n_control
@@ -828,6 +858,14 @@ class SplineNLP:
         x0 = np.clip(x0, lbx, ubx)
         lbg = np.concatenate([[-np.inf], np.full(self._n_g_obs, clearance)])
         ubg = np.concatenate([[budget * (1.0 - length_rtol)], np.full(self._n_g_obs, np.inf)])
+        if sh.corridor != (corridor is not None):
+            raise ValueError("a corridor half-width is required by, and only allowed for, a corridor shape")
+        if sh.corridor:
+            if not corridor >= 0:
+                raise ValueError(f"corridor half-width must be >= 0, got {corridor}")
+            k, r, duv = n - 2, float(corridor), float(np.linalg.norm(v - u))
+            lbg = np.concatenate([lbg, np.full(2 * k, -r)])
+            ubg = np.concatenate([ubg, np.full(k, duv + r), np.full(k, r)])
         args = dict(x0=x0, p=pvec, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         warm = warm_start is not None
         if warm:

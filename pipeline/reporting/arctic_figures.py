@@ -200,7 +200,7 @@ def error_maps(scenario: Scenario, x, y, panels: list[tuple[str, np.ndarray]], s
         ax, proj = _map_axes(fig, (1, len(panels), i + 1), scenario, cartopy_dir)
         mesh = _field(ax, proj, scenario, x, y, v, cmap=ERROR_CMAP, vmin=0.0, vmax=vmax)
         _pieces(ax, proj, scenario, facecolor="none", edgecolor="0.6", lw=0.1)
-        ax.set_title(title)
+        ax.set_title(title, fontsize="small")     # two short lines: the panels sit side by side
         axes.append(ax)
     cb = fig.colorbar(mesh, ax=axes, orientation="horizontal", pad=0.08, fraction=0.05, shrink=0.7,
                       extend="max")

@@ -247,7 +247,7 @@ def _figures(case: str, label: str, by_key: dict, results: dict, ctx, fig_dir: P
                     sc, routes[key], x, y, e.first.to_grid(e.first.mean), fig_dir / f"plan_{st}_B{b}_{m}",
                     cartopy_dir=cartopy_dir,
                     title=f"{m}, {st}, {sc.budget * km:.0f} km: wRMSE {e.weighted_rmse.mean():.4f}")
-                panels.append((f"{m}, {sc.budget * km:.0f} km (wRMSE {e.weighted_rmse.mean():.4f})",
+                panels.append((f"{m}\n{sc.budget * km:.0f} km, wRMSE {e.weighted_rmse.mean():.4f}",
                                e.first.to_grid(e.first.weighted_sq_error)))
         if panels:
             figs[f"error_maps_{st}"] = af.error_maps(any_sc, x, y, panels, fig_dir / f"error_maps_{st}",
