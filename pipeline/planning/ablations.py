@@ -7,7 +7,7 @@ parameters) unchanged:
 * ``hierarchical_no_allocation``: stage (ii) replaced by the budget split in proportion
   to the edge lengths (``allocation.mode: edge_length``);
 * ``hierarchical_no_pruning``: every obstacle in every segment NLP (``refinement.prune:
-  false``) instead of those that may meet the segment's ellipse;
+  false``, no ``max_kept_obstacles`` cap) instead of those that may meet the segment's ellipse;
 * ``hierarchical_no_graph``: no graph stage: one segment from the start to the goal with
   the whole budget, refined from the straight line (which may cross obstacles; the
   refinement's retries apply, and a segment that still collides falls back to the
@@ -39,7 +39,8 @@ def plan_hierarchical_no_pruning(scenario: Scenario, params: PlannerParams) -> P
     """``hierarchical`` with every obstacle in every segment NLP (no ellipse pruning)."""
     from .refinement import plan_hierarchical
 
-    return plan_hierarchical(scenario, params.with_overrides({"refinement": {"prune": False}}))
+    return plan_hierarchical(scenario, params.with_overrides({"refinement": {"prune": False,
+                                                                            "max_kept_obstacles": None}}))
 
 
 def plan_hierarchical_no_graph(scenario: Scenario, params: PlannerParams) -> PlanResult:

@@ -35,3 +35,13 @@ def test_ablation_removes_its_stage(scenario, method):
     full = plan(scenario, "hierarchical", PlannerParams(), fallback=False)
     if method == "hierarchical_no_pruning":       # pruning is exact: it never changes the answer much
         assert r["objective"] == pytest.approx(full["objective"], rel=0.05)
+
+
+def test_no_pruning_ablation_also_lifts_the_obstacle_cap(scenario):
+    # the cap (refinement.max_kept_obstacles) is pruning too: the ablation keeps every obstacle
+    params = PlannerParams().with_overrides({"refinement": {"max_kept_obstacles": 2}})
+    r = plan(scenario, "hierarchical_no_pruning", params, fallback=False)
+    assert all(k == len(scenario.obstacles) for k in r["stages"]["refinement"]["obstacles_kept"])
+    capped = plan(scenario, "hierarchical", params, fallback=False)
+    assert max(capped["stages"]["refinement"]["obstacles_kept"]) <= 2
+    assert capped["feasible"] and r["feasible"]
