@@ -61,7 +61,9 @@ def _land_in_view(proj, extent, cartopy_dir: str, cfeature) -> dict:
     return _LAND_CACHE[key]
 
 
-def _map_axes(fig, pos, scenario: Scenario, cartopy_dir):
+def _map_axes(fig, pos, scenario: Scenario, cartopy_dir, left_labels: bool = True):
+    """A map axes of the scenario's frame at subplot ``pos``; ``left_labels=False`` drops the
+    latitude labels (panels side by side, whose labels would fall on the left neighbour)."""
     import cartopy
     import cartopy.feature as cfeature
 
@@ -81,6 +83,7 @@ def _map_axes(fig, pos, scenario: Scenario, cartopy_dir):
     gl.xlocator = mticker.FixedLocator(np.arange(-180, 181, 20))
     gl.ylocator = mticker.FixedLocator(np.arange(50, 90, 5))
     gl.top_labels = gl.right_labels = False
+    gl.left_labels = bool(left_labels)
     gl.xlabel_style = gl.ylabel_style = {"size": 7}
     return ax, proj
 
@@ -197,7 +200,7 @@ def error_maps(scenario: Scenario, x, y, panels: list[tuple[str, np.ndarray]], s
     vmax /= 10.0 ** exp
     axes, mesh = [], None
     for i, (title, v) in enumerate(panels):
-        ax, proj = _map_axes(fig, (1, len(panels), i + 1), scenario, cartopy_dir)
+        ax, proj = _map_axes(fig, (1, len(panels), i + 1), scenario, cartopy_dir, left_labels=i == 0)
         mesh = _field(ax, proj, scenario, x, y, v, cmap=ERROR_CMAP, vmin=0.0, vmax=vmax)
         _pieces(ax, proj, scenario, facecolor="none", edgecolor="0.6", lw=0.1)
         ax.set_title(title, fontsize="small")     # two short lines: the panels sit side by side
@@ -265,7 +268,7 @@ def baselines_map(scenario: Scenario, panels: list[tuple[str, dict[str, dict]]],
 
     fig = plt.figure(figsize=(TWO_COLUMN[0], TWO_COLUMN[1] * 1.15))
     for i, (title, routes) in enumerate(panels):
-        ax, proj = _map_axes(fig, (1, len(panels), i + 1), scenario, cartopy_dir)
+        ax, proj = _map_axes(fig, (1, len(panels), i + 1), scenario, cartopy_dir, left_labels=i == 0)
         _pieces(ax, proj, scenario)
         for m, r in routes.items():
             st = method_style(m)
