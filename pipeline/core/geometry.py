@@ -53,6 +53,12 @@ class Circle:
         c, r = self.center, self.radius
         return (c[0] - r, c[1] - r, c[0] + r, c[1] + r)
 
+    def bounds_in_frame(self, origin: np.ndarray, axes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(lo, hi)`` (2,) each: the bounding box in the orthonormal frame at ``origin`` (2,)
+        whose rows of ``axes`` (2, 2) are the unit axes (exact for a disc)."""
+        c = np.asarray(axes, float) @ (np.asarray(self.center, float) - np.asarray(origin, float))
+        return c - self.radius, c + self.radius
+
     def to_shapely(self, resolution: int = 64):
         import shapely
 
@@ -126,6 +132,12 @@ class Polygon:
     def bounds(self) -> tuple[float, float, float, float]:
         v = self.vertices
         return (v[:, 0].min(), v[:, 1].min(), v[:, 0].max(), v[:, 1].max())
+
+    def bounds_in_frame(self, origin: np.ndarray, axes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(lo, hi)`` (2,) each: the bounding box in the orthonormal frame at ``origin`` (2,)
+        whose rows of ``axes`` (2, 2) are the unit axes (over the vertices: exact, convex)."""
+        q = (self.vertices - np.asarray(origin, float)) @ np.asarray(axes, float).T
+        return q.min(axis=0), q.max(axis=0)
 
     def to_shapely(self):
         import shapely

@@ -248,14 +248,7 @@ def edge_frame_gaps(obstacles, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     frame = np.array([e, [-e[1], e[0]]])                       # rows: t and n axes
     out = np.empty(len(obstacles))
     for i, o in enumerate(obstacles):
-        if isinstance(o, Circle):
-            c = frame @ (np.asarray(o.center, float) - u)
-            lo, hi = c - o.radius, c + o.radius
-        elif isinstance(o, Polygon):
-            q = (np.asarray(o.vertices, float) - u) @ frame.T
-            lo, hi = q.min(axis=0), q.max(axis=0)
-        else:
-            raise TypeError(f"unknown obstacle type {type(o).__name__}")
+        lo, hi = o.bounds_in_frame(u, frame)
         out[i] = max(0.0, lo[0] - duv, -hi[0], lo[1], -hi[1])
     return out
 

@@ -48,12 +48,6 @@ def _clutter(n, seed, size=3.0):
     return out
 
 
-def _shapely(o):
-    if isinstance(o, Circle):
-        return shapely.Point(o.center).buffer(o.radius, quad_segs=64)
-    return shapely.Polygon(o.vertices)
-
-
 @settings(max_examples=200, deadline=None)
 @given(st.floats(-2, 2), st.floats(-2, 2), st.floats(0.05, 1.0), st.floats(0, 2 * np.pi),
        st.floats(0.1, 3.0), st.floats(0, 2 * np.pi), st.booleans(), st.floats(0.0, 0.999))
@@ -70,7 +64,7 @@ def test_an_obstacle_misses_every_rectangle_narrower_than_its_gap(cx, cy, size, 
     assert gap >= 0.0
     if gap > 1e-9:
         # any narrower rectangle misses the obstacle (a touch is allowed at exactly the gap)
-        assert not _rectangle(u, v, frac * gap).intersects(_shapely(o).buffer(-1e-9))
+        assert not _rectangle(u, v, frac * gap).intersects(o.to_shapely().buffer(-1e-9))
 
 
 def test_few_obstacles_pass_unchanged():
@@ -91,7 +85,7 @@ def test_the_cap_holds_and_dropped_obstacles_miss_the_corridor(cap):
     assert set(kept) <= set(idx)
     rect = _rectangle(u, v, r)
     for i in set(idx) - set(kept):
-        assert not rect.intersects(_shapely(obs[i])), i
+        assert not rect.intersects(obs[i].to_shapely()), i
     # the width is the largest with at most cap obstacles: one obstacle more once it widens a little
     assert len(corridor_indices(obs, idx, u, v, cap + 1)[0]) > len(kept)
 
