@@ -21,7 +21,13 @@ obstacles that may meet the ellipse of the *old* junctions with major axis
 ``length_e + margin_e + 2 sqrt(2) h`` (``h`` the junction box half-width): a
 point whose focal sum to the moved ends is at most ``length_e + margin_e`` has
 at most that to the old ends, so no obstacle the segment can reach is pruned
-(paper Lemma 2, widened). A round is accepted only if every dense segment
+(paper Lemma 2, widened). Where that ellipse keeps more than
+``refinement.max_kept_obstacles``, the segment's moving control points (its
+interior ones and its free junctions) are held in a rectangle around the old
+edge, ``[-r, |uv| + r] x [-r, r]`` in the edge's frame, no narrower than the warm
+start's own extent, and only the obstacles that may meet it are kept (the curve
+lies in its control points' convex hull; ``stages['polish']['rounds'][k]
+['corridors']`` gives each segment's ``r``, null where uncapped). A round is accepted only if every dense segment
 passes the exact collision, length and domain checks and the evaluator's J of
 the route drops; up to ``rounds`` rounds re-prune around the new route while J
 drops by ``rel_tol``. Otherwise the start route is kept and
@@ -40,7 +46,8 @@ from ..core.routes import PlanResult
 from ..core.scenario import Scenario
 from .anytime import AnytimeLog
 from .coupled import coupled_route
-from .refinement import SegmentResult, assemble, best_of_graph, prune_obstacles, route_objective, usable_budget
+from .refinement import (SegmentResult, assemble, best_of_graph, corridor_indices, edge_frame_extent,
+                         prune_indices, route_objective, usable_budget)
 from .params import PlannerParams, PolishParams
 from .bspline import (basis_matrix, dense_polyline, midpoint_parameters, refit_control_points,
                       straight_control_points)
@@ -68,6 +75,19 @@ def _warm_controls(seg, u, v, n_target: int, n_default: int, degree: int) -> np.
     if n_target <= len(cp):
         return cp
     return refit_control_points(cp, n_target, degree)
+
+
+def _frame_rows(ca, pts, u, v):
+    """Edge-frame coordinates ``(t_1..t_k, n_1..n_k)`` (2 k,) of the points ``pts`` (k, 2) (MX)
+    relative to ``u``: ``t`` along ``(v - u) / |v - u|``, ``n`` along its left normal (planning
+    units); ``u``, ``v`` (2,) are constants (the segment's old ends)."""
+    u = np.asarray(u, float)
+    dv = np.asarray(v, float) - u
+    duv = float(np.hypot(*dv))
+    e = dv / duv if duv > 0 else np.array([1.0, 0.0])
+    frame = np.array([e, [-e[1], e[0]]])                       # rows: t and n axes
+    rel = pts - ca.repmat(ca.DM(u).T, int(pts.shape[0]), 1)
+    return ca.vec(ca.mtimes(rel, ca.DM(frame.T)))
 
 
 def polish_control_count(pc: PolishParams, length: float, n_current: int, lengthscale: float) -> int:
@@ -112,7 +132,12 @@ def polish_segments(scenario: Scenario, params: PlannerParams, segs: list, u, v,
 
 def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
                   j_cur: float) -> tuple[list | None, dict]:
-    """One build and solve of the joint NLP from ``segs`` (junctions ``u[e], v[e]``, route J ``j_cur``)."""
+    """One build and solve of the joint NLP from ``segs`` (junctions ``u[e], v[e]``, route J ``j_cur``).
+
+    Up to ``polish.attempts`` attempts: after one whose dense polyline cuts an obstacle, each
+    colliding segment is retried as in the refinement, with ``refinement.retry_obs_factor``
+    times its obstacle samples (the NLP is rebuilt) and ``refinement.retry_clearance_factor``
+    times its clearance; the other segments keep theirs."""
     import casadi as ca
 
     pc = params.polish
@@ -139,9 +164,8 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
     if pc.density_noise and scenario.n_measurements > n_slots:
         noise = noise * n_slots / scenario.n_measurements
     kern = [ell, scenario.kernel.variance, noise]
-    beta = rc.lse_sharpness / ell
-    gamma = rc.softmin_sharpness / ell
-    d, n_obs, n_len = rc.degree, rc.n_obs, rc.n_length
+    beta_gamma = ca.DM([rc.lse_sharpness / ell, rc.softmin_sharpness / ell])
+    d, n_len = rc.degree, rc.n_length
     form = rc.length_form
     dom = scenario.domain
     # junction e (between segments e-1 and e, 1 <= e < n_seg) as variables in a box of
@@ -157,10 +181,13 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
             jlb.append(np.maximum(p - h, [dom.xmin, dom.ymin]))
             jub.append(np.minimum(p + h, [dom.xmax, dom.ymax]))
     grow = 2.0 * np.sqrt(2.0) * h
-    zs, x_parts, g, lbg, ubg, x0, lbx, ubx, lens, info_kept, shapes = [], [], [], [], [], [], [], [], [], [], []
+    obstacles = list(scenario.obstacles)
     # segment e may grow by margin plus unused_share times its share of the unused budget
     unused = max(0.0, float(scenario.budget) - total)
     margins = pc.margin + pc.unused_share * unused * lengths / max(total, 1e-12)
+    # per free segment, in order: its control points (MX), count, kept obstacles, corridor
+    zs, x_parts, lens, ctrls, shapes, kept_idx, corridors = [], [], [], [], [], [], []
+    fixed_rows, x0, lbx, ubx = [], [], [], []     # fixed_rows[k]: (expr, lbg, ubg) of its length and corridor
     for e in free:
         s = segs[e]
         margin = float(margins[e])
@@ -173,20 +200,26 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
         a = jvars.get(e, ca.DM(u[e]).T)
         b = jvars.get(e + 1, ca.DM(v[e]).T)
         ctrl = ca.vertcat(ca.reshape(a, 1, 2), ca.reshape(z, 2, n - 2).T, ca.reshape(b, 1, 2))
+        ctrls.append(ctrl)
         x_parts.append(ca.mtimes(ca.DM(basis_matrix(n, d, midpoint_parameters(n_e[e]))), ctrl))
         le = length_piece(n, d, n_len, form)(ctrl, ca.DM(u[e]), ca.DM(v[e]))
         lens.append(le)
-        g.append(le)
-        lbg.append(0.0)
-        ubg.append(s.length + margin)
-        kept = prune_obstacles(scenario.obstacles, u[e], v[e], s.length + margin + grow)
-        info_kept.append(len(kept))
-        for o in kept:
-            kind, row = obstacle_row(o)
-            fun = obstacle_piece(kind, n, d, n_obs, rc.polygon_form, rc.obstacle_form)
-            g.append(fun(ctrl, ca.DM(row), ca.DM([beta, gamma])))
-            lbg.append(-1.0)            # marks an obstacle row; set to the clearance per attempt
-            ubg.append(np.inf)
+        fixed_rows.append([(le, [0.0], [s.length + margin])])
+        idx = prune_indices(obstacles, u[e], v[e], s.length + margin + grow)
+        r = None
+        if rc.max_kept_obstacles is not None:
+            # too many for one segment: a corridor around the old edge that holds the warm start
+            idx, r = corridor_indices(obstacles, idx, u[e], v[e], rc.max_kept_obstacles,
+                                      min_width=edge_frame_extent(cp, u[e], v[e]))
+        kept_idx.append(idx)
+        corridors.append(r)
+        if r is not None:
+            moving = [i for i in range(n) if 0 < i < n - 1 or (i == 0 and e in jvars)
+                      or (i == n - 1 and e + 1 in jvars)]
+            duv = float(np.linalg.norm(np.asarray(v[e], float) - np.asarray(u[e], float)))
+            k = len(moving)
+            fixed_rows[-1].append((_frame_rows(ca, ca.vertcat(*[ctrl[i, :] for i in moving]), u[e], v[e]),
+                                   [-r] * (2 * k), [duv + r] * k + [r] * k))
         x0.append(cp[1:-1].reshape(-1))
         lbx.append(np.tile([dom.xmin, dom.ymin], n - 2))
         ubx.append(np.tile([dom.xmax, dom.ymax], n - 2))
@@ -201,13 +234,36 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
     fixed_len = float(sum(lengths[e] for e in range(n_seg) if e not in free))
     e_start = float(sum(float(s.nlp_budget) if np.isfinite(s.nlp_budget) else s.length for s in (segs[e] for e in free)))
     avail = usable_budget(scenario) - fixed_len
-    xs = zs + [jvars[e] for e in sorted(jvars)]
-    nlp = {"x": ca.vertcat(*xs), "f": f, "g": ca.vertcat(ca.sum1(ca.vertcat(*lens)), *g)}
+    x = ca.vertcat(*(zs + [jvars[e] for e in sorted(jvars)]))
     opts = {"print_time": False, "show_eval_warnings": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
             "ipopt.max_iter": pc.max_iter, "ipopt.tol": pc.tol,
             "ipopt.constr_viol_tol": 1e-8, "ipopt.hessian_approximation": _HESSIAN,
             "ipopt.limited_memory_max_history": rc.lbfgs_history, "ipopt.linear_solver": "mumps"}
-    solver = ca.nlpsol("polish", "ipopt", nlp, opts)
+
+    def build(n_obs: list[int]):
+        """The solver with ``n_obs[k]`` obstacle samples on free segment ``k``, its constraint
+        bounds ``(lbg, ubg)`` and, per row, the free segment of its obstacle (-1: none)."""
+        g, lbg, ubg, row_seg = [ca.sum1(ca.vertcat(*lens))], [0.0], [np.inf], [-1]
+        for k, (ctrl, n, idx) in enumerate(zip(ctrls, shapes, kept_idx)):
+            for expr, lo, hi in fixed_rows[k]:
+                g.append(expr)
+                lbg.extend(lo)
+                ubg.extend(hi)
+                row_seg.extend([-1] * len(lo))
+            for i in idx:
+                kind, row = obstacle_row(obstacles[i])
+                fun = obstacle_piece(kind, n, d, int(n_obs[k]), rc.polygon_form, rc.obstacle_form)
+                h_o = fun(ctrl, ca.DM(row), beta_gamma)
+                m_o = int(h_o.shape[0])
+                g.append(h_o)
+                lbg.extend([0.0] * m_o)         # the segment's clearance, set per attempt
+                ubg.extend([np.inf] * m_o)
+                row_seg.extend([k] * m_o)
+        solver = ca.nlpsol("polish", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, opts)
+        return solver, np.asarray(lbg, float), np.asarray(ubg, float), np.asarray(row_seg, int)
+
+    n_obs = [int(rc.n_obs)] * len(free)
+    solver, lbg, ubg, row_seg = build(n_obs)
     t_build = time.perf_counter() - t0
     x0v = np.concatenate(x0 + jx0)
     lbxv, ubxv = np.concatenate(lbx + jlb), np.concatenate(ubx + jub)
@@ -217,21 +273,20 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
     # no longer than its energy bound); pc.bound == "start" begins at the warm start's
     # energy bounds and rescales on an overrun instead
     bound = avail if pc.bound == "budget" else min(e_start, avail * e_start / max(total - fixed_len, 1e-12))
-    info = {"n_free_segments": len(free), "n_samples": n_real, "obstacles_kept": info_kept,
-            "n_control": shapes, "free_junctions": len(jvars), "build_s": t_build,
+    info = {"n_free_segments": len(free), "n_samples": n_real, "obstacles_kept": [len(i) for i in kept_idx],
+            "n_control": shapes, "free_junctions": len(jvars), "corridors": corridors, "build_s": t_build,
             "objective_before": j_cur, "attempts": []}
-    lbg = np.asarray(lbg, float)
-    obs_rows = lbg < 0
-    clearance = rc.clearance
+    clearance = np.full(len(free), float(rc.clearance))
     n_junction_vars = 2 * len(jvars)
     for attempt in range(pc.attempts):
-        lbg_a = np.where(obs_rows, clearance, lbg)
-        sol = interrupts.guarded(solver, x0=x0v, lbx=lbxv, ubx=ubxv, lbg=np.concatenate([[0.0], lbg_a]),
-                     ubg=np.concatenate([[bound], ubg]))
+        lbg_a = np.where(row_seg >= 0, clearance[np.maximum(row_seg, 0)], lbg)
+        ubg_a = ubg.copy()
+        ubg_a[0] = bound                    # row 0: the sum of the energy bounds
+        sol = interrupts.guarded(solver, x0=x0v, lbx=lbxv, ubx=ubxv, lbg=lbg_a, ubg=ubg_a)
         st = solver.stats()
         status = str(st.get("return_status"))
         rec = {"status": status, "iterations": int(st.get("iter_count", -1)), "energy_bound": bound,
-               "clearance": clearance}
+               "clearance": float(clearance.max()), "n_obs": int(max(n_obs))}
         info["attempts"].append(rec)
         if not (st.get("success") or status in ("Maximum_Iterations_Exceeded", "Solved_To_Acceptable_Level")):
             rec["reason"] = f"solver:{status}"
@@ -239,8 +294,8 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
         xv = np.clip(np.asarray(sol["x"]).reshape(-1), lbxv, ubxv)
         jpos = xv[len(xv) - n_junction_vars:].reshape(-1, 2) if n_junction_vars else np.zeros((0, 2))
         junction = {e: jpos[i] for i, e in enumerate(sorted(jvars))}
-        new, k, bad = list(segs), 0, None
-        for e, n in zip(free, shapes):
+        new, k, bad, hit = list(segs), 0, None, []
+        for j, (e, n) in enumerate(zip(free, shapes)):
             s = segs[e]
             a = junction.get(e, np.asarray(u[e], float))
             b = junction.get(e + 1, np.asarray(v[e], float))
@@ -252,16 +307,25 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
                 bad = "segment_over_margin"
             elif not np.all(scenario.domain.contains(poly)):
                 bad = "outside_domain"
-            elif np.any(segments_collide(scenario.obstacles, poly[:-1], poly[1:], CONTACT_TOL)):
-                bad = "collision"
+            elif np.any(segments_collide(obstacles, poly[:-1], poly[1:], CONTACT_TOL)):
+                hit.append(j)               # a chord cut an obstacle between samples
             new[e] = SegmentResult(e, poly, ln, ln, True, None, status, rec["iterations"], 0.0, 0.0,
-                                   int(n_e[e]), 0, len(scenario.obstacles), float(sol["f"]), ctrl, ln, ())
+                                   int(n_e[e]), 0, len(obstacles), float(sol["f"]), ctrl, ln, ())
             if bad:
                 break
+        if not bad and hit:
+            bad = "collision"
+            rec["colliding_segments"] = [int(free[j]) for j in hit]
         if bad:
             rec["reason"] = bad
-            if bad == "collision":          # a chord cut an obstacle between samples: more clearance
+            if bad == "collision":          # more clearance; the colliding segments: more samples
                 clearance *= rc.retry_clearance_factor
+                for j in hit:
+                    n_obs[j] *= int(rc.retry_obs_factor)
+                if attempt + 1 < pc.attempts and rc.retry_obs_factor > 1:
+                    t1 = time.perf_counter()
+                    solver, lbg, ubg, row_seg = build(n_obs)
+                    info["build_s"] += time.perf_counter() - t1
                 if pc.warm_retry:           # from the colliding solution, which is close
                     x0v = xv
                 continue

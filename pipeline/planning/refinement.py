@@ -78,6 +78,7 @@ __all__ = [
     "prune_obstacles",
     "edge_frame_gaps",
     "corridor_indices",
+    "edge_frame_extent",
     "segment_sample_counts",
     "refine_segment",
     "refine_segments",
@@ -253,8 +254,23 @@ def edge_frame_gaps(obstacles, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return out
 
 
+def edge_frame_extent(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> float:
+    """The smallest ``r >= 0`` (planning units) whose edge-frame rectangle
+    ``[-r, |uv| + r] x [-r, r]`` of ``u -> v`` (as in :func:`edge_frame_gaps`) holds every
+    point of ``points`` (k, 2)."""
+    u = np.asarray(u, float)
+    d = np.asarray(v, float) - u
+    duv = float(np.hypot(*d))
+    e = d / duv if duv > 0 else np.array([1.0, 0.0])
+    rel = np.asarray(points, float).reshape(-1, 2) - u
+    t, n = rel @ e, rel @ np.array([-e[1], e[0]])
+    if not len(t):
+        return 0.0
+    return float(max(0.0, np.max(-t), np.max(t - duv), np.max(np.abs(n))))
+
+
 def corridor_indices(obstacles, indices, u: np.ndarray, v: np.ndarray,
-                     max_kept: int) -> tuple[tuple, float | None]:
+                     max_kept: int, min_width: float = 0.0) -> tuple[tuple, float | None]:
     """Cap the obstacles a segment keeps: ``(kept indices, half-width r)``.
 
     ``indices`` (those :func:`prune_indices` kept) pass unchanged with ``r = None`` when at most
@@ -265,6 +281,10 @@ def corridor_indices(obstacles, indices, u: np.ndarray, v: np.ndarray,
     rectangle (:class:`~pipeline.planning.spline_nlp.SplineShape` ``corridor``); the curve lies in
     their convex hull, so it cannot meet a dropped obstacle. In dense clutter this bounds a
     segment's NLP size whatever the obstacle count, at the price of a narrower search.
+
+    ``min_width`` (planning units): the returned ``r`` is at least this (the joint polish passes
+    the edge-frame extent of its warm start's control points, so the warm start lies inside); the
+    rectangle may then meet more than ``max_kept`` obstacles, and all of those are kept.
     """
     indices = tuple(indices)
     if len(indices) <= max_kept:
@@ -272,6 +292,9 @@ def corridor_indices(obstacles, indices, u: np.ndarray, v: np.ndarray,
     obstacles = list(obstacles)
     gaps = edge_frame_gaps([obstacles[i] for i in indices], u, v)
     width = float(np.sort(gaps)[max_kept])
+    if min_width > 0:
+        # (m + 2e-6 m)(1 - 1e-6) > m and (m + 2e-7) - 1e-7 > m: the shrunk r stays >= min_width
+        width = max(width, float(min_width) + max(2e-6 * float(min_width), 2e-7))
     kept = tuple(i for i, g in zip(indices, gaps) if g < width)
     return kept, max(0.0, width - max(1e-6 * width, 1e-7))
 

@@ -1,4 +1,4 @@
-"""The obstacle cap of a segment NLP: an edge-frame corridor that prunes safely."""
+"""The obstacle cap of a segment NLP (refinement and joint polish): an edge-frame corridor that prunes safely."""
 import numpy as np
 import pytest
 import shapely
@@ -9,7 +9,9 @@ from pipeline.core.geometry import CONTACT_TOL, Circle, Domain, Polygon, segment
 from pipeline.core.gp import SEKernel
 from pipeline.core.scenario import Scenario
 from pipeline.planning.params import PlannerParams
-from pipeline.planning.refinement import corridor_indices, edge_frame_gaps, prune_indices, refine_segment
+from pipeline.planning.polish import polish_segments
+from pipeline.planning.refinement import (corridor_indices, edge_frame_extent, edge_frame_gaps, prune_indices,
+                                         refine_segment)
 from pipeline.planning.spline_nlp import SplineShape, get_spline_nlp
 
 
@@ -138,3 +140,77 @@ def test_capped_segment_is_safe_against_every_obstacle():
     # the uncapped segment keeps more obstacles (and carries no corridor)
     full = refine_segment(0, sc.start, sc.goal, 3.4, sc, 8, base)
     assert full.corridor is None and full.n_obstacles_kept > 24
+
+
+# --------------------------------------------------------------------------- the joint polish
+
+
+def test_frame_extent_is_the_smallest_rectangle_holding_the_points():
+    rng = np.random.default_rng(4)
+    u, v = np.array([0.3, 0.2]), np.array([2.1, 1.4])
+    pts = u + rng.normal(0.0, 0.6, (30, 2))
+    r = edge_frame_extent(pts, u, v)
+    t, n = _frame_coords(pts, u, v)
+    d = float(np.linalg.norm(v - u))
+    assert np.all(np.abs(n) <= r + 1e-12) and np.all((t >= -r - 1e-12) & (t <= d + r + 1e-12))
+    # a little narrower and one point falls outside
+    q = 0.999 * r
+    assert np.any(np.abs(n) > q) or np.any(t < -q) or np.any(t > d + q)
+    assert edge_frame_extent(np.vstack([u, v]), u, v) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_a_minimum_width_widens_the_corridor_and_keeps_what_it_meets():
+    obs = _clutter(300, 1)
+    u, v = np.array([0.2, 1.5]), np.array([2.8, 1.5])
+    idx = prune_indices(obs, u, v, 3.4)
+    kept, r = corridor_indices(obs, idx, u, v, 5)
+    wide_kept, wide = corridor_indices(obs, idx, u, v, 5, min_width=3 * r)
+    assert wide >= 3 * r and len(wide_kept) > len(kept)      # the cap gives way to the width
+    rect = _rectangle(u, v, wide)
+    for i in set(idx) - set(wide_kept):
+        assert not rect.intersects(obs[i].to_shapely()), i
+    assert corridor_indices(obs, idx, u, v, 5, min_width=0.5 * r) == (kept, r)
+
+
+def _polish_round_of(sc, cap):
+    params = PlannerParams().with_overrides({"refinement": {"max_kept_obstacles": cap}})
+    seg = refine_segment(0, sc.start, sc.goal, 3.1, sc, 8, params.refinement)
+    assert seg.refined, seg.reason
+    new, info = polish_segments(sc, params, [seg], np.array([sc.start]), np.array([sc.goal]))
+    accepted = [r for r in info["rounds"] if r.get("accepted")]
+    return seg, new, (accepted[-1] if accepted else info["rounds"][0])     # the round that made ``new``
+
+
+def test_polish_holds_a_capped_segment_in_its_corridor_and_stays_safe():
+    obs = _clutter(300, 2)
+    sc = _scene(obs)
+    seg, new, rnd = _polish_round_of(sc, 24)
+    r = rnd["corridors"][0]
+    assert r is not None and r > 0
+    rect = _rectangle(sc.start, sc.goal, r + 1e-9)
+    dropped = [o for o in obs if rect.intersects(o.to_shapely())]
+    assert rnd["obstacles_kept"][0] >= len(dropped)          # every obstacle the corridor meets is kept
+    assert new is not None, rnd                             # it also lowers J here
+    (s,) = new
+    t, n = _frame_coords(s.control_points, sc.start, sc.goal)
+    d = float(np.linalg.norm(sc.goal - sc.start))
+    assert np.all(np.abs(n) <= r + 1e-7) and np.all((t >= -r - 1e-7) & (t <= d + r + 1e-7))
+    assert not segments_collide(sc.obstacles, s.polyline[:-1], s.polyline[1:], CONTACT_TOL).any()
+    # uncapped, the polish keeps the ellipse's obstacles and no corridor
+    _, _, full = _polish_round_of(sc, None)
+    assert full["corridors"] == [None] and full["obstacles_kept"][0] > rnd["obstacles_kept"][0]
+
+
+def test_a_polish_collision_refines_the_colliding_segments_samples():
+    obs = _clutter(300, 2)
+    sc = _scene(obs)
+    # so few obstacle samples that the first solve's curve passes between them
+    params = PlannerParams().with_overrides({"refinement": {"max_kept_obstacles": 24, "n_obs": 3},
+                                             "polish": {"attempts": 2}})
+    seg = refine_segment(0, sc.start, sc.goal, 3.1, sc, 8,
+                         params.refinement.model_copy(update={"n_obs": 40}))
+    _, info = polish_segments(sc, params, [seg], np.array([sc.start]), np.array([sc.goal]))
+    first, second = info["rounds"][0]["attempts"][:2]
+    assert first["reason"] == "collision" and first["colliding_segments"] == [0]
+    assert first["n_obs"] == 3 and second["n_obs"] == 3 * params.refinement.retry_obs_factor
+    assert second["clearance"] == pytest.approx(first["clearance"] * params.refinement.retry_clearance_factor)
