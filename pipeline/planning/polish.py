@@ -51,8 +51,8 @@ from .refinement import (SegmentResult, assemble, best_of_graph, corridor_indice
 from .params import PlannerParams, PolishParams
 from .bspline import (basis_matrix, dense_polyline, midpoint_parameters, refit_control_points,
                       straight_control_points)
-from .spline_nlp import (length_piece, objective_form, objective_piece, obstacle_piece, obstacle_row,
-                         padding_points, test_sqrt_weights)
+from .spline_nlp import (corridor_rows, length_piece, objective_form, objective_piece, obstacle_piece,
+                         obstacle_row, padding_points, test_sqrt_weights)
 
 __all__ = ["polish_segments", "plan_hierarchical_polish"]
 
@@ -75,19 +75,6 @@ def _warm_controls(seg, u, v, n_target: int, n_default: int, degree: int) -> np.
     if n_target <= len(cp):
         return cp
     return refit_control_points(cp, n_target, degree)
-
-
-def _frame_rows(ca, pts, u, v):
-    """Edge-frame coordinates ``(t_1..t_k, n_1..n_k)`` (2 k,) of the points ``pts`` (k, 2) (MX)
-    relative to ``u``: ``t`` along ``(v - u) / |v - u|``, ``n`` along its left normal (planning
-    units); ``u``, ``v`` (2,) are constants (the segment's old ends)."""
-    u = np.asarray(u, float)
-    dv = np.asarray(v, float) - u
-    duv = float(np.hypot(*dv))
-    e = dv / duv if duv > 0 else np.array([1.0, 0.0])
-    frame = np.array([e, [-e[1], e[0]]])                       # rows: t and n axes
-    rel = pts - ca.repmat(ca.DM(u).T, int(pts.shape[0]), 1)
-    return ca.vec(ca.mtimes(rel, ca.DM(frame.T)))
 
 
 def polish_control_count(pc: PolishParams, length: float, n_current: int, lengthscale: float) -> int:
@@ -218,7 +205,8 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
                       or (i == n - 1 and e + 1 in jvars)]
             duv = float(np.linalg.norm(np.asarray(v[e], float) - np.asarray(u[e], float)))
             k = len(moving)
-            fixed_rows[-1].append((_frame_rows(ca, ca.vertcat(*[ctrl[i, :] for i in moving]), u[e], v[e]),
+            pts = ca.vertcat(*[ctrl[i, :] for i in moving])              # (k, 2)
+            fixed_rows[-1].append((corridor_rows(ca, ca.vec(pts.T), ca.DM(u[e]), ca.DM(v[e]), k),
                                    [-r] * (2 * k), [duv + r] * k + [r] * k))
         x0.append(cp[1:-1].reshape(-1))
         lbx.append(np.tile([dom.xmin, dom.ymin], n - 2))

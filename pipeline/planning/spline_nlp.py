@@ -94,6 +94,7 @@ __all__ = [
     "length_piece",
     "obstacle_piece",
     "WARM_START_OPTIONS",
+    "corridor_rows",
 ]
 
 #: Smoothing of ``sqrt`` in the polyline length, relative to the segment scale.
@@ -241,10 +242,12 @@ WARM_START_OPTIONS = {
 }
 
 
-def _corridor_rows(ca, z, u, v, n_free: int):
-    """Edge-frame coordinates ``(t_1..t_k, n_1..n_k)`` (2 k,) of the ``k = n_free`` interior
-    control points ``z`` (row-major, 2 k) relative to ``u``: ``t`` along ``(v - u) / |v - u|``,
-    ``n`` along its left normal (planning units)."""
+def corridor_rows(ca, z, u, v, n_free: int):
+    """Edge-frame coordinates ``(t_1..t_k, n_1..n_k)`` (2 k,) of the ``k = n_free`` points ``z``
+    (row-major, 2 k; CasADi) relative to ``u`` (2,): ``t`` along ``(v - u) / |v - u|``, ``n``
+    along its left normal (planning units). The corridor rows of a segment NLP (its interior
+    control points) and of the joint polish (also its free junctions, with the old ends as
+    constant ``u``, ``v``)."""
     d = v - u
     e = d / ca.sqrt(ca.dot(d, d) + 1e-300)
     p = ca.reshape(z, 2, n_free)                   # (2, k): columns are points
@@ -773,7 +776,7 @@ class SplineNLP:
             table = ca.reshape(values, slots, width).T                        # (width, slots)
             g += [fun(ctrl, table[:, i], beta_all) for i in range(slots)]
         if sh.corridor:
-            g.append(_corridor_rows(ca, zm, u, v, n_free))
+            g.append(corridor_rows(ca, zm, u, v, n_free))
         return {"x": zm, "p": pm, "f": f, "g": ca.vertcat(*g)}
 
     def objective_parameters(self, n_active: int) -> tuple[np.ndarray, np.ndarray]:
