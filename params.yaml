@@ -76,7 +76,7 @@ polish:                   # hierarchical_polish joint NLP
   unused_share: 2.0       # a segment may also take 2x its share of the unused budget
   max_iter: 150
   tol: 1.0e-04
-  attempts: 3             # collision: retry with clearance x refinement.retry_clearance_factor
+  attempts: 3             # collision: clearance x refinement.retry_clearance_factor; colliding segments: samples x retry_obs_factor
   start: hierarchical     # polish the hierarchical route (coupled: the hierarchical_coupled one)
   free_junctions: true    # the path's inner vertices move, within junction_step lengthscales
   junction_step: 3.0      # chosen with rounds on the tuning split (benchmarks/tune_polish_rounds.md)
@@ -220,7 +220,7 @@ statistics:                # paired comparisons in the benchmark tables (pipelin
   seed: 0                   # seed of the bootstrap draws
 
 benchmark_scaling:        # cost of each hierarchical stage against one size varied at a time
-  preset: default         # default: sizes (about 3 min); full: full_sizes (about an hour on 2 cores)
+  preset: default         # default: sizes (about 3 min); full: full_sizes (about 10 min on 2 cores)
   sizes: {vertices: [11, 20, 30], obstacles: [12, 30, 80], test_points: [35, 150, 600], measurements: [60, 150, 400]}
   full_sizes:
     vertices: [11, 25, 50, 100, 150, 200]
@@ -414,7 +414,7 @@ report:                     # reports/report.md and .html, docs/results.md, from
   #   python -m pipeline stage benchmark_random --params benchmarks/long_test_split.yaml
   long_benchmark_metrics: metrics/benchmark_random_long.json
   long_benchmark_report_dir: reports/random_long
-  # the full sizes of benchmark_scaling (about an hour), run once by hand:
+  # the full sizes of benchmark_scaling (about 10 min), run once by hand:
   #   python -m pipeline stage benchmark_scaling --params benchmarks/scaling_full.yaml
   full_scaling_metrics: metrics/benchmark_scaling_full.json
 

@@ -215,7 +215,8 @@ class PolishParams(StrictModel):
     unused_share: Float = Field(2.0, ge=0)
     max_iter: Int = Field(150, ge=1)
     tol: Float = Field(1e-4, gt=0)
-    #: on a collision, retry with clearance x refinement.retry_clearance_factor.
+    #: on a collision, retry with clearance x refinement.retry_clearance_factor, and the colliding
+    #: segments with refinement.retry_obs_factor x their obstacle samples.
     attempts: Int = Field(3, ge=1, le=20)
     #: route polished: ``coupled`` (the hierarchical_coupled sweeps first) or ``hierarchical``.
     start: Literal["coupled", "hierarchical"] = "hierarchical"

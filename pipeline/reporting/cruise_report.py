@@ -314,9 +314,9 @@ def _num(v, spec: str) -> str:
 #: The heading and the first paragraph of the full-sizes scaling run (made by hand, not by dvc repro).
 FULL_SCALING_TITLE = "Scaling, full sizes"
 FULL_SCALING_NOTE = ("The full sizes (`benchmark_scaling.preset: full`, up to 200 roadmap vertices, 5,000 obstacles, "
-                     "2,000 test points and 1,000 measurements), run once by hand because it takes about an hour "
-                     "on two cores: `python -m pipeline stage benchmark_scaling --params "
-                     "benchmarks/scaling_full.yaml`, not by `dvc repro`. The large-map targets are measured here.")
+                     "2,000 test points and 1,000 measurements), run once by hand, not by `dvc repro`, which it "
+                     "would make too long (its own wall time is below): `python -m pipeline stage benchmark_scaling "
+                     "--params benchmarks/scaling_full.yaml`. The large-map targets are measured here.")
 
 
 def scaling_blocks(m: dict | None, figures: dict | None = None, title: str = "Scaling",

@@ -197,7 +197,7 @@ class ReportParams(StrictModel):
     #: its section appears when this metrics file exists.
     long_benchmark_metrics: str = "metrics/benchmark_random_long.json"
     long_benchmark_report_dir: str = "reports/random_long"
-    #: the full sizes of ``benchmark_scaling`` (about an hour, run once by hand:
+    #: the full sizes of ``benchmark_scaling`` (too long for dvc repro; run once by hand:
     #: ``python -m pipeline stage benchmark_scaling --params benchmarks/scaling_full.yaml``).
     full_scaling_metrics: str = "metrics/benchmark_scaling_full.json"
 
@@ -335,7 +335,7 @@ class BenchmarkScalingParams(ClusterStageParams, PlannerStageParams):
     roadmap vertices, obstacles, test points and measurements, each varied alone."""
 
     #: ``default``: the sizes of ``sizes`` (minutes); ``full``: those of ``full_sizes`` (the full
-    #: ranges, about an hour on two cores).
+    #: ranges, too long for dvc repro: 546 s of wall time on the project's 2-core machine).
     preset: Literal["default", "full"] = "default"
     sizes: dict[ScalingAxis, list[Annotated[Int, Field(ge=2, le=10_000)]]] = {
         "vertices": [11, 20, 30], "obstacles": [12, 30, 80], "test_points": [35, 150, 600],
