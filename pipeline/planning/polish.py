@@ -121,10 +121,10 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
                   j_cur: float) -> tuple[list | None, dict]:
     """One build and solve of the joint NLP from ``segs`` (junctions ``u[e], v[e]``, route J ``j_cur``).
 
-    Up to ``polish.attempts`` attempts: after one whose dense polyline cuts an obstacle, each
-    colliding segment is retried as in the refinement, with ``refinement.retry_obs_factor``
-    times its obstacle samples (the NLP is rebuilt) and ``refinement.retry_clearance_factor``
-    times its clearance; the other segments keep theirs."""
+    Up to ``polish.attempts`` attempts: after one whose dense polyline cuts an obstacle, the
+    clearance is raised ``refinement.retry_clearance_factor`` times and, as in the refinement's
+    finer obstacle check, each colliding segment gets ``refinement.retry_obs_factor`` times its
+    obstacle samples (the NLP is rebuilt); the other segments keep theirs."""
     import casadi as ca
 
     pc = params.polish
@@ -230,28 +230,28 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
 
     def build(n_obs: list[int]):
         """The solver with ``n_obs[k]`` obstacle samples on free segment ``k``, its constraint
-        bounds ``(lbg, ubg)`` and, per row, the free segment of its obstacle (-1: none)."""
-        g, lbg, ubg, row_seg = [ca.sum1(ca.vertcat(*lens))], [0.0], [np.inf], [-1]
+        bounds ``(lbg, ubg)`` and, per row, whether it is an obstacle row."""
+        g, lbg, ubg, obs_rows = [ca.sum1(ca.vertcat(*lens))], [0.0], [np.inf], [False]
         for k, (ctrl, n, idx) in enumerate(zip(ctrls, shapes, kept_idx)):
             for expr, lo, hi in fixed_rows[k]:
                 g.append(expr)
                 lbg.extend(lo)
                 ubg.extend(hi)
-                row_seg.extend([-1] * len(lo))
+                obs_rows.extend([False] * len(lo))
             for i in idx:
                 kind, row = obstacle_row(obstacles[i])
                 fun = obstacle_piece(kind, n, d, int(n_obs[k]), rc.polygon_form, rc.obstacle_form)
                 h_o = fun(ctrl, ca.DM(row), beta_gamma)
                 m_o = int(h_o.shape[0])
                 g.append(h_o)
-                lbg.extend([0.0] * m_o)         # the segment's clearance, set per attempt
+                lbg.extend([0.0] * m_o)         # the clearance, set per attempt
                 ubg.extend([np.inf] * m_o)
-                row_seg.extend([k] * m_o)
+                obs_rows.extend([True] * m_o)
         solver = ca.nlpsol("polish", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, opts)
-        return solver, np.asarray(lbg, float), np.asarray(ubg, float), np.asarray(row_seg, int)
+        return solver, np.asarray(lbg, float), np.asarray(ubg, float), np.asarray(obs_rows, bool)
 
     n_obs = [int(rc.n_obs)] * len(free)
-    solver, lbg, ubg, row_seg = build(n_obs)
+    solver, lbg, ubg, obs_rows = build(n_obs)
     t_build = time.perf_counter() - t0
     x0v = np.concatenate(x0 + jx0)
     lbxv, ubxv = np.concatenate(lbx + jlb), np.concatenate(ubx + jub)
@@ -264,17 +264,17 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
     info = {"n_free_segments": len(free), "n_samples": n_real, "obstacles_kept": [len(i) for i in kept_idx],
             "n_control": shapes, "free_junctions": len(jvars), "corridors": corridors, "build_s": t_build,
             "objective_before": j_cur, "attempts": []}
-    clearance = np.full(len(free), float(rc.clearance))
+    clearance = float(rc.clearance)
     n_junction_vars = 2 * len(jvars)
     for attempt in range(pc.attempts):
-        lbg_a = np.where(row_seg >= 0, clearance[np.maximum(row_seg, 0)], lbg)
+        lbg_a = np.where(obs_rows, clearance, lbg)
         ubg_a = ubg.copy()
         ubg_a[0] = bound                    # row 0: the sum of the energy bounds
         sol = interrupts.guarded(solver, x0=x0v, lbx=lbxv, ubx=ubxv, lbg=lbg_a, ubg=ubg_a)
         st = solver.stats()
         status = str(st.get("return_status"))
         rec = {"status": status, "iterations": int(st.get("iter_count", -1)), "energy_bound": bound,
-               "clearance": float(clearance.max()), "n_obs": int(max(n_obs))}
+               "clearance": clearance, "n_obs": int(max(n_obs))}
         info["attempts"].append(rec)
         if not (st.get("success") or status in ("Maximum_Iterations_Exceeded", "Solved_To_Acceptable_Level")):
             rec["reason"] = f"solver:{status}"
@@ -312,7 +312,7 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
                     n_obs[j] *= int(rc.retry_obs_factor)
                 if attempt + 1 < pc.attempts and rc.retry_obs_factor > 1:
                     t1 = time.perf_counter()
-                    solver, lbg, ubg, row_seg = build(n_obs)
+                    solver, lbg, ubg, obs_rows = build(n_obs)
                     info["build_s"] += time.perf_counter() - t1
                 if pc.warm_retry:           # from the colliding solution, which is close
                     x0v = xv

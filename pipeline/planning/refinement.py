@@ -237,16 +237,22 @@ def prune_obstacles(obstacles, u: np.ndarray, v: np.ndarray, budget: float) -> l
     return [obstacles[i] for i in prune_indices(obstacles, u, v, budget)]
 
 
+def _edge_frame(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+    """``(u, |uv|, axes)`` of the edge ``u -> v``: ``axes`` (2, 2) has the unit ``t`` axis along
+    the edge (``[1, 0]`` for ``u == v``) and its left normal ``n`` as rows."""
+    u = np.asarray(u, float)
+    d = np.asarray(v, float) - u
+    duv = float(np.hypot(*d))
+    e = d / duv if duv > 0 else np.array([1.0, 0.0])
+    return u, duv, np.array([e, [-e[1], e[0]]])
+
+
 def edge_frame_gaps(obstacles, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Per obstacle, the smallest ``r >= 0`` (planning units) at which its bounding box in
     the frame of the edge ``u -> v`` (``t`` along the edge from ``u``, ``n`` across it) meets
     the rectangle ``[-r, |uv| + r] x [-r, r]``; (k,) for k obstacles. Conservative: an
     obstacle with gap ``g`` never meets the rectangle of any half-width below ``g``."""
-    u = np.asarray(u, float)
-    d = np.asarray(v, float) - u
-    duv = float(np.hypot(*d))
-    e = d / duv if duv > 0 else np.array([1.0, 0.0])
-    frame = np.array([e, [-e[1], e[0]]])                       # rows: t and n axes
+    u, duv, frame = _edge_frame(u, v)
     out = np.empty(len(obstacles))
     for i, o in enumerate(obstacles):
         lo, hi = o.bounds_in_frame(u, frame)
@@ -258,12 +264,8 @@ def edge_frame_extent(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> float
     """The smallest ``r >= 0`` (planning units) whose edge-frame rectangle
     ``[-r, |uv| + r] x [-r, r]`` of ``u -> v`` (as in :func:`edge_frame_gaps`) holds every
     point of ``points`` (k, 2)."""
-    u = np.asarray(u, float)
-    d = np.asarray(v, float) - u
-    duv = float(np.hypot(*d))
-    e = d / duv if duv > 0 else np.array([1.0, 0.0])
-    rel = np.asarray(points, float).reshape(-1, 2) - u
-    t, n = rel @ e, rel @ np.array([-e[1], e[0]])
+    u, duv, frame = _edge_frame(u, v)
+    t, n = ((np.asarray(points, float).reshape(-1, 2) - u) @ frame.T).T
     if not len(t):
         return 0.0
     return float(max(0.0, np.max(-t), np.max(t - duv), np.max(np.abs(n))))
