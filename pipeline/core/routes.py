@@ -20,7 +20,7 @@ from .io import InputFileError, read_json, strict_json, write_json
 from .scenario import LIMITS, Scenario, scenario_hash
 from .schema import check_keys
 
-__all__ = ["PlanResult", "finish_route", "write_route", "read_route", "RouteError"]
+__all__ = ["PlanResult", "finish_route", "write_route", "read_route", "segment_counts", "RouteError"]
 
 
 class RouteError(PipelineError, ValueError):
@@ -81,6 +81,40 @@ def finish_route(scenario: Scenario, method: str, result: PlanResult, runtime_s:
     route["feasible"] = bool(report["ok"])
     route["verification"] = {"ok": report["ok"], "violations": report["violations"]}
     return route
+
+
+def segment_counts(route: dict) -> dict | None:
+    """How a hierarchical route's segments used the budget (None for a route without the
+    refinement stage, e.g. a baseline's).
+
+    ``n``: segments of its graph path; ``curved``: those refined into curves in the route held
+    (from its status ``refined``/``coupled``/``polished`` = all, ``..._k_of_n`` = k,
+    ``graph_fallback`` = none); ``no_slack``: those to which the allocation gave no budget beyond
+    their edge (straight by design); ``allocated``: the allocation's sum of segment budgets
+    (planning units); ``redistribution_rounds`` run and ``redistribution_kept`` (those that
+    lowered J).
+    """
+    stages = route.get("stages") or {}
+    ref = stages.get("refinement") or {}
+    if "n_segments" not in ref:
+        return None
+    n = int(ref["n_segments"])
+    status = str(route.get("status", ""))
+    tail = status.rsplit("_", 3)
+    if status == "graph_fallback":
+        curved = 0
+    elif len(tail) == 4 and tail[2] == "of" and tail[1].isdigit():
+        curved = int(tail[1])
+    elif status in ("refined", "coupled", "polished"):
+        curved = n
+    else:
+        curved = int(ref.get("n_refined", 0))
+    no_slack = sum(1 for why in (ref.get("fallbacks") or {}).values() if why == "no_slack")
+    rounds = stages.get("redistribution") or []
+    return {"n": n, "curved": curved, "no_slack": int(no_slack),
+            "allocated": float(np.sum((stages.get("allocation") or {}).get("lengths", [np.nan]))),
+            "redistribution_rounds": len(rounds),
+            "redistribution_kept": sum(1 for x in rounds if x.get("accepted"))}
 
 
 def write_route(path: str | Path, route: dict) -> None:

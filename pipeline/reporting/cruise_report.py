@@ -205,6 +205,43 @@ def _case_sentences(res: dict) -> list[str]:
     return out
 
 
+#: A hierarchical route shorter than this share of its budget gets a sentence on its budget use.
+SHORT_OF_BUDGET = 0.95
+
+
+def _budget_use_sentences(res: dict) -> list[str]:
+    """Why a hierarchical route at the high budget stops short of it: its length, how many of its
+    segments are curved and how many the allocation gave no slack (``segments`` of the metrics)."""
+    out = []
+    km, high = res["budget_unit_km"], res["high_budget"]
+    for st, sres in res["settings"].items():
+        for m, r in sres["plans"].get(high, {}).items():
+            seg = r.get("segments")
+            if not (m.startswith("hierarchical") and seg and r.get("feasible") and finite(r.get("length_km"))):
+                continue
+            share = r["length_km"] / r["budget_km"]
+            if share >= SHORT_OF_BUDGET:
+                continue
+            text = (f"{st}, {r['budget_km']:.0f} km: {method_label(m)} sails {r['length_km']:.0f} km "
+                    f"({100 * share:.0f}% of the budget); {seg['curved']} of its {seg['n']} segments "
+                    f"{'is' if seg['curved'] == 1 else 'are'} curved")
+            if seg["no_slack"]:
+                text += (f", and the allocation gave {seg['no_slack']} of them no budget beyond their edge (its "
+                         f"coverage objective counts a test point once some segment's ellipse reaches it, so "
+                         f"once every point is within reach, more length buys it nothing)")
+            elif finite(seg.get("allocated")):
+                text += f"; the allocation handed out {seg['allocated'] * km:.0f} km, and the curves end shorter"
+            if m == "hierarchical" and seg.get("redistribution_rounds"):
+                text += (f"; the redistribution, which hands what is left to the curved segments, kept "
+                         f"{seg['redistribution_kept']} of its {seg['redistribution_rounds']} rounds (a round is "
+                         f"kept only when J drops: with a fixed count of measurements a longer route spreads "
+                         f"them thinner)" if st == "paper" else
+                         f"; the redistribution, which hands what is left to the curved segments, kept "
+                         f"{seg['redistribution_kept']} of its {seg['redistribution_rounds']} rounds")
+            out.append(text + ".")
+    return out
+
+
 def _arctic_blocks(inputs: dict, with_figures: bool) -> list:
     blocks: list = []
     summary = inputs.get("summary")
@@ -239,7 +276,7 @@ def _arctic_blocks(inputs: dict, with_figures: bool) -> list:
                             f"{res['prior_mean']:.3f} (the mean of the {gp.get('n_points', '?')} ocean cells of the "
                             f"fit); {res['n_water_cells']} water cells; prior-only weighted RMSE "
                             f"{res['prior_weighted_rmse']:.4f}."))
-        blocks.append(("ul", _case_sentences(res)))
+        blocks.append(("ul", _case_sentences(res) + _budget_use_sentences(res)))
         blocks.append(("table", estimation_rows(res), f"Estimation, {res['label']}."))
         blocks.append(("table", error_rows(res), f"Where the error is, {res['label']}."))
         if with_figures:

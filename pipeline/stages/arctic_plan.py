@@ -117,7 +117,7 @@ def _evaluate(params: Params, case: str, base: dict, by_key: dict, rows: list) -
     """Route metrics, repeated cruises and comparisons, keyed ``[setting][budget][method]``."""
     from ..core.reconstruction import (NEAR_LENGTHSCALES, error_split, greedy_stations, repeated_cruises,
                                        untouchable_error_bound)
-    from ..core.routes import read_route
+    from ..core.routes import read_route, segment_counts
     from ..experiments.cruises import comparisons, cruise_seeds, evaluate_routes
 
     cfg = params.arctic_plan
@@ -135,6 +135,7 @@ def _evaluate(params: Params, case: str, base: dict, by_key: dict, rows: list) -
                "worker_peak_rss_mb": r.get("worker_peak_rss_mb", math.nan), "route_file": r["route_file"]}
         if r["route_file"]:
             routes[key] = read_route(r["route_file"])
+            row["segments"] = segment_counts(routes[key])
         metrics[key] = row
     tp_file = shared_path(params.arctic, "test_points.json")
     if not tp_file.is_file():

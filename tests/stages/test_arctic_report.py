@@ -88,6 +88,58 @@ def test_a_missed_arctic_target_says_why_with_its_numbers():
     assert _headroom_sentence({"met": True, "goal": -0.15, "best_row": row}) == ""
 
 
+def test_plan_metrics_say_how_each_hierarchical_route_used_its_segments(tiny_outputs):
+    root, _, _ = tiny_outputs
+    m = json.loads((root / "metrics" / "arctic" / "plans" / "tiny.json").read_text())
+    for st in ("paper", "underway"):
+        for b in ("6.5", "9"):
+            plans = m["settings"][st]["plans"][b]
+            seg = plans["hierarchical"]["segments"]
+            assert 1 <= seg["n"] and 0 <= seg["curved"] <= seg["n"] and 0 <= seg["no_slack"] <= seg["n"]
+            assert 0 < seg["allocated"] <= float(b) + 1e-9            # the allocation hands out at most B
+            assert plans["graph"]["segments"] is None
+
+
+def _segment_route(status, fallbacks, rounds):
+    return {"status": status, "stages": {
+        "allocation": {"lengths": [2.0, 3.0, 5.0]},
+        "refinement": {"n_segments": 3, "n_refined": 3 - len(fallbacks), "fallbacks": fallbacks},
+        "redistribution": [{"accepted": a} for a in rounds]}}
+
+
+def test_segment_counts_read_the_route_held():
+    from pipeline.core.routes import segment_counts
+
+    r = segment_counts(_segment_route("refined_1_of_3", {"0": "no_slack", "2": "no_slack"}, [True, False]))
+    assert r == {"n": 3, "curved": 1, "no_slack": 2, "allocated": 10.0, "redistribution_rounds": 2,
+                 "redistribution_kept": 1}
+    assert segment_counts(_segment_route("coupled", {}, []))["curved"] == 3
+    assert segment_counts(_segment_route("graph_fallback", {}, []))["curved"] == 0
+    assert segment_counts({"status": "optimal", "stages": {"graph": {}}}) is None
+
+
+def test_a_route_short_of_its_budget_gets_a_sentence_on_why():
+    from pipeline.reporting.cruise_report import _budget_use_sentences
+
+    def plan(length_km, seg, method="hierarchical"):
+        return {method: {"feasible": True, "length_km": length_km, "budget_km": 6500.0, "segments": seg}}
+
+    short = {"n": 29, "curved": 1, "no_slack": 28, "allocated": 65.0, "redistribution_rounds": 2,
+             "redistribution_kept": 1}
+    res = {"budget_unit_km": 100.0, "high_budget": "65", "settings": {
+        "underway": {"plans": {"65": plan(4532.0, short)}},
+        "paper": {"plans": {"65": {**plan(6400.0, short), **plan(5000.0, {**short, "no_slack": 0, "curved": 29},
+                                                                   "hierarchical_coupled")}}}}}
+    out = _budget_use_sentences(res)
+    assert len(out) == 2                                     # the route at 98% of its budget needs none
+    und, pap = out
+    assert und.startswith("underway, 6500 km") and "4532 km (70% of the budget)" in und
+    assert "1 of its 29 segments is curved" in und and "gave 28 of them no budget" in und
+    assert "kept 1 of its 2 rounds" in und
+    assert "coupled" in pap and "29 of its 29 segments are curved" in pap and "handed out 6500 km" in pap
+    assert "redistribution" not in pap                       # the coupled sweeps reallocate themselves
+
+
 def test_all_budgets_too_short_is_an_error(tmp_path):
     from tests.conftest import make_tiny_arctic, tiny_params
 
