@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .gp import posterior_trace
+from .io import InputFileError
 from .geometry import CONTACT_TOL, segments_collide
 from .scenario import Scenario, measurement_count, scenario_hash
 
@@ -44,14 +45,51 @@ LAND_META_KEY = "land_geojson"
 _LAND_CACHE: dict = {}
 
 
-def load_land(path, units: str = "planning", crs: str | None = None, scale: float = 1.0):
+class LandFileError(InputFileError):
+    """A land GeoJSON (``meta.land_geojson``) that is malformed, holds no land polygons or does not
+    overlap the scenario's domain in the units it is read in."""
+
+
+def _land_polygons(d, path) -> list:
+    """The Polygon parts of GeoJSON ``d`` (a FeatureCollection, a Feature or a geometry)."""
+    from shapely.geometry import shape
+    import shapely
+
+    def fail(rule):
+        raise LandFileError(f"land file {path} (meta.land_geojson): {rule}")
+
+    if not isinstance(d, dict):
+        fail(f"is a JSON {type(d).__name__}; the rule is a GeoJSON FeatureCollection, Feature or geometry")
+    feats = d.get("features") if d.get("type") == "FeatureCollection" else [d]
+    if not isinstance(feats, list):
+        fail("'features' must be a list of GeoJSON features")
+    geoms, kinds = [], set()
+    for i, f in enumerate(feats):
+        g = f.get("geometry") if isinstance(f, dict) and f.get("type") == "Feature" else f
+        if not isinstance(g, dict):
+            fail(f"feature {i} has no geometry (got {g!r:.40}); every feature needs a Polygon or MultiPolygon")
+        try:
+            parts = shapely.get_parts(shape(g))
+        except (ValueError, TypeError, AttributeError, KeyError, shapely.errors.GEOSException) as exc:
+            fail(f"feature {i}: not a GeoJSON geometry ({exc})")
+        kinds |= {q.geom_type for q in parts}
+        geoms += [q for q in parts if q.geom_type == "Polygon" and not q.is_empty]
+    if not geoms:
+        got = ", ".join(sorted(kinds)) or "no geometry"
+        fail(f"holds no land polygon ({got}); the rule is Polygon or MultiPolygon land areas "
+             f"(coastline lines do not bound an area)")
+    return geoms
+
+
+def load_land(path, units: str = "planning", crs: str | None = None, scale: float = 1.0, domain=None):
     """The land polygons of a GeoJSON file as ``(STRtree, [prepared polygons])`` in planning units.
 
     Cached per (path, modification time, units); ``units="lonlat"`` projects
-    the coordinates with ``crs`` and divides by ``scale``.
+    the coordinates with ``crs`` and divides by ``scale``. With ``domain`` (a
+    :class:`~pipeline.core.scenario.Domain`) the land must come within one domain diagonal of
+    it: land that far from every route was read in the wrong units (:class:`LandFileError`).
     """
     import shapely
-    from shapely.geometry import shape
 
     from .paths import project_path
 
@@ -59,33 +97,37 @@ def load_land(path, units: str = "planning", crs: str | None = None, scale: floa
 
     path = project_path(path)
     key = (str(path), path.stat().st_mtime_ns, units, crs, float(scale))
-    if key in _LAND_CACHE:
-        return _LAND_CACHE[key]
-    d = read_json(path, "land file")           # regular file, size-bounded: a FIFO never blocks
-    feats = d["features"] if d.get("type") == "FeatureCollection" else [d]
-    geoms = []
-    for f in feats:
-        g = shape(f["geometry"] if "geometry" in f else f)
-        geoms += [q for q in shapely.get_parts(g) if q.geom_type == "Polygon" and not q.is_empty]
-    if units == "lonlat":
-        if not crs:
-            raise ValueError("lon/lat land needs the scenario's crs")
-        from pyproj import Transformer
+    if key not in _LAND_CACHE:
+        geoms = _land_polygons(read_json(path, "land file"), path)   # regular file, size-bounded
+        if units == "lonlat":
+            if not crs:
+                raise ValueError("lon/lat land needs the scenario's crs")
+            from pyproj import Transformer
 
-        tf = Transformer.from_crs("EPSG:4326", crs, always_xy=True)
+            tf = Transformer.from_crs("EPSG:4326", crs, always_xy=True)
 
-        def _proj(xy):
-            x, y = tf.transform(xy[:, 0], xy[:, 1])
-            return np.column_stack([x, y]) / float(scale)
+            def _proj(xy):
+                x, y = tf.transform(xy[:, 0], xy[:, 1])
+                return np.column_stack([x, y]) / float(scale)
 
-        geoms = [shapely.transform(g, _proj) for g in geoms]
-    elif units != "planning":
-        raise ValueError(f"land_geojson_units must be 'planning' or 'lonlat', got {units!r}")
-    for g in geoms:
-        shapely.prepare(g)
-    out = (shapely.STRtree(geoms), geoms)
-    _LAND_CACHE.clear()
-    _LAND_CACHE[key] = out
+            geoms = [shapely.transform(g, _proj) for g in geoms]
+        elif units != "planning":
+            raise ValueError(f"land_geojson_units must be 'planning' or 'lonlat', got {units!r}")
+        for g in geoms:
+            shapely.prepare(g)
+        _LAND_CACHE.clear()
+        _LAND_CACHE[key] = (shapely.STRtree(geoms), geoms)
+    out = _LAND_CACHE[key]
+    if domain is not None:
+        r = float(np.hypot(domain.xmax - domain.xmin, domain.ymax - domain.ymin))
+        box = shapely.box(domain.xmin - r, domain.ymin - r, domain.xmax + r, domain.ymax + r)
+        if not len(out[0].query(box, predicate="intersects")):
+            b = shapely.total_bounds(out[1])
+            raise LandFileError(
+                f"land file {path} (meta.land_geojson): its polygons, read as land_geojson_units={units!r}, span "
+                f"x {b[0]:.4g}..{b[2]:.4g}, y {b[1]:.4g}..{b[3]:.4g}, farther than one domain diagonal from the "
+                f"domain x {domain.xmin:g}..{domain.xmax:g}, y {domain.ymin:g}..{domain.ymax:g}; the rule is land "
+                f"in the scenario's planning units ('planning') or in lon/lat degrees ('lonlat')")
     return out
 
 
@@ -281,7 +323,9 @@ def _verify(scenario: Scenario, route: dict, tol: float, land=None) -> dict:
     if land is None and land_file:
         try:
             land = load_land(land_file, str(scenario.meta.get("land_geojson_units", "planning")),
-                             scenario.crs, scenario.scale)
+                             scenario.crs, scenario.scale, scenario.domain)
+        except LandFileError as exc:
+            checks["land"] = {"ok": False, "error": str(exc)}
         except (OSError, ValueError, KeyError) as exc:
             checks["land"] = {"ok": False, "error": f"land file {land_file}: {exc}"}
     if land is not None:

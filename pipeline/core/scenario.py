@@ -599,11 +599,30 @@ def load_scenario(path: str | Path) -> Scenario:
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None
     try:
-        return scenario_from_dict(d)
+        scenario = scenario_from_dict(d)
     except ScenarioError as exc:
         msg = str(exc)
         msg = msg[len("scenario: "):] if msg.startswith("scenario: ") else msg
         raise ScenarioError(f"scenario file {path}: {msg}") from None
+    _check_land_file(scenario, path)
+    return scenario
+
+
+def _check_land_file(scenario: Scenario, path: Path) -> None:
+    """The land file a scenario names, read once here (the verifier reuses it): malformed, without
+    polygons or far from the domain in its units is a :class:`ScenarioError`; a missing file is left
+    to the verifier's land check, which then rejects every route (docs/validation.md)."""
+    from .evaluation import LAND_META_KEY, LandFileError, load_land
+    from .paths import project_path
+
+    land = (scenario.meta or {}).get(LAND_META_KEY)
+    if not land or not project_path(land).is_file():
+        return
+    try:
+        load_land(land, str(scenario.meta.get("land_geojson_units", "planning")), scenario.crs, scenario.scale,
+                  scenario.domain)
+    except LandFileError as exc:
+        raise ScenarioError(f"scenario file {path}: {exc}") from None
 
 
 def scenario_hash(s: Scenario) -> str:
