@@ -53,3 +53,35 @@ def test_missing_raster_is_a_clear_error(tmp_path):
         route_ice_check({"raster": str(tmp_path / "nope.nc"), "limit": 0.7}, np.zeros((2, 2)))
     with pytest.raises(IceCheckError, match="must be a mapping with 'raster' and 'limit'"):
         route_ice_check({"limit": 0.7}, np.zeros((2, 2)))
+
+
+def test_a_raster_that_does_not_cover_the_route_counts_as_unknown_ice(tmp_path, scenario_dict):
+    r = _write_raster(tmp_path / "ice.nc")
+    far = xr.open_dataset(r).load()
+    far = far.assign_coords(x=far.x * 1e5 - 4e5, y=far.y * 1e5 - 4e5)   # metres instead of planning units
+    far.to_netcdf(tmp_path / "metres.nc")
+    spec = {"raster": str(tmp_path / "metres.nc"), "variable": "sic", "water": "water", "limit": 0.7}
+    path = np.array([[0.5, 0.5], [3.5, 3.5]])
+    out = route_ice_check(spec, path)
+    assert not out["ok"] and out["n_samples_outside_raster"] == out["n_samples"]
+    assert route_ice_check({**spec, "unknown_is_nogo": False}, path)["ok"]
+    # on the raster's own outer edge a point is inside (its last cell)
+    edge = route_ice_check({**spec, "raster": str(r)}, np.array([[0.5, 0.5], [4.0, 4.0]]))
+    assert edge["n_samples_outside_raster"] == 0
+
+
+def test_a_transposed_raster_reads_the_same_and_a_one_column_raster_is_an_error(tmp_path):
+    r = _write_raster(tmp_path / "ice.nc")
+    xr.open_dataset(r).load().transpose("x", "y").to_netcdf(tmp_path / "t.nc")
+    spec = {"raster": str(r), "variable": "sic", "water": "water", "limit": 0.7}
+    path = np.array([[0.5, 0.5], [0.5, 2.0], [0.6, 3.5], [3.5, 3.5]])
+    a, b = route_ice_check(spec, path), route_ice_check({**spec, "raster": str(tmp_path / "t.nc")}, path)
+    assert not a["ok"] and a == b
+    xr.open_dataset(r).load().isel(x=[4]).to_netcdf(tmp_path / "one.nc")
+    with pytest.raises(IceCheckError, match="coordinate 'x' has 1 values"):
+        route_ice_check({**spec, "raster": str(tmp_path / "one.nc")}, path)
+    ds = xr.open_dataset(r).load()
+    ds["sic"] = (("y", "x", "t"), ds.sic.values[:, :, None])
+    ds.to_netcdf(tmp_path / "three.nc")
+    with pytest.raises(IceCheckError, match="dimensions"):
+        route_ice_check({**spec, "raster": str(tmp_path / "three.nc")}, path)
