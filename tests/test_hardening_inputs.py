@@ -383,3 +383,39 @@ def test_replan_out_dir_checked_before_any_work(tmp_path, capsys, monkeypatch):
                  "--report-dir", str(f)]) == 1
     assert "--report-dir exists and is not a directory" in _one_error(capsys)
     assert sorted(os.listdir(tmp_path)) == before
+
+
+# --------------------------------------------------------------------------- deep nesting
+
+@pytest.mark.parametrize("role", ["scenario", "params"])
+def test_yaml_nested_past_the_limit_is_one_error_not_a_crash(tmp_path, role):
+    # before: 30,000 nested '[' crashed libyaml's composer (SIGSEGV, exit 139, no message)
+    from pipeline.core.schema import MAX_YAML_DEPTH
+
+    n = 30 * MAX_YAML_DEPTH
+    deep = "[" * n + "]" * n
+    scen = _write(tmp_path, copy.deepcopy(BASE))
+    if role == "scenario":
+        scen.write_text(scen.read_text() + f"meta: {{x: {deep}}}\n")
+        extra = []
+    else:
+        p = tmp_path / "p.yaml"
+        p.write_text(f"seed: 0\nx: {deep}\n")
+        extra = ["--params", str(p)]
+    # a subprocess: a regression would kill the test process itself
+    r = subprocess.run([sys.executable, "-m", "pipeline", "plan", "--scenario", str(scen), "--method", "graph",
+                        "--out", str(tmp_path / "r.json"), *extra], capture_output=True, text=True, timeout=300)
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 1 and len(err) == 1, (r.returncode, r.stderr[-500:])
+    assert f"deeper than {MAX_YAML_DEPTH} levels" in err[0] and ("s.yaml" in err[0] or "p.yaml" in err[0])
+    assert not (tmp_path / "r.json").exists()
+
+
+def test_yaml_nested_within_the_limit_still_reads():
+    from pipeline.core.schema import MAX_YAML_DEPTH, _parse
+
+    n = MAX_YAML_DEPTH - 1
+    v = _parse("x: " + "[" * n + "1" + "]" * n + "\n")["x"]
+    for _ in range(n - 1):
+        v = v[0]
+    assert v == [1]

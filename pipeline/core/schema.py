@@ -167,8 +167,31 @@ def read_text(path: str | Path, what: str = "file", max_bytes: int = MAX_YAML_BY
         raise ValueError(f"{what} {path} is not UTF-8 text (byte {exc.start}: {raw[exc.start:exc.start + 1]!r})") from None
 
 
+#: Deepest nesting of YAML collections read; libyaml's composer recurses in C and overflows the
+#: stack (a segmentation fault, no message) some ten thousand levels down.
+MAX_YAML_DEPTH = 1000
+
+
+def _check_depth(text: str) -> None:
+    """:class:`RecursionError` ("input nested too deeply" at the CLI) when ``text`` nests
+    collections deeper than :data:`MAX_YAML_DEPTH`. libyaml's event parser keeps its own stack,
+    so streaming the events is safe where composing is not."""
+    if len(text) <= MAX_YAML_DEPTH:
+        return                              # too short to nest that deep: skip the event pass
+    loader = _CLoader if _CNumberSafeLoader is not None else yaml.SafeLoader
+    depth = 0
+    for ev in yaml.parse(text, Loader=loader):
+        if isinstance(ev, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
+            depth += 1
+            if depth > MAX_YAML_DEPTH:
+                raise RecursionError(f"YAML nested deeper than {MAX_YAML_DEPTH} levels")
+        elif isinstance(ev, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
+            depth -= 1
+
+
 def _parse(text: str):
     """One YAML document with the strict number-reading loader (libyaml's when available)."""
+    _check_depth(text)
     if _CNumberSafeLoader is None:          # pragma: no cover
         return yaml.load(text, Loader=NumberSafeLoader)  # noqa: S506 - a SafeLoader subclass
     loader = _CNumberSafeLoader(text)
@@ -187,6 +210,9 @@ def load_yaml(path: str | Path, what: str = "file"):
     text = read_text(path, what)
     try:
         return _parse(text)
+    except RecursionError:
+        raise ValueError(f"{what} {path} nests collections deeper than {MAX_YAML_DEPTH} levels; "
+                         f"the rule is at most {MAX_YAML_DEPTH}") from None
     except yaml.YAMLError as exc:
         one = " ".join(str(exc).replace('"<unicode string>"', str(path)).split())
         raise ValueError(f"{what} {path} is not valid YAML: {one}") from None
