@@ -294,7 +294,7 @@ def run_scenario(params: Params, case: str) -> None:
     _need(cdir / "truth.nc", f"arctic_truth@{case}")
     rel = lambda p: str(p.relative_to(_path("."))) if p.is_relative_to(_path(".")) else str(p)
     cp = ap.cases[case]
-    written = {}
+    built, written = {}, {}
     for setting, st in ap.settings.items():
         meta = {
             "case": case, "case_label": cp.label, "case_kind": cp.kind, "setting": setting,
@@ -313,8 +313,12 @@ def run_scenario(params: Params, case: str) -> None:
             pts, weights = np.asarray(tp["points"], float), None
         else:
             pts, weights = np.asarray(nodes["points"], float), np.asarray(nodes["weights"], float)
-        sc = build_scenario(frame, pieces, rm, gp, pts, ap.scenario, meta, sampling=sampling,
-                            name=f"{ap.scenario.name}_{case}_{setting}", test_weights=weights)
+        built[setting] = build_scenario(frame, pieces, rm, gp, pts, ap.scenario, meta, sampling=sampling,
+                                        name=f"{ap.scenario.name}_{case}_{setting}", test_weights=weights)
+    # every setting is built (and validated) before any file is replaced: a bad setting leaves the
+    # previous run's scenarios and metrics as they were
+    for setting, sc in built.items():
+        st = ap.settings[setting]
         out = scenario_path(ap, case, setting)
         save_scenario(sc, out)
         written[setting] = {"file": rel(out), "n_test_points": int(len(sc.test_points)),

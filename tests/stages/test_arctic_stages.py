@@ -135,6 +135,25 @@ def test_all_masked_region_is_clear_error(chain):
 
 
 @needs_data
+def test_a_bad_setting_leaves_every_scenario_of_the_case_as_it_was(chain):
+    # before: paper.yaml was replaced, then the underway setting failed (too many measurements)
+    from pipeline.core.errors import PipelineError
+
+    tmp, p, _ = chain
+    sdir = tmp / "arctic" / "cases" / "summer" / "scenarios"
+    before = {f.name: f.read_bytes() for f in sdir.iterdir()}
+    metrics = sorted((tmp / "metrics").rglob("*scenarios*"))
+    old_metrics = {f: f.read_bytes() for f in metrics if f.is_file()}
+    settings = {"paper": {"n_measurements": 30, "measurement_spacing": None, "objective": "trace"},
+                "underway": {"n_measurements": None, "measurement_spacing": 0.001,
+                             "objective": "weighted_variance"}}
+    with pytest.raises(PipelineError, match="measurement"):
+        arctic_stages.run_scenario(_params(tmp, settings=settings), "summer")
+    assert {f.name: f.read_bytes() for f in sdir.iterdir()} == before
+    assert {f: f.read_bytes() for f in old_metrics} == old_metrics
+
+
+@needs_data
 def test_importance_raster_and_missing_inputs(chain, tmp_path):
     tmp, p, _ = chain
     lat, lon = np.linspace(65, 82, 30), np.linspace(-135, -55, 40)
