@@ -17,6 +17,7 @@ against the scenario), ``<report_dir>/replan_rmse.{csv,md,tex}``,
 """
 from __future__ import annotations
 
+import re
 import time
 from pathlib import Path
 
@@ -100,6 +101,14 @@ def run_replan(planner, cfg, scenario_path: Path, out_dir: Path, report_dir: Pat
     rep = verify_route(sc, track_route)
     from ..core.scenario import save_scenario
 
+    # this run's plans replace an earlier run's: its leftover legs (plan_NN / scenario_NN beyond
+    # this run's count) would read as part of this cruise
+    plans_dir = out_dir / "plans"
+    if plans_dir.is_dir():
+        for f in plans_dir.iterdir():
+            m = re.fullmatch(r"(?:plan_(\d{2,})\.json|scenario_(\d{2,})\.yaml)", f.name)
+            if m and int(m.group(1) or m.group(2)) >= len(res.plans) and f.is_file():
+                f.unlink()
     for i, (p, s) in enumerate(zip(res.plans, res.scenarios)):
         write_route(out_dir / "plans" / f"plan_{i:02d}.json", p)
         save_scenario(s, out_dir / "plans" / f"scenario_{i:02d}.yaml")   # from the ship's position

@@ -174,3 +174,24 @@ def test_ice_plan_stage_needs_an_ice_limited_scenario(tmp_path, scenario):
     p = params_from_dict({"arctic": {"out_dir": str(tmp_path / "arctic")}, "arctic_ice": {"ice_dir": str(tmp_path / "ice")}})
     with pytest.raises(StageError, match="has no meta.ice_check; it is not an ice-limited scenario"):
         run_stage("arctic_ice_plan", p, record=False)
+
+
+def test_replan_into_a_used_out_dir_leaves_no_leg_of_the_earlier_run(tmp_path, monkeypatch):
+    # before: a second run with fewer legs left plan_02.. and scenario_02.. of the first beside its own
+    from tests.conftest import make_tiny_arctic
+
+    monkeypatch.chdir(tmp_path)
+    scen = make_tiny_arctic(tmp_path)
+    out = tmp_path / "cruise"
+    (out / "plans").mkdir(parents=True)
+    stale = [out / "plans" / "plan_07.json", out / "plans" / "scenario_07.yaml"]
+    mine = out / "plans" / "notes.txt"                       # not the command's: kept
+    for f in stale + [mine]:
+        f.write_text("from an earlier run")
+    assert main(["replan", "--scenario", str(scen), "--out-dir", str(out), "--method", "graph",
+                 "--stations-per-leg", "6"]) == 0
+    n = json.loads((out / "replan.json").read_text())["n_plans"]
+    assert 1 <= n <= 7                                       # so plan_07 is not one of its own
+    names = sorted(f.name for f in (out / "plans").iterdir())
+    assert names == sorted([f"plan_{i:02d}.json" for i in range(n)] + [f"scenario_{i:02d}.yaml" for i in range(n)]
+                           + ["notes.txt"])
