@@ -419,3 +419,45 @@ def test_yaml_nested_within_the_limit_still_reads():
     for _ in range(n - 1):
         v = v[0]
     assert v == [1]
+
+
+# --------------------------------------------------------------------------- silent readings
+
+@pytest.mark.parametrize("value", [{}, 0, "none"])
+def test_obstacles_that_are_not_a_list_are_an_error_not_no_obstacles(tmp_path, capsys, value):
+    # before: 'obstacles: {}' and 'obstacles: 0' planned as if the map had no obstacles (exit 0)
+    d = copy.deepcopy(BASE)
+    d["obstacles"] = value
+    assert _plan(_write(tmp_path, d), tmp_path / "r.json") == 1
+    assert "'obstacles'" in _one_error(capsys) and not (tmp_path / "r.json").exists()
+
+
+@pytest.mark.parametrize("text", ["074", "1_4", "0b111100"])
+def test_integers_yaml_1_1_and_1_2_read_differently_are_an_error(tmp_path, capsys, text):
+    # before: n_measurements: 074 planned with 60 measurements (YAML 1.1 octal)
+    scen = _write(tmp_path, copy.deepcopy(BASE))
+    scen.write_text(scen.read_text().replace(f"n_measurements: {BASE['n_measurements']}", f"n_measurements: {text}"))
+    assert text in scen.read_text()
+    assert _plan(scen, tmp_path / "r.json") == 1
+    err = _one_error(capsys)
+    assert repr(text) in err and "YAML 1.1 and 1.2" in err and "s.yaml" in err
+
+
+def test_a_quoted_number_in_the_graph_or_points_is_an_error(tmp_path, capsys):
+    # before: an edge ['7', 4] was read as [7, 4]
+    d = copy.deepcopy(BASE)
+    d["graph"]["edges"][0] = [str(d["graph"]["edges"][0][0]), d["graph"]["edges"][0][1]]
+    assert _plan(_write(tmp_path, d), tmp_path / "r.json") == 1
+    assert "graph.edges" in _one_error(capsys)
+    d = copy.deepcopy(BASE)
+    d["test_points"][0] = [str(d["test_points"][0][0]), d["test_points"][0][1]]
+    assert _plan(_write(tmp_path, d), tmp_path / "r.json") == 1
+    assert "test_points" in _one_error(capsys)
+
+
+def test_a_departure_beyond_representable_etas_is_a_params_error():
+    from pipeline.stages.params import ParamsError, params_from_dict
+
+    with pytest.raises(ParamsError, match="arctic_plan.departure .* between the years 1900 and 2200"):
+        params_from_dict({"arctic_plan": {"departure": "9999-12-31T23:00:00Z"}})
+    assert params_from_dict({"arctic_plan": {"departure": "2027-07-01T06:00:00Z"}})

@@ -200,8 +200,20 @@ def _short_int(v: int):
     return v if abs(v) < 10**15 else f"<{len(str(abs(v)))}-digit integer>"
 
 
+def _holds_text(v: Any, depth: int = 3) -> bool:
+    """Whether the nested lists ``v`` (at most ``depth`` levels) hold a string anywhere: NumPy
+    would read ``"7"`` as the number 7, where the file most likely says something else."""
+    if isinstance(v, (str, bytes)):
+        return True
+    if depth and isinstance(v, (list, tuple)):
+        return any(_holds_text(q, depth - 1) for q in v)
+    return False
+
+
 def _as_float_array(v: Any, fieldname: str, what: str) -> np.ndarray:
     """``np.asarray(v, float)`` with every failure (wrong shape, text, a 400-digit integer) named."""
+    if _holds_text(v):
+        _fail(fieldname, f"{what} (it holds text, e.g. a quoted number)", v)
     try:
         return np.asarray(v, dtype=float)
     except OverflowError:
@@ -317,12 +329,9 @@ def _graph(spec: Any, obstacles, domain: Domain) -> Graph:
         _fail("graph.edges", "must be a list of [i, j] index pairs", raw)
     if len(raw) > LIMITS["graph_edges"]:
         _fail("graph.edges", f"has {len(raw)} entries; at most {LIMITS['graph_edges']} are allowed")
-    try:
-        e = np.asarray(raw, dtype=float)
-    except OverflowError:
-        _fail("graph.edges", f"indices must be integers in [0, {len(v) - 1}] (an integer too large for a float)")
-    except (TypeError, ValueError):
-        _fail("graph.edges", "must be a list of [i, j] index pairs", raw)
+    if any(isinstance(c, bool) for q in raw if isinstance(q, (list, tuple)) for c in q):
+        _fail("graph.edges", "must hold integer indices, not true/false", raw)
+    e = _as_float_array(raw, "graph.edges", "must be a list of [i, j] index pairs")
     if e.ndim != 2 or e.shape[1] != 2 or e.shape[0] < 1:
         _fail("graph.edges", f"must be a non-empty list of [i, j] index pairs, got shape {e.shape}")
     if not np.all(np.isfinite(e)) or np.any(e != np.round(e)) or np.any(e < 0) or np.any(e >= len(v)):
@@ -510,7 +519,8 @@ def scenario_from_dict(d: Any) -> Scenario:
     if domain.xmin >= domain.xmax or domain.ymin >= domain.ymax:
         _fail("domain", "needs xmin < xmax and ymin < ymax", dom)
     _check_extent(domain)
-    obs_spec = d.get("obstacles", []) or []
+    obs_spec = d.get("obstacles")
+    obs_spec = [] if obs_spec is None else obs_spec
     if not isinstance(obs_spec, list):
         _fail("obstacles", "must be a list", obs_spec)
     if len(obs_spec) > LIMITS["obstacles"]:

@@ -125,10 +125,20 @@ def _refuse_shared_nodes(node) -> None:
                 stack.extend((k, v))
 
 
+#: Integers YAML 1.1 and 1.2 read differently: ``074`` (1.1: octal 60; 1.2: 74), ``1_4`` (1.1: 14;
+#: 1.2: text), ``0b101`` (1.1 only).
+_AMBIGUOUS_INT = re.compile(r"^[-+]?(?:0[0-9_]+|[0-9]+_[0-9_]*|0b[01_]+)$")
+
+
 def _int_or_text(loader, node):
-    """YAML 1.2 integers: ``12:00`` stays the text it looks like (YAML 1.1 reads base 60, 720)."""
+    """YAML 1.2 integers: ``12:00`` stays the text it looks like (YAML 1.1 reads base 60, 720);
+    a form that YAML 1.1 and 1.2 read as different values is an error, never a guess."""
     if ":" in node.value:
         return loader.construct_scalar(node)
+    if _AMBIGUOUS_INT.match(node.value):
+        raise yaml.constructor.ConstructorError(
+            None, None, f"the integer {node.value!r} means different values in YAML 1.1 and 1.2 (leading zero, "
+                        f"underscore or 0b); write it in plain decimal digits", node.start_mark)
     return yaml.SafeLoader.construct_yaml_int(loader, node)
 
 

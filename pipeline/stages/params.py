@@ -141,9 +141,11 @@ class ArcticPlanParams(ParallelStageParams, PlannerStageParams):
         from datetime import datetime
 
         try:
-            datetime.fromisoformat(v.replace("Z", "+00:00"))
+            t = datetime.fromisoformat(v.replace("Z", "+00:00"))
         except ValueError:
             raise ValueError(f"must be an ISO 8601 time such as 2024-08-20T00:00:00Z, got {v!r}") from None
+        if not 1900 <= t.year <= 2200:      # a cruise's ETAs must stay representable dates
+            raise ValueError("must be a time between the years 1900 and 2200")
         return v
 
     @model_validator(mode="after")
