@@ -91,6 +91,11 @@ class PlanningFrame:
                    (b["lat_min"], b["lat_max"], b["lon_min"], b["lon_max"]))
 
 
+#: Largest planning grid (cells) a frame may have: a field of floats is 8 bytes a cell and the
+#: truth, GP and report stages hold several (the default frame has about 8,000).
+MAX_GRID_CELLS = 1_000_000
+
+
 def build_frame(fp: FrameParams) -> PlanningFrame:
     """Planning frame from ``arctic.frame`` params (validated).
 
@@ -111,6 +116,11 @@ def build_frame(fp: FrameParams) -> PlanningFrame:
     poly = tmp.region_polygon()
     x0, y0, x1, y1 = poly.bounds
     rect = (np.floor(x0 / h) * h, np.floor(y0 / h) * h, np.ceil(x1 / h) * h, np.ceil(y1 / h) * h)
+    cells = round((rect[2] - rect[0]) / h) * round((rect[3] - rect[1]) / h)
+    if cells > MAX_GRID_CELLS:
+        raise ArcticError(f"arctic.frame.grid_spacing {h:g} gives a planning grid of {cells:,} cells over the "
+                          f"region; the rule is at most {MAX_GRID_CELLS:,} (every field and stage holds the grid "
+                          f"in memory): a larger spacing or a smaller region")
     return PlanningFrame(fp.crs, scale, tuple(float(v) for v in rect), h, (s, n, w, e))
 
 

@@ -238,3 +238,13 @@ def test_data_dir_precedence(monkeypatch, tmp_path):
     assert data_dir(params_from_dict({"data_dir": str(tmp_path / "top")})) == tmp_path / "top"
     both = {"data_dir": str(tmp_path / "top"), "arctic": {"data_dir": str(tmp_path / "arc")}}
     assert data_dir(params_from_dict(both)) == tmp_path / "arc"
+
+
+def test_a_grid_spacing_too_fine_for_memory_is_a_clear_error():
+    # before: grid_spacing 0.002 built a 131-million-cell grid; arctic_truth then took 8.4 GB
+    from pipeline.arctic.frame import MAX_GRID_CELLS, build_frame
+
+    with pytest.raises(arctic_params_mod.ArcticError, match=r"grid_spacing 0.002 .* cells .* at most"):
+        build_frame(arctic_params_mod.FrameParams(grid_spacing=0.002))
+    xs, ys = build_frame(arctic_params_mod.FrameParams()).grid()
+    assert len(xs) * len(ys) < MAX_GRID_CELLS
