@@ -435,6 +435,10 @@ def latlon_point(frame: PlanningFrame, latlon, name: str) -> np.ndarray:
         raise ArcticError(f"{name} must be [lat, lon] in degrees, got {latlon!r}") from None
     if not (-90 <= lat <= 90 and -180 <= lon <= 180):
         raise ArcticError(f"{name} [lat, lon] = {latlon!r} is out of range")
+    s, n, w, e = frame.bbox
+    if not (s <= lat <= n and w <= lon <= e):
+        raise ArcticError(f"{name} [lat, lon] = {latlon!r} lies outside the planning region (arctic.frame: lat "
+                          f"{s:g}..{n:g}, lon {w:g}..{e:g}); the rule is a point inside it")
     x, y = frame.to_plan([lon], [lat])
     return np.array([float(x[0]), float(y[0])])
 

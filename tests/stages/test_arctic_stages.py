@@ -248,3 +248,16 @@ def test_a_grid_spacing_too_fine_for_memory_is_a_clear_error():
         build_frame(arctic_params_mod.FrameParams(grid_spacing=0.002))
     xs, ys = build_frame(arctic_params_mod.FrameParams()).grid()
     assert len(xs) * len(ys) < MAX_GRID_CELLS
+
+
+def test_a_start_or_goal_outside_the_region_says_so():
+    # before: a goal north of lat_max was reported as "not connected through water"
+    from pipeline.arctic.frame import build_frame
+    from pipeline.arctic.roadmap import latlon_point
+
+    frame = build_frame(arctic_params_mod.FrameParams())
+    with pytest.raises(arctic_params_mod.ArcticError, match=r"roadmap.goal .* outside the planning region .* lat 67..80"):
+        latlon_point(frame, [85.0, -100.0], "roadmap.goal")
+    with pytest.raises(arctic_params_mod.ArcticError, match="outside the planning region"):
+        latlon_point(frame, [72.0, -140.0], "roadmap.start")
+    assert latlon_point(frame, [74.3, -80.0], "roadmap.start").shape == (2,)
