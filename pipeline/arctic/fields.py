@@ -12,7 +12,18 @@ from .params import ArcticError, ImportanceParams
 from .roadmap import land_union
 
 __all__ = ["build_truth", "build_gp_fit", "build_importance", "draw_test_points", "source_points",
-           "objective_nodes"]
+           "objective_nodes", "MAX_BEYOND_DATA_SHARE", "BEYOND_DATA_DIAGONALS"]
+
+#: Largest share of the domain's water cells that the truth may fill from beyond the sea-ice data
+#: (the real files of the default cases need at most 2.0 %: summer and winter 0, april 81 of 4001 cells).
+MAX_BEYOND_DATA_SHARE = 0.25
+
+#: A water cell farther than this many source-cell diagonals from the nearest valid source cell
+#: lies beyond the data (inside a swath gap) even where linear interpolation reaches it.
+BEYOND_DATA_DIAGONALS = 2.0
+
+#: Source cells farther than this (planning units) outside the domain rectangle are not used.
+_PAD = 2.0
 
 
 def source_points(field, frame: PlanningFrame):
@@ -25,12 +36,59 @@ def source_points(field, frame: PlanningFrame):
     return np.column_stack([x, y]), sic[ok]
 
 
+def _near_domain(x: np.ndarray, y: np.ndarray, frame: PlanningFrame) -> np.ndarray:
+    """Whether planning-unit points lie within :data:`_PAD` of the domain rectangle."""
+    x0, y0, x1, y1 = frame.rect
+    return (x > x0 - _PAD) & (x < x1 + _PAD) & (y > y0 - _PAD) & (y < y1 + _PAD)
+
+
+def _axis_step(px: np.ndarray, py: np.ndarray, near: np.ndarray, axis: int) -> float:
+    """Median distance between neighbouring cells along ``axis`` of a 2-D grid, over pairs
+    that are both ``near``; 0 when there is none."""
+    d = np.hypot(np.diff(px, axis=axis), np.diff(py, axis=axis))
+    pair = near[:-1, :] & near[1:, :] if axis == 0 else near[:, :-1] & near[:, 1:]
+    d = d[pair & np.isfinite(d)]
+    return float(np.median(d)) if d.size else 0.0
+
+
+def _cell_diagonal(field, frame: PlanningFrame) -> float:
+    """Typical diagonal of a source-grid cell near the planning domain, in planning units.
+
+    From the median spacing along both axes of the (y, x) grid (valid cells or not), over
+    cells near the domain (:func:`_near_domain`); ``inf`` when there are none.
+    """
+    lat = np.asarray(field["lat"].values, float)
+    lon = np.asarray(field["lon"].values, float)
+    px, py = (np.asarray(c, float).reshape(lat.shape) for c in frame.to_plan(lon.ravel(), lat.ravel()))
+    near = _near_domain(px, py, frame)
+    diagonal = float(np.hypot(_axis_step(px, py, near, 0), _axis_step(px, py, near, 1)))
+    return diagonal if diagonal > 0 else float("inf")
+
+
+def _check_coverage(field, beyond: np.ndarray, water: np.ndarray) -> None:
+    """:class:`ArcticError` when more than :data:`MAX_BEYOND_DATA_SHARE` of the ``water`` cells lie
+    ``beyond`` the sea-ice data (outside its valid cells, or farther than
+    :data:`BEYOND_DATA_DIAGONALS` source-cell diagonals from one): the truth there would be made up."""
+    n, total = int(beyond.sum()), int(water.sum())
+    if total and n > MAX_BEYOND_DATA_SHARE * total:
+        raise ArcticError(
+            f"sea-ice input {field.attrs.get('source') or '(unnamed field)'}: {n} of the {total} water cells "
+            f"of the planning domain ({n / total:.1%}) lie beyond its valid data (outside it, or more than "
+            f"{BEYOND_DATA_DIAGONALS:g} source-cell diagonals from the nearest valid cell) and would be "
+            f"filled in; at most {MAX_BEYOND_DATA_SHARE:.0%} may be (the file covers only part of the "
+            "domain or has a large data gap)")
+
+
 def build_truth(field, frame: PlanningFrame, pieces: list[np.ndarray], reachable=None) -> dict:
     """Regrid the normalised field onto the planning grid (pure).
 
     Linear interpolation (Delaunay) of the valid source cells, then
     nearest-valid fill for water cells the interpolation leaves empty (coast
     and land cells of the source grid). Land (inside the pieces) is NaN.
+    A field that leaves more than :data:`MAX_BEYOND_DATA_SHARE` of the water
+    cells beyond its data (filled by nearest neighbour, or farther than
+    :data:`BEYOND_DATA_DIAGONALS` source-cell diagonals from a valid one) is an
+    :class:`ArcticError`.
     Returns a dict of arrays: ``xs`` (nx,), ``ys`` (ny,), ``sic`` (ny, nx),
     ``water`` / ``reachable`` (ny, nx) bool and ``info``.
     """
@@ -38,9 +96,7 @@ def build_truth(field, frame: PlanningFrame, pieces: list[np.ndarray], reachable
     from scipy.spatial import cKDTree
 
     pts, vals = source_points(field, frame)
-    x0, y0, x1, y1 = frame.rect
-    pad = 2.0
-    near = (pts[:, 0] > x0 - pad) & (pts[:, 0] < x1 + pad) & (pts[:, 1] > y0 - pad) & (pts[:, 1] < y1 + pad)
+    near = _near_domain(pts[:, 0], pts[:, 1], frame)
     pts, vals = pts[near], vals[near]
     land = land_union(pieces)
     inside = shapely.contains_xy(shapely.box(*frame.rect), pts[:, 0], pts[:, 1])
@@ -54,9 +110,11 @@ def build_truth(field, frame: PlanningFrame, pieces: list[np.ndarray], reachable
     if len(pts) >= 3:
         sic[water] = LinearNDInterpolator(pts, vals)(gx[water], gy[water])
     empty = water & ~np.isfinite(sic)
-    if empty.any():
-        _, j = cKDTree(pts).query(np.column_stack([gx[empty], gy[empty]]))
-        sic[empty] = vals[j]
+    dist, j = cKDTree(pts).query(np.column_stack([gx[water], gy[water]]))
+    far = np.zeros_like(water)
+    far[water] = dist > BEYOND_DATA_DIAGONALS * _cell_diagonal(field, frame)
+    _check_coverage(field, empty | far, water)
+    sic[empty] = vals[j[empty[water]]]
     sic = np.clip(sic, 0.0, 1.0)
     info = {"n_source_cells": int(len(pts)), "n_water_cells": int(water.sum()),
             "n_nearest_filled": int(empty.sum()), "mean": float(np.nanmean(sic[water]))}

@@ -56,7 +56,9 @@ __all__ = [
     "resolve_data_dir",
     "resolve_inputs",
     "open_inputs",
+    "check_files_agree",
     "detect_layout",
+    "check_layout",
     "select_variable",
     "decode_concentration",
     "check_plausible",
@@ -179,6 +181,73 @@ def open_inputs(paths: Sequence[Path], chunks: dict | None = None) -> xr.Dataset
         raise IngestError(f"cannot read {paths[0]}{' and others' if len(paths) > 1 else ''}: {exc}") from None
 
 
+def _grid_coordinates(ds: xr.Dataset, var: str) -> dict[str, np.ndarray]:
+    """The values of the coordinates that place ``var``'s cells (lat/lon, x/y and the dimension
+    coordinates of its dims), time-dependent ones excluded."""
+    tdim = _time_dim(ds)
+    names = {n for n in (*_lat_lon_names(ds), *_xy_names(ds)) if n is not None}
+    names |= {d for d in ds[var].dims if d in ds.variables}
+    return {n: np.asarray(ds[n].values) for n in sorted(names, key=str) if tdim not in ds[n].dims}
+
+
+def _same_values(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal shape and values (NaN equal to NaN for floats)."""
+    nan = a.dtype.kind == "f" and b.dtype.kind == "f"
+    return a.shape == b.shape and bool(np.array_equal(a, b, equal_nan=nan))
+
+
+def _difference(a: np.ndarray | None, b: np.ndarray | None) -> str:
+    """How the coordinate values ``b`` of a file differ from the first file's ``a``."""
+    if a is None or b is None:
+        return "this file lacks it" if b is None else "the first file lacks it"
+    if a.shape != b.shape:
+        return f"shape {b.shape} against {a.shape}"
+    if a.dtype.kind in "fiu" and b.dtype.kind in "fiu" and a.size:
+        n = int(np.sum(~((a == b) | (np.isnan(a.astype(float)) & np.isnan(b.astype(float))))))
+        return (f"{n} of {a.size} values differ (this file spans [{np.nanmin(b):g}, {np.nanmax(b):g}], "
+                f"the first [{np.nanmin(a):g}, {np.nanmax(a):g}])")
+    return "other values"
+
+
+def _file_grid(path: Path, variable: str | None) -> tuple[str, dict[str, np.ndarray]]:
+    """The concentration variable of the file ``path`` (:func:`select_variable`) and its
+    :func:`_grid_coordinates`; an :class:`IngestError` that names the file otherwise."""
+    try:
+        ds = xr.open_dataset(path, mask_and_scale=False, decode_times=False)
+    except (OSError, ValueError) as exc:
+        raise IngestError(f"cannot read {path}: {exc}") from None
+    with ds:
+        try:
+            var = select_variable(ds, variable)
+        except IngestError as exc:
+            raise IngestError(f"{path}: {exc} (every file of a multi-file input must hold it)") from None
+        return var, _grid_coordinates(ds, var)
+
+
+def check_files_agree(paths: Sequence[Path], variable: str | None = None) -> str:
+    """The variable that every file of a multi-file input holds on one grid; else an :class:`IngestError`
+    naming the first file that differs.
+
+    ``variable`` (None: the one :func:`select_variable` picks in the first file) must be a data
+    variable of each file (xarray would fill a file without it with NaN, so a "mean over n
+    days" would silently be over fewer), and the coordinates that place its cells
+    (:func:`_grid_coordinates`) must equal the first file's (the files are combined by
+    position, so a file on other longitudes would mix cells far apart).
+    """
+    reference: dict[str, np.ndarray] | None = None
+    for path in paths:
+        variable, coords = _file_grid(path, variable)
+        if reference is None:
+            reference = coords
+            continue
+        for name in sorted(set(reference) | set(coords), key=str):
+            a, b = reference.get(name), coords.get(name)
+            if a is None or b is None or not _same_values(a, b):
+                raise IngestError(f"{path}: coordinate {name!r} differs from the first file's ({paths[0]}): "
+                                  f"{_difference(a, b)}; the files of one input must share one grid")
+    return variable
+
+
 def _coord_name(ds: xr.Dataset, names: Sequence[str], standard_name: str) -> str | None:
     for n in names:
         if n in ds.variables:
@@ -205,21 +274,71 @@ def _xy_names(ds: xr.Dataset) -> tuple[str | None, str | None]:
     return x, y
 
 
+#: What each grid layout needs in the file, in the order :func:`detect_layout` tries them.
+LAYOUT_NEEDS = {
+    "cmip6": "2-D latitude and longitude coordinates",
+    "nsidc": "1-D numeric projected x and y coordinates (x/y, xgrid/ygrid or xc/yc)",
+    "era5": "1-D latitude and longitude coordinates",
+}
+
+
+def _layout_fits(ds: xr.Dataset, layout: str) -> bool:
+    """Whether ``ds`` has the coordinates that ``layout`` reads (:data:`LAYOUT_NEEDS`)."""
+    if layout == "nsidc":
+        return None not in _xy_names(ds)
+    lat, lon = _lat_lon_names(ds)
+    ndim = 2 if layout == "cmip6" else 1
+    return lat is not None and lon is not None and ds[lat].ndim == ndim and ds[lon].ndim == ndim
+
+
+def _coordinates_found(ds: xr.Dataset) -> str:
+    """What latitude/longitude and x/y coordinates ``ds`` has, for an error message."""
+    found = [f"{n!r} ({ds[n].ndim}-D)" for n in (*_lat_lon_names(ds), *_xy_names(ds)) if n is not None]
+    return f"the file has {', '.join(found)}" if found else "the file has no latitude/longitude or x/y coordinate"
+
+
 def detect_layout(ds: xr.Dataset) -> str:
     """Grid family of ``ds``: ``"cmip6"`` (2-D lat/lon), ``"nsidc"`` (projected x/y) or ``"era5"``."""
-    lat, lon = _lat_lon_names(ds)
-    if lat is not None and lon is not None and ds[lat].ndim == 2 and ds[lon].ndim == 2:
-        return "cmip6"
-    x, y = _xy_names(ds)
-    if x is not None and y is not None:
-        return "nsidc"
-    if lat is not None and lon is not None and ds[lat].ndim == 1 and ds[lon].ndim == 1:
-        return "era5"
+    for layout in LAYOUT_NEEDS:
+        if _layout_fits(ds, layout):
+            return layout
     raise IngestError(
         "cannot detect the grid layout: expected 1-D latitude/longitude (ERA5), "
         "projected x/y or xgrid/ygrid (NSIDC) or 2-D latitude/longitude (CMIP6); "
         f"variables are {sorted(ds.variables)}"
     )
+
+
+def _layout_dims(ds: xr.Dataset, layout: str) -> tuple[str, str]:
+    """The (y, x) dimensions that ``layout``'s coordinates lie on."""
+    if layout == "nsidc":
+        xn, yn = _xy_names(ds)
+        return ds[yn].dims[0], ds[xn].dims[0]
+    latn, lonn = _lat_lon_names(ds)
+    return (ds[latn].dims[0], ds[lonn].dims[0]) if layout == "era5" else tuple(ds[latn].dims)
+
+
+def check_layout(ds: xr.Dataset, layout: str, var: str, source: str) -> tuple[str, str]:
+    """The (y, x) dimensions of ``var`` under ``layout``; :class:`IngestError` when the file lacks
+    what ``layout`` needs (an explicit ``layout`` that does not match the file) or ``var`` does
+    not lie on the layout's coordinates."""
+    if layout not in LAYOUT_NEEDS:
+        raise IngestError(f"layout must be 'era5', 'nsidc' or 'cmip6', got {layout!r}")
+    if not _layout_fits(ds, layout):
+        try:
+            hint = f"; the file looks like layout {detect_layout(ds)!r} (leave layout unset to detect it)"
+        except IngestError:
+            hint = ""
+        raise IngestError(f"{source}: layout {layout!r} needs {LAYOUT_NEEDS[layout]}, but "
+                          f"{_coordinates_found(ds)}{hint}")
+    dims = _layout_dims(ds, layout)
+    if dims[0] == dims[1]:
+        raise IngestError(f"{source}: the coordinates of layout {layout!r} share the one dimension {dims[0]!r} "
+                          "(an unstructured mesh?); only regular or curvilinear (y, x) grids can be read")
+    if not set(dims) <= set(ds[var].dims):
+        raise IngestError(f"{source}: variable {var!r} has dimensions {tuple(ds[var].dims)}, but the "
+                          f"coordinates of layout {layout!r} lie on {dims}")
+    return dims
 
 
 def select_variable(ds: xr.Dataset, variable: str | None = None) -> str:
@@ -492,23 +611,76 @@ def _select_times(ds: xr.Dataset, tdim: str | None, spec, source: str) -> tuple[
 
 # --------------------------------------------------------------------------- reading
 
-def _grid_crs(ds: xr.Dataset, var: str):
-    """pyproj CRS of a projected variable from its ``grid_mapping`` (default EPSG:3411)."""
+#: ``grid_mapping`` attributes that hold a whole CRS (a PROJ string or WKT), in order of preference.
+_CRS_TEXT_KEYS = ("proj4text", "crs_wkt", "spatial_ref")
+
+#: CRS of a projected file that carries no grid-mapping information at all (NSIDC polar stereographic).
+DEFAULT_PROJECTED_CRS = "EPSG:3411"
+
+
+def _grid_mapping_name(ds: xr.Dataset, var: str, source: str) -> str | None:
+    """Name of the CF grid-mapping variable of ``var``; None when the file carries none.
+
+    The variable's ``grid_mapping`` attribute, else the one variable of the file with a
+    ``grid_mapping_name`` attribute. A ``grid_mapping`` that names no variable, or several
+    candidate variables, is an :class:`IngestError`.
+    """
+    gm = ds[var].attrs.get("grid_mapping")
+    if gm:
+        if str(gm) not in ds.variables:
+            raise IngestError(f"{source}: variable {var!r}: attribute 'grid_mapping' = {gm!r} names no "
+                              "variable of the file (its CRS is unknown)")
+        return str(gm)
+    found = [str(n) for n, v in ds.variables.items() if v.attrs.get("grid_mapping_name")]
+    if len(found) > 1:
+        raise IngestError(f"{source}: variable {var!r} has no 'grid_mapping' attribute and the file has "
+                          f"several grid-mapping variables {found}: set 'grid_mapping' to say which one applies")
+    return found[0] if found else None
+
+
+def _crs_from_attrs(attrs: dict):
+    """The CRS that grid-mapping attributes define, and why the other encodings failed.
+
+    Tried in order: ``proj4text``, ``crs_wkt``, ``spatial_ref``, an EPSG code in ``srid``,
+    then the CF parameters (``grid_mapping_name`` etc., :meth:`pyproj.CRS.from_cf`).
+    Returns ``(crs or None, [reasons])``.
+    """
     import pyproj
 
-    gm = ds[var].attrs.get("grid_mapping")
-    a = ds[gm].attrs if gm and gm in ds.variables else {}
-    for key in ("proj4text", "crs_wkt", "spatial_ref"):
-        if a.get(key):
-            try:
-                return pyproj.CRS.from_user_input(a[key])
-            except pyproj.exceptions.CRSError:
-                pass
-    srid = str(a.get("srid", ""))
-    m = re.search(r"EPSG::?(\d+)", srid)
+    tries = [(k, pyproj.CRS.from_user_input, attrs[k]) for k in _CRS_TEXT_KEYS if attrs.get(k)]
+    m = re.search(r"EPSG::?(\d+)", str(attrs.get("srid", "")))
     if m:
-        return pyproj.CRS.from_epsg(int(m.group(1)))
-    return pyproj.CRS.from_epsg(3411)
+        tries.append(("srid", pyproj.CRS.from_epsg, int(m.group(1))))
+    if attrs.get("grid_mapping_name"):
+        tries.append(("CF grid_mapping_name parameters", pyproj.CRS.from_cf, attrs))
+    reasons = []
+    for key, make, arg in tries:
+        try:
+            return make(arg), reasons
+        except (pyproj.exceptions.CRSError, KeyError, ValueError, TypeError) as exc:
+            reasons.append(f"{key}: {type(exc).__name__}: {exc}")
+    return None, reasons
+
+
+def _grid_crs(ds: xr.Dataset, var: str, source: str):
+    """pyproj CRS of a projected variable from its CF grid mapping.
+
+    EPSG:3411 (:data:`DEFAULT_PROJECTED_CRS`) only when the file carries no grid-mapping
+    information at all; a grid-mapping variable that defines no usable CRS is an
+    :class:`IngestError` naming the file and that variable.
+    """
+    import pyproj
+
+    gm = _grid_mapping_name(ds, var, source)
+    if gm is None:
+        return pyproj.CRS.from_user_input(DEFAULT_PROJECTED_CRS)
+    crs, reasons = _crs_from_attrs(dict(ds[gm].attrs))
+    if crs is None:
+        why = "; ".join(r[:200] for r in reasons) or (
+            "it has none of 'proj4text', 'crs_wkt', 'spatial_ref', 'srid' (EPSG) or 'grid_mapping_name'")
+        raise IngestError(f"{source}: grid_mapping variable {gm!r} of {var!r} does not define a CRS ({why}); "
+                          "the cells cannot be placed")
+    return crs
 
 
 def _metres(v: xr.DataArray) -> np.ndarray:
@@ -553,16 +725,20 @@ def read_sea_ice(
     (recorded in ``time_reduction``). ``region`` (lat_min, lat_max, lon_min, lon_max),
     when given, must hold at least one valid cell. Implausible files (units against
     the value range, latitude outside [-90, 90] or swapped with longitude, a zero
-    scale factor, an empty time axis) raise :class:`IngestError` too.
+    scale factor, an empty time axis) raise :class:`IngestError` too, as do a
+    ``layout`` the file does not fit (:func:`check_layout`), a projected grid whose
+    grid mapping defines no CRS, and files of a multi-file input that lack the
+    variable or lie on other coordinates (:func:`check_files_agree`).
     """
     paths = resolve_inputs(input, data_dir)
     source = paths[0].name if len(paths) == 1 else f"{len(paths)} files ({paths[0].name} ..)"
+    if len(paths) > 1:
+        variable = check_files_agree(paths, variable)
     ds = open_inputs(paths, chunks)
     try:
         lay = layout or detect_layout(ds)
-        if lay not in ("era5", "nsidc", "cmip6"):
-            raise IngestError(f"layout must be 'era5', 'nsidc' or 'cmip6', got {lay!r}")
         var = select_variable(ds, variable)
+        ydim, xdim = check_layout(ds, lay, var, source)
         raw = ds[var]
         tdim = _time_dim(ds) if _time_dim(ds) in raw.dims else None
         idx, label = _select_times(ds, tdim, date, source)
@@ -576,8 +752,7 @@ def read_sea_ice(
         attrs: dict = {}
         if lay == "nsidc":
             xn, yn = _xy_names(ds)
-            ydim, xdim = ds[yn].dims[0], ds[xn].dims[0]
-            crs = _grid_crs(ds, var)
+            crs = _grid_crs(ds, var, source)
             import pyproj
 
             x, y = _metres(ds[xn]), _metres(ds[yn])
@@ -594,14 +769,8 @@ def read_sea_ice(
             latn, lonn = _lat_lon_names(ds)
             _check_coordinates(ds, latn, lonn, source)
             if lay == "era5":
-                if ds[latn].ndim != 1 or ds[lonn].ndim != 1:
-                    raise IngestError("layout 'era5' needs 1-D latitude and longitude")
-                ydim, xdim = ds[latn].dims[0], ds[lonn].dims[0]
                 lon, lat = np.meshgrid(np.asarray(ds[lonn].values, float), np.asarray(ds[latn].values, float))
             else:
-                if ds[latn].ndim != 2:
-                    raise IngestError("layout 'cmip6' needs 2-D latitude and longitude")
-                ydim, xdim = ds[latn].dims
                 lat = np.asarray(ds[latn].values, float)
                 lon = np.asarray(ds[lonn].values, float)
             valid_ll = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90) & (np.abs(lon) <= 720)
