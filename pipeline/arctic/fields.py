@@ -22,6 +22,10 @@ MAX_BEYOND_DATA_SHARE = 0.25
 #: lies beyond the data (inside a swath gap) even where linear interpolation reaches it.
 BEYOND_DATA_DIAGONALS = 2.0
 
+#: Smallest standard deviation of the concentration over the region's ocean cells that the GP is
+#: fitted to (a constant field has no length scale; the default cases have 0.06 to 0.37).
+MIN_FIELD_STD = 1e-3
+
 #: Source cells farther than this (planning units) outside the domain rectangle are not used.
 _PAD = 2.0
 
@@ -138,6 +142,13 @@ def build_gp_fit(field, frame: PlanningFrame, pieces: list[np.ndarray], n_points
         raise ArcticError(f"only {len(pts)} valid ocean cells in the region; cannot fit the GP (all masked?)")
     if n_points < 10:
         raise ArcticError(f"arctic.gp.n_points must be >= 10, got {n_points}")
+    spread = float(np.std(vals))
+    if spread < MIN_FIELD_STD:
+        raise ArcticError(
+            f"sea-ice input {field.attrs.get('source') or '(unnamed field)'}: the concentration is constant over "
+            f"the {len(pts)} ocean cells of the region (mean {float(np.mean(vals)):.3f}, standard deviation "
+            f"{spread:.2g}); a GP cannot be fitted to it and no route would learn anything (the rule is a "
+            f"standard deviation of at least {MIN_FIELD_STD:g})")
     rng = np.random.default_rng(seed)
     idx = np.sort(rng.choice(len(pts), size=min(n_points, len(pts)), replace=False))
     t0 = time.perf_counter()
@@ -204,8 +215,19 @@ def build_importance(frame: PlanningFrame, free: np.ndarray, ip: ImportanceParam
         if lat.shape != val.shape:
             raise ArcticError(f"importance raster {var!r} shape {val.shape} does not match its lat/lon {lat.shape}")
         ok = np.isfinite(val) & np.isfinite(lat) & np.isfinite(lon)
+        where = f"importance raster {ip.raster} (arctic.importance.raster), variable {var!r}"
+        if ok.sum() < 3:
+            raise ArcticError(f"{where}: {int(ok.sum())} valid cells; the rule is at least 3 cells with finite "
+                              f"values and coordinates, not all on one line")
         px, py = frame.to_plan(lon[ok], lat[ok])
-        imp = LinearNDInterpolator(np.column_stack([px, py]), val[ok], fill_value=0.0)(gx, gy)
+        from scipy.spatial import QhullError
+
+        try:
+            interp = LinearNDInterpolator(np.column_stack([px, py]), val[ok], fill_value=0.0)
+        except QhullError:
+            raise ArcticError(f"{where}: its {int(ok.sum())} valid cells lie on one line; the rule is cells "
+                              f"spanning an area") from None
+        imp = interp(gx, gy)
         source = "raster"
     else:
         imp = _gaussian_bumps(frame, gx, gy, ip.points, ip.floor)

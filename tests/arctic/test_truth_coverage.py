@@ -65,3 +65,31 @@ def test_large_gap_inside_the_data_is_refused(monkeypatch):
     monkeypatch.setattr(fields, "MAX_BEYOND_DATA_SHARE", 1.0)
     info = fields.build_truth(field, FRAME, [])["info"]
     assert info["n_nearest_filled"] < 0.05 * info["n_water_cells"]   # the fill count alone misses the gap
+
+
+def test_a_constant_field_is_refused_before_the_gp_fit():
+    # before: the fit ran to its bounds (l = 10,000 km) with warnings and the scenario went on
+    with pytest.raises(ArcticError, match=r"partial.nc: the concentration is constant .* standard deviation"):
+        fields.build_gp_fit(_field(), FRAME, [], 50, 0, 0)
+    varied = _field()
+    varied["sic"] = varied.sic + 0.3 * np.sin(varied.lat.values / 2.0) * np.cos(varied.lon.values / 5.0)
+    fit = fields.build_gp_fit(varied, FRAME, [], 50, 0, 0)
+    assert fit["lengthscale"] > 0 and fit["n_ocean_cells"] > 50
+
+
+def test_an_importance_raster_with_too_few_cells_is_named():
+    # before: "internal error: ValueError: No points given" / "QhullError" (exit 4)
+    from pipeline.arctic.params import ImportanceParams
+
+    xs, ys = FRAME.grid()
+    free = np.ones((len(ys), len(xs)), bool)
+    lat, lon = np.arange(80.0, 60.0, -0.5), np.arange(-140.0, -50.0, 0.5)
+    ip = ImportanceParams(raster="imp.nc")
+    for val, rule in ((np.full((lat.size, lon.size), np.nan), "0 valid cells"),
+                      (None, "2 valid cells")):
+        if val is None:
+            val = np.full((lat.size, lon.size), np.nan)
+            val[20, 80:82] = 1.0
+        r = xr.Dataset({"imp": (("lat", "lon"), val)}, coords={"lat": lat, "lon": lon})
+        with pytest.raises(ArcticError, match=f"imp.nc .*arctic.importance.raster.*{rule}"):
+            fields.build_importance(FRAME, free, ip, r)
