@@ -461,3 +461,10 @@ def test_a_departure_beyond_representable_etas_is_a_params_error():
     with pytest.raises(ParamsError, match="arctic_plan.departure .* between the years 1900 and 2200"):
         params_from_dict({"arctic_plan": {"departure": "9999-12-31T23:00:00Z"}})
     assert params_from_dict({"arctic_plan": {"departure": "2027-07-01T06:00:00Z"}})
+
+
+def test_a_route_json_nested_too_deeply_names_the_file(tmp_path):
+    p = tmp_path / "deep.json"
+    p.write_text("[" * 100000 + "]" * 100000)
+    with pytest.raises(ValueError, match="deep.json nests arrays or objects too deeply"):
+        read_json(p, "route file")

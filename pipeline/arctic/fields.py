@@ -112,7 +112,12 @@ def build_truth(field, frame: PlanningFrame, pieces: list[np.ndarray], reachable
     reach = shapely.contains_xy(reachable, gx, gy) if reachable is not None else water.copy()
     sic = np.full(gx.shape, np.nan)
     if len(pts) >= 3:
-        sic[water] = LinearNDInterpolator(pts, vals)(gx[water], gy[water])
+        from scipy.spatial import QhullError
+
+        try:
+            sic[water] = LinearNDInterpolator(pts, vals)(gx[water], gy[water])
+        except QhullError:              # the valid cells lie on one line: nothing to interpolate,
+            pass                        # so every water cell lies beyond the data (refused below)
     empty = water & ~np.isfinite(sic)
     dist, j = cKDTree(pts).query(np.column_stack([gx[water], gy[water]]))
     far = np.zeros_like(water)

@@ -188,7 +188,10 @@ def read_json(path: str | Path, what: str = "file", max_bytes: int = MAX_TEXT_BY
     (the verifier's checks fail on them) and exported (export recomputes what it certifies).
     """
     text = read_input_bytes(path, what, max_bytes).decode("utf-8")
-    return json.loads(text, parse_constant=_no_constant) if strict else json.loads(text)
+    try:
+        return json.loads(text, parse_constant=_no_constant) if strict else json.loads(text)
+    except RecursionError:
+        raise ValueError(f"{what} {path} nests arrays or objects too deeply to read") from None
 
 
 def write_netcdf(ds, path: str | Path, encoding: dict | None = None) -> None:

@@ -93,3 +93,11 @@ def test_an_importance_raster_with_too_few_cells_is_named():
         r = xr.Dataset({"imp": (("lat", "lon"), val)}, coords={"lat": lat, "lon": lon})
         with pytest.raises(ArcticError, match=f"imp.nc .*arctic.importance.raster.*{rule}"):
             fields.build_importance(FRAME, free, ip, r)
+
+
+def test_valid_cells_on_one_line_are_refused_as_beyond_the_data():
+    # before: a file of a single longitude ended in "QhullError: Initial simplex is flat" (exit 4)
+    x0, y0, x1, y1 = FRAME.rect
+    field = _field(keep=lambda x, y: np.abs(x - 0.5 * (x0 + x1)) < 0.1, source="one_line.nc")
+    with pytest.raises(ArcticError, match=r"one_line.nc: .* lie beyond its valid data"):
+        fields.build_truth(field, FRAME, [])
