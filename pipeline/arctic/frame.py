@@ -96,6 +96,27 @@ class PlanningFrame:
 MAX_GRID_CELLS = 1_000_000
 
 
+#: Largest deviation of the CRS's scale from 1 over the region: planning distances (budgets,
+#: route lengths in km) are projected metres, so a CRS that stretches them misstates every
+#: length (Web Mercator is off by a factor of 3 to 6 at 67-80 N; EPSG:3413 by 2.3%).
+MAX_SCALE_DISTORTION = 0.1
+
+
+def _check_scale_distortion(crs, fp: FrameParams) -> None:
+    """:class:`ArcticError` when the projection's meridional or parallel scale over the region (a
+    5 x 5 lat/lon grid) deviates from 1 by more than :data:`MAX_SCALE_DISTORTION`."""
+    import pyproj
+
+    lat, lon = np.meshgrid(np.linspace(fp.lat_min, fp.lat_max, 5), np.linspace(fp.lon_min, fp.lon_max, 5))
+    f = pyproj.Proj(crs).get_factors(lon.ravel(), lat.ravel())
+    dev = float(np.nanmax(np.abs(np.concatenate([f.meridional_scale, f.parallel_scale]) - 1.0)))
+    if not dev <= MAX_SCALE_DISTORTION:
+        raise ArcticError(f"arctic.frame.crs {fp.crs!r} stretches distances by up to {100 * dev:.0f}% over the "
+                          f"region, so budgets and route lengths in km would be wrong; the rule is a scale within "
+                          f"{100 * MAX_SCALE_DISTORTION:.0f}% of true (e.g. polar stereographic EPSG:3413 or "
+                          f"Lambert azimuthal equal-area EPSG:3573)")
+
+
 def build_frame(fp: FrameParams) -> PlanningFrame:
     """Planning frame from ``arctic.frame`` params (validated).
 
@@ -112,6 +133,7 @@ def build_frame(fp: FrameParams) -> PlanningFrame:
         raise ArcticError(f"arctic.frame.crs {fp.crs!r} is not a CRS: {exc}") from None
     if not crs.is_projected:
         raise ArcticError(f"arctic.frame.crs {fp.crs!r} must be a projected (metric) CRS")
+    _check_scale_distortion(crs, fp)
     tmp = PlanningFrame(fp.crs, scale, (0, 0, 1, 1), h, (s, n, w, e))
     poly = tmp.region_polygon()
     x0, y0, x1, y1 = poly.bounds

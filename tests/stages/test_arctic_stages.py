@@ -261,3 +261,12 @@ def test_a_start_or_goal_outside_the_region_says_so():
     with pytest.raises(arctic_params_mod.ArcticError, match="outside the planning region"):
         latlon_point(frame, [72.0, -140.0], "roadmap.start")
     assert latlon_point(frame, [74.3, -80.0], "roadmap.start").shape == (2,)
+
+
+def test_a_frame_crs_that_stretches_distances_is_refused():
+    # before: EPSG:3857 was accepted as a metric frame; at 75 N one planning unit was ~26 km, not 100 km
+    from pipeline.arctic.frame import build_frame
+
+    with pytest.raises(arctic_params_mod.ArcticError, match=r"EPSG:3857' stretches distances by up to \d+%"):
+        build_frame(arctic_params_mod.FrameParams(crs="EPSG:3857"))
+    build_frame(arctic_params_mod.FrameParams(crs="EPSG:3411"))
