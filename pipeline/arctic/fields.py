@@ -70,7 +70,7 @@ def _cell_diagonal(field, frame: PlanningFrame) -> float:
 
 
 def _check_coverage(field, beyond: np.ndarray, water: np.ndarray) -> None:
-    """:class:`ArcticError` when more than :data:`MAX_BEYOND_DATA_SHARE` of the ``water`` cells lie
+    """:class:`~pipeline.arctic.params.ArcticError` when more than :data:`MAX_BEYOND_DATA_SHARE` of the ``water`` cells lie
     ``beyond`` the sea-ice data (outside its valid cells, or farther than
     :data:`BEYOND_DATA_DIAGONALS` source-cell diagonals from one): the truth there would be made up."""
     n, total = int(beyond.sum()), int(water.sum())
@@ -92,7 +92,7 @@ def build_truth(field, frame: PlanningFrame, pieces: list[np.ndarray], reachable
     A field that leaves more than :data:`MAX_BEYOND_DATA_SHARE` of the water
     cells beyond its data (filled by nearest neighbour, or farther than
     :data:`BEYOND_DATA_DIAGONALS` source-cell diagonals from a valid one) is an
-    :class:`ArcticError`.
+    :class:`~pipeline.arctic.params.ArcticError`.
     Returns a dict of arrays: ``xs`` (nx,), ``ys`` (ny,), ``sic`` (ny, nx),
     ``water`` / ``reachable`` (ny, nx) bool and ``info``.
     """

@@ -103,7 +103,7 @@ MAX_SCALE_DISTORTION = 0.1
 
 
 def _check_scale_distortion(crs, fp: FrameParams) -> None:
-    """:class:`ArcticError` when the projection's meridional or parallel scale over the region (a
+    """:class:`~pipeline.arctic.params.ArcticError` when the projection's meridional or parallel scale over the region (a
     5 x 5 lat/lon grid) deviates from 1 by more than :data:`MAX_SCALE_DISTORTION`."""
     import pyproj
 

@@ -231,7 +231,7 @@ def check_files_agree(paths: Sequence[Path], variable: str | None = None) -> str
     ``variable`` (None: the one :func:`select_variable` picks in the first file) must be a data
     variable of each file (xarray would fill a file without it with NaN, so a "mean over n
     days" would silently be over fewer), and the coordinates that place its cells
-    (:func:`_grid_coordinates`) must equal the first file's (the files are combined by
+    (``_grid_coordinates``) must equal the first file's (the files are combined by
     position, so a file on other longitudes would mix cells far apart).
     """
     reference: dict[str, np.ndarray] | None = None

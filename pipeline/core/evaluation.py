@@ -27,6 +27,7 @@ __all__ = [
     "objective",
     "verify_route",
     "load_land",
+    "LandFileError",
     "land_crossing",
     "LAND_META_KEY",
     "LENGTH_RTOL",
