@@ -27,6 +27,7 @@ __all__ = [
     "objective",
     "verify_route",
     "load_land",
+    "scenario_land",
     "LandFileError",
     "land_crossing",
     "LAND_META_KEY",
@@ -130,6 +131,16 @@ def load_land(path, units: str = "planning", crs: str | None = None, scale: floa
                 f"domain x {domain.xmin:g}..{domain.xmax:g}, y {domain.ymin:g}..{domain.ymax:g}; the rule is land "
                 f"in the scenario's planning units ('planning') or in lon/lat degrees ('lonlat')")
     return out
+
+
+def scenario_land(scenario: Scenario):
+    """:func:`load_land` of the file ``scenario.meta["land_geojson"]`` in its units, crs, scale and
+    domain (the scenario's reading of its land); ``None`` when it names none."""
+    land_file = (scenario.meta or {}).get(LAND_META_KEY)
+    if not land_file:
+        return None
+    return load_land(land_file, str(scenario.meta.get("land_geojson_units", "planning")), scenario.crs,
+                     scenario.scale, scenario.domain)
 
 
 def land_crossing(path: np.ndarray, land, tol: float = 1e-6) -> dict:
@@ -323,8 +334,7 @@ def _verify(scenario: Scenario, route: dict, tol: float, land=None) -> dict:
     land_file = (scenario.meta or {}).get(LAND_META_KEY)
     if land is None and land_file:
         try:
-            land = load_land(land_file, str(scenario.meta.get("land_geojson_units", "planning")),
-                             scenario.crs, scenario.scale, scenario.domain)
+            land = scenario_land(scenario)
         except LandFileError as exc:
             checks["land"] = {"ok": False, "error": str(exc)}
         except (OSError, ValueError, KeyError) as exc:

@@ -58,9 +58,9 @@ def _load(path: str, mtime: float, variable: str, water: str | None, unknown: st
             xs, ys = ds["x"].values.astype(float).reshape(-1), ds["y"].values.astype(float).reshape(-1)
             w = _grid(ds, water, path).astype(bool) if water and water in ds else np.isfinite(sic)
             u = _grid(ds, unknown, path).astype(bool) if unknown and unknown in ds else np.zeros(sic.shape, bool)
+    except IceCheckError:
+        raise
     except (OSError, KeyError, ValueError) as exc:
-        if isinstance(exc, IceCheckError):
-            raise
         raise IceCheckError(f"ice raster {path}: cannot read {variable!r} with x/y coordinates ({exc})") from None
     for axis, c in (("x", xs), ("y", ys)):
         d = np.diff(c)

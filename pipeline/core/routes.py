@@ -88,8 +88,8 @@ def segment_counts(route: dict) -> dict | None:
     refinement stage, e.g. a baseline's).
 
     ``n``: segments of its graph path; ``curved``: those refined into curves in the route held
-    (from its status ``refined``/``coupled``/``polished`` = all, ``..._k_of_n`` = k,
-    ``graph_fallback`` = none); ``no_slack``: those to which the allocation gave no budget beyond
+    (the refinement record's ``n_refined``, which the coupled sweeps update; all after the joint
+    polish, none when a graph route was kept); ``no_slack``: those to which the allocation gave no budget beyond
     their edge (straight by design); ``allocated``: the allocation's sum of segment budgets
     (planning units); ``redistribution_rounds`` run and ``redistribution_kept`` (those that
     lowered J).
@@ -100,15 +100,7 @@ def segment_counts(route: dict) -> dict | None:
         return None
     n = int(ref["n_segments"])
     status = str(route.get("status", ""))
-    tail = status.rsplit("_", 3)
-    if status == "graph_fallback":
-        curved = 0
-    elif len(tail) == 4 and tail[2] == "of" and tail[1].isdigit():
-        curved = int(tail[1])
-    elif status in ("refined", "coupled", "polished"):
-        curved = n
-    else:
-        curved = int(ref.get("n_refined", 0))
+    curved = 0 if status == "graph_fallback" else n if status == "polished" else int(ref.get("n_refined", 0))
     no_slack = sum(1 for why in (ref.get("fallbacks") or {}).values() if why == "no_slack")
     rounds = stages.get("redistribution") or []
     return {"n": n, "curved": curved, "no_slack": int(no_slack),

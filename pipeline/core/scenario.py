@@ -622,15 +622,14 @@ def _check_land_file(scenario: Scenario, path: Path) -> None:
     """The land file a scenario names, read once here (the verifier reuses it): malformed, without
     polygons or far from the domain in its units is a :class:`ScenarioError`; a missing file is left
     to the verifier's land check, which then rejects every route (docs/validation.md)."""
-    from .evaluation import LAND_META_KEY, LandFileError, load_land
+    from .evaluation import LAND_META_KEY, LandFileError, scenario_land
     from .paths import project_path
 
     land = (scenario.meta or {}).get(LAND_META_KEY)
     if not land or not project_path(land).is_file():
         return
     try:
-        load_land(land, str(scenario.meta.get("land_geojson_units", "planning")), scenario.crs, scenario.scale,
-                  scenario.domain)
+        scenario_land(scenario)
     except LandFileError as exc:
         raise ScenarioError(f"scenario file {path}: {exc}") from None
 

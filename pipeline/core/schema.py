@@ -183,14 +183,13 @@ MAX_YAML_DEPTH = 1000
 
 
 def _check_depth(text: str) -> None:
-    """:class:`RecursionError` ("input nested too deeply" at the CLI) when ``text`` nests
-    collections deeper than :data:`MAX_YAML_DEPTH`. libyaml's event parser keeps its own stack,
-    so streaming the events is safe where composing is not."""
+    """:class:`RecursionError` when ``text`` nests collections deeper than :data:`MAX_YAML_DEPTH`
+    (:func:`load_yaml` names the file). libyaml's event parser keeps its own stack, so
+    streaming the events is safe where composing is not."""
     if len(text) <= MAX_YAML_DEPTH:
         return                              # too short to nest that deep: skip the event pass
-    loader = _CLoader if _CNumberSafeLoader is not None else yaml.SafeLoader
     depth = 0
-    for ev in yaml.parse(text, Loader=loader):
+    for ev in yaml.parse(text, Loader=_CLoader or yaml.SafeLoader):
         if isinstance(ev, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
             depth += 1
             if depth > MAX_YAML_DEPTH:

@@ -233,11 +233,10 @@ def _budget_use_sentences(res: dict) -> list[str]:
                 text += f"; the allocation handed out {seg['allocated'] * km:.0f} km, and the curves end shorter"
             if m == "hierarchical" and seg.get("redistribution_rounds"):
                 text += (f"; the redistribution, which hands what is left to the curved segments, kept "
-                         f"{seg['redistribution_kept']} of its {seg['redistribution_rounds']} rounds (a round is "
-                         f"kept only when J drops: with a fixed count of measurements a longer route spreads "
-                         f"them thinner)" if st == "paper" else
-                         f"; the redistribution, which hands what is left to the curved segments, kept "
                          f"{seg['redistribution_kept']} of its {seg['redistribution_rounds']} rounds")
+                if st == "paper":
+                    text += (" (a round is kept only when J drops: with a fixed count of measurements a longer "
+                             "route spreads them thinner)")
             out.append(text + ".")
     return out
 
