@@ -18,7 +18,8 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 from .errors import PipelineError
 
 __all__ = ["Graph", "GraphError", "adjacency", "neighbours", "snap_to_vertex", "shortest_path_lengths",
-           "shortest_path", "path_length", "components", "delaunay_graph", "check_graph", "check_vertex"]
+           "shortest_path", "path_length", "components", "delaunay_graph", "check_graph", "check_vertex",
+           "round_trip_graph", "route_distance"]
 
 
 class GraphError(PipelineError, ValueError):
@@ -158,6 +159,38 @@ def shortest_path(graph: Graph, s: int, t: int) -> list[int]:
     while path[-1] != s:
         path.append(int(pred[path[-1]]))
     return path[::-1]
+
+
+def round_trip_graph(graph: Graph, s: int) -> Graph:
+    """``graph`` with a twin of vertex ``s`` appended (index n), for round trips.
+
+    The twin sits at ``s``'s coordinates and copies ``s``'s edges (self-loops
+    dropped), with no edge between ``s`` and its twin. A simple path from ``s``
+    to the twin is a closed route from ``s`` back to ``s``: a simple cycle through
+    ``s``, or out and back along one edge (``s, v, twin``). Mapping the twin's
+    index back to ``s`` gives the route's vertex path.
+    """
+    v, e, _ = check_graph(graph)
+    s = check_vertex(graph, s, "s")
+    n = v.shape[0]
+    incident = e[(e[:, 0] == s) ^ (e[:, 1] == s)]
+    other = np.where(incident[:, 0] == s, incident[:, 1], incident[:, 0])
+    twin_edges = np.column_stack([other, np.full(other.shape, n)]).astype(int)
+    return Graph(np.vstack([v, v[s]]), np.vstack([e, twin_edges]).astype(int))
+
+
+def route_distance(graph: Graph, s: int, t: int) -> float:
+    """Shortest length of a route from ``s`` to ``t`` on ``graph`` (planning units; inf if none).
+
+    For ``s != t`` the shortest-path distance; for a round trip (``s == t``) the
+    shortest closed route that leaves ``s``: out and back along its shortest edge.
+    """
+    s = check_vertex(graph, s, "s")
+    t = check_vertex(graph, t, "t")
+    if s != t:
+        return float(shortest_path_lengths(graph, s)[t])
+    row = adjacency(graph)[[s], :]
+    return 2.0 * float(row.data.min()) if row.nnz else math.inf
 
 
 def delaunay_graph(vertices: np.ndarray) -> Graph:

@@ -18,7 +18,8 @@ def budget_label(b: float) -> str:
 
 
 def shortest_path_length(scenario: Scenario) -> float:
-    """Length of the shortest start-goal path on the scenario's roadmap (planning units).
+    """Length of the shortest start-goal path on the scenario's roadmap (planning units;
+    for a round trip the shortest closed route, out and back along the start's shortest edge).
 
     Without a roadmap, or when start/goal are not roadmap vertices, the
     straight-line distance (a lower bound of any route).
@@ -27,7 +28,7 @@ def shortest_path_length(scenario: Scenario) -> float:
     g = scenario.graph
     if g is None:
         return straight
-    from ..core.graph import GraphError, shortest_path_lengths, snap_to_vertex
+    from ..core.graph import GraphError, route_distance, snap_to_vertex
 
     v = np.asarray(g.vertices, float)
     tol = 1e-9 * max(1.0, float(np.abs(v).max()))
@@ -35,7 +36,7 @@ def shortest_path_length(scenario: Scenario) -> float:
         si, gi = snap_to_vertex(v, scenario.start, tol), snap_to_vertex(v, scenario.goal, tol)
     except GraphError:
         return straight
-    dist = float(shortest_path_lengths(g, si)[gi])
+    dist = route_distance(g, si, gi)
     return dist if np.isfinite(dist) else straight
 
 

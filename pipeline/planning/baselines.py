@@ -80,6 +80,7 @@ __all__ = [
     "baseline_obstacles",
     "fit_control_points",
     "initial_control_points",
+    "round_trip_loop",
 ]
 
 
@@ -90,13 +91,29 @@ def _same_point(a, b) -> bool:
     return bool(np.linalg.norm(a - b) <= 1e-12 * max(1.0, float(np.max(np.abs(a)))))
 
 
-def _stay_put(scenario: Scenario, method: str) -> PlanResult:
-    """start == goal: the straight start->goal line has zero length and the spline NLP
-    is not differentiable there (IPOPT: Invalid_Number_Detected); the defined answer is
-    the zero-length route at the start, which always verifies."""
+def round_trip_loop(scenario: Scenario, n: int = 64) -> np.ndarray:
+    """The cold baselines' initial route when start == goal: a circle (n + 1, 2) through
+    the start, closed, with circumference half the budget (planning units) and its
+    centre towards the domain's centre; halved until it lies in the domain.
+
+    (The straight start->goal line has zero length there, and the spline NLP is
+    not differentiable at a zero-length curve.) Obstacles are not avoided: the
+    straight line of an ordinary cold start crosses them too."""
+    dom = scenario.domain
     p = np.asarray(scenario.start, float)
-    return PlanResult(path=np.vstack([p, p]), status="start_equals_goal",
-                      stages={method: {"skipped": "start == goal: zero-length route at the start"}})
+    d = np.array([0.5 * (dom.xmin + dom.xmax), 0.5 * (dom.ymin + dom.ymax)]) - p
+    d = d / np.linalg.norm(d) if np.linalg.norm(d) > 0 else np.array([1.0, 0.0])
+    r = float(scenario.budget) / (4.0 * np.pi)
+    phi = np.linspace(0.0, 2.0 * np.pi, n + 1)
+    back = np.arctan2(-d[1], -d[0])                  # the start's angle seen from the centre
+    for _ in range(30):
+        c = p + r * d
+        loop = c + r * np.column_stack([np.cos(back + phi), np.sin(back + phi)])
+        if np.all(dom.contains(loop)):
+            break
+        r *= 0.5
+    loop[0] = loop[-1] = p
+    return loop
 
 
 # --------------------------------------------------------------------------- warm start
@@ -128,6 +145,8 @@ def initial_control_points(scenario: Scenario, params: PlannerParams, cfg) -> tu
     stage within ``graph.budget_fraction * B``; ``details`` then holds its route
     (``graph_path`` (k, 2)), its J and its runtime."""
     if cfg.start == "straight":
+        if _same_point(scenario.start, scenario.goal):
+            return fit_control_points(round_trip_loop(scenario), cfg.n_control, cfg.degree), {}
         return straight_control_points(scenario.start, scenario.goal, cfg.n_control, cfg.degree), {}
     from .graph_stage import graph_stage
 
@@ -260,8 +279,6 @@ def baseline_obstacles(scenario: Scenario, cfg) -> list:
 def _direct_ipopt(scenario: Scenario, params: PlannerParams, cfg, name: str) -> PlanResult:
     """:func:`direct_ipopt_from` the initial guess ``cfg.start`` asks for; warm: the better of
     the result and the graph route (:func:`_select_warm`); anytime record in ``stages[name]``."""
-    if _same_point(scenario.start, scenario.goal):
-        return _stay_put(scenario, name)
     log = AnytimeLog(scenario)
     init, warm = initial_control_points(scenario, params, cfg)
     if warm:

@@ -36,7 +36,7 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -45,7 +45,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from ..core.gp import posterior_trace
 from ..core.graph import (Graph, GraphError, adjacency, check_graph, check_vertex, neighbours, path_length,
-                          shortest_path, snap_to_vertex)
+                          round_trip_graph, route_distance, shortest_path, snap_to_vertex)
 
 __all__ = [
     "GraphPathResult",
@@ -821,9 +821,11 @@ def solve_graph_stage(
 
     ``method`` is one of :data:`GRAPH_METHODS`: ``"bnb"`` (:func:`branch_and_bound`,
     anytime), ``"bnb_dfs"`` (depth first from the shortest path) or ``"miqp"``
-    (:func:`pipeline.planning.graph_miqp.solve_miqp`). Raises :class:`~pipeline.core.graph.GraphError`
-    if a point has no vertex within ``snap_tol``, the method is unknown, or no
-    path fits the budget.
+    (:func:`pipeline.planning.graph_miqp.solve_miqp`). When both points snap to one
+    vertex (a round trip) the answer is the best closed route from it back to it
+    (``stats["round_trip"]``), never the zero-length path. Raises
+    :class:`~pipeline.core.graph.GraphError` if a point has no vertex within ``snap_tol``,
+    the method is unknown, or no path fits the budget.
     """
     if method not in GRAPH_METHODS:
         raise GraphError(f"unknown graph method {method!r}; choose one of {sorted(GRAPH_METHODS)}")
@@ -836,6 +838,14 @@ def solve_graph_stage(
         g = snap_to_vertex(v, goal_point, snap_tol)
     except GraphError as exc:
         raise GraphError(f"goal: {exc}") from None
+    if s == g:
+        return _solve_round_trip(graph, kernel, test_points, s, budget, method=method, time_limit=time_limit,
+                                 weights=weights)
+    return _solve(graph, kernel, test_points, s, g, budget, method=method, time_limit=time_limit, weights=weights)
+
+
+def _solve(graph, kernel, test_points, s: int, g: int, budget: float, *, method: str, time_limit, weights):
+    """Stage (i) between vertices ``s`` and ``g`` by ``method``."""
     if method == "miqp":
         from .graph_miqp import solve_miqp
 
@@ -843,3 +853,22 @@ def solve_graph_stage(
     search = "anytime" if method == "bnb" else "depth_first"
     return branch_and_bound(graph, kernel, test_points, s, g, budget, time_limit=time_limit, weights=weights,
                             search=search)
+
+
+def _solve_round_trip(graph, kernel, test_points, s: int, budget: float, *, method: str, time_limit, weights):
+    """Start and goal on one vertex ``s``: the best closed route from ``s`` back to ``s``.
+
+    Solved as the simple path from ``s`` to its twin on
+    :func:`~pipeline.core.graph.round_trip_graph` (a simple cycle through ``s``, or out and
+    back along one edge); the twin's index is mapped back to ``s``. The start and goal
+    measurement are then two samples at one point, as on any closed route.
+    """
+    twin = int(np.asarray(graph.vertices).shape[0])
+    if not math.isfinite(route_distance(graph, s, s)):
+        raise GraphError(f"round trip: the start and goal vertex {s} has no edge, so no route leaves it")
+    try:
+        res = _solve(round_trip_graph(graph, s), kernel, test_points, s, twin, budget, method=method,
+                     time_limit=time_limit, weights=weights)
+    except GraphError as exc:
+        raise GraphError(f"round trip from vertex {s}: {exc}".replace(f"vertex {twin}", f"vertex {s} (return)")) from None
+    return replace(res, path=[s if i == twin else int(i) for i in res.path], stats=dict(res.stats, round_trip=True))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.errors import PipelineError
-from ..core.graph import GraphError, shortest_path_lengths, snap_to_vertex
+from ..core.graph import GraphError, route_distance, snap_to_vertex
 from ..core.routes import PlanResult
 from ..core.scenario import Scenario
 from .graph_search import solve_graph_stage
@@ -46,7 +46,8 @@ def graph_stage(scenario: Scenario, params: PlannerParams, *, budget_fraction: f
 
 
 def _shortest_length(scenario: Scenario, g: GraphParams) -> float:
-    """Shortest start-goal distance on the scenario's graph (planning units)."""
+    """Shortest start-goal route on the scenario's graph (planning units; a round trip's
+    shortest closed route when start and goal are one vertex)."""
 
     v = scenario.graph.vertices
     try:
@@ -54,7 +55,7 @@ def _shortest_length(scenario: Scenario, g: GraphParams) -> float:
         t = snap_to_vertex(v, scenario.goal, g.snap_tol)
     except GraphError as exc:
         raise PlanningError(str(exc)) from None
-    return float(shortest_path_lengths(scenario.graph, s)[t])
+    return route_distance(scenario.graph, s, t)
 
 
 def graph_stage_details(res) -> dict:

@@ -73,16 +73,23 @@ def test_degenerate_cases_give_verified_routes(case, method):
     # a baseline that misses at 20-30 iterations: a clear rejection, never a wrong "feasible"
     _assert_verdict_is_true(s, r)
     assert np.allclose(r["path"][0], s.start) and np.allclose(r["path"][-1], s.goal)
-    if case == "start_equals_goal" and method in ("graph", "hierarchical", "direct_ipopt"):
-        assert r["length"] == 0.0
+    if case == "start_equals_goal" and method != "hierarchical_no_graph":
+        assert r["length"] > 0.5, (method, r["status"])      # a closed route, not the zero-length one
     if case == "budget_equals_shortest_path" and r["feasible"]:
         assert r["length"] <= s.budget * (1 + LENGTH_RTOL)
 
 
-def test_start_equals_goal_statuses():
+def test_round_trip_plans_a_closed_route_that_beats_staying_put():
+    """start == goal: the graph stage's best closed route, refined; J below the
+    zero-length route's (the prior variance less one station's worth)."""
     s = _scen(goal=[0.5, 0.5])
-    assert plan(s, "hierarchical", FAST)["status"] == "trivial"
-    assert plan(s, "direct_ipopt", FAST)["status"] == "start_equals_goal"
+    g = plan(s, "graph", FAST)
+    h = plan(s, "hierarchical", FAST)
+    assert g["stages"]["graph"]["stats"]["round_trip"]
+    assert g["stages"]["graph"]["path_vertices"][0] == g["stages"]["graph"]["path_vertices"][-1]
+    assert h["feasible"] and h["status"] == "refined" and h["length"] <= s.budget * (1 + LENGTH_RTOL)
+    assert h["objective"] <= g["objective"] < plan(s, "hierarchical_no_graph", FAST)["objective"]
+    assert plan(s, "hierarchical_no_graph", FAST)["status"] == "trivial"
 
 
 # --------------------------------------------------------------------------- solver faults

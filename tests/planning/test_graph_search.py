@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from pipeline.core.evaluation import LENGTH_RTOL
 from pipeline.core.gp import SEKernel, posterior_trace
 from pipeline.core.graph import GraphError, delaunay_graph, shortest_path_lengths, snap_to_vertex
-from pipeline.core.graph import shortest_path
+from pipeline.core.graph import route_distance, shortest_path
 from pipeline.planning.graph_miqp import solve_miqp
 from pipeline.planning.graph_search import GraphPathResult, branch_and_bound, brute_force, solve_graph_stage
 from pipeline.core.graph import Graph
@@ -149,10 +149,69 @@ def test_miqp_matches_brute_force(seed):
 
 
 def test_start_equals_goal_is_the_single_vertex_path():
+    """The solvers' contract on vertex indices: the one simple path from s to s."""
     graph, kernel, t, s, _, budget = random_instance(1)
     for solver in (branch_and_bound, brute_force, solve_miqp):
         res = solver(graph, kernel, t, s, s, budget)
         assert res.path == [s] and res.length == 0.0 and res.optimal
+
+
+def closed_routes(graph: Graph, s: int, budget: float) -> list[tuple[list[int], float]]:
+    """Every closed route from s within budget that visits no vertex twice except s at its
+    ends: simple cycles through s and out-and-back along one edge (enumerated here,
+    without the twin-vertex construction)."""
+    n = len(graph.vertices)
+    adj = [[] for _ in range(n)]
+    for (i, j), d in zip(graph.edges.tolist(), graph.lengths.tolist()):
+        if i != j:
+            adj[i].append((j, d))
+            adj[j].append((i, d))
+    out = [([s, w, s], 2 * d) for w, d in adj[s] if 2 * d <= budget]
+
+    def rec(path, used):
+        for w, d in adj[path[-1]]:
+            if w == s and len(path) >= 3 and used + d <= budget:
+                out.append((path + [s], used + d))
+            elif w not in path and used + d <= budget:
+                rec(path + [w], used + d)
+
+    rec([s], 0.0)
+    return out
+
+
+@pytest.mark.parametrize("method", ["bnb", "bnb_dfs", "miqp"])
+@pytest.mark.parametrize("seed", range(6))
+def test_round_trip_is_the_best_closed_route(seed, method):
+    """start == goal as points: the graph stage returns the best closed route, not the
+    zero-length one; it matches an independent enumeration of closed routes."""
+    graph, kernel, t, s, _, _ = random_instance(100 + seed)
+    routes = closed_routes(graph, s, np.inf)
+    lengths = sorted(r[1] for r in routes)
+    assert route_distance(graph, s, s) == pytest.approx(lengths[0], rel=1e-12)
+    budget = float(np.quantile(lengths, 0.5))
+    best = min(posterior_trace(kernel, graph.vertices[p], t) for p, d in routes if d <= budget)
+    res = solve_graph_stage(graph, kernel, t, graph.vertices[s], graph.vertices[s], budget,
+                            method=method, time_limit=60.0, snap_tol=1e-9)
+    p = res.path
+    assert p[0] == p[-1] == s and len(p) >= 3 and res.stats["round_trip"]
+    assert len(set(p[1:-1])) == len(p) - 2 and s not in p[1:-1]
+    lengths = dict(zip(map(lambda e: tuple(sorted(e)), graph.edges.tolist()), graph.lengths))
+    assert res.length == pytest.approx(sum(lengths[tuple(sorted(e))] for e in zip(p[:-1], p[1:])), rel=1e-12)
+    assert 0 < res.length <= budget * (1 + LENGTH_RTOL)
+    assert res.objective == pytest.approx(posterior_trace(kernel, graph.vertices[p], t), rel=1e-12)
+    assert res.objective == pytest.approx(best, rel=1e-5)
+
+
+def test_round_trip_errors_name_the_start():
+    graph = Graph(np.array([[0.0, 0.0], [1.0, 0.0], [5.0, 5.0]]), np.array([[0, 1]]))
+    kernel = SEKernel(lengthscale=0.5, variance=1.0, noise_variance=0.1)
+    t = np.array([[0.5, 0.5]])
+    with pytest.raises(GraphError, match="vertex 2 has no edge"):
+        solve_graph_stage(graph, kernel, t, graph.vertices[2], graph.vertices[2], 10.0, method="bnb",
+                          time_limit=5.0, snap_tol=1e-9)
+    with pytest.raises(GraphError, match=r"round trip from vertex 0: no path within budget 1\b.*2\b"):
+        solve_graph_stage(graph, kernel, t, graph.vertices[0], graph.vertices[0], 1.0, method="bnb",
+                          time_limit=5.0, snap_tol=1e-9)
 
 
 @settings(max_examples=15, deadline=None)
