@@ -61,7 +61,7 @@ def _emit(text: str) -> None:
 
 def _cmd_plan(args) -> int:
     from .stages.params import load_params
-    from .planning.registry import check_method, plan
+    from .planning.registry import PlanningError, check_method, plan
     from .core.routes import write_route
     from .core.scenario import load_scenario
 
@@ -69,7 +69,10 @@ def _cmd_plan(args) -> int:
     check_method(args.method)
     params = load_params(args.params)
     scenario = load_scenario(args.scenario)
-    route = plan(scenario, args.method, params)
+    try:
+        route = plan(scenario, args.method, params)
+    except PlanningError as exc:        # an unanswerable problem: name the file it came from
+        raise PlanningError(f"scenario file {args.scenario}, method {args.method!r}: {exc}") from None
     write_route(args.out, route)
     summary = {k: route[k] for k in ("method", "objective", "length", "budget", "runtime_s", "feasible", "status")}
     _emit(json.dumps(summary))

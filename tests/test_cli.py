@@ -67,7 +67,8 @@ def test_start_on_land_and_short_budget(tmp_path, capsys):
     # longer than the straight line, shorter than any graph path
     p = _scenario_with(tmp_path, budget=1.6)
     assert main(["plan", "--scenario", str(p), "--method", "graph", "--out", str(out)]) == 1
-    assert "budget" in capsys.readouterr().err
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "budget 1.6" in err[0] and f"scenario file {p}, method 'graph'" in err[0]
     assert not out.exists()
 
 
