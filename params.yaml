@@ -58,6 +58,7 @@ refinement:
   redistribute_min_fraction: 0.005
   redistribute_warm: true # re-solves start from the segment's last IPOPT primal-dual point
   redistribute_min_share: 0.0  # re-solve only segments whose share >= this fraction of their length
+  redistribute_straight: underway  # also to segments left straight (never | underway: when samples follow length | always)
   graph_safeguard: true
   graph_safeguard_time_limit_s: 10.0  # its full-budget graph search's own limit (null: graph.time_limit_s)
   extra_control_per_slack: 0.0
@@ -70,6 +71,7 @@ coupled:                  # hierarchical_coupled sweeps
   rel_tol: 0.005
   n_max_samples: 16
   max_iter: 200
+  redistribute_straight: never   # the refinement the sweeps start from keeps the unused budget for them
 polish:                   # hierarchical_polish joint NLP
   n_samples: 60           # objective samples, at most n_measurements (then J is the evaluator's own)
   margin: 0.3

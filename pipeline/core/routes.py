@@ -92,7 +92,8 @@ def segment_counts(route: dict) -> dict | None:
     polish, none when a graph route was kept); ``no_slack``: those to which the allocation gave no budget beyond
     their edge (straight by design); ``allocated``: the allocation's sum of segment budgets
     (planning units); ``redistribution_rounds`` run and ``redistribution_kept`` (those that
-    lowered J).
+    lowered J); ``redistribution_to_straight``: whether it also handed budget to straight
+    segments (underway sampling, ``refinement.redistribute_straight``).
     """
     stages = route.get("stages") or {}
     ref = stages.get("refinement") or {}
@@ -106,7 +107,8 @@ def segment_counts(route: dict) -> dict | None:
     return {"n": n, "curved": curved, "no_slack": int(no_slack),
             "allocated": float(np.sum((stages.get("allocation") or {}).get("lengths", [np.nan]))),
             "redistribution_rounds": len(rounds),
-            "redistribution_kept": sum(1 for x in rounds if x.get("accepted"))}
+            "redistribution_kept": sum(1 for x in rounds if x.get("accepted")),
+            "redistribution_to_straight": any(bool(x.get("to_straight")) for x in rounds)}
 
 
 def write_route(path: str | Path, route: dict) -> None:

@@ -104,7 +104,9 @@ def coupled_route(scenario: Scenario, params: PlannerParams, *, sweeps: bool = T
     t_graph = time.perf_counter() - t0
     if len(res.path) >= 2:
         anytime.record("graph", graph_route(scenario, res.path))
-    out = refine_segments(scenario, params, res.path, anytime)
+    refine_params = params if not sweeps else params.with_overrides(
+        {"refinement": {"redistribute_straight": params.coupled.redistribute_straight}})
+    out = refine_segments(scenario, refine_params, res.path, anytime)
     if out is None:
         return None, None, None, {"graph": graph_stage_details(res), "anytime": anytime.entries}
     out.times["graph_s"] = t_graph

@@ -152,6 +152,12 @@ class RefinementParams(StrictModel):
     #: a redistribution round re-solves only the segments whose share of the unused budget is
     #: at least this fraction of their length (the others keep their curves).
     redistribute_min_share: Float = Field(0.0, ge=0)
+    #: whether redistribution also hands unused budget to the segments the allocation left
+    #: straight (no slack), all in proportion to their lengths: "underway" (only when the
+    #: count of measurements follows the route's length, so more length is more samples;
+    #: chosen on the three Arctic cases' underway settings at both budgets: J lower on 5 of 6,
+    #: by up to 8.4%, higher on 1 by 0.2%), "never" or "always".
+    redistribute_straight: Literal["never", "underway", "always"] = "underway"
     #: never return a route worse than the graph-only one.
     graph_safeguard: bool = True
     #: time limit (s) of the safeguard's full-budget graph search when graph.budget_fraction < 1
@@ -194,8 +200,10 @@ class CoupledParams(StrictModel):
     rel_tol: Float = Field(0.005, ge=0, lt=1)
     n_max_samples: Int = Field(16, ge=1, le=10_000)
     max_iter: Int = Field(200, ge=1)
-
-
+    #: refinement.redistribute_straight of the refinement the sweeps start from: "never" keeps
+    #: the unused budget for the sweeps, which hand it to the segments where it lowers J
+    #: (on the Arctic underway settings "underway" here made J worse on 3 of 6, by up to 7.6%).
+    redistribute_straight: Literal["never", "underway", "always"] = "never"
     @model_validator(mode="after")
     def _rules(self):
         _check_iter("max_iter", self.max_iter)

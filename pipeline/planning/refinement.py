@@ -88,6 +88,7 @@ __all__ = [
     "route_objective",
     "graph_route",
     "redistribute",
+    "straight_receives",
     "best_of_graph",
     "plan_hierarchical",
 ]
@@ -560,6 +561,14 @@ def straight_variances(scenario: Scenario, u: np.ndarray, v: np.ndarray) -> np.n
     return var if scenario.test_weights is None else var * scenario.test_weights
 
 
+def straight_receives(scenario: Scenario, rcfg: RefinementParams) -> bool:
+    """Whether redistribution hands budget to straight (no-slack) segments too
+    (``rcfg.redistribute_straight``; ``"underway"``: when the scenario samples underway,
+    so that a longer route takes more measurements)."""
+    mode = rcfg.redistribute_straight
+    return mode == "always" or (mode == "underway" and scenario.measurement_spacing is not None)
+
+
 def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n_s, log: list,
                  anytime: AnytimeLog | None = None) -> list:
     """Hand the budget the segments did not use (``B - sum of achieved lengths``: the
@@ -568,15 +577,20 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
     a raised NLP bound; a round is kept only if the route's J drops. Appends one
     record per round to ``log`` and the route held after each round to ``anytime``.
 
+    With :func:`straight_receives` the segments the allocation left straight (no
+    slack, so their allocation is their length) receive too, and are refined cold
+    with their new budget.
+
     Only the segments the round changes are re-solved: a segment whose share is below
     ``redistribute_min_share`` of its length keeps its curve (``skipped`` in the round's
     record). A re-solve starts from the segment's last IPOPT primal-dual point
     (``redistribute_warm``); with ``n_jobs > 1`` the re-solves run in parallel."""
     best_j = route_objective(scenario, assemble(segs, scenario))
+    straight = straight_receives(scenario, rcfg)
     for rnd in range(rcfg.redistribute_rounds):
         used = float(sum(s.length for s in segs))
         left = usable_budget(scenario) - used
-        recv = [s for s in segs if s.refined]
+        recv = [s for s in segs if s.refined or (straight and s.reason == "no_slack")]
         if left <= rcfg.redistribute_min_fraction * scenario.budget or not recv:
             break
         w = np.array([s.budget for s in recv])
@@ -588,6 +602,9 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
                 skipped.append(int(s.index))
                 continue
             target = s.length + float(add)
+            if not s.refined:      # a straight segment: refined cold with its new budget
+                tasks.append((s.index, u[s.index], v[s.index], target, scenario, int(n_s[s.index]), rcfg))
+                continue
             ratio = (s.nlp_budget / s.length) if s.length > 0 and np.isfinite(s.nlp_budget) else 1.0
             tasks.append((s.index, u[s.index], v[s.index], target, scenario, int(n_s[s.index]), rcfg,
                           s.control_points, target * ratio, None, None,
@@ -602,7 +619,8 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
         path = assemble(new, scenario)
         j = route_objective(scenario, path)
         accepted = j < best_j
-        log.append({"round": rnd, "unused_before": left, "moves": moves, "skipped": skipped,
+        log.append({"round": rnd, "unused_before": left, "to_straight": bool(straight), "moves": moves,
+                    "skipped": skipped,
                     "objective_before": best_j, "objective_after": j, "accepted": bool(accepted)})
         if anytime is not None:
             if accepted:

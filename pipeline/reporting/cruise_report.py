@@ -232,7 +232,9 @@ def _budget_use_sentences(res: dict) -> list[str]:
             elif finite(seg.get("allocated")):
                 text += f"; the allocation handed out {seg['allocated'] * km:.0f} km, and the curves end shorter"
             if m == "hierarchical" and seg.get("redistribution_rounds"):
-                text += (f"; the redistribution, which hands what is left to the curved segments, kept "
+                receivers = ("every segment, the straight ones too (underway sampling: more length is more "
+                             "measurements)" if seg.get("redistribution_to_straight") else "the curved segments")
+                text += (f"; the redistribution, which hands what is left to {receivers}, kept "
                          f"{seg['redistribution_kept']} of its {seg['redistribution_rounds']} rounds")
                 if st == "paper":
                     text += (" (a round is kept only when J drops: with a fixed count of measurements a longer "

@@ -112,3 +112,21 @@ def test_polish_without_freedom_keeps_junctions(scenario):
     assert r["feasible"]
     rec = r["stages"]["polish"]["rounds"][0]
     assert rec.get("free_junctions", 0) == 0
+
+
+@pytest.mark.parametrize("sweeps,expected", [(True, "never"), (False, "underway")])
+def test_coupled_sweeps_start_from_a_refinement_that_keeps_unused_budget(monkeypatch, scenario, sweeps, expected):
+    """The sweeps hand the unused budget out themselves, so the refinement they start from
+    uses coupled.redistribute_straight; without sweeps (plain hierarchical) the refinement's own."""
+    import pipeline.planning.coupled as coupled
+
+    seen = []
+    real = coupled.refine_segments
+
+    def spy(scen, params, *a, **k):
+        seen.append(params.refinement.redistribute_straight)
+        return real(scen, params, *a, **k)
+
+    monkeypatch.setattr(coupled, "refine_segments", spy)
+    coupled.coupled_route(scenario, PlannerParams(), sweeps=sweeps)
+    assert seen == [expected]

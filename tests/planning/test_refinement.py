@@ -301,3 +301,49 @@ def test_ellipse_bounds_contain_and_touch_the_ellipse(cx, cy, phi, dist, ratio):
     assert pts[:, 1].min() >= y0 - tol and pts[:, 1].max() <= y1 + tol
     # tight: sampled extremes reach the box to within the sampling resolution
     assert max(x1 - pts[:, 0].max(), pts[:, 0].min() - x0, y1 - pts[:, 1].max(), pts[:, 1].min() - y0) <= 1e-5 * budget
+
+
+# --------------------------------------------------------------------------- redistribution to straight segments
+
+def _corridor_segments(measurement_spacing):
+    """A three-edge corridor whose segments are all straight with no slack (the
+    allocation's degenerate answer when every test point is already within reach),
+    with a third of the budget unused; ``(scenario, segs, u, v, n_s)``."""
+    from pipeline.core.scenario import scenario_from_dict
+    from pipeline.planning.refinement import _straight
+
+    d = {"name": "corridor", "domain": {"xmin": 0.0, "xmax": 4.0, "ymin": 0.0, "ymax": 2.0}, "obstacles": [],
+         "graph": {"vertices": [[0.5, 1.0], [1.5, 1.0], [2.5, 1.0], [3.5, 1.0]], "edges": [[0, 1], [1, 2], [2, 3]]},
+         "kernel": {"lengthscale": 0.3, "variance": 1.0, "noise_variance": 0.1},
+         "test_points": [[0.9, 1.4], [2.0, 0.6], [3.1, 1.4]],
+         "start": [0.5, 1.0], "goal": [3.5, 1.0], "budget": 4.5}
+    d.update({"measurement_spacing": measurement_spacing} if measurement_spacing else {"n_measurements": 20})
+    s = scenario_from_dict(d)
+    u = s.graph.vertices[:3].copy()
+    v = s.graph.vertices[1:].copy()
+    segs = [_straight(i, u[i], v[i], 1.0, "no_slack") for i in range(3)]
+    return s, segs, u, v, np.full(3, 6)
+
+
+@pytest.mark.parametrize("mode,spacing,receives", [
+    ("underway", 0.1, True), ("underway", None, False), ("never", 0.1, False), ("always", None, True)])
+def test_redistribution_to_straight_segments(mode, spacing, receives):
+    """With underway sampling a longer route takes more measurements, so the unused budget
+    also goes to segments the allocation left straight; with a fixed count (or "never")
+    they stay straight."""
+    from pipeline.planning.refinement import assemble, redistribute, route_objective, straight_receives
+
+    s, segs, u, v, n_s = _corridor_segments(spacing)
+    rcfg = _params(redistribute_straight=mode).refinement
+    assert straight_receives(s, rcfg) is receives
+    log = []
+    out = redistribute(s, rcfg, segs, u, v, n_s, log)
+    j0 = route_objective(s, assemble(segs, s))
+    if not receives:
+        assert log == [] and out == segs
+        return
+    assert log and log[0]["moves"] and log[0]["accepted"]
+    assert any(x.refined for x in out)
+    length = sum(x.length for x in out)
+    assert 3.0 < length <= s.budget * (1 + 1e-7)
+    assert route_objective(s, assemble(out, s)) < j0

@@ -100,11 +100,11 @@ def test_plan_metrics_say_how_each_hierarchical_route_used_its_segments(tiny_out
             assert plans["graph"]["segments"] is None
 
 
-def _segment_route(status, fallbacks, rounds):
+def _segment_route(status, fallbacks, rounds, to_straight=False):
     return {"status": status, "stages": {
         "allocation": {"lengths": [2.0, 3.0, 5.0]},
         "refinement": {"n_segments": 3, "n_refined": 3 - len(fallbacks), "fallbacks": fallbacks},
-        "redistribution": [{"accepted": a} for a in rounds]}}
+        "redistribution": [{"accepted": a, "to_straight": to_straight} for a in rounds]}}
 
 
 def test_segment_counts_read_the_route_held():
@@ -112,7 +112,8 @@ def test_segment_counts_read_the_route_held():
 
     r = segment_counts(_segment_route("refined_1_of_3", {"0": "no_slack", "2": "no_slack"}, [True, False]))
     assert r == {"n": 3, "curved": 1, "no_slack": 2, "allocated": 10.0, "redistribution_rounds": 2,
-                 "redistribution_kept": 1}
+                 "redistribution_kept": 1, "redistribution_to_straight": False}
+    assert segment_counts(_segment_route("refined", {}, [True], to_straight=True))["redistribution_to_straight"]
     assert segment_counts(_segment_route("coupled", {}, []))["curved"] == 3
     assert segment_counts(_segment_route("graph_fallback", {}, []))["curved"] == 0
     assert segment_counts({"status": "optimal", "stages": {"graph": {}}}) is None
@@ -127,7 +128,7 @@ def test_a_route_short_of_its_budget_gets_a_sentence_on_why():
     short = {"n": 29, "curved": 1, "no_slack": 28, "allocated": 65.0, "redistribution_rounds": 2,
              "redistribution_kept": 1}
     res = {"budget_unit_km": 100.0, "high_budget": "65", "settings": {
-        "underway": {"plans": {"65": plan(4532.0, short)}},
+        "underway": {"plans": {"65": plan(4532.0, {**short, "redistribution_to_straight": True})}},
         "paper": {"plans": {"65": {**plan(6400.0, short), **plan(5000.0, {**short, "no_slack": 0, "curved": 29},
                                                                    "hierarchical_coupled")}}}}}
     out = _budget_use_sentences(res)
@@ -135,7 +136,7 @@ def test_a_route_short_of_its_budget_gets_a_sentence_on_why():
     und, pap = out
     assert und.startswith("underway, 6500 km") and "4532 km (70% of the budget)" in und
     assert "1 of its 29 segments is curved" in und and "gave 28 of them no budget" in und
-    assert "kept 1 of its 2 rounds" in und
+    assert "kept 1 of its 2 rounds" in und and "the straight ones too" in und
     assert "coupled" in pap and "29 of its 29 segments are curved" in pap and "handed out 6500 km" in pap
     assert "redistribution" not in pap                       # the coupled sweeps reallocate themselves
 
