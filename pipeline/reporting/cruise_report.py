@@ -196,9 +196,11 @@ def _case_sentences(res: dict) -> list[str]:
                f"{fmt_percent(hl['relative'], hl['relative_ci_low'], hl['relative_ci_high'])}" if hl else "")
             + f". {100 * es.get('far_error_share', math.nan):.0f}% of its map's weighted squared error lies farther "
               f"than two length scales from every station; no route of {float(high) * km:.0f} km can bring more "
-              f"than {100 * bound['max_weight_share_seen']:.0f}% of the importance weight within that distance, "
-              f"and at least {100 * bound['untouchable_share']:.0f}% of the prior map's weighted squared error "
-              f"stays out of its reach."
+              f"than {100 * bound['max_weight_share_seen']:.0f}% of the importance weight within that distance"
+            + (f", and at least {100 * bound['untouchable_share']:.0f}% of the prior map's weighted squared error "
+               f"stays out of its reach." if bound["untouchable_share"] >= 0.005 else
+               ", but that bound rules out less than 0.5% of the prior map's weighted squared error: the error "
+               "beyond two length scales is where this route did not go, not where no route could.")
             + (f" For reference, {bound['greedy_stations']['n_stations']} stations placed anywhere with no route "
                f"joining them (greedily for the GP's expected error) give a weighted RMSE of "
                f"{bound['greedy_stations']['weighted_rmse']:.4f}." if "greedy_stations" in bound else ""))

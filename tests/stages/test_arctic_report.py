@@ -199,3 +199,17 @@ def test_long_test_split_section_appears_with_its_note(tiny_outputs, tmp_path):
         assert f"Benchmark: {LONG_SPLIT}" in md and "60 instances on 12 layouts" in md
     finally:
         path.unlink(missing_ok=True)
+
+
+@pytest.mark.parametrize("share,needle", [(0.0, "rules out less than 0.5%"), (0.2, "at least 20% of the prior map")])
+def test_the_reach_bound_is_stated_only_when_it_rules_something_out(tiny_outputs, share, needle):
+    import copy
+
+    from pipeline.reporting.cruise_report import _case_sentences
+
+    root, _, _ = tiny_outputs
+    res = copy.deepcopy(json.loads((root / "metrics" / "arctic" / "plans" / "tiny.json").read_text()))
+    for sres in res["settings"].values():
+        sres["bound"][res["high_budget"]]["untouchable_share"] = share
+    text = " ".join(_case_sentences(res))
+    assert needle in text and ("at least 0%" not in text)
