@@ -89,8 +89,8 @@ def segment_counts(route: dict) -> dict | None:
 
     ``n``: segments of its graph path; ``curved``: those refined into curves in the route held
     (the refinement record's ``n_refined``, which the coupled sweeps update; all after the joint
-    polish, none when a graph route was kept); ``no_slack``: those to which the allocation gave no budget beyond
-    their edge (straight by design); ``allocated``: the allocation's sum of segment budgets
+    polish, none when a graph route was kept); ``no_slack``: those left straight because the allocation gave
+    them no budget beyond their edge and no redistribution round curved them; ``allocated``: the allocation's sum of segment budgets
     (planning units); ``redistribution_rounds`` run and ``redistribution_kept`` (those that
     lowered J); ``redistribution_to_straight``: whether it also handed budget to straight
     segments (underway sampling, ``refinement.redistribute_straight``).

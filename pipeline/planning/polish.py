@@ -47,7 +47,7 @@ from ..core.scenario import Scenario
 from .anytime import AnytimeLog
 from .coupled import coupled_route
 from .refinement import (SegmentResult, assemble, best_of_graph, corridor_indices, edge_frame_extent,
-                         prune_indices, route_objective, usable_budget)
+                         prune_indices, redistribute, route_objective, segment_sample_counts, usable_budget)
 from .params import PlannerParams, PolishParams
 from .bspline import (basis_matrix, dense_polyline, midpoint_parameters, refit_control_points,
                       straight_control_points)
@@ -337,11 +337,36 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
     return None, info
 
 
+def _finish_redistribution(scenario: Scenario, rcfg, segs: list, u, v, stages: dict,
+                           anytime: AnytimeLog) -> list:
+    """After a failed polish: the redistribution rounds the polish's start skipped
+    (``rcfg.redistribute_rounds`` less those run), so that the route falls back to what
+    ``hierarchical`` would have held, not to a less refined start. Runs only when every
+    round so far was kept (a rejected round ends the redistribution, as in
+    :func:`~pipeline.planning.refinement.redistribute`); the rounds join
+    ``stages["redistribution"]`` and their time ``stages["timings"]["redistribution_s"]``."""
+    log = stages.setdefault("redistribution", [])
+    left = rcfg.redistribute_rounds - len(log)
+    if left <= 0 or not all(r.get("accepted") for r in log):
+        return segs
+    t0 = time.perf_counter()
+    n_s = segment_sample_counts(np.asarray(stages["allocation"]["lengths"], float), scenario.n_measurements, rcfg)
+    more: list = []
+    segs = redistribute(scenario, rcfg.model_copy(update={"redistribute_rounds": left}), segs, u, v, n_s, more,
+                        anytime, first_round=len(log))
+    log.extend(more)
+    timings = stages.setdefault("timings", {})
+    timings["redistribution_s"] = timings.get("redistribution_s", 0.0) + time.perf_counter() - t0
+    stages["polish"]["after_failure"] = f"{len(more)} more redistribution round(s), {sum(r['accepted'] for r in more)} kept"
+    return segs
+
+
 def plan_hierarchical_polish(scenario: Scenario, params: PlannerParams) -> PlanResult:
     """The ``hierarchical_polish`` method: the ``polish.start`` route (``hierarchical_coupled``
     or plain ``hierarchical`` segments), then the joint polish."""
     from_coupled = params.polish.start == "coupled"
     rounds = params.polish.redistribute_rounds
+    full_rounds = params.refinement
     if not from_coupled and rounds is not None:   # the joint polish moves budget between segments itself
         params = params.model_copy(update={"refinement": params.refinement.model_copy(
             update={"redistribute_rounds": rounds})})
@@ -351,6 +376,8 @@ def plan_hierarchical_polish(scenario: Scenario, params: PlannerParams) -> PlanR
         return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial", stages=stages)
     new, info = polish_segments(scenario, params, segs, u, v, anytime)
     stages["polish"] = info
+    if new is None and not from_coupled:
+        segs = _finish_redistribution(scenario, full_rounds, segs, u, v, stages, anytime)
     status = "polished" if new is not None else "unpolished"
     return best_of_graph(scenario, params, PlanResult(path=assemble(new or segs, scenario), status=status,
                                                       stages=stages), anytime)

@@ -570,7 +570,7 @@ def straight_receives(scenario: Scenario, rcfg: RefinementParams) -> bool:
 
 
 def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n_s, log: list,
-                 anytime: AnytimeLog | None = None) -> list:
+                 anytime: AnytimeLog | None = None, first_round: int = 0) -> list:
     """Hand the budget the segments did not use (``B - sum of achieved lengths``: the
     energy bound's slack and the allocations of fallen-back segments) to the refined
     segments in proportion to their allocations, and re-refine those warm-started with
@@ -584,10 +584,11 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
     Only the segments the round changes are re-solved: a segment whose share is below
     ``redistribute_min_share`` of its length keeps its curve (``skipped`` in the round's
     record). A re-solve starts from the segment's last IPOPT primal-dual point
-    (``redistribute_warm``); with ``n_jobs > 1`` the re-solves run in parallel."""
+    (``redistribute_warm``); with ``n_jobs > 1`` the re-solves run in parallel.
+    Rounds are numbered from ``first_round`` (a caller continuing earlier rounds)."""
     best_j = route_objective(scenario, assemble(segs, scenario))
     straight = straight_receives(scenario, rcfg)
-    for rnd in range(rcfg.redistribute_rounds):
+    for rnd in range(first_round, first_round + rcfg.redistribute_rounds):
         used = float(sum(s.length for s in segs))
         left = usable_budget(scenario) - used
         recv = [s for s in segs if s.refined or (straight and s.reason == "no_slack")]

@@ -50,6 +50,23 @@ def test_polish_from_hierarchical_never_worse_than_hierarchical(scenario):
     assert polish["feasible"] and polish["objective"] <= hier["objective"] + 1e-9
 
 
+def test_a_failed_polish_falls_back_to_the_hierarchical_route(monkeypatch, scenario):
+    """The polish starts from fewer redistribution rounds than hierarchical runs; when it
+    fails, the skipped rounds are run, so the route is hierarchical's (not the less refined
+    start, nor the graph route when that start is worse than it)."""
+    import pipeline.planning.polish as pol
+
+    hier = plan(scenario, "hierarchical", DEFAULTS)
+    kept = [r["accepted"] for r in hier["stages"]["redistribution"]]
+    assert DEFAULTS.polish.redistribute_rounds < len(kept) and all(kept[:DEFAULTS.polish.redistribute_rounds])
+    monkeypatch.setattr(pol, "polish_segments", lambda *a, **k: (None, {"accepted": False}))
+    failed = plan(scenario, "hierarchical_polish", DEFAULTS)
+    assert failed["feasible"] and failed["status"] == "unpolished"
+    assert failed["objective"] == pytest.approx(hier["objective"], rel=1e-9)
+    assert [r["round"] for r in failed["stages"]["redistribution"]] == list(range(len(kept)))
+    assert "more redistribution round" in failed["stages"]["polish"]["after_failure"]
+
+
 def test_polish_from_coupled_start(scenario):
     p = DEFAULTS.with_overrides({"polish": {"start": "coupled"}})
     coupled = plan(scenario, "hierarchical_coupled", p)
