@@ -182,7 +182,7 @@ def measure_plan(scenario_dict: dict, params, route_path: str | None = None) -> 
 
     Returns a JSON-ready row: sizes, per-stage ``<stage>_wall_s``, ``<stage>_cpu_s``,
     ``<stage>_rss_mb`` (peak resident memory), the graph stage's gap, segments refined,
-    and the objectives ``J_graph`` (graph-only route, full budget), ``J_hierarchical``
+    and the objectives ``J_graph`` (graph-only route, full budget: :func:`_graph_reference`), ``J_hierarchical``
     (before the polish) and ``J`` (the route planned), ``feasible`` (the verifier's).
     """
     from ..core.routes import write_route
@@ -227,13 +227,37 @@ def measure_plan(scenario_dict: dict, params, route_path: str | None = None) -> 
         # budget beyond their edge from the allocation and are straight by design
         n_failed=sum(1 for v in ref.get("fallbacks", {}).values() if v != "no_slack"),
         fallbacks=";".join(f"{k}:{v}" for k, v in sorted(ref.get("fallbacks", {}).items())),
-        J=float(route["objective"]), J_graph=float(sel.get("objective_graph", float("nan"))),
+        J=float(route["objective"]), **_graph_reference(sc, params, sel),
         J_hierarchical=float(polish.get("objective_before", float("nan"))),
         feasible=bool(route["feasible"]), status=route["status"], selected=sel.get("route", ""),
     )
     if route_path:
         write_route(route_path, route)
     return row
+
+
+def _graph_reference(sc, params, selected: dict) -> dict:
+    """``J_graph``, the graph-only route's J at the full budget, for ``J / J_graph``.
+
+    The plan's safeguard (``stages["selected"]``) already searched the full budget, but under
+    its own short limit (``refinement.graph_safeguard_time_limit_s``): where that search stopped
+    early, a slower machine would get a worse reference and a smaller ratio. Then the
+    ``graph`` method runs too, under ``graph.time_limit_s``, outside the timed plan, and the
+    better of the two routes is the reference. ``J_graph_status`` says which search gave it
+    (``optimal``, ``time_limit``, ...) and ``J_graph_gap`` its certified gap (NaN: not known).
+    """
+    from ..planning.registry import plan
+
+    search = selected.get("search", {})
+    j = float(selected.get("objective_graph", float("nan")))
+    status = "optimal (graph stage reused)" if search.get("status") == "reused_graph_stage" else search.get("status", "")
+    gap = float(search.get("gap", 0.0 if search.get("status") == "reused_graph_stage" else float("nan")))
+    if status != "optimal (graph stage reused)" and status != "optimal":
+        g = plan(sc, "graph", params, fallback=False)
+        st = g["stages"].get("graph", {})
+        if g["feasible"] and not float(g["objective"]) > j:
+            j, status, gap = float(g["objective"]), f"graph method: {st.get('status', '')}", float(st.get("gap", float("nan")))
+    return {"J_graph": j, "J_graph_status": status, "J_graph_gap": gap}
 
 
 def fit_exponent(sizes, values) -> dict:
@@ -260,6 +284,17 @@ def fit_exponent(sizes, values) -> dict:
     return {"exponent": float(fit.slope), "ci95": ci, "n": int(len(x)), "n_sizes": n_sizes}
 
 
+def _reference_note(rows: list[dict]) -> str:
+    """``; graph-only reference not proven optimal on k of n (gap up to g)``, or ``""``."""
+    open_ = [r for r in rows if "optimal" not in str(r.get("J_graph_status", "optimal"))]
+    if not open_:
+        return ""
+    gaps = [float(r.get("J_graph_gap", float("nan"))) for r in open_]
+    gaps = [g for g in gaps if np.isfinite(g)]
+    return (f"; graph-only reference not proven optimal on {len(open_)} of {len(rows)}"
+            + (f" (gap up to {max(gaps):.0%})" if gaps else ""))
+
+
 def check_targets(rows: list[dict], fits: dict, targets) -> list[dict]:
     """The targets, each ``{"target", "value", "met"}`` (``met`` None when not measured).
 
@@ -283,7 +318,8 @@ def check_targets(rows: list[dict], fits: dict, targets) -> list[dict]:
                     "value": (f"{sum(r['n_refined'] for r in big)}/{sum(r['n_segments'] for r in big)} segments "
                               f"refined, {sum(r['n_failed'] for r in big)} failed (the rest: no slack); never "
                               f"worse: {never_worse}; J below graph-only by "
-                              f"{min(gains):.1%}..{max(gains):.1%} (n={len(big)})" if gains else "no feasible route")})
+                              f"{min(gains):.1%}..{max(gains):.1%} (n={len(big)}){_reference_note(big)}"
+                              if gains else "no feasible route")})
     for axis, cap in targets.max_exponent.items():
         f = fits.get(axis, {}).get("hierarchical_cpu_s", {})
         k = f.get("exponent")

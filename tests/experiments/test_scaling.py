@@ -146,3 +146,25 @@ def test_arctic_large_disabled_writes_how_to_enable(tmp_path, monkeypatch):
     m = json.loads((tmp_path / "m.json").read_text())
     assert "dvc exp run -S arctic_large.enabled=true" in m["message"]
     assert (tmp_path / "out" / "disabled.json").is_file()
+
+
+def test_graph_reference_replaces_a_safeguard_search_that_stopped_early():
+    """A safeguard search cut by its limit (a slower machine) is not the graph-only reference:
+    the graph method's own, longer search is, when its route is no worse."""
+    from pipeline.experiments.scaling import _graph_reference, _reference_note
+    from pipeline.planning.params import PlannerParams
+    from pipeline.planning.registry import plan
+
+    sc = scaled_instance(0, **BASE)
+    params = PlannerParams()
+    exact = plan(sc, "graph", params, fallback=False)["objective"]
+    cut = {"route": "refined", "objective_graph": exact * 1.3, "search": {"status": "time_limit", "gap": 0.2}}
+    got = _graph_reference(sc, params, cut)
+    assert got["J_graph"] == pytest.approx(exact) and got["J_graph_status"].startswith("graph method: optimal")
+    done = {"objective_graph": exact * 1.3, "search": {"status": "optimal", "gap": 0.0}}
+    assert _graph_reference(sc, params, done)["J_graph"] == pytest.approx(exact * 1.3)   # trusted, not re-run
+    reused = _graph_reference(sc, params, {"objective_graph": 5.0, "search": {"status": "reused_graph_stage"}})
+    assert reused == {"J_graph": 5.0, "J_graph_status": "optimal (graph stage reused)", "J_graph_gap": 0.0}
+    rows = [_row("obstacles", 1000, J_graph_status="time_limit", J_graph_gap=0.2), _row("obstacles", 2000)]
+    assert _reference_note(rows) == "; graph-only reference not proven optimal on 1 of 2 (gap up to 20%)"
+    assert _reference_note(rows[1:]) == ""
