@@ -222,7 +222,7 @@ statistics:                # paired comparisons in the benchmark tables (pipelin
   seed: 0                   # seed of the bootstrap draws
 
 benchmark_scaling:        # cost of each hierarchical stage against one size varied at a time
-  preset: default         # default: sizes (about 3 min); full: full_sizes (about 10 min on 2 cores)
+  preset: default         # default: sizes (about 3 min); full: full_sizes (10-20 min on 2 cores)
   sizes: {vertices: [11, 20, 30], obstacles: [12, 30, 80], test_points: [35, 150, 600], measurements: [60, 150, 400]}
   full_sizes:
     vertices: [11, 25, 50, 100, 150, 200]
@@ -238,6 +238,7 @@ benchmark_scaling:        # cost of each hierarchical stage against one size var
   report_dir: reports/scaling
   metrics: metrics/benchmark_scaling.json
   overrides: {graph: {time_limit_s: 10.0}, refinement: {n_jobs: 1}}
+  reference_time_limit_s: 60.0   # graph-only search for J_graph where the plan's own stopped early
   targets:
     large: {vertices: 150, obstacles: 1000, test_points: 2000}
     min_improvement: 0.1
@@ -416,7 +417,7 @@ report:                     # reports/report.md and .html, docs/results.md, from
   #   python -m pipeline stage benchmark_random --params benchmarks/long_test_split.yaml
   long_benchmark_metrics: metrics/benchmark_random_long.json
   long_benchmark_report_dir: reports/random_long
-  # the full sizes of benchmark_scaling (about 10 min), run once by hand:
+  # the full sizes of benchmark_scaling (10-20 min), run once by hand:
   #   python -m pipeline stage benchmark_scaling --params benchmarks/scaling_full.yaml
   full_scaling_metrics: metrics/benchmark_scaling_full.json
 

@@ -177,12 +177,14 @@ class PeakSampler:
         return max(p[1] for p in pts), pts[-1][2] - pts[0][2]
 
 
-def measure_plan(scenario_dict: dict, params, route_path: str | None = None) -> dict:
+def measure_plan(scenario_dict: dict, params, route_path: str | None = None,
+                 reference_time_limit_s: float | None = None) -> dict:
     """Plan one scaling instance with ``hierarchical_polish`` and time its stages (worker).
 
     Returns a JSON-ready row: sizes, per-stage ``<stage>_wall_s``, ``<stage>_cpu_s``,
     ``<stage>_rss_mb`` (peak resident memory), the graph stage's gap, segments refined,
-    and the objectives ``J_graph`` (graph-only route, full budget: :func:`_graph_reference`), ``J_hierarchical``
+    and the objectives ``J_graph`` (graph-only route, full budget: :func:`_graph_reference`, under
+    ``reference_time_limit_s``; None: ``params.graph.time_limit_s``), ``J_hierarchical``
     (before the polish) and ``J`` (the route planned), ``feasible`` (the verifier's).
     """
     from ..core.routes import write_route
@@ -227,7 +229,7 @@ def measure_plan(scenario_dict: dict, params, route_path: str | None = None) -> 
         # budget beyond their edge from the allocation and are straight by design
         n_failed=sum(1 for v in ref.get("fallbacks", {}).values() if v != "no_slack"),
         fallbacks=";".join(f"{k}:{v}" for k, v in sorted(ref.get("fallbacks", {}).items())),
-        J=float(route["objective"]), **_graph_reference(sc, params, sel),
+        J=float(route["objective"]), **_graph_reference(sc, params, sel, reference_time_limit_s),
         J_hierarchical=float(polish.get("objective_before", float("nan"))),
         feasible=bool(route["feasible"]), status=route["status"], selected=sel.get("route", ""),
     )
@@ -236,14 +238,14 @@ def measure_plan(scenario_dict: dict, params, route_path: str | None = None) -> 
     return row
 
 
-def _graph_reference(sc, params, selected: dict) -> dict:
+def _graph_reference(sc, params, selected: dict, time_limit_s: float | None = None) -> dict:
     """``J_graph``, the graph-only route's J at the full budget, for ``J / J_graph``.
 
     The plan's safeguard (``stages["selected"]``) already searched the full budget, but under
     its own short limit (``refinement.graph_safeguard_time_limit_s``): where that search stopped
     early, a slower machine would get a worse reference and a smaller ratio. Then the
-    ``graph`` method runs too, under ``graph.time_limit_s``, outside the timed plan, and the
-    better of the two routes is the reference. ``J_graph_status`` says which search gave it
+    ``graph`` method runs too, under ``time_limit_s`` (None: ``graph.time_limit_s``), outside the
+    timed plan, and the better of the two routes is the reference. ``J_graph_status`` says which search gave it
     (``optimal``, ``time_limit``, ...) and ``J_graph_gap`` its certified gap (NaN: not known).
     """
     from ..planning.registry import plan
@@ -253,6 +255,8 @@ def _graph_reference(sc, params, selected: dict) -> dict:
     status = "optimal (graph stage reused)" if search.get("status") == "reused_graph_stage" else search.get("status", "")
     gap = float(search.get("gap", 0.0 if search.get("status") == "reused_graph_stage" else float("nan")))
     if status != "optimal (graph stage reused)" and status != "optimal":
+        if time_limit_s is not None:
+            params = params.with_overrides({"graph": {"time_limit_s": float(time_limit_s)}})
         g = plan(sc, "graph", params, fallback=False)
         st = g["stages"].get("graph", {})
         if g["feasible"] and not float(g["objective"]) > j:

@@ -337,7 +337,8 @@ class BenchmarkScalingParams(ClusterStageParams, PlannerStageParams):
     roadmap vertices, obstacles, test points and measurements, each varied alone."""
 
     #: ``default``: the sizes of ``sizes`` (minutes); ``full``: those of ``full_sizes`` (the full
-    #: ranges, too long for dvc repro: 546 s of wall time on the project's 2-core machine).
+    #: ranges, too long for dvc repro: 546 s of wall time on the project's 2-core machine, 1,140 s on one
+    #: about 2x slower).
     preset: Literal["default", "full"] = "default"
     sizes: dict[ScalingAxis, list[Annotated[Int, Field(ge=2, le=10_000)]]] = {
         "vertices": [11, 20, 30], "obstacles": [12, 30, 80], "test_points": [35, 150, 600],
@@ -354,6 +355,9 @@ class BenchmarkScalingParams(ClusterStageParams, PlannerStageParams):
     #: planner params for this stage only: one process per plan (the stage runs plans in
     #: parallel), and a graph-stage limit that keeps the default run within minutes.
     overrides: dict[str, Any] = {"graph": {"time_limit_s": 10.0}, "refinement": {"n_jobs": 1}}
+    #: limit (s) of the graph-only search that gives ``J_graph`` where the plan's own full-budget
+    #: search stopped early (outside the timed plan), so the ratio does not follow the machine's speed.
+    reference_time_limit_s: float = Field(60.0, gt=0.0)
     targets: ScalingTargets = ScalingTargets()
 
     def axis_sizes(self) -> dict[str, list[int]]:
