@@ -46,6 +46,9 @@ nitpick_ignore_regex = [
                r"Any|Optional|Union|Literal|Sequence|Iterable|Iterator|Mapping|Annotated|Path|ndarray|"
                r"Exception|BaseException|ValueError|RuntimeError|KeyError|MemoryError|OSError|TypeError|"
                r"FileNotFoundError|ArithmeticError|ContextManager|Generator|os\.PathLike|PathLike)"),
+    # a private helper (leading underscore) has no page by design: a public docstring may still
+    # name it with :func: as a pointer for readers of the source
+    (r"py:func", r"_[a-z][A-Za-z0-9_]*"),
 ]
 
 
