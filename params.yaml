@@ -8,8 +8,9 @@ seed: 0
 data_dir: null            # null: $PIPELINE_DATA_DIR, else ../shared/data
 
 graph:                    # stage (i): globally optimal graph path
-  method: bnb             # bnb (branch-and-bound, best first: anytime) | bnb_dfs (depth first) | miqp (cvxpy + SCIP)
+  method: bnb             # bnb (branch-and-bound: beam-search incumbent, then depth first; anytime) | bnb_dfs (depth first) | miqp (cvxpy + SCIP)
   time_limit_s: 60.0
+  node_limit: null        # search nodes at most (same path on any machine); null: only the time limit
   snap_tol: 1.0e-6
   budget_fraction: 0.8    # graph stage plans within 0.8 B; allocation/refinement use all of B (paper: 1.0)
 
@@ -60,7 +61,8 @@ refinement:
   redistribute_min_share: 0.0  # re-solve only segments whose share >= this fraction of their length
   redistribute_straight: underway  # also to segments left straight (never | underway: when samples follow length | always)
   graph_safeguard: true
-  graph_safeguard_time_limit_s: 10.0  # its full-budget graph search's own limit (null: graph.time_limit_s)
+  graph_safeguard_node_limit: 20000   # its full-budget graph search's node limit (null: graph.node_limit)
+  graph_safeguard_time_limit_s: 60.0  # ... and wall-clock safety net (null: graph.time_limit_s)
   extra_control_per_slack: 0.0
   max_control: 5
   near_lengthscales: 5.0

@@ -31,6 +31,7 @@ import numpy as np
 from ..core.geometry import Domain
 from ..core.gp import SEKernel
 from ..core.scenario import Scenario
+from ..planning.registry import plan
 from .layouts import random_obstacles, roadmap_over_free_space
 from .synthetic import synthetic_instance
 
@@ -190,7 +191,6 @@ def measure_plan(scenario_dict: dict, params, route_path: str | None = None,
     from ..core.routes import write_route
     from ..core.scenario import scenario_from_dict
     from ..core.threads import one_thread
-    from ..planning.registry import plan
 
     sc = scenario_from_dict(scenario_dict)
     row = {"instance": sc.name, "seed": sc.meta.get("seed"), "vertices": len(sc.graph.vertices),
@@ -242,19 +242,19 @@ def _graph_reference(sc, params, selected: dict, time_limit_s: float | None = No
     """``J_graph``, the graph-only route's J at the full budget, for ``J / J_graph``.
 
     The plan's safeguard (``stages["selected"]``) already searched the full budget, but under
-    its own short limit (``refinement.graph_safeguard_time_limit_s``): where that search stopped
-    early, a slower machine would get a worse reference and a smaller ratio. Then the
-    ``graph`` method runs too, under ``time_limit_s`` (None: ``graph.time_limit_s``), outside the
-    timed plan, and the better of the two routes is the reference. ``J_graph_status`` says which search gave it
-    (``optimal``, ``time_limit``, ...) and ``J_graph_gap`` its certified gap (NaN: not known).
+    its own small limits (``refinement.graph_safeguard_node_limit`` and ``..._time_limit_s``):
+    where that search stopped early, the reference would be a worse route than the graph-only
+    baseline's and the ratio too small. Then the ``graph`` method runs too, under
+    ``time_limit_s`` (None: ``graph.time_limit_s``), outside the timed plan, and the better of
+    the two routes is the reference. ``J_graph_status`` says which search gave it
+    (``optimal``, ``node_limit``, ...) and ``J_graph_gap`` its certified gap (NaN: not known).
     """
-    from ..planning.registry import plan
-
     search = selected.get("search", {})
     j = float(selected.get("objective_graph", float("nan")))
-    status = "optimal (graph stage reused)" if search.get("status") == "reused_graph_stage" else search.get("status", "")
-    gap = float(search.get("gap", 0.0 if search.get("status") == "reused_graph_stage" else float("nan")))
-    if status != "optimal (graph stage reused)" and status != "optimal":
+    if search.get("status") == "reused_graph_stage":
+        return {"J_graph": j, "J_graph_status": "optimal (graph stage reused)", "J_graph_gap": 0.0}
+    status, gap = search.get("status", ""), float(search.get("gap", float("nan")))
+    if status != "optimal":
         if time_limit_s is not None:
             params = params.with_overrides({"graph": {"time_limit_s": float(time_limit_s)}})
         g = plan(sc, "graph", params, fallback=False)

@@ -48,6 +48,7 @@ def solve_miqp(
     weights=None,
     mip_gap: float = 0.0,
     verbose: bool = False,
+    node_limit: int | None = None,
 ) -> GraphPathResult:
     """Globally optimal path from the mixed-integer formulation of Dutta et al. (cvxpy + SCIP).
 
@@ -77,7 +78,8 @@ def solve_miqp(
     ``time_limit`` (s, None: none) is passed to SCIP as ``limits/time`` minus the
     time spent building and compiling the model (at least 0.01 s, so a very small
     limit can be overrun by the compile time); ``weights`` (m,) weight the test
-    points' terms (None: all ones); ``mip_gap`` as ``limits/gap``
+    points' terms (None: all ones); ``node_limit`` (None: none) as ``limits/nodes`` (SCIP's
+    status ``nodelimit``); ``mip_gap`` as ``limits/gap``
     (default 0: solve to optimality within SCIP's tolerances). The reported
     ``objective`` is recomputed exactly for the extracted path; the lower
     bound is SCIP's dual bound plus the constant ``sum_j w_j v_j`` (never below
@@ -145,6 +147,8 @@ def solve_miqp(
     scip_params = {} if time_limit is None else {"limits/time": max(0.01, float(time_limit) - build_s)}
     if mip_gap > 0:
         scip_params["limits/gap"] = float(mip_gap)
+    if node_limit is not None:
+        scip_params["limits/nodes"] = int(node_limit)
     raw = chain.solver.solve_via_data(data, False, verbose, {"scip_params": scip_params})
     model = raw.get("model")
     interrupts.check(model.getStatus() if model is not None else None)    # SCIP stops on SIGINT itself

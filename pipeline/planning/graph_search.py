@@ -18,8 +18,8 @@ Solvers, all returning a :class:`GraphPathResult` with a certified gap:
   shortest-path rollouts (:func:`rollout_path`) and local moves
   (:func:`improve_path`) gives a good incumbent within seconds, then a
   depth-first search improves or proves it; the smallest open bound is a
-  certified lower bound, so on its time limit the incumbent is returned with
-  that gap. ``search="best_first"`` expands lowest bound first after the same
+  certified lower bound, so on its time limit (or node limit) the incumbent is
+  returned with that gap. ``search="best_first"`` expands lowest bound first after the same
   incumbent; ``search="depth_first"`` is the plain depth-first search from the
   shortest path (kept for comparison).
 * :func:`pipeline.planning.graph_miqp.solve_miqp` -- the mixed-integer formulation of
@@ -29,7 +29,8 @@ Solvers, all returning a :class:`GraphPathResult` with a certified gap:
 :func:`solve_graph_stage` snaps start/goal points to graph vertices and calls
 one of them. Every input problem is reported as a
 :class:`~pipeline.core.graph.GraphError`. The module is pure: no I/O, no global
-state; the search is deterministic when it does not hit its time limit.
+state; the search is deterministic when it does not hit its time limit (a node limit,
+``node_limit``, stops it at the same place on any machine).
 """
 from __future__ import annotations
 
@@ -87,7 +88,7 @@ BEAM_WIDTH = 4
 #: Best-first search: a shortest-path rollout from every this many popped nodes.
 ROLLOUT_EVERY = 8
 #: Best-first search: open nodes kept at most (memory: about 1 kB each); on reaching it
-#: the search stops with its certified gap (status ``node_limit``).
+#: the search stops with its certified gap (status ``memory_limit``).
 MAX_OPEN_NODES = 400_000
 
 
@@ -113,7 +114,8 @@ class GraphPathResult:
     solver : str
         ``"bnb"``, ``"bnb-dfs"``, ``"miqp-scip"`` or ``"brute-force"``.
     status : str
-        Solver status (``"optimal"``, ``"time_limit"``, ``"node_limit"``, SCIP's status...).
+        Solver status (``"optimal"``, ``"time_limit"``, ``"node_limit"``, ``"memory_limit"``,
+        SCIP's status...).
     stats : dict
         JSON-ready solver certificate (node counts, bounds, SCIP statistics).
     runtime_s : float
@@ -500,6 +502,7 @@ def branch_and_bound(
     *,
     weights=None,
     search: str = "anytime",
+    node_limit: int | None = None,
 ) -> GraphPathResult:
     """Globally optimal simple start-goal path within the budget, by branch-and-bound.
 
@@ -513,6 +516,9 @@ def branch_and_bound(
     budget : maximum total edge length (planning units).
     time_limit : wall-clock limit in seconds (None: none); on expiry the
         incumbent is returned with ``optimal=False`` and its certified gap.
+    node_limit : at most this many explored nodes (None: none), the same way; unlike the
+        time limit it stops the search at the same node on any machine (status
+        ``node_limit``).
     weights : (m,) positive test-point weights, or None (all ones).
     search : ``"anytime"``: the incumbent of a beam search with shortest-path
         rollouts and local moves (:func:`rollout_path`, :func:`improve_path`), then
@@ -551,10 +557,11 @@ def branch_and_bound(
     deadline = math.inf if time_limit is None else t0 + max(0.0, float(time_limit))
     oracle = TraceOracle(prob)
     root = root_bound(prob, oracle)
+    max_nodes = math.inf if node_limit is None else int(node_limit)
     if search == "best_first":
-        out = _best_first(prob, oracle, root, deadline)
+        out = _best_first(prob, oracle, root, deadline, max_nodes)
     else:
-        out = _depth_first(prob, oracle, root, deadline, warm=search == "anytime")
+        out = _depth_first(prob, oracle, root, deadline, max_nodes, warm=search == "anytime")
     inc_path, incumbent, lower, status, counts = out
     lower = min(max(lower, root), incumbent)
     optimal = status == "optimal" or lower >= incumbent * (1.0 - PRUNE_RTOL)
@@ -636,7 +643,7 @@ def _new_counts() -> dict:
                 incumbent_updates=0, rollouts=0, max_open=0)
 
 
-def _best_first(prob, oracle, root, deadline):
+def _best_first(prob, oracle, root, deadline, max_nodes=math.inf):
     """Beam-search incumbent, then lowest-bound-first expansion with periodic rollouts."""
     counts = _new_counts()
     inc_path, incumbent = _heuristic(prob, oracle, deadline, counts)
@@ -650,8 +657,11 @@ def _best_first(prob, oracle, root, deadline):
         if time.perf_counter() > deadline:
             status = "time_limit"
             break
-        if len(heap) > MAX_OPEN_NODES:
+        if counts["explored"] >= max_nodes:
             status = "node_limit"
+            break
+        if len(heap) > MAX_OPEN_NODES:
+            status = "memory_limit"
             break
         bound, _, path, mask, used = heap[0]
         lower = bound
@@ -695,7 +705,7 @@ def _heuristic(prob, oracle, deadline, counts):
     return inc_path, incumbent
 
 
-def _depth_first(prob, oracle, root, deadline, warm: bool = False):
+def _depth_first(prob, oracle, root, deadline, max_nodes=math.inf, warm: bool = False):
     """Depth-first search, children pushed best bound first; the incumbent starts as the
     shortest path, or with ``warm`` as the beam-search one (:func:`_heuristic`)."""
     counts = _new_counts()
@@ -711,6 +721,9 @@ def _depth_first(prob, oracle, root, deadline, warm: bool = False):
     while stack:
         if time.perf_counter() > deadline:
             status = "time_limit"
+            break
+        if counts["explored"] >= max_nodes:
+            status = "node_limit"
             break
         bound, path, mask, used = stack.pop()
         if bound >= incumbent * (1.0 - PRUNE_RTOL):
@@ -799,8 +812,8 @@ def brute_force(
 
 # --------------------------------------------------------------------------- entry point
 
-#: ``graph.method`` values: the anytime best-first branch-and-bound, the depth-first one,
-#: and the SCIP MIQP.
+#: ``graph.method`` values: the anytime branch-and-bound (beam-search incumbent, then depth
+#: first), the plain depth-first one, and the SCIP MIQP.
 GRAPH_METHODS = ("bnb", "bnb_dfs", "miqp")
 
 
@@ -816,6 +829,7 @@ def solve_graph_stage(
     time_limit: float | None,
     snap_tol: float,
     weights=None,
+    node_limit: int | None = None,
 ) -> GraphPathResult:
     """Snap start/goal points (2,) to graph vertices and solve stage (i).
 
@@ -823,7 +837,9 @@ def solve_graph_stage(
     anytime), ``"bnb_dfs"`` (depth first from the shortest path) or ``"miqp"``
     (:func:`pipeline.planning.graph_miqp.solve_miqp`). When both points snap to one
     vertex (a round trip) the answer is the best closed route from it back to it
-    (``stats["round_trip"]``), never the zero-length path. Raises
+    (``stats["round_trip"]``), never the zero-length path.
+    ``node_limit`` (None: none) caps the search's nodes (explored nodes of the
+    branch-and-bound, SCIP's nodes for the MIQP) beside ``time_limit`` (s). Raises
     :class:`~pipeline.core.graph.GraphError` if a point has no vertex within ``snap_tol``,
     the method is unknown, or no path fits the budget.
     """
@@ -840,22 +856,26 @@ def solve_graph_stage(
         raise GraphError(f"goal: {exc}") from None
     if s == g:
         return _solve_round_trip(graph, kernel, test_points, s, budget, method=method, time_limit=time_limit,
-                                 weights=weights)
-    return _solve(graph, kernel, test_points, s, g, budget, method=method, time_limit=time_limit, weights=weights)
+                                 weights=weights, node_limit=node_limit)
+    return _solve(graph, kernel, test_points, s, g, budget, method=method, time_limit=time_limit, weights=weights,
+                  node_limit=node_limit)
 
 
-def _solve(graph, kernel, test_points, s: int, g: int, budget: float, *, method: str, time_limit, weights):
+def _solve(graph, kernel, test_points, s: int, g: int, budget: float, *, method: str, time_limit, weights,
+           node_limit=None):
     """Stage (i) between vertices ``s`` and ``g`` by ``method``."""
     if method == "miqp":
         from .graph_miqp import solve_miqp
 
-        return solve_miqp(graph, kernel, test_points, s, g, budget, time_limit=time_limit, weights=weights)
+        return solve_miqp(graph, kernel, test_points, s, g, budget, time_limit=time_limit, weights=weights,
+                          node_limit=node_limit)
     search = "anytime" if method == "bnb" else "depth_first"
     return branch_and_bound(graph, kernel, test_points, s, g, budget, time_limit=time_limit, weights=weights,
-                            search=search)
+                            search=search, node_limit=node_limit)
 
 
-def _solve_round_trip(graph, kernel, test_points, s: int, budget: float, *, method: str, time_limit, weights):
+def _solve_round_trip(graph, kernel, test_points, s: int, budget: float, *, method: str, time_limit, weights,
+                      node_limit=None):
     """Start and goal on one vertex ``s``: the best closed route from ``s`` back to ``s``.
 
     Solved as the simple path from ``s`` to its twin on
@@ -868,7 +888,7 @@ def _solve_round_trip(graph, kernel, test_points, s: int, budget: float, *, meth
         raise GraphError(f"round trip: the start and goal vertex {s} has no edge, so no route leaves it")
     try:
         res = _solve(round_trip_graph(graph, s), kernel, test_points, s, twin, budget, method=method,
-                     time_limit=time_limit, weights=weights)
+                     time_limit=time_limit, weights=weights, node_limit=node_limit)
     except GraphError as exc:
         raise GraphError(f"round trip from vertex {s}: {exc}".replace(f"vertex {twin}", f"vertex {s} (return)")) from None
     return replace(res, path=[s if i == twin else int(i) for i in res.path], stats=dict(res.stats, round_trip=True))

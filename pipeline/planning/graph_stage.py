@@ -39,7 +39,7 @@ def graph_stage(scenario: Scenario, params: PlannerParams, *, budget_fraction: f
         return solve_graph_stage(
             scenario.graph, scenario.kernel, scenario.test_points, scenario.start, scenario.goal,
             budget, method=g.method, time_limit=g.time_limit_s, snap_tol=g.snap_tol,
-            weights=scenario.test_weights,
+            weights=scenario.test_weights, node_limit=g.node_limit,
         )
     except GraphError as exc:
         raise PlanningError(str(exc)) from None

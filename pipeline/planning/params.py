@@ -52,12 +52,15 @@ def _check_spline(degree: int, n_control: int, n_key: str = "n_control") -> None
 class GraphParams(StrictModel):
     """Stage (i): the globally optimal graph path."""
 
-    #: ``bnb`` (exact branch-and-bound, best first after a beam-search incumbent: anytime),
+    #: ``bnb`` (exact branch-and-bound: a beam-search incumbent, then depth first; anytime),
     #: ``bnb_dfs`` (depth-first branch-and-bound from the shortest path) or ``miqp``
     #: (cvxpy + SCIP, Dutta et al.).
     method: Literal["bnb", "bnb_dfs", "miqp"] = "bnb"
     #: wall-clock limit of the graph search (s); the best path so far is returned with its gap.
     time_limit_s: Float = Field(60.0, gt=0)
+    #: at most this many search nodes (branch-and-bound: explored nodes; miqp: SCIP's nodes),
+    #: the same way; unlike the time limit it stops at the same path on any machine (null: none).
+    node_limit: Optional[Int] = Field(None, ge=1)
     #: start/goal must lie within this distance of a graph vertex (planning units).
     snap_tol: Float = Field(1e-6, ge=0)
     #: the graph stage plans within budget_fraction * B (at least the shortest path), leaving
@@ -160,9 +163,14 @@ class RefinementParams(StrictModel):
     redistribute_straight: Literal["never", "underway", "always"] = "underway"
     #: never return a route worse than the graph-only one.
     graph_safeguard: bool = True
-    #: time limit (s) of the safeguard's full-budget graph search when graph.budget_fraction < 1
-    #: (null: graph.time_limit_s); its best path so far is used on the limit.
-    graph_safeguard_time_limit_s: Optional[Float] = Field(10.0, gt=0)
+    #: node limit of the safeguard's full-budget graph search when graph.budget_fraction < 1
+    #: (null: graph.node_limit), so that its route, used when it beats the refined one, is the
+    #: same on any machine (20,000 nodes: about 4 s for the scaling benchmark's 30-vertex
+    #: roadmap, where this search would need 101,000 to prove its optimum).
+    graph_safeguard_node_limit: Optional[Int] = Field(20_000, ge=1)
+    #: its wall-clock limit (s; null: graph.time_limit_s), a safety net behind the node limit;
+    #: its best path so far is used on either limit.
+    graph_safeguard_time_limit_s: Optional[Float] = Field(60.0, gt=0)
     #: extra control points per unit of ``L_e / |u - v| - 1`` (0: the paper's fixed count).
     extra_control_per_slack: Float = Field(0.0, ge=0)
     max_control: Int = Field(5, ge=2, le=64)

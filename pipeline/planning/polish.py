@@ -366,7 +366,7 @@ def plan_hierarchical_polish(scenario: Scenario, params: PlannerParams) -> PlanR
     or plain ``hierarchical`` segments), then the joint polish."""
     from_coupled = params.polish.start == "coupled"
     rounds = params.polish.redistribute_rounds
-    full_rounds = params.refinement
+    hierarchical_refinement = params.refinement     # with hierarchical's redistribution rounds
     if not from_coupled and rounds is not None:   # the joint polish moves budget between segments itself
         params = params.model_copy(update={"refinement": params.refinement.model_copy(
             update={"redistribute_rounds": rounds})})
@@ -377,7 +377,7 @@ def plan_hierarchical_polish(scenario: Scenario, params: PlannerParams) -> PlanR
     new, info = polish_segments(scenario, params, segs, u, v, anytime)
     stages["polish"] = info
     if new is None and not from_coupled:
-        segs = _finish_redistribution(scenario, full_rounds, segs, u, v, stages, anytime)
+        segs = _finish_redistribution(scenario, hierarchical_refinement, segs, u, v, stages, anytime)
     status = "polished" if new is not None else "unpolished"
     return best_of_graph(scenario, params, PlanResult(path=assemble(new or segs, scenario), status=status,
                                                       stages=stages), anytime)

@@ -766,9 +766,11 @@ def best_of_graph(scenario: Scenario, params: PlannerParams, result: PlanResult,
     recorded in ``stages['selected']``, the route held then in ``anytime``.
 
     With ``graph.budget_fraction == 1`` the graph stage's search was the graph-only one and
-    its route is reused; otherwise the full-budget search runs with its own time limit
-    (``refinement.graph_safeguard_time_limit_s``; null: ``graph.time_limit_s``), so a graph
-    stage that hits its limit does not cost twice that limit.
+    its route is reused; otherwise the full-budget search runs with its own node limit
+    (``refinement.graph_safeguard_node_limit``; null: ``graph.node_limit``), so its route
+    does not depend on the machine, and a wall-clock safety net
+    (``refinement.graph_safeguard_time_limit_s``; null: ``graph.time_limit_s``).
+    ``stages["selected"]["search"]`` records its status, gap, explored nodes and runtime.
     """
     from .graph_stage import graph_stage
 
@@ -781,11 +783,15 @@ def best_of_graph(scenario: Scenario, params: PlannerParams, result: PlanResult,
         cands["graph_stage"] = graph_route(scenario, first)
     t0 = time.perf_counter()
     if first is None or params.graph.budget_fraction < 1.0:
-        limit = params.refinement.graph_safeguard_time_limit_s
-        g = graph_stage(scenario, params.with_overrides(
-            {"graph": {"time_limit_s": params.graph.time_limit_s if limit is None else limit}}), budget_fraction=1.0)
+        rp = params.refinement
+        limits = {"time_limit_s": params.graph.time_limit_s if rp.graph_safeguard_time_limit_s is None
+                  else rp.graph_safeguard_time_limit_s,
+                  "node_limit": params.graph.node_limit if rp.graph_safeguard_node_limit is None
+                  else rp.graph_safeguard_node_limit}
+        g = graph_stage(scenario, params.with_overrides({"graph": limits}), budget_fraction=1.0)
         cands["graph_full_budget"] = graph_route(scenario, g.path)
-        search = {"status": g.status, "gap": float(g.gap), "runtime_s": float(g.runtime_s)}
+        search = {"status": g.status, "gap": float(g.gap), "runtime_s": float(g.runtime_s),
+                  "explored": g.stats.get("explored", g.stats.get("scip_nodes"))}
     else:
         cands["graph_full_budget"] = cands["graph_stage"]
         search = {"status": "reused_graph_stage"}

@@ -320,6 +320,45 @@ def test_branch_and_bound_time_limit_returns_flagged_incumbent():
     assert_valid_path(graph, res, s, g, budget, kernel, t)
 
 
+@pytest.mark.parametrize("search", ["anytime", "best_first", "depth_first"])
+def test_branch_and_bound_node_limit_stops_at_the_same_path_every_time(search):
+    """A node limit stops the search after exactly that many explored nodes, with the
+    incumbent and a certified gap; unlike a clock, the same path on every run."""
+    graph, kernel, t, s, g, budget = _bigger_instance()
+    budget *= 0.8                                     # about 700 nodes to the proven optimum
+    full = branch_and_bound(graph, kernel, t, s, g, budget, search=search)
+    assert full.optimal and full.stats["explored"] > 100
+    limit = max(1, full.stats["explored"] // 4)
+    runs = [branch_and_bound(graph, kernel, t, s, g, budget, search=search, node_limit=limit) for _ in range(2)]
+    for res in runs:
+        assert res.status == "node_limit" and not res.optimal
+        assert res.stats["explored"] == limit
+        assert res.stats["lower_bound"] <= full.objective * (1 + 1e-9) <= res.objective * (1 + 1e-9)
+        assert_valid_path(graph, res, s, g, budget, kernel, t)
+    assert runs[0].path == runs[1].path and runs[0].gap == runs[1].gap
+    loose = branch_and_bound(graph, kernel, t, s, g, budget, search=search, node_limit=full.stats["explored"] + 1)
+    assert loose.optimal and loose.objective == pytest.approx(full.objective)
+
+
+def test_solve_graph_stage_passes_the_node_limit_to_each_method():
+    graph, kernel, t, s, g, budget = _bigger_instance()
+    v = graph.vertices
+    for method in ("bnb", "bnb_dfs"):
+        res = solve_graph_stage(graph, kernel, t, v[s], v[g], budget, method=method, time_limit=None,
+                                snap_tol=1e-9, node_limit=3)
+        assert res.status == "node_limit" and res.stats["explored"] == 3
+    res = solve_graph_stage(graph, kernel, t, v[s], v[s], budget, method="bnb", time_limit=None,
+                            snap_tol=1e-9, node_limit=2)          # the round trip, too
+    assert res.status == "node_limit" and res.stats["round_trip"]
+
+
+def test_miqp_node_limit_is_scips():
+    graph, kernel, t, s, g, budget = random_instance(0)     # SCIP needs 3 nodes to prove it
+    res = solve_miqp(graph, kernel, t, s, g, budget, time_limit=60.0, node_limit=1)
+    assert res.status == "nodelimit" and res.stats["scip_nodes"] == 1
+    assert_valid_path(graph, res, s, g, budget, kernel, t)
+
+
 def test_miqp_time_limit_returns_flagged_path():
     graph, kernel, t, s, g, budget = _bigger_instance()
     res = solve_miqp(graph, kernel, t, s, g, budget, time_limit=0.5)

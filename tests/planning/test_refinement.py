@@ -347,3 +347,25 @@ def test_redistribution_to_straight_segments(mode, spacing, receives):
     length = sum(x.length for x in out)
     assert 3.0 < length <= s.budget * (1 + 1e-7)
     assert route_objective(s, assemble(out, s)) < j0
+
+
+def test_safeguard_search_stops_on_its_node_limit_and_records_it():
+    """The safeguard's full-budget graph search is cut by a node count (the same route on any
+    machine), with the wall clock only a safety net; a limit it does not reach changes nothing."""
+    from pipeline.planning.graph_stage import plan_graph
+    from pipeline.planning.refinement import best_of_graph, graph_route
+    from pipeline.core.routes import PlanResult
+    from pipeline.experiments.scaling import scaled_instance
+
+    scenario = scaled_instance(0, n_vertices=11, n_obstacles=12, n_test_points=35, n_measurements=60)
+    p = PlannerParams()      # its full-budget search: 87 nodes
+    straight = PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="refined", stages={})
+    cut = best_of_graph(scenario, p.with_overrides({"refinement": {"graph_safeguard_node_limit": 5}}), straight)
+    search = cut.stages["selected"]["search"]
+    assert search["status"] == "node_limit" and search["explored"] == 5 and search["gap"] > 0
+    full = best_of_graph(scenario, p, straight)
+    assert full.stages["selected"]["search"]["status"] == "optimal"
+    assert full.stages["selected"]["search"]["explored"] < p.refinement.graph_safeguard_node_limit
+    exact = plan_graph(scenario, p.with_overrides({"graph": {"budget_fraction": 1.0}}))
+    np.testing.assert_allclose(graph_route(scenario, exact.stages["graph"]["path_vertices"]), full.path)
+    assert cut.stages["selected"]["objective_graph"] >= full.stages["selected"]["objective_graph"] - 1e-12
