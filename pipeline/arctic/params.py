@@ -32,7 +32,8 @@ LatLon = tuple[Float, Float]
 class IngestParams(StrictModel):
     #: ``preset`` (a file of the shared data directory), ``file`` (``input``) or ``era5`` (downloaded).
     source: Literal["preset", "file", "era5"] = "preset"
-    preset: Literal["nsidc0081_2024-08-20", "g02202_2021-12-31", "cmip6_2020-04"] = "nsidc0081_2024-08-20"
+    #: source=preset: which one (null allowed for the other sources, which do not read it).
+    preset: Optional[Literal["nsidc0081_2024-08-20", "g02202_2021-12-31", "cmip6_2020-04"]] = "nsidc0081_2024-08-20"
     #: source=file: a path or glob (relative to the data directory or the working directory).
     input: Optional[str] = None
     #: null: the preset's / auto-detected.
@@ -46,6 +47,9 @@ class IngestParams(StrictModel):
     def _file_needs_input(self):
         if self.source == "file" and not self.input:
             raise ValueError("source 'file' needs 'input' (a path or glob)")
+        if self.source == "preset" and self.preset is None:
+            raise ValueError("source 'preset' needs 'preset' (nsidc0081_2024-08-20, g02202_2021-12-31 or "
+                             "cmip6_2020-04)")
         return self
 
 

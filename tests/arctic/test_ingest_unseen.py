@@ -165,3 +165,25 @@ def test_unstructured_mesh_is_refused_at_once(tmp_path):
     with pytest.raises(IngestError, match="mesh.nc: the coordinates of layout 'era5' share the one "
                                           "dimension 'ncells'"):     # was: an ncells x ncells meshgrid, exit 4
         read_sea_ice(f)
+
+
+def test_a_case_from_a_file_may_leave_the_preset_null_but_a_preset_case_may_not(tmp_path, capsys):
+    """A case copied from the presets' block with ``source: file`` and ``preset: null`` is read
+    from its file (the preset is not used); ``source: preset`` with no preset is one clear error."""
+    import yaml
+
+    from pipeline.arctic.params import IngestParams
+
+    assert IngestParams(source="file", input="x.nc", preset=None).preset is None
+    f = _era5(tmp_path / "f.nc", "2024-08-20")
+    base = {"arctic_plan": {"baseline_case": "c"}, "arctic_sweep": {"case": "c"},
+            "arctic_ice": {"case": "c"}, "arctic_summary": {"target_case": "c"}}
+    for ingest, code in (({"source": "file", "preset": None, "input": str(f)}, 0),
+                         ({"source": "preset", "preset": None}, 1)):
+        params = {"arctic": {"out_dir": str(tmp_path / "arctic"), "metrics_dir": str(tmp_path / "metrics"),
+                             "cases": {"c": {"label": "x", "ingest": ingest}}}, **base}
+        (tmp_path / "p.yaml").write_text(yaml.safe_dump(params))
+        assert main(["stage", "arctic_ingest@c", "--params", str(tmp_path / "p.yaml")]) == code
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "arctic.cases.c.ingest" in err and "source 'preset' needs 'preset'" in err
+    assert (tmp_path / "arctic" / "cases" / "c" / "seaice.nc").exists()     # from the file case
