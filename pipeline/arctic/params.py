@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import re
 
-from typing import Literal, Optional, Union
+from typing import Literal, Optional, Union, get_args
 
 from pydantic import Field, field_validator, model_validator
 
@@ -19,7 +19,7 @@ from ..core.errors import PipelineError
 __all__ = ["ArcticError", "ArcticParams", "IngestParams", "Era5Params", "FrameParams", "ObstacleParams",
            "RoadmapParams", "GpFitParams", "ImportanceParams", "ScenarioAssemblyParams", "CaseParams",
            "SettingParams", "ObjectiveParams", "CASE_NAME_PATTERN", "VesselParams",
-           "ICE_CLASS_LIMITS", "ICE_CLASS_SOURCE", "IceClass"]
+           "ICE_CLASS_LIMITS", "ICE_CLASS_SOURCE", "IceClass", "PresetName"]
 
 
 class ArcticError(PipelineError, ValueError):
@@ -28,12 +28,15 @@ class ArcticError(PipelineError, ValueError):
 
 LatLon = tuple[Float, Float]
 
+#: The input presets (``pipeline.arctic.ingest.PRESETS`` holds their files; a test keeps the two equal).
+PresetName = Literal["nsidc0081_2024-08-20", "g02202_2021-12-31", "cmip6_2020-04"]
+
 
 class IngestParams(StrictModel):
     #: ``preset`` (a file of the shared data directory), ``file`` (``input``) or ``era5`` (downloaded).
     source: Literal["preset", "file", "era5"] = "preset"
     #: source=preset: which one (null allowed for the other sources, which do not read it).
-    preset: Optional[Literal["nsidc0081_2024-08-20", "g02202_2021-12-31", "cmip6_2020-04"]] = "nsidc0081_2024-08-20"
+    preset: Optional[PresetName] = "nsidc0081_2024-08-20"
     #: source=file: a path or glob (relative to the data directory or the working directory).
     input: Optional[str] = None
     #: null: the preset's / auto-detected.
@@ -48,8 +51,7 @@ class IngestParams(StrictModel):
         if self.source == "file" and not self.input:
             raise ValueError("source 'file' needs 'input' (a path or glob)")
         if self.source == "preset" and self.preset is None:
-            raise ValueError("source 'preset' needs 'preset' (nsidc0081_2024-08-20, g02202_2021-12-31 or "
-                             "cmip6_2020-04)")
+            raise ValueError(f"source 'preset' needs 'preset' (one of {', '.join(get_args(PresetName))})")
         return self
 
 

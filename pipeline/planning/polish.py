@@ -47,7 +47,8 @@ from ..core.scenario import Scenario
 from .anytime import AnytimeLog
 from .coupled import coupled_route
 from .refinement import (SegmentResult, assemble, best_of_graph, corridor_indices, edge_frame_extent,
-                         prune_indices, redistribute, route_objective, segment_sample_counts, usable_budget)
+                         inside_domain, prune_indices, redistribute, route_objective, segment_sample_counts,
+                         usable_budget)
 from .params import PlannerParams, PolishParams
 from .bspline import (basis_matrix, dense_polyline, midpoint_parameters, refit_control_points,
                       straight_control_points)
@@ -293,7 +294,7 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
             ln = float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)))
             if ln > s.length + margins[e]:
                 bad = "segment_over_margin"
-            elif not np.all(scenario.domain.contains(poly)):
+            elif not inside_domain(scenario, poly):
                 bad = "outside_domain"
             elif np.any(segments_collide(obstacles, poly[:-1], poly[1:], CONTACT_TOL)):
                 hit.append(j)               # a chord cut an obstacle between samples

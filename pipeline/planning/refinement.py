@@ -272,6 +272,14 @@ def edge_frame_extent(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> float
     return float(max(0.0, np.max(-t), np.max(t - duv), np.max(np.abs(n))))
 
 
+def inside_domain(scenario: Scenario, poly: np.ndarray) -> bool:
+    """Whether every point of ``poly`` (k, 2) lies in the scenario's domain, to the verifier's
+    tolerance (:data:`~pipeline.core.geometry.CONTACT_TOL`): a curve whose control points sit
+    on the domain's edge (IPOPT's bounds) has points a rounding error (about 1e-16) beyond it,
+    which a strict test rejected (at budget 60 on the synthetic map this failed the polish)."""
+    return bool(np.all(scenario.domain.contains(poly, CONTACT_TOL)))
+
+
 def corridor_indices(obstacles, indices, u: np.ndarray, v: np.ndarray,
                      max_kept: int, min_width: float = 0.0) -> tuple[tuple, float | None]:
     """Cap the obstacles a segment keeps: ``(kept indices, half-width r)``.
@@ -490,7 +498,7 @@ def refine_segment(
         if length > budget:
             reason = "over_length"
             continue
-        if not np.all(scenario.domain.contains(poly)):
+        if not inside_domain(scenario, poly):
             reason = "outside_domain"
             continue
         if not np.any(segments_collide(obstacles, poly[:-1], poly[1:], CONTACT_TOL)):

@@ -337,7 +337,7 @@ class BenchmarkScalingParams(ClusterStageParams, PlannerStageParams):
     roadmap vertices, obstacles, test points and measurements, each varied alone."""
 
     #: ``default``: the sizes of ``sizes`` (minutes); ``full``: those of ``full_sizes`` (the full
-    #: ranges, too long for dvc repro: 546 s of wall time on the project's 2-core machine, 1,140 s on one
+    #: ranges, too long for dvc repro: 546 s of wall time on the project's 2-core machine, 923 s on one
     #: about 2x slower).
     preset: Literal["default", "full"] = "default"
     sizes: dict[ScalingAxis, list[Annotated[Int, Field(ge=2, le=10_000)]]] = {

@@ -279,3 +279,12 @@ def test_era5_download_with_fake_client_then_ingest(tmp_path):
     paths = era5.download(reqs, tmp_path / "raw", client_factory=Fake)
     ds = ingest_file(str(tmp_path / "raw" / "era5_siconc_*.nc"), date=["2024-08-20", "2024-08-21"])
     assert ds.attrs["n_times"] == 2 and len(paths) == 1
+
+
+def test_preset_names_match_the_presets_files():
+    """The params' preset names and the ingest module's preset files are one list (no third copy)."""
+    from typing import get_args
+
+    from pipeline.arctic.params import PresetName
+
+    assert set(get_args(PresetName)) == set(PRESETS)

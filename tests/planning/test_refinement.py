@@ -369,3 +369,19 @@ def test_safeguard_search_stops_on_its_node_limit_and_records_it():
     exact = plan_graph(scenario, p.with_overrides({"graph": {"budget_fraction": 1.0}}))
     np.testing.assert_allclose(graph_route(scenario, exact.stages["graph"]["path_vertices"]), full.path)
     assert cut.stages["selected"]["objective_graph"] >= full.stages["selected"]["objective_graph"] - 1e-12
+
+
+def test_a_curve_a_rounding_error_beyond_the_domain_edge_is_inside_it():
+    """Control points on the domain's edge (IPOPT's bounds) give curve points about 1e-16 beyond
+    it; the refinement and the polish accept them as the verifier does (a strict test rejected a
+    polish at budget 60 on the synthetic map), and still reject a real excursion."""
+    from pipeline.planning.refinement import inside_domain
+
+    sc = Scenario(name="edge", domain=Domain(0.0, 3.5, 0.0, 3.5), obstacles=(), kernel=SEKernel(0.35, 10.0, 0.1),
+                  test_points=np.array([[1.0, 1.0]]), start=np.array([0.5, 0.5]), goal=np.array([3.0, 0.5]),
+                  budget=10.0, n_measurements=10)
+    edge = np.nextafter(3.5, 4.0)                 # 3.5 + 4.4e-16
+    assert edge > 3.5 and not sc.domain.contains(np.array([[edge, 1.0]]))[0]
+    assert inside_domain(sc, np.array([[0.5, 0.5], [edge, 1.0], [3.0, np.nextafter(0.0, -1.0)]]))
+    assert not inside_domain(sc, np.array([[0.5, 0.5], [3.5 + 1e-6, 1.0]]))
+    assert not inside_domain(sc, np.array([[0.5, 0.5], [1.0, -1e-6]]))
