@@ -43,6 +43,7 @@ __all__ = [
     "measurement_count",
     "spacing_count",
     "points_in_free_space",
+    "inside_domain",
     "segments_collide",
 ]
 
@@ -100,6 +101,15 @@ def measurement_count(scenario: Scenario, length: float) -> int:
     if scenario.measurement_spacing is None:
         return int(scenario.n_measurements)
     return spacing_count(length, scenario.measurement_spacing)
+
+
+def inside_domain(scenario: Scenario, path: np.ndarray) -> bool:
+    """Whether every point of ``path`` (k, 2) lies in the scenario's domain, to the verifier's
+    tolerance (:data:`~pipeline.core.geometry.CONTACT_TOL`): the planners' test of their curves and
+    routes. A curve whose control points sit on the domain's edge (IPOPT's bounds) has points a
+    rounding error (about 1e-16) beyond it, which a strict test rejected (at budget 60 on the
+    synthetic map this failed the polish)."""
+    return bool(np.all(scenario.domain.contains(path, CONTACT_TOL)))
 
 
 def points_in_free_space(scenario: Scenario, p: np.ndarray, tol: float = CONTACT_TOL) -> np.ndarray:

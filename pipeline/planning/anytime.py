@@ -15,7 +15,7 @@ import numpy as np
 
 from ..core.evaluation import LAND_META_KEY, LENGTH_RTOL, evaluate_path, polyline_length
 from ..core.geometry import CONTACT_TOL, segments_collide
-from ..core.scenario import Scenario
+from ..core.scenario import Scenario, inside_domain
 
 __all__ = ["passes_route_rules", "verified_objective", "AnytimeLog", "IterateTracker"]
 
@@ -44,7 +44,7 @@ def passes_route_rules(scenario: Scenario, path: np.ndarray) -> bool:
         return False
     if polyline_length(path) > scenario.budget * (1 + LENGTH_RTOL):
         return False
-    if not scenario.domain.contains(path, CONTACT_TOL).all():
+    if not inside_domain(scenario, path):
         return False
     return not (len(scenario.obstacles)
                 and segments_collide(scenario.obstacles, path[:-1], path[1:], CONTACT_TOL).any())

@@ -43,12 +43,11 @@ from ..core import interrupts
 from ..core.evaluation import arc_length_samples
 from ..core.geometry import CONTACT_TOL, segments_collide
 from ..core.routes import PlanResult
-from ..core.scenario import Scenario
+from ..core.scenario import Scenario, inside_domain
 from .anytime import AnytimeLog
 from .coupled import coupled_route
 from .refinement import (SegmentResult, assemble, best_of_graph, corridor_indices, edge_frame_extent,
-                         inside_domain, prune_indices, redistribute, route_objective, segment_sample_counts,
-                         usable_budget)
+                         prune_indices, redistribute, route_objective, segment_sample_counts, usable_budget)
 from .params import PlannerParams, PolishParams
 from .bspline import (basis_matrix, dense_polyline, midpoint_parameters, refit_control_points,
                       straight_control_points)

@@ -62,7 +62,7 @@ from .params import PlannerParams, RefinementParams
 from ..core.routes import PlanResult
 from ..core.threads import one_thread, set_thread_env
 from ..core.geometry import CONTACT_TOL, Circle, Polygon, segments_collide
-from ..core.scenario import Scenario
+from ..core.scenario import Scenario, inside_domain
 from .bspline import greville_abscissae
 from .spline_nlp import (SplineShape, conditioning_parameters, get_spline_nlp, obstacle_shape, padded_count,
                          sample_slots)
@@ -270,14 +270,6 @@ def edge_frame_extent(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> float
     if not len(t):
         return 0.0
     return float(max(0.0, np.max(-t), np.max(t - duv), np.max(np.abs(n))))
-
-
-def inside_domain(scenario: Scenario, poly: np.ndarray) -> bool:
-    """Whether every point of ``poly`` (k, 2) lies in the scenario's domain, to the verifier's
-    tolerance (:data:`~pipeline.core.geometry.CONTACT_TOL`): a curve whose control points sit
-    on the domain's edge (IPOPT's bounds) has points a rounding error (about 1e-16) beyond it,
-    which a strict test rejected (at budget 60 on the synthetic map this failed the polish)."""
-    return bool(np.all(scenario.domain.contains(poly, CONTACT_TOL)))
 
 
 def corridor_indices(obstacles, indices, u: np.ndarray, v: np.ndarray,

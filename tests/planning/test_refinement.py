@@ -375,7 +375,7 @@ def test_a_curve_a_rounding_error_beyond_the_domain_edge_is_inside_it():
     """Control points on the domain's edge (IPOPT's bounds) give curve points about 1e-16 beyond
     it; the refinement and the polish accept them as the verifier does (a strict test rejected a
     polish at budget 60 on the synthetic map), and still reject a real excursion."""
-    from pipeline.planning.refinement import inside_domain
+    from pipeline.core.scenario import inside_domain
 
     sc = Scenario(name="edge", domain=Domain(0.0, 3.5, 0.0, 3.5), obstacles=(), kernel=SEKernel(0.35, 10.0, 0.1),
                   test_points=np.array([[1.0, 1.0]]), start=np.array([0.5, 0.5]), goal=np.array([3.0, 0.5]),
