@@ -56,6 +56,7 @@ refinement:
   bent_retries: 1
   shorter_retry: 1
   redistribute_rounds: 3
+  redistribute_backtrack: 0.0  # after a rejected round the next offers this fraction of it (0: stop; see docs/benchmarks.md)
   redistribute_min_fraction: 0.005
   redistribute_warm: true # re-solves start from the segment's last IPOPT primal-dual point
   redistribute_min_share: 0.0  # re-solve only segments whose share >= this fraction of their length

@@ -12,6 +12,7 @@ kind. Used to choose the ``polish`` defaults (`docs/benchmarks.md`).
 
 ``--layouts K --instances N`` takes K layouts per kind and N instances per layout from the
 split's seed range (more instances than the split's default, never another split's seeds);
+``--budget-scale F`` multiplies every budget by F (budgets the benchmark never uses);
 ``--split validation`` is the one look at the validation split; ``--log FILE.md`` also writes
 the overall table as Markdown (win rates and the geometric-mean J ratio against every baseline).
 The polish's ``n_samples`` was chosen this way (``benchmarks/tune_polish.md``):
@@ -23,6 +24,7 @@ The polish's ``n_samples`` was chosen this way (``benchmarks/tune_polish.md``):
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import pickle
@@ -112,6 +114,8 @@ def main() -> None:
     ap.add_argument("--layouts", type=int, default=None, help="layouts per kind (default: the split's)")
     ap.add_argument("--instances", type=int, default=None, help="instances per layout")
     ap.add_argument("--log", default=None, help="also write the overall table here (Markdown)")
+    ap.add_argument("--budget-scale", type=float, default=1.0,
+                    help="multiply every instance's budget by this (the benchmarks use 1: B = 14)")
     a = ap.parse_args()
     params = load_params()
     bench = params.benchmark_random
@@ -121,6 +125,8 @@ def main() -> None:
     if a.instances:
         upd["instances_per_layout"] = a.instances
     instances = random_instances(bench.model_copy(update=upd), a.split)
+    if a.budget_scale != 1.0:
+        instances = [dataclasses.replace(s, budget=s.budget * a.budget_scale) for s in instances]
     out = Path(a.out)
     baselines = a.baselines.split(",")
     rows = []
@@ -137,7 +143,7 @@ def main() -> None:
 
         _log(rows, baselines, Path(a.log),
              f"Written by `python benchmarks/{Path(__file__).name}` on the {a.split} split ({len(instances)} "
-             f"instances; {platform.machine()}, {os.cpu_count()} cores, 2 plans at a time). Method "
+             f"instances, budgets x {a.budget_scale:g}; {platform.machine()}, {os.cpu_count()} cores, 2 plans at a time). Method "
              f"`{a.method}`; variants: " + "; ".join(f"`{v}`" for v in (a.variant or ["default={}"])) + ".")
 
 

@@ -148,6 +148,11 @@ class RefinementParams(StrictModel):
     shorter_retry: Int = Field(1, ge=0, le=10)
     #: rounds of handing unused budget to segments that can use it (tuned on the tuning split: 1/2/3).
     redistribute_rounds: Int = Field(3, ge=0, le=20)
+    #: after a rejected round the next one offers this fraction of what the rejected round
+    #: offered (a backtracking step: a round that hands out too much at once, e.g. at a budget far
+    #: above the graph path's length, is retried smaller); 0: the first rejected round ends the
+    #: redistribution.
+    redistribute_backtrack: Float = Field(0.0, ge=0, lt=1)
     #: redistribute while more than this fraction of B is unused.
     redistribute_min_fraction: Float = Field(0.005, ge=0, lt=1)
     #: a redistribution re-solve starts from the segment's last IPOPT primal-dual point.

@@ -341,19 +341,21 @@ def _finish_redistribution(scenario: Scenario, rcfg, segs: list, u, v, stages: d
                            anytime: AnytimeLog) -> list:
     """After a failed polish: the redistribution rounds the polish's start skipped
     (``rcfg.redistribute_rounds`` less those run), so that the route falls back to what
-    ``hierarchical`` would have held, not to a less refined start. Runs only when every
-    round so far was kept (a rejected round ends the redistribution, as in
-    :func:`~pipeline.planning.refinement.redistribute`); the rounds join
+    ``hierarchical`` would have held, not to a less refined start. Without
+    ``redistribute_backtrack`` it runs only when every round so far was kept (a rejected round
+    ends the redistribution, as in :func:`~pipeline.planning.refinement.redistribute`); with it,
+    the next round offers what the rounds so far left it. The rounds join
     ``stages["redistribution"]`` and their time ``stages["timings"]["redistribution_s"]``."""
     log = stages.setdefault("redistribution", [])
     left = rcfg.redistribute_rounds - len(log)
-    if left <= 0 or not all(r.get("accepted") for r in log):
+    rejected = sum(not r.get("accepted") for r in log)
+    if left <= 0 or (rejected and rcfg.redistribute_backtrack <= 0):
         return segs
     t0 = time.perf_counter()
     n_s = segment_sample_counts(np.asarray(stages["allocation"]["lengths"], float), scenario.n_measurements, rcfg)
     more: list = []
     segs = redistribute(scenario, rcfg.model_copy(update={"redistribute_rounds": left}), segs, u, v, n_s, more,
-                        anytime, first_round=len(log))
+                        anytime, first_round=len(log), offer=rcfg.redistribute_backtrack ** rejected)
     log.extend(more)
     timings = stages.setdefault("timings", {})
     timings["redistribution_s"] = timings.get("redistribution_s", 0.0) + time.perf_counter() - t0

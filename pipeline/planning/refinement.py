@@ -570,7 +570,7 @@ def straight_receives(scenario: Scenario, rcfg: RefinementParams) -> bool:
 
 
 def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n_s, log: list,
-                 anytime: AnytimeLog | None = None, first_round: int = 0) -> list:
+                 anytime: AnytimeLog | None = None, first_round: int = 0, offer: float = 1.0) -> list:
     """Hand the budget the segments did not use (``B - sum of achieved lengths``: the
     energy bound's slack and the allocations of fallen-back segments) to the refined
     segments in proportion to their allocations, and re-refine those warm-started with
@@ -585,12 +585,16 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
     ``redistribute_min_share`` of its length keeps its curve (``skipped`` in the round's
     record). A re-solve starts from the segment's last IPOPT primal-dual point
     (``redistribute_warm``); with ``n_jobs > 1`` the re-solves run in parallel.
-    Rounds are numbered from ``first_round`` (a caller continuing earlier rounds)."""
+    A rejected round ends the redistribution unless ``redistribute_backtrack`` > 0: then the
+    next round offers that fraction of what the rejected one offered (``offer``: the fraction
+    of the unused budget the first round offers). Rounds are numbered from ``first_round`` (a
+    caller continuing earlier rounds)."""
     best_j = route_objective(scenario, assemble(segs, scenario))
     straight = straight_receives(scenario, rcfg)
     for rnd in range(first_round, first_round + rcfg.redistribute_rounds):
         used = float(sum(s.length for s in segs))
-        left = usable_budget(scenario) - used
+        unused = usable_budget(scenario) - used
+        left = unused * offer
         recv = [s for s in segs if s.refined or (straight and s.reason == "no_slack")]
         if left <= rcfg.redistribute_min_fraction * scenario.budget or not recv:
             break
@@ -620,7 +624,7 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
         path = assemble(new, scenario)
         j = route_objective(scenario, path)
         accepted = j < best_j
-        log.append({"round": rnd, "unused_before": left, "to_straight": bool(straight), "moves": moves,
+        log.append({"round": rnd, "unused_before": unused, "offered": left, "to_straight": bool(straight), "moves": moves,
                     "skipped": skipped,
                     "objective_before": best_j, "objective_after": j, "accepted": bool(accepted)})
         if anytime is not None:
@@ -629,7 +633,10 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
             else:
                 anytime.record_value(f"redistribution_{rnd}", best_j)
         if not accepted:
-            break
+            if rcfg.redistribute_backtrack <= 0:
+                break
+            offer *= rcfg.redistribute_backtrack
+            continue
         segs, best_j = new, j
     return segs
 

@@ -337,8 +337,7 @@ class BenchmarkScalingParams(ClusterStageParams, PlannerStageParams):
     roadmap vertices, obstacles, test points and measurements, each varied alone."""
 
     #: ``default``: the sizes of ``sizes`` (minutes); ``full``: those of ``full_sizes`` (the full
-    #: ranges, too long for dvc repro: 546 s of wall time on the project's 2-core machine, 923 s on one
-    #: about 2x slower).
+    #: ranges, 10-20 minutes on 2 cores, too long for dvc repro; measured times in docs/scaling.md).
     preset: Literal["default", "full"] = "default"
     sizes: dict[ScalingAxis, list[Annotated[Int, Field(ge=2, le=10_000)]]] = {
         "vertices": [11, 20, 30], "obstacles": [12, 30, 80], "test_points": [35, 150, 600],

@@ -385,3 +385,34 @@ def test_a_curve_a_rounding_error_beyond_the_domain_edge_is_inside_it():
     assert inside_domain(sc, np.array([[0.5, 0.5], [edge, 1.0], [3.0, np.nextafter(0.0, -1.0)]]))
     assert not inside_domain(sc, np.array([[0.5, 0.5], [3.5 + 1e-6, 1.0]]))
     assert not inside_domain(sc, np.array([[0.5, 0.5], [1.0, -1e-6]]))
+
+
+def test_a_rejected_redistribution_round_is_retried_smaller_with_backtracking(monkeypatch):
+    """With ``redistribute_backtrack`` a round that raises J does not end the redistribution:
+    the next round offers that fraction of what the rejected one offered, and its route is kept
+    when J drops; without it the first rejection ends the redistribution."""
+    import pipeline.planning.refinement as ref
+
+    s, segs, u, v, n_s = _corridor_segments(0.1)
+    unused = ref.usable_budget(s) - sum(x.length for x in segs)
+    j_base = ref.route_objective(s, ref.assemble(segs, s))
+    grown = lambda path: polyline_length(path) - sum(x.length for x in segs)  # noqa: E731
+
+    def objective(sc, path):
+        """J of a route: the start's, lower when it grew by at most 0.6 of the unused budget,
+        higher beyond."""
+        g = grown(path)
+        return j_base if g <= 1e-9 else (j_base - 1.0 if g <= 0.6 * unused else j_base + 1.0)
+
+    monkeypatch.setattr(ref, "route_objective", objective)
+    for backtrack, offered, accepted in [(0.0, [1.0], [False]), (0.5, [1.0, 0.5], [False, True])]:
+        rcfg = _params(redistribute_straight="always", redistribute_rounds=2,
+                       redistribute_backtrack=backtrack).refinement
+        log = []
+        out = ref.redistribute(s, rcfg, segs, u, v, n_s, log)
+        assert [r["accepted"] for r in log] == accepted
+        np.testing.assert_allclose([r["offered"] / unused for r in log], offered, rtol=1e-9)
+        assert all(r["unused_before"] == pytest.approx(unused) for r in log)
+        assert (out is segs) == (not any(accepted))
+        if any(accepted):
+            assert 0 < grown(ref.assemble(out, s)) <= 0.6 * unused + 1e-9
