@@ -62,6 +62,7 @@ refinement:
   redistribute_min_share: 0.0  # re-solve only segments whose share >= this fraction of their length
   redistribute_straight: underway  # also to segments left straight (never | underway: when samples follow length | always)
   graph_safeguard: true
+  budget_ladder: 3.0       # B >= 3x the graph path's length: also plan for B/2, keep the lower J (null: off)
   graph_safeguard_node_limit: 20000   # its full-budget graph search's node limit (null: graph.node_limit)
   graph_safeguard_time_limit_s: 60.0  # ... and wall-clock safety net (null: graph.time_limit_s)
   extra_control_per_slack: 0.0

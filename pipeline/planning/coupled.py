@@ -122,7 +122,15 @@ def coupled_route(scenario: Scenario, params: PlannerParams, *, sweeps: bool = T
 
 
 def plan_hierarchical_coupled(scenario: Scenario, params: PlannerParams) -> PlanResult:
-    """The ``hierarchical_coupled`` method (see the module docstring)."""
+    """The ``hierarchical_coupled`` method (see the module docstring) on the budget ladder
+    (:func:`pipeline.planning.ladder.with_budget_ladder`)."""
+    from .ladder import with_budget_ladder
+
+    return with_budget_ladder(_plan_coupled_once, scenario, params)
+
+
+def _plan_coupled_once(scenario: Scenario, params: PlannerParams) -> PlanResult:
+    """The ``hierarchical_coupled`` method at one budget."""
     anytime = AnytimeLog(scenario)
     segs, u, v, stages = coupled_route(scenario, params, anytime=anytime)
     if segs is None:

@@ -168,6 +168,10 @@ class RefinementParams(StrictModel):
     redistribute_straight: Literal["never", "underway", "always"] = "underway"
     #: never return a route worse than the graph-only one.
     graph_safeguard: bool = True
+    #: when B is at least this times the length of the chosen graph path, also plan for B / 2
+    #: (recursively) and keep the route with the lower J (:mod:`pipeline.planning.ladder`;
+    #: hierarchical, coupled and polish methods); null: off.
+    budget_ladder: Optional[Float] = Field(3.0, ge=2)
     #: node limit of the safeguard's full-budget graph search when graph.budget_fraction < 1
     #: (null: graph.node_limit), so that its route, used when it beats the refined one, is the
     #: same on any machine (20,000 nodes: about 4 s for the scaling benchmark's 30-vertex

@@ -364,8 +364,16 @@ def _finish_redistribution(scenario: Scenario, rcfg, segs: list, u, v, stages: d
 
 
 def plan_hierarchical_polish(scenario: Scenario, params: PlannerParams) -> PlanResult:
-    """The ``hierarchical_polish`` method: the ``polish.start`` route (``hierarchical_coupled``
-    or plain ``hierarchical`` segments), then the joint polish."""
+    """The ``hierarchical_polish`` method (:func:`_plan_polish_once`) on the budget ladder
+    (:func:`pipeline.planning.ladder.with_budget_ladder`)."""
+    from .ladder import with_budget_ladder
+
+    return with_budget_ladder(_plan_polish_once, scenario, params)
+
+
+def _plan_polish_once(scenario: Scenario, params: PlannerParams) -> PlanResult:
+    """The ``hierarchical_polish`` method at one budget: the ``polish.start`` route
+    (``hierarchical_coupled`` or plain ``hierarchical`` segments), then the joint polish."""
     from_coupled = params.polish.start == "coupled"
     rounds = params.polish.redistribute_rounds
     hierarchical_refinement = params.refinement     # with hierarchical's redistribution rounds

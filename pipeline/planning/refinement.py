@@ -91,6 +91,7 @@ __all__ = [
     "straight_receives",
     "best_of_graph",
     "plan_hierarchical",
+    "plan_hierarchical_once",
 ]
 
 
@@ -822,7 +823,15 @@ def best_of_graph(scenario: Scenario, params: PlannerParams, result: PlanResult,
 
 
 def plan_hierarchical(scenario: Scenario, params: PlannerParams) -> PlanResult:
-    """The ``hierarchical`` method: graph path, budget allocation, spline refinement.
+    """The ``hierarchical`` method (:func:`plan_hierarchical_once`) on the budget ladder
+    (:func:`pipeline.planning.ladder.with_budget_ladder`)."""
+    from .ladder import with_budget_ladder
+
+    return with_budget_ladder(plan_hierarchical_once, scenario, params)
+
+
+def plan_hierarchical_once(scenario: Scenario, params: PlannerParams) -> PlanResult:
+    """The ``hierarchical`` method at one budget: graph path, budget allocation, spline refinement.
 
     The graph stage plans within ``graph.budget_fraction * B``; allocation and
     refinement then share the whole budget ``B`` among the path's edges. The

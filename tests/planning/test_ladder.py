@@ -1,0 +1,72 @@
+"""The budget ladder (pipeline.planning.ladder): a loose budget never gives a worse route than
+half of it."""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipeline.core.routes import PlanResult
+from pipeline.core.scenario import load_scenario, scenario_from_dict
+from pipeline.planning.params import PlannerParams
+
+SYNTHETIC = Path(__file__).resolve().parents[2] / "data" / "scenarios" / "synthetic_cluttered.yaml"
+
+
+def _corridor(budget: float):
+    return scenario_from_dict({
+        "name": "corridor", "domain": {"xmin": 0.0, "xmax": 4.0, "ymin": 0.0, "ymax": 2.0}, "obstacles": [],
+        "graph": {"vertices": [[0.5, 1.0], [3.5, 1.0]], "edges": [[0, 1]]},
+        "kernel": {"lengthscale": 0.3, "variance": 1.0, "noise_variance": 0.1},
+        "test_points": [[2.0, 1.4]], "start": [0.5, 1.0], "goal": [3.5, 1.0], "budget": budget,
+        "n_measurements": 10})
+
+
+@pytest.mark.parametrize("ratio,calls,kept_budget", [
+    (None, [40.0], 40.0), (5.0, [40.0], 40.0), (2.0, [40.0, 20.0, 10.0], 20.0)])
+def test_the_ladder_climbs_down_while_the_ratio_holds_and_keeps_the_lowest_j(monkeypatch, ratio, calls,
+                                                                              kept_budget):
+    """Rungs B, B/2, B/4 while B >= ratio x the graph path's length (10 here); each rung keeps
+    the lower J of its own route and the rung below's, evaluated for its own scenario."""
+    import pipeline.planning.refinement as ref
+    from pipeline.planning.ladder import with_budget_ladder
+
+    seen = []
+
+    def plan_once(sc, params):
+        seen.append(sc.budget)
+        return PlanResult(path=np.array([[sc.budget, 0.0], [0.0, 0.0]]), status="x",
+                          stages={"graph": {"length": 10.0}, "anytime": [[0.1, 9.0, "graph"]]})
+
+    j_of_budget = {40.0: 5.0, 20.0: 3.0, 10.0: 4.0}
+    monkeypatch.setattr(ref, "route_objective", lambda sc, path: j_of_budget[float(path[0, 0])])
+    params = PlannerParams().with_overrides({"refinement": {"budget_ladder": ratio}})
+    out = with_budget_ladder(plan_once, _corridor(40.0), params)
+    assert seen == calls
+    assert out.path[0, 0] == kept_budget
+    if ratio == 2.0:
+        lad = out.stages["ladder"]
+        assert lad["kept"] == "half" and lad["objective"] == 5.0 and lad["half_budget_objective"] == 3.0
+        assert lad["below"]["kept"] == "full" and lad["below"]["budget"] == 20.0
+        assert out.stages["anytime"][-1][1] == 3.0 and out.stages["anytime"][-1][2] == "ladder"
+        times = [e[0] for e in out.stages["anytime"]]
+        assert times == sorted(times)
+    else:
+        assert "ladder" not in out.stages
+
+
+def test_on_the_synthetic_map_budget_60_is_no_worse_than_budget_30():
+    """Without the ladder ``hierarchical`` scored J 53.2 at budget 60 and 51.0 at 30 (the
+    allocation handed out the whole budget and the longer route thinned its measurements)."""
+    from pipeline.planning.registry import plan
+
+    base = load_scenario(SYNTHETIC)
+    p = PlannerParams()
+    r30 = plan(dataclasses.replace(base, budget=30.0), "hierarchical", p)
+    r60 = plan(dataclasses.replace(base, budget=60.0), "hierarchical", p)
+    assert r30["feasible"] and r60["feasible"]
+    assert r60["objective"] <= r30["objective"] + 1e-9
+    assert r60["stages"]["ladder"]["kept"] == "half"
+    assert r60["length"] <= 60.0 and r60["budget"] == 60.0
