@@ -20,7 +20,7 @@ from .io import InputFileError, read_json, strict_json, write_json
 from .scenario import LIMITS, Scenario, scenario_hash
 from .schema import check_keys
 
-__all__ = ["PlanResult", "finish_route", "write_route", "read_route", "segment_counts", "RouteError"]
+__all__ = ["PlanResult", "finish_route", "write_route", "read_route", "segment_counts", "planned_budget", "RouteError"]
 
 
 class RouteError(PipelineError, ValueError):
@@ -93,7 +93,9 @@ def segment_counts(route: dict) -> dict | None:
     them no budget beyond their edge and no redistribution round curved them; ``allocated``: the allocation's sum of segment budgets
     (planning units); ``redistribution_rounds`` run and ``redistribution_kept`` (those that
     lowered J); ``redistribution_to_straight``: whether it also handed budget to straight
-    segments (underway sampling, ``refinement.redistribute_straight``).
+    segments (underway sampling, ``refinement.redistribute_straight``); ``planned_budget``: the
+    budget (planning units) the route held was planned for, below the scenario's when the budget
+    ladder (:mod:`pipeline.planning.ladder`) kept a lower rung.
     """
     stages = route.get("stages") or {}
     ref = stages.get("refinement") or {}
@@ -108,7 +110,19 @@ def segment_counts(route: dict) -> dict | None:
             "allocated": float(np.sum((stages.get("allocation") or {}).get("lengths", [np.nan]))),
             "redistribution_rounds": len(rounds),
             "redistribution_kept": sum(1 for x in rounds if x.get("accepted")),
-            "redistribution_to_straight": any(bool(x.get("to_straight")) for x in rounds)}
+            "redistribution_to_straight": any(bool(x.get("to_straight")) for x in rounds),
+            "planned_budget": planned_budget(route)}
+
+
+def planned_budget(route: dict) -> float:
+    """The budget (planning units) ``route`` was planned for: its ``budget``, halved once per
+    rung of the budget ladder it climbed down (``stages["ladder"]``, ``kept == "half"``)."""
+    lad = (route.get("stages") or {}).get("ladder")
+    b = float(lad["budget"]) if lad else float(route.get("budget", np.nan))
+    while lad and lad.get("kept") == "half":
+        b *= 0.5
+        lad = lad.get("below")
+    return b
 
 
 def write_route(path: str | Path, route: dict) -> None:

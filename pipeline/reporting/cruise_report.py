@@ -233,6 +233,10 @@ def _budget_use_sentences(res: dict) -> list[str]:
                          f"once every point is within reach, more length buys it nothing)")
             elif finite(seg.get("allocated")):
                 text += f"; the allocation handed out {seg['allocated'] * km:.0f} km, and the curves end shorter"
+            planned = seg.get("planned_budget")
+            if finite(planned) and planned < r["budget_km"] / km * (1 - 1e-9):
+                text += (f"; the budget ladder kept the route planned for {planned * km:.0f} km, whose J is "
+                         f"lower than that of the one planned for the whole budget")
             if m == "hierarchical" and seg.get("redistribution_rounds"):
                 receivers = ("every segment, the straight ones too (underway sampling: more length is more "
                              "measurements)" if seg.get("redistribution_to_straight") else "the curved segments")

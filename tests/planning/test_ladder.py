@@ -70,3 +70,25 @@ def test_on_the_synthetic_map_budget_60_is_no_worse_than_budget_30():
     assert r60["objective"] <= r30["objective"] + 1e-9
     assert r60["stages"]["ladder"]["kept"] == "half"
     assert r60["length"] <= 60.0 and r60["budget"] == 60.0
+
+
+def test_the_report_says_when_the_ladder_kept_a_route_planned_for_less():
+    """The route's planned budget follows the ladder's rungs, and the report's budget-use
+    sentence names it."""
+    from pipeline.core.routes import planned_budget
+    from pipeline.reporting.cruise_report import _budget_use_sentences
+
+    lad = {"budget": 60.0, "kept": "half", "below": {"budget": 30.0, "kept": "full"}}
+    route = {"budget": 60.0, "stages": {"ladder": lad}}
+    assert planned_budget(route) == 30.0
+    assert planned_budget({"budget": 60.0, "stages": {}}) == 60.0
+    assert planned_budget({"budget": 60.0, "stages": {"ladder": {**lad, "below": {**lad["below"], "kept": "half"}}}}) \
+        == 15.0
+    seg = {"n": 3, "curved": 3, "no_slack": 0, "allocated": 28.0, "planned_budget": 30.0}
+    res = {"budget_unit_km": 100.0, "high_budget": 60,
+           "settings": {"paper": {"plans": {60: {"hierarchical_polish": {
+               "segments": seg, "feasible": True, "length_km": 2700.0, "budget_km": 6000.0}}}}}}
+    (text,) = _budget_use_sentences(res)
+    assert "the budget ladder kept the route planned for 3000 km" in text
+    res["settings"]["paper"]["plans"][60]["hierarchical_polish"]["segments"] = {**seg, "planned_budget": 60.0}
+    assert "ladder" not in _budget_use_sentences(res)[0]

@@ -101,7 +101,7 @@ def test_plan_metrics_say_how_each_hierarchical_route_used_its_segments(tiny_out
 
 
 def _segment_route(status, fallbacks, rounds, to_straight=False):
-    return {"status": status, "stages": {
+    return {"status": status, "budget": 12.0, "stages": {
         "allocation": {"lengths": [2.0, 3.0, 5.0]},
         "refinement": {"n_segments": 3, "n_refined": 3 - len(fallbacks), "fallbacks": fallbacks},
         "redistribution": [{"accepted": a, "to_straight": to_straight} for a in rounds]}}
@@ -112,7 +112,8 @@ def test_segment_counts_read_the_route_held():
 
     r = segment_counts(_segment_route("refined_1_of_3", {"0": "no_slack", "2": "no_slack"}, [True, False]))
     assert r == {"n": 3, "curved": 1, "no_slack": 2, "allocated": 10.0, "redistribution_rounds": 2,
-                 "redistribution_kept": 1, "redistribution_to_straight": False}
+                 "redistribution_kept": 1, "redistribution_to_straight": False,
+                 "planned_budget": 12.0}
     assert segment_counts(_segment_route("refined", {}, [True], to_straight=True))["redistribution_to_straight"]
     assert segment_counts(_segment_route("coupled", {}, []))["curved"] == 3
     assert segment_counts(_segment_route("graph_fallback", {}, []))["curved"] == 0
