@@ -20,7 +20,8 @@ from .io import InputFileError, read_json, strict_json, write_json
 from .scenario import LIMITS, Scenario, scenario_hash
 from .schema import check_keys
 
-__all__ = ["PlanResult", "finish_route", "write_route", "read_route", "segment_counts", "planned_budget", "RouteError"]
+__all__ = ["PlanResult", "finish_route", "write_route", "read_route", "segment_counts", "planned_budget",
+           "RouteError"]
 
 
 class RouteError(PipelineError, ValueError):

@@ -23,7 +23,9 @@ from .params import PlannerParams
 
 __all__ = ["with_budget_ladder"]
 
-def with_budget_ladder(plan_once: Callable[[Scenario, PlannerParams], PlanResult], scenario: Scenario, params: PlannerParams) -> PlanResult:
+
+def with_budget_ladder(plan_once: Callable[[Scenario, PlannerParams], PlanResult], scenario: Scenario,
+                       params: PlannerParams) -> PlanResult:
     """``plan_once(scenario, params)``, or its run at half the budget when that scores a lower J.
 
     ``refinement.budget_ladder`` (null: off) is the ratio ``B / L_graph`` at or above which
@@ -54,7 +56,8 @@ def with_budget_ladder(plan_once: Callable[[Scenario, PlannerParams], PlanResult
     if "anytime" in result.stages:      # the routes held over both runs, on the first run's clock
         first = result.stages["anytime"]
         offset = first[-1][0] if first else 0.0
-        merged = [*first, *([t + offset, j, f"half_budget:{lab}"] for t, j, lab in lower.stages.get("anytime", []))]
+        merged = [*first, *([t + offset, j, f"half_budget:{lab}"]
+                            for t, j, lab in lower.stages.get("anytime", []))]
         t_end = max(offset + time.perf_counter() - t0, merged[-1][0] if merged else 0.0)
         stages["anytime"] = [*merged, [t_end, float(min(j_full, j_low)), "ladder"]]
     stages["ladder"] = {"budget": float(scenario.budget), "objective": float(j_full),

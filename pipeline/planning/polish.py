@@ -364,7 +364,7 @@ def _finish_redistribution(scenario: Scenario, rcfg, segs: list, u, v, stages: d
 
 
 def plan_hierarchical_polish(scenario: Scenario, params: PlannerParams) -> PlanResult:
-    """The ``hierarchical_polish`` method (:func:`_plan_polish_once`) on the budget ladder
+    """The ``hierarchical_polish`` method (``_plan_polish_once``) on the budget ladder
     (:func:`pipeline.planning.ladder.with_budget_ladder`)."""
     from .ladder import with_budget_ladder
 

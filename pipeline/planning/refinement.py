@@ -625,8 +625,8 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
         path = assemble(new, scenario)
         j = route_objective(scenario, path)
         accepted = j < best_j
-        log.append({"round": rnd, "unused_before": unused, "offered": left, "to_straight": bool(straight), "moves": moves,
-                    "skipped": skipped,
+        log.append({"round": rnd, "unused_before": unused, "offered": left, "to_straight": bool(straight),
+                    "moves": moves, "skipped": skipped,
                     "objective_before": best_j, "objective_after": j, "accepted": bool(accepted)})
         if anytime is not None:
             if accepted:
