@@ -10,7 +10,7 @@ data_dir: null            # null: $PIPELINE_DATA_DIR, else ../shared/data
 graph:                    # stage (i): globally optimal graph path
   method: bnb             # bnb (branch-and-bound: beam-search incumbent, then depth first; anytime) | bnb_dfs (depth first) | miqp (cvxpy + SCIP)
   time_limit_s: 60.0
-  node_limit: null        # search nodes at most (same path on any machine); null: only the time limit
+  node_limit: 40000       # search nodes at most (same path on any machine; the clock is a safety net); null: only the time limit
   snap_tol: 1.0e-6
   budget_fraction: 0.8    # graph stage plans within 0.8 B; allocation/refinement use all of B (paper: 1.0)
 

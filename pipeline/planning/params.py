@@ -60,7 +60,10 @@ class GraphParams(StrictModel):
     time_limit_s: Float = Field(60.0, gt=0)
     #: at most this many search nodes (branch-and-bound: explored nodes; miqp: SCIP's nodes),
     #: the same way; unlike the time limit it stops at the same path on any machine (null: none).
-    node_limit: Optional[Int] = Field(None, ge=1)
+    #: 40,000: 20-43 s on a 50- to 200-vertex roadmap on the project's 2-core machine, so the clock
+    #: is only a safety net there (on a machine over about 1.5x slower it binds first); every
+    #: default-run graph stage proves its optimum within 11,300 nodes (docs/scaling.md).
+    node_limit: Optional[Int] = Field(40_000, ge=1)
     #: start/goal must lie within this distance of a graph vertex (planning units).
     snap_tol: Float = Field(1e-6, ge=0)
     #: the graph stage plans within budget_fraction * B (at least the shortest path), leaving
