@@ -245,8 +245,10 @@ def _graph_reference(sc, params, selected: dict, time_limit_s: float | None = No
     its own small limits (``refinement.graph_safeguard_node_limit`` and ``..._time_limit_s``):
     where that search stopped early, the reference would be a worse route than the graph-only
     baseline's and the ratio too small. Then the ``graph`` method runs too, under
-    ``time_limit_s`` (None: ``graph.time_limit_s``), outside the timed plan, and the better of
-    the two routes is the reference. ``J_graph_status`` says which search gave it
+    ``time_limit_s`` (None: ``graph.time_limit_s``) and no node limit (``graph.node_limit``
+    stops the planners' searches on a count; the reference gets every node the clock allows,
+    so a node limit never weakens it), outside the timed plan, and the better of the two
+    routes is the reference. ``J_graph_status`` says which search gave it
     (``optimal``, ``node_limit``, ...) and ``J_graph_gap`` its certified gap (NaN: not known).
     """
     search = selected.get("search", {})
@@ -255,9 +257,8 @@ def _graph_reference(sc, params, selected: dict, time_limit_s: float | None = No
         return {"J_graph": j, "J_graph_status": "optimal (graph stage reused)", "J_graph_gap": 0.0}
     status, gap = search.get("status", ""), float(search.get("gap", float("nan")))
     if status != "optimal":
-        if time_limit_s is not None:
-            params = params.with_overrides({"graph": {"time_limit_s": float(time_limit_s)}})
-        g = plan(sc, "graph", params, fallback=False)
+        limits = {"node_limit": None, **({} if time_limit_s is None else {"time_limit_s": float(time_limit_s)})}
+        g = plan(sc, "graph", params.with_overrides({"graph": limits}), fallback=False)
         st = g["stages"].get("graph", {})
         if g["feasible"] and not float(g["objective"]) > j:
             j, status, gap = float(g["objective"]), f"graph method: {st.get('status', '')}", float(st.get("gap", float("nan")))

@@ -163,6 +163,12 @@ def test_graph_reference_replaces_a_safeguard_search_that_stopped_early():
     assert got["J_graph"] == pytest.approx(exact) and got["J_graph_status"].startswith("graph method: optimal")
     done = {"objective_graph": exact * 1.3, "search": {"status": "optimal", "gap": 0.0}}
     assert _graph_reference(sc, params, done)["J_graph"] == pytest.approx(exact * 1.3)   # trusted, not re-run
+    # the planners' node limit does not cut the reference's search (it stopped at 40,000 nodes on
+    # the 30-vertex instance and the reference J_graph rose from 78.0 to 86.4)
+    tiny = params.with_overrides({"graph": {"node_limit": 2}})
+    assert plan(sc, "graph", tiny, fallback=False)["stages"]["graph"]["status"] == "node_limit"
+    got = _graph_reference(sc, tiny, cut)
+    assert got["J_graph"] == pytest.approx(exact) and got["J_graph_status"].startswith("graph method: optimal")
     reused = _graph_reference(sc, params, {"objective_graph": 5.0, "search": {"status": "reused_graph_stage"}})
     assert reused == {"J_graph": 5.0, "J_graph_status": "optimal (graph stage reused)", "J_graph_gap": 0.0}
     rows = [_row("obstacles", 1000, J_graph_status="time_limit", J_graph_gap=0.2), _row("obstacles", 2000)]
