@@ -143,7 +143,8 @@ def main() -> None:
 
         _log(rows, baselines, Path(a.log),
              f"Written by `python benchmarks/{Path(__file__).name}` on the {a.split} split ({len(instances)} "
-             f"instances, budgets x {a.budget_scale:g}; {platform.machine()}, {os.cpu_count()} cores, 2 plans at a time). Method "
+             f"instances, budgets x {a.budget_scale:g}; {platform.machine()}, {os.cpu_count()} cores, "
+             f"2 plans at a time). Method "
              f"`{a.method}`; variants: " + "; ".join(f"`{v}`" for v in (a.variant or ["default={}"])) + ".")
 
 
