@@ -231,11 +231,24 @@ def measure_plan(scenario_dict: dict, params, route_path: str | None = None,
         fallbacks=";".join(f"{k}:{v}" for k, v in sorted(ref.get("fallbacks", {}).items())),
         J=float(route["objective"]), **_graph_reference(sc, params, sel, reference_time_limit_s),
         J_hierarchical=float(polish.get("objective_before", float("nan"))),
+        J_refined=float(sel.get("objective_refined", float("nan"))),
+        polish_accepted=bool(polish.get("accepted", False)), polish_failure=_polish_failure(polish),
         feasible=bool(route["feasible"]), status=route["status"], selected=sel.get("route", ""),
     )
     if route_path:
         write_route(route_path, route)
     return row
+
+
+def _polish_failure(polish: dict) -> str:
+    """Why the polish's last round ended without a new route: its last attempt's IPOPT status
+    and reason (``""`` when that round was kept or the polish has no record)."""
+    rounds = polish.get("rounds") or []
+    if not rounds or rounds[-1].get("accepted"):
+        return ""
+    attempts = rounds[-1].get("attempts") or [{}]
+    last = attempts[-1]
+    return ", ".join(str(x) for x in (last.get("status"), last.get("reason")) if x)
 
 
 def _graph_reference(sc, params, selected: dict, time_limit_s: float | None = None) -> dict:
@@ -257,7 +270,9 @@ def _graph_reference(sc, params, selected: dict, time_limit_s: float | None = No
         return {"J_graph": j, "J_graph_status": "optimal (graph stage reused)", "J_graph_gap": 0.0}
     status, gap = search.get("status", ""), float(search.get("gap", float("nan")))
     if status != "optimal":
-        limits = {"node_limit": None, **({} if time_limit_s is None else {"time_limit_s": float(time_limit_s)})}
+        limits = {"node_limit": None}
+        if time_limit_s is not None:
+            limits["time_limit_s"] = float(time_limit_s)
         g = plan(sc, "graph", params.with_overrides({"graph": limits}), fallback=False)
         st = g["stages"].get("graph", {})
         if g["feasible"] and not float(g["objective"]) > j:
@@ -300,6 +315,24 @@ def _reference_note(rows: list[dict]) -> str:
             + (f" (gap up to {max(gaps):.0%})" if gaps else ""))
 
 
+def _shortfall_note(rows: list[dict], goal: float) -> str:
+    """``; short of the goal at <axis> <size> (<gain>: <why>), ...``, or ``""``: for every row
+    whose J is less than ``goal`` below J_graph, the route it returned and, when the safeguard
+    returned the graph-only route, the refined route's J it beat; the polish's failure."""
+    parts = []
+    for r in rows:
+        if not (r["feasible"] and r["J_graph"] > 0) or 1 - r["J"] / r["J_graph"] >= goal:
+            continue
+        why = [str(r.get("status", "status unknown"))]
+        if r.get("selected") == "graph_full_budget" and math.isfinite(r.get("J_refined", float("nan"))):
+            why.append(f"the refined route's J {r['J_refined']:.4g} lost to the full-budget graph route's "
+                       f"{r['J']:.4g}")
+        if not r.get("polish_accepted", True):
+            why.append("polish not accepted" + (f" ({r['polish_failure']})" if r.get("polish_failure") else ""))
+        parts.append(f"{r['axis']} {r[r['axis']]} ({1 - r['J'] / r['J_graph']:.1%}: {'; '.join(why)})")
+    return f"; short of the goal at {', '.join(parts)}" if parts else ""
+
+
 def check_targets(rows: list[dict], fits: dict, targets) -> list[dict]:
     """The targets, each ``{"target", "value", "met"}`` (``met`` None when not measured).
 
@@ -324,6 +357,7 @@ def check_targets(rows: list[dict], fits: dict, targets) -> list[dict]:
                               f"refined, {sum(r['n_failed'] for r in big)} failed (the rest: no slack); never "
                               f"worse: {never_worse}; J below graph-only by "
                               f"{min(gains):.1%}..{max(gains):.1%} (n={len(big)}){_reference_note(big)}"
+                              f"{_shortfall_note(big, targets.min_improvement)}"
                               if gains else "no feasible route")})
     for axis, cap in targets.max_exponent.items():
         f = fits.get(axis, {}).get("hierarchical_cpu_s", {})

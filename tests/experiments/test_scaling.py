@@ -82,6 +82,16 @@ def test_targets_met_missed_and_not_measured():
 
     assert obstacles_target([_row("obstacles", 1000, J=101.0)])["met"] is False     # worse than graph-only
     assert obstacles_target([_row("obstacles", 1000, J=95.0)])["met"] is False      # only 5% below
+    # a miss says where and why: the size, its gain, the route returned, what it beat, the polish
+    short = obstacles_target([_row("obstacles", 1000), _row("obstacles", 2000, J=100.0, status="graph_fallback",
+                                                            selected="graph_full_budget", J_refined=110.0,
+                                                            polish_accepted=False,
+                                                            polish_failure="Maximum_Iterations_Exceeded, collision")])
+    assert short["met"] is False
+    assert short["value"].endswith(
+        "; short of the goal at obstacles 2000 (0.0%: graph_fallback; the refined route's J 110 lost to the "
+        "full-budget graph route's 100; polish not accepted (Maximum_Iterations_Exceeded, collision))")
+    assert "short of the goal" not in obstacles_target([_row("obstacles", 1000)])["value"]
     small = obstacles_target([_row("obstacles", 100)])
     assert small["met"] is None and "not measured" in small["value"]
 
@@ -174,3 +184,16 @@ def test_graph_reference_replaces_a_safeguard_search_that_stopped_early():
     rows = [_row("obstacles", 1000, J_graph_status="time_limit", J_graph_gap=0.2), _row("obstacles", 2000)]
     assert _reference_note(rows) == "; graph-only reference not proven optimal on 1 of 2 (gap up to 20%)"
     assert _reference_note(rows[1:]) == ""
+
+
+def test_polish_failure_names_the_last_rejected_attempt():
+    from pipeline.experiments.scaling import _polish_failure
+
+    rejected = {"rounds": [{"accepted": True, "attempts": [{"status": "Solve_Succeeded"}]},
+                           {"accepted": False, "attempts": [{"status": "Maximum_Iterations_Exceeded",
+                                                             "reason": "collision"},
+                                                            {"status": "Maximum_Iterations_Exceeded",
+                                                             "reason": "segment_over_margin"}]}]}
+    assert _polish_failure(rejected) == "Maximum_Iterations_Exceeded, segment_over_margin"
+    assert _polish_failure({"rounds": rejected["rounds"][:1]}) == ""      # the last round was kept
+    assert _polish_failure({}) == ""
