@@ -241,10 +241,10 @@ def measure_plan(scenario_dict: dict, params, route_path: str | None = None,
 
 
 def _polish_failure(polish: dict) -> str:
-    """Why the polish's last round ended without a new route: its last attempt's IPOPT status
-    and reason (``""`` when that round was kept or the polish has no record)."""
+    """Why the polish returned no new route: its last round's last attempt's IPOPT status and
+    reason (``""`` when the polish's route was kept or the polish has no record)."""
     rounds = polish.get("rounds") or []
-    if not rounds or rounds[-1].get("accepted"):
+    if polish.get("accepted") or not rounds or rounds[-1].get("accepted"):
         return ""
     attempts = rounds[-1].get("attempts") or [{}]
     last = attempts[-1]

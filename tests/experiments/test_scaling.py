@@ -196,4 +196,5 @@ def test_polish_failure_names_the_last_rejected_attempt():
                                                              "reason": "segment_over_margin"}]}]}
     assert _polish_failure(rejected) == "Maximum_Iterations_Exceeded, segment_over_margin"
     assert _polish_failure({"rounds": rejected["rounds"][:1]}) == ""      # the last round was kept
+    assert _polish_failure({**rejected, "accepted": True}) == ""           # an earlier round was kept
     assert _polish_failure({}) == ""
