@@ -242,7 +242,8 @@ benchmark_scaling:        # cost of each hierarchical stage against one size var
   report_dir: reports/scaling
   metrics: metrics/benchmark_scaling.json
   overrides: {graph: {time_limit_s: 10.0}, refinement: {n_jobs: 1}}
-  reference_time_limit_s: 60.0   # graph-only search for J_graph where the plan's own stopped early
+  reference_node_limit: 500000  # explored nodes of the graph-only search for J_graph where the plan's own stopped early
+  reference_time_limit_s: 900.0  # its wall-clock limit: a safety net behind the node count
   targets:
     large: {vertices: 150, obstacles: 1000, test_points: 2000}
     min_improvement: 0.1

@@ -179,13 +179,14 @@ class PeakSampler:
 
 
 def measure_plan(scenario_dict: dict, params, route_path: str | None = None,
-                 reference_time_limit_s: float | None = None) -> dict:
+                 reference_time_limit_s: float | None = None, reference_node_limit: int | None = None) -> dict:
     """Plan one scaling instance with ``hierarchical_polish`` and time its stages (worker).
 
     Returns a JSON-ready row: sizes, per-stage ``<stage>_wall_s``, ``<stage>_cpu_s``,
     ``<stage>_rss_mb`` (peak resident memory), the graph stage's gap, segments refined,
     and the objectives ``J_graph`` (graph-only route, full budget: :func:`_graph_reference`, under
-    ``reference_time_limit_s``; None: ``params.graph.time_limit_s``), ``J_hierarchical``
+    ``reference_node_limit`` explored nodes and ``reference_time_limit_s``; None: no node limit and
+    ``params.graph.time_limit_s``), ``J_hierarchical``
     (before the polish) and ``J`` (the route planned), ``feasible`` (the verifier's).
     """
     from ..core.routes import write_route
@@ -229,7 +230,7 @@ def measure_plan(scenario_dict: dict, params, route_path: str | None = None,
         # budget beyond their edge from the allocation and are straight by design
         n_failed=sum(1 for v in ref.get("fallbacks", {}).values() if v != "no_slack"),
         fallbacks=";".join(f"{k}:{v}" for k, v in sorted(ref.get("fallbacks", {}).items())),
-        J=float(route["objective"]), **_graph_reference(sc, params, sel, reference_time_limit_s),
+        J=float(route["objective"]), **_graph_reference(sc, params, sel, reference_time_limit_s, reference_node_limit),
         J_hierarchical=float(polish.get("objective_before", float("nan"))),
         J_refined=float(sel.get("objective_refined", float("nan"))),
         polish_accepted=bool(polish.get("accepted", False)), polish_failure=_polish_failure(polish),
@@ -251,17 +252,20 @@ def _polish_failure(polish: dict) -> str:
     return ", ".join(str(x) for x in (last.get("status"), last.get("reason")) if x)
 
 
-def _graph_reference(sc, params, selected: dict, time_limit_s: float | None = None) -> dict:
+def _graph_reference(sc, params, selected: dict, time_limit_s: float | None = None,
+                     node_limit: int | None = None) -> dict:
     """``J_graph``, the graph-only route's J at the full budget, for ``J / J_graph``.
 
     The plan's safeguard (``stages["selected"]``) already searched the full budget, but under
     its own small limits (``refinement.graph_safeguard_node_limit`` and ``..._time_limit_s``):
     where that search stopped early, the reference would be a worse route than the graph-only
-    baseline's and the ratio too small. Then the ``graph`` method runs too, under
-    ``time_limit_s`` (None: ``graph.time_limit_s``) and no node limit (``graph.node_limit``
-    stops the planners' searches on a count; the reference gets every node the clock allows,
-    so a node limit never weakens it), outside the timed plan, and the better of the two
-    routes is the reference. ``J_graph_status`` says which search gave it
+    baseline's and the ratio too small. Then the ``graph`` method runs too, outside the timed
+    plan, and the better of the two routes is the reference. Its search stops at ``node_limit``
+    explored nodes (None: none), not at ``graph.node_limit``, which stops the planners' searches
+    far earlier; ``time_limit_s`` (None: ``graph.time_limit_s``) is a safety net. With a clock
+    alone the reference would follow the machine's speed (a slower machine, fewer nodes, a
+    worse reference and a better-looking ratio); a node count gives the same reference on any
+    machine that reaches it within the clock. ``J_graph_status`` says which search gave it
     (``optimal``, ``node_limit``, ...) and ``J_graph_gap`` its certified gap (NaN: not known).
     """
     search = selected.get("search", {})
@@ -270,7 +274,7 @@ def _graph_reference(sc, params, selected: dict, time_limit_s: float | None = No
         return {"J_graph": j, "J_graph_status": "optimal (graph stage reused)", "J_graph_gap": 0.0}
     status, gap = search.get("status", ""), float(search.get("gap", float("nan")))
     if status != "optimal":
-        limits = {"node_limit": None}
+        limits = {"node_limit": None if node_limit is None else int(node_limit)}
         if time_limit_s is not None:
             limits["time_limit_s"] = float(time_limit_s)
         g = plan(sc, "graph", params.with_overrides({"graph": limits}), fallback=False)

@@ -134,7 +134,7 @@ def run_benchmark_scaling(params: Params) -> dict:
         sc = scaled_instance(seed, n_vertices=sz["vertices"], n_obstacles=sz["obstacles"],
                              n_test_points=sz["test_points"], n_measurements=sz["measurements"])
         jobs.append((scenario_to_dict(sc), planner, str(out_dir / "routes" / f"{sc.name}.json"),
-                     cfg.reference_time_limit_s))
+                     cfg.reference_time_limit_s, cfg.reference_node_limit))
     # largest problems first, so that the pool stays busy at the end
     order = sorted(range(len(jobs)), key=lambda i: -sum(points[i][1][a] / BASE_SIZES[a] for a in AXES))
     done = run_jobs(measure_plan, [jobs[i] for i in order], n_jobs=cfg.n_jobs, backend=cfg.backend,

@@ -354,9 +354,14 @@ class BenchmarkScalingParams(ClusterStageParams, PlannerStageParams):
     #: planner params for this stage only: one process per plan (the stage runs plans in
     #: parallel), and a graph-stage limit that keeps the default run within minutes.
     overrides: dict[str, Any] = {"graph": {"time_limit_s": 10.0}, "refinement": {"n_jobs": 1}}
-    #: limit (s) of the graph-only search that gives ``J_graph`` where the plan's own full-budget
-    #: search stopped early (outside the timed plan), so the ratio does not follow the machine's speed.
-    reference_time_limit_s: float = Field(60.0, gt=0.0)
+    #: explored nodes of the graph-only search that gives ``J_graph`` where the plan's own
+    #: full-budget search stopped early (outside the timed plan; null: none). A count, so that the
+    #: reference, and the ratio J / J_graph, do not follow the machine's speed: 500,000 nodes take
+    #: 30-140 s on the full sizes' 50-200-vertex roadmaps on the 2-core machine of this change, at
+    #: least the nodes its former 60 s clock explored there (docs/scaling.md).
+    reference_node_limit: Optional[Int] = Field(500_000, ge=1)
+    #: the reference search's wall-clock limit (s): a safety net behind the node limit.
+    reference_time_limit_s: float = Field(900.0, gt=0.0)
     targets: ScalingTargets = ScalingTargets()
 
     def axis_sizes(self) -> dict[str, list[int]]:

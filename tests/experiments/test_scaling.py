@@ -179,6 +179,10 @@ def test_graph_reference_replaces_a_safeguard_search_that_stopped_early():
     assert plan(sc, "graph", tiny, fallback=False)["stages"]["graph"]["status"] == "node_limit"
     got = _graph_reference(sc, tiny, cut)
     assert got["J_graph"] == pytest.approx(exact) and got["J_graph_status"].startswith("graph method: optimal")
+    # its own node limit does: the reference stops on a count, whatever the machine's speed
+    counted = _graph_reference(sc, params, cut, time_limit_s=600.0, node_limit=2)
+    assert counted["J_graph_status"] == "graph method: node_limit" and counted["J_graph"] >= exact
+    assert _graph_reference(sc, params, cut, node_limit=10**6)["J_graph"] == pytest.approx(exact)
     reused = _graph_reference(sc, params, {"objective_graph": 5.0, "search": {"status": "reused_graph_stage"}})
     assert reused == {"J_graph": 5.0, "J_graph_status": "optimal (graph stage reused)", "J_graph_gap": 0.0}
     rows = [_row("obstacles", 1000, J_graph_status="time_limit", J_graph_gap=0.2), _row("obstacles", 2000)]
