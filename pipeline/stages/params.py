@@ -356,9 +356,9 @@ class BenchmarkScalingParams(ClusterStageParams, PlannerStageParams):
     overrides: dict[str, Any] = {"graph": {"time_limit_s": 10.0}, "refinement": {"n_jobs": 1}}
     #: explored nodes of the graph-only search that gives ``J_graph`` where the plan's own
     #: full-budget search stopped early (outside the timed plan; null: none). A count, so that the
-    #: reference, and the ratio J / J_graph, do not follow the machine's speed: 500,000 nodes take
-    #: 30-140 s on the full sizes' 50-200-vertex roadmaps on the 2-core machine of this change, at
-    #: least the nodes its former 60 s clock explored there (docs/scaling.md).
+    #: reference, and the ratio J / J_graph, do not follow the machine's speed; 500,000 nodes give
+    #: references at least as good as the former 60 s clock's on the full sizes' 50-200-vertex
+    #: roadmaps on the 2-core machine of this change (docs/scaling.md).
     reference_node_limit: Optional[Int] = Field(500_000, ge=1)
     #: the reference search's wall-clock limit (s): a safety net behind the node limit.
     reference_time_limit_s: float = Field(900.0, gt=0.0)
