@@ -15,6 +15,8 @@ one improves J by less than ``coupled.rel_tol`` (relative).
 """
 from __future__ import annotations
 
+from functools import partial
+
 import time
 
 import numpy as np
@@ -122,11 +124,12 @@ def coupled_route(scenario: Scenario, params: PlannerParams, *, sweeps: bool = T
 
 
 def plan_hierarchical_coupled(scenario: Scenario, params: PlannerParams) -> PlanResult:
-    """The ``hierarchical_coupled`` method (see the module docstring) on the budget ladder
-    (:func:`pipeline.planning.ladder.with_budget_ladder`)."""
-    from .ladder import with_budget_ladder
+    """The ``hierarchical_coupled`` method (see the module docstring) with the graph-fraction
+    retry on a fallback (:func:`pipeline.planning.ladder.with_fraction_retry`), on the budget
+    ladder (:func:`pipeline.planning.ladder.with_budget_ladder`)."""
+    from .ladder import with_budget_ladder, with_fraction_retry
 
-    return with_budget_ladder(_plan_coupled_once, scenario, params)
+    return with_budget_ladder(partial(with_fraction_retry, _plan_coupled_once), scenario, params)
 
 
 def _plan_coupled_once(scenario: Scenario, params: PlannerParams) -> PlanResult:

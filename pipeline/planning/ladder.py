@@ -1,4 +1,6 @@
-"""The budget ladder: a loose budget never buys a worse route than half of it.
+"""Plan again and keep the better route: the budget ladder and the graph-fraction retry.
+
+**The budget ladder**: a loose budget never buys a worse route than half of it.
 
 With a fixed count of measurements the hierarchical methods are not monotone in the budget
 ``B``: where the allocation's coverage saturates it hands out the whole budget, the segment
@@ -9,6 +11,16 @@ route planned for ``B / 2`` is feasible for ``B``, so when ``B`` is at least
 also plans for ``B / 2`` (which may climb down again) and keeps the route with the lower J,
 evaluated for the scenario as given. ``stages["ladder"]`` records the rungs; the anytime log
 (``stages["anytime"]``) runs on over both plans.
+
+**The graph-fraction retry**: the graph stage plans within ``graph.budget_fraction * B`` and
+leaves the rest of ``B`` to the curves. Where curves buy little (many small obstacles, or underway
+sampling, where the longer full-budget graph route simply takes more measurements), the refined
+route can lose to the best graph route within the whole budget, and the safeguard returns that
+graph route (status ``graph_fallback``): the method then gains nothing. On a fallback
+:func:`with_fraction_retry` plans again with the fraction halfway to 1 (0.8 -> 0.9 -> 0.95), at
+most ``refinement.fallback_fraction_retries`` times while the route still falls back, and keeps the
+lowest J (scaling benchmark, 2,000 obstacles, seed 0: 164.7, the graph route, -> 162.2 at 0.9; the
+large Arctic case: 6.480 -> 6.400). ``stages["fraction_retry"]`` records each run.
 """
 from __future__ import annotations
 
@@ -21,7 +33,7 @@ from ..core.scenario import Scenario
 from .graph_stage import PlanningError
 from .params import PlannerParams
 
-__all__ = ["with_budget_ladder"]
+__all__ = ["with_budget_ladder", "with_fraction_retry"]
 
 
 def with_budget_ladder(plan_once: Callable[[Scenario, PlannerParams], PlanResult], scenario: Scenario,
@@ -65,4 +77,61 @@ def with_budget_ladder(plan_once: Callable[[Scenario, PlannerParams], PlanResult
                         "graph_length": float(length), "kept": "full" if chosen is result else "half",
                         "runtime_s": time.perf_counter() - t0,
                         **({"below": lower.stages["ladder"]} if "ladder" in lower.stages else {})}
+    return PlanResult(path=chosen.path, status=chosen.status, stages=stages)
+
+
+def with_fraction_retry(plan_once: Callable[[Scenario, PlannerParams], PlanResult], scenario: Scenario,
+                        params: PlannerParams) -> PlanResult:
+    """``plan_once(scenario, params)``, or a run with a larger ``graph.budget_fraction`` when the
+    first falls back to a graph route and the retry scores a lower J (module docstring).
+
+    A retry runs only when the result's status is ``graph_fallback``, ``graph.budget_fraction``
+    is below 1 and ``refinement.fallback_fraction_retries`` is positive; retry ``k`` uses the
+    fraction ``f_k = (1 + f_{k-1}) / 2``, and the retries stop at the first run that does not
+    fall back. ``stages["fraction_retry"]`` of the returned result: ``runs``, one record per run
+    (``budget_fraction``, ``objective``: J evaluated with ``scenario``, ``status``, and
+    ``start_s`` / ``end_s``: its wall-clock window in seconds from the first run's start),
+    ``kept`` (the index of the run returned) and ``runtime_s`` of all runs. The anytime log runs
+    on over every run, and ``stages["timings"]["fraction_retry_s"]`` is the wall time of the runs
+    not kept.
+    """
+    from .refinement import route_objective
+
+    t0 = time.perf_counter()
+    result = plan_once(scenario, params)
+    n, frac = params.refinement.fallback_fraction_retries, params.graph.budget_fraction
+    if n <= 0 or frac >= 1.0 or result.status != "graph_fallback":
+        return result
+    runs = [{"budget_fraction": float(frac), "objective": float(route_objective(scenario, result.path)),
+             "status": result.status, "start_s": 0.0, "end_s": time.perf_counter() - t0}]
+    results = [result]
+    for _ in range(n):
+        frac = 0.5 * (1.0 + frac)
+        start = time.perf_counter() - t0
+        try:
+            r = plan_once(scenario, params.with_overrides({"graph": {"budget_fraction": frac}}))
+        except PlanningError:       # no graph path within the new fraction: keep what there is
+            break
+        results.append(r)
+        runs.append({"budget_fraction": float(frac), "objective": float(route_objective(scenario, r.path)),
+                     "status": r.status, "start_s": start, "end_s": time.perf_counter() - t0})
+        if r.status != "graph_fallback":
+            break
+    kept = min(range(len(runs)), key=lambda i: (runs[i]["objective"], i))
+    chosen = results[kept]
+    stages = dict(chosen.stages)
+    if "anytime" in result.stages:      # every run's log on the first run's clock
+        merged, best = [], float("inf")
+        for i, (run, res) in enumerate(zip(runs, results)):
+            tag = "" if i == 0 else f"fraction_{run['budget_fraction']:g}:"
+            offset = max(run["start_s"], merged[-1][0] if merged else 0.0)    # never back in time
+            for t, j, lab in res.stages.get("anytime", []):
+                best = min(best, float(j))
+                merged.append([offset + float(t), best, f"{tag}{lab}"])
+        t_end = max(runs[-1]["end_s"], merged[-1][0] if merged else 0.0)
+        stages["anytime"] = [*merged, [t_end, min(best, float(runs[kept]["objective"])), "fraction_retry"]]
+    timings = dict(stages.get("timings", {}))
+    timings["fraction_retry_s"] = float(sum(r["end_s"] - r["start_s"] for i, r in enumerate(runs) if i != kept))
+    stages["timings"] = timings
+    stages["fraction_retry"] = {"runs": runs, "kept": int(kept), "runtime_s": runs[-1]["end_s"]}
     return PlanResult(path=chosen.path, status=chosen.status, stages=stages)

@@ -35,6 +35,8 @@ drops by ``rel_tol``. Otherwise the start route is kept and
 """
 from __future__ import annotations
 
+from functools import partial
+
 import time
 
 import numpy as np
@@ -364,11 +366,12 @@ def _finish_redistribution(scenario: Scenario, rcfg, segs: list, u, v, stages: d
 
 
 def plan_hierarchical_polish(scenario: Scenario, params: PlannerParams) -> PlanResult:
-    """The ``hierarchical_polish`` method (``_plan_polish_once``) on the budget ladder
-    (:func:`pipeline.planning.ladder.with_budget_ladder`)."""
-    from .ladder import with_budget_ladder
+    """The ``hierarchical_polish`` method (``_plan_polish_once``) with the graph-fraction
+    retry on a fallback (:func:`pipeline.planning.ladder.with_fraction_retry`), on the budget
+    ladder (:func:`pipeline.planning.ladder.with_budget_ladder`)."""
+    from .ladder import with_budget_ladder, with_fraction_retry
 
-    return with_budget_ladder(_plan_polish_once, scenario, params)
+    return with_budget_ladder(partial(with_fraction_retry, _plan_polish_once), scenario, params)
 
 
 def _plan_polish_once(scenario: Scenario, params: PlannerParams) -> PlanResult:

@@ -50,6 +50,8 @@ edges (reason ``time_limit``).
 """
 from __future__ import annotations
 
+from functools import partial
+
 import time
 from dataclasses import asdict, dataclass
 
@@ -823,11 +825,12 @@ def best_of_graph(scenario: Scenario, params: PlannerParams, result: PlanResult,
 
 
 def plan_hierarchical(scenario: Scenario, params: PlannerParams) -> PlanResult:
-    """The ``hierarchical`` method (:func:`plan_hierarchical_once`) on the budget ladder
-    (:func:`pipeline.planning.ladder.with_budget_ladder`)."""
-    from .ladder import with_budget_ladder
+    """The ``hierarchical`` method (:func:`plan_hierarchical_once`) with the graph-fraction
+    retry on a fallback (:func:`pipeline.planning.ladder.with_fraction_retry`), on the budget
+    ladder (:func:`pipeline.planning.ladder.with_budget_ladder`)."""
+    from .ladder import with_budget_ladder, with_fraction_retry
 
-    return with_budget_ladder(plan_hierarchical_once, scenario, params)
+    return with_budget_ladder(partial(with_fraction_retry, plan_hierarchical_once), scenario, params)
 
 
 def plan_hierarchical_once(scenario: Scenario, params: PlannerParams) -> PlanResult:

@@ -92,3 +92,62 @@ def test_the_report_says_when_the_ladder_kept_a_route_planned_for_less():
     assert "the budget ladder kept the route planned for 3000 km" in text
     res["settings"]["paper"]["plans"][60]["hierarchical_polish"]["segments"] = {**seg, "planned_budget": 60.0}
     assert "ladder" not in _budget_use_sentences(res)[0]
+
+
+@pytest.mark.parametrize("retries,statuses,calls,kept", [
+    (0, {0.8: "graph_fallback"}, [0.8], 0.8),                              # off
+    (2, {0.8: "refined"}, [0.8], 0.8),                                     # no fallback: no retry
+    (2, {0.8: "graph_fallback", 0.9: "refined"}, [0.8, 0.9], 0.9),         # stops at the first non-fallback
+    (2, {0.8: "graph_fallback", 0.9: "graph_fallback", 0.95: "graph_fallback"}, [0.8, 0.9, 0.95], 0.9),
+])
+def test_the_fraction_retry_plans_again_on_a_fallback_and_keeps_the_lowest_j(monkeypatch, retries, statuses,
+                                                                              calls, kept):
+    """On status graph_fallback the method plans again with graph.budget_fraction halfway to 1,
+    at most fallback_fraction_retries times while it still falls back; the lowest J is kept."""
+    import pipeline.planning.refinement as ref
+    from pipeline.planning.ladder import with_fraction_retry
+
+    seen = []
+
+    def plan_once(sc, params):
+        f = params.graph.budget_fraction
+        seen.append(f)
+        return PlanResult(path=np.array([[f, 0.0], [0.0, 0.0]]), status=statuses[f],
+                          stages={"graph": {"length": 1.0}, "timings": {"graph_s": 0.01},
+                                  "anytime": [[0.1, 9.0, "graph"], [0.2, 10 * f, "refinement"]]})
+
+    j_of_fraction = {0.8: 8.0, 0.9: 5.0, 0.95: 6.0}
+    monkeypatch.setattr(ref, "route_objective", lambda sc, path: j_of_fraction[round(float(path[0, 0]), 6)])
+    params = PlannerParams().with_overrides({"refinement": {"fallback_fraction_retries": retries},
+                                             "graph": {"budget_fraction": 0.8}})
+    out = with_fraction_retry(plan_once, _corridor(4.0), params)
+    assert seen == pytest.approx(calls)
+    assert out.path[0, 0] == pytest.approx(kept) and out.status == statuses[kept]
+    if len(calls) == 1:
+        assert "fraction_retry" not in out.stages
+        return
+    rec = out.stages["fraction_retry"]
+    assert [r["budget_fraction"] for r in rec["runs"]] == pytest.approx(calls)
+    assert rec["runs"][rec["kept"]]["objective"] == 5.0
+    assert all(r["end_s"] >= r["start_s"] for r in rec["runs"])
+    assert out.stages["timings"]["fraction_retry_s"] >= 0.0 and out.stages["timings"]["graph_s"] == 0.01
+    log = out.stages["anytime"]
+    assert [e[0] for e in log] == sorted(e[0] for e in log)            # one clock over every run
+    assert log[-1][1:] == [5.0, "fraction_retry"]
+    assert all(b[1] <= a[1] for a, b in zip(log, log[1:]))              # best so far never rises
+
+
+def test_the_fraction_retry_lifts_a_fallback_among_many_small_obstacles():
+    """Scaling instance with 2,000 obstacles (seed 0): at budget_fraction 0.8 the refined route
+    lost to the full-budget graph route and hierarchical returned that graph route; the retry
+    at 0.9 refines a route below it."""
+    from pipeline.experiments.scaling import scaled_instance
+    from pipeline.planning.registry import plan
+
+    sc = scaled_instance(0, n_vertices=11, n_obstacles=2000, n_test_points=35, n_measurements=60)
+    got = plan(sc, "hierarchical", PlannerParams())
+    first, *retries = got["stages"]["fraction_retry"]["runs"]     # first: the run without the retry
+    assert first["budget_fraction"] == 0.8 and first["status"] == "graph_fallback"
+    assert [r["budget_fraction"] for r in retries] == [0.9]
+    assert got["feasible"] and got["status"] != "graph_fallback"
+    assert got["objective"] == pytest.approx(retries[0]["objective"]) and got["objective"] < first["objective"]
