@@ -183,8 +183,8 @@ def measure_plan(scenario_dict: dict, params, route_path: str | None = None,
     """Plan one scaling instance with ``hierarchical_polish`` and time its stages (worker).
 
     Returns a JSON-ready row: sizes, per-stage ``<stage>_wall_s``, ``<stage>_cpu_s``,
-    ``<stage>_rss_mb`` (peak resident memory) of the run kept, ``retry_*`` of the runs a
-    graph-fraction retry discarded (counted in ``hierarchical_*``), the graph stage's gap, segments refined,
+    ``<stage>_rss_mb`` (peak resident memory), summed over every run when a graph-fraction retry
+    planned more than once (``plan_runs``), the graph stage's gap, segments refined,
     and the objectives ``J_graph`` (graph-only route, full budget: :func:`_graph_reference`, under
     ``reference_node_limit`` explored nodes and ``reference_time_limit_s``; None: no node limit and
     ``params.graph.time_limit_s``), ``J_hierarchical``
@@ -205,26 +205,27 @@ def measure_plan(scenario_dict: dict, params, route_path: str | None = None,
     st = route["stages"]
     tm = st.get("timings", {})
     polish = st.get("polish", {})
-    # the runs a graph-fraction retry discarded (stages["fraction_retry"]): their whole windows,
-    # counted in the hierarchical totals below (they hold graph, allocation, refinement and polish)
-    retry = st.get("fraction_retry") or {"runs": [{"start_s": 0.0, "end_s": 0.0}], "kept": 0}
-    kept = retry["runs"][retry["kept"]]
-    row.update(retry_wall_s=0.0, retry_cpu_s=0.0, retry_rss_mb=0.0)
-    for i, r in enumerate(retry["runs"]):
-        if i != retry["kept"]:
-            rss, cpu = mem.window(t0 + r["start_s"], t0 + r["end_s"])
-            row.update(retry_wall_s=row["retry_wall_s"] + r["end_s"] - r["start_s"],
-                       retry_cpu_s=row["retry_cpu_s"] + cpu, retry_rss_mb=max(row["retry_rss_mb"], rss))
-    # the kept run's stages run in this order; each window starts where the previous ended
-    spans = [("graph", tm.get("graph_s", 0.0)), ("allocation", tm.get("allocation_s", 0.0)),
-             ("refinement", tm.get("refinement_s", 0.0) + tm.get("redistribution_s", 0.0)),
-             ("polish", polish.get("runtime_s", 0.0))]
-    cur = t0 + kept["start_s"]
-    for name, dur in spans:
-        rss, cpu = mem.window(cur, cur + dur)
-        row.update({f"{name}_wall_s": float(dur), f"{name}_cpu_s": float(cpu), f"{name}_rss_mb": float(rss)})
-        cur += dur
-    parts = ("graph", "allocation", "refinement", "retry")
+    # every run of the plan: one, or the graph-fraction retry's (stages["fraction_retry"]), each
+    # from its own start; a stage's time is summed over the runs, its peak memory the largest
+    retry = st.get("fraction_retry")
+    runs = retry["runs"] if retry else [{"start_s": 0.0, "timings": tm, "polish_s": polish.get("runtime_s", 0.0)}]
+    acc = {name: [0.0, 0.0, 0.0] for name in ("graph", "allocation", "refinement", "polish")}
+    for run in runs:
+        t = run.get("timings", {})
+        # a run's stages run in this order; each window starts where the previous ended
+        spans = [("graph", t.get("graph_s", 0.0)), ("allocation", t.get("allocation_s", 0.0)),
+                 ("refinement", t.get("refinement_s", 0.0) + t.get("redistribution_s", 0.0)),
+                 ("polish", run.get("polish_s", 0.0))]
+        cur = t0 + run["start_s"]
+        for name, dur in spans:
+            rss, cpu = mem.window(cur, cur + dur)
+            a = acc[name]
+            acc[name] = [a[0] + float(dur), a[1] + float(cpu), max(a[2], float(rss))]
+            cur += dur
+    for name, (wall, cpu, rss) in acc.items():
+        row.update({f"{name}_wall_s": wall, f"{name}_cpu_s": cpu, f"{name}_rss_mb": rss})
+    row["plan_runs"] = len(runs)
+    parts = ("graph", "allocation", "refinement")
     row.update(hierarchical_wall_s=sum(row[f"{p}_wall_s"] for p in parts),
                hierarchical_cpu_s=sum(row[f"{p}_cpu_s"] for p in parts),
                hierarchical_rss_mb=max(row[f"{p}_rss_mb"] for p in parts))

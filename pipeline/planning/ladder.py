@@ -89,8 +89,9 @@ def with_fraction_retry(plan_once: Callable[[Scenario, PlannerParams], PlanResul
     is below 1 and ``refinement.fallback_fraction_retries`` is positive; retry ``k`` uses the
     fraction ``f_k = (1 + f_{k-1}) / 2``, and the retries stop at the first run that does not
     fall back. ``stages["fraction_retry"]`` of the returned result: ``runs``, one record per run
-    (``budget_fraction``, ``objective``: J evaluated with ``scenario``, ``status``, and
-    ``start_s`` / ``end_s``: its wall-clock window in seconds from the first run's start),
+    (``budget_fraction``, ``objective``: J evaluated with ``scenario``, ``status``,
+    ``start_s`` / ``end_s``: its wall-clock window in seconds from the first run's start, and its
+    stage ``timings`` and ``polish_s``, so that a benchmark can time every run's stages),
     ``kept`` (the index of the run returned) and ``runtime_s`` of all runs. The anytime log runs
     on over every run, and ``stages["timings"]["fraction_retry_s"]`` is the wall time of the runs
     not kept.
@@ -102,8 +103,7 @@ def with_fraction_retry(plan_once: Callable[[Scenario, PlannerParams], PlanResul
     n, frac = params.refinement.fallback_fraction_retries, params.graph.budget_fraction
     if n <= 0 or frac >= 1.0 or result.status != "graph_fallback":
         return result
-    runs = [{"budget_fraction": float(frac), "objective": float(route_objective(scenario, result.path)),
-             "status": result.status, "start_s": 0.0, "end_s": time.perf_counter() - t0}]
+    runs = [_run_record(scenario, result, frac, 0.0, time.perf_counter() - t0)]
     results = [result]
     for _ in range(n):
         frac = 0.5 * (1.0 + frac)
@@ -113,8 +113,7 @@ def with_fraction_retry(plan_once: Callable[[Scenario, PlannerParams], PlanResul
         except PlanningError:       # no graph path within the new fraction: keep what there is
             break
         results.append(r)
-        runs.append({"budget_fraction": float(frac), "objective": float(route_objective(scenario, r.path)),
-                     "status": r.status, "start_s": start, "end_s": time.perf_counter() - t0})
+        runs.append(_run_record(scenario, r, frac, start, time.perf_counter() - t0))
         if r.status != "graph_fallback":
             break
     kept = min(range(len(runs)), key=lambda i: (runs[i]["objective"], i))
@@ -135,3 +134,13 @@ def with_fraction_retry(plan_once: Callable[[Scenario, PlannerParams], PlanResul
     stages["timings"] = timings
     stages["fraction_retry"] = {"runs": runs, "kept": int(kept), "runtime_s": runs[-1]["end_s"]}
     return PlanResult(path=chosen.path, status=chosen.status, stages=stages)
+
+
+def _run_record(scenario: Scenario, result: PlanResult, fraction: float, start: float, end: float) -> dict:
+    """One run's record in ``stages["fraction_retry"]["runs"]`` (:func:`with_fraction_retry`)."""
+    from .refinement import route_objective
+
+    return {"budget_fraction": float(fraction), "objective": float(route_objective(scenario, result.path)),
+            "status": result.status, "start_s": float(start), "end_s": float(end),
+            "timings": {k: float(v) for k, v in result.stages.get("timings", {}).items()},
+            "polish_s": float(result.stages.get("polish", {}).get("runtime_s", 0.0))}

@@ -176,10 +176,12 @@ class RefinementParams(StrictModel):
     #: hierarchical, coupled and polish methods); null: off.
     budget_ladder: Optional[Float] = Field(3.0, ge=2)
     #: when the route falls back to a graph route (status graph_fallback) and graph.budget_fraction
-    #: < 1, plan again with the fraction halfway to 1 (0.9, then 0.95), at most this many times
+    #: < 1, plan again with the fraction halfway to 1 (0.9, then 0.95, ...), at most this many times
     #: while the route still falls back, and keep the lowest J (:mod:`pipeline.planning.ladder`;
-    #: hierarchical, coupled and polish methods); 0: off.
-    fallback_fraction_retries: Int = Field(2, ge=0, le=5)
+    #: hierarchical, coupled and polish methods); 0: off. 1: wherever a retry helped (tuning
+    #: split, 2,000 obstacles, the large Arctic case) the first did; at 5,000 obstacles a second
+    #: one also fell back, at the cost of another whole plan.
+    fallback_fraction_retries: Int = Field(1, ge=0, le=5)
     #: node limit of the safeguard's full-budget graph search when graph.budget_fraction < 1
     #: (null: graph.node_limit), so that its route, used when it beats the refined one, is the
     #: same on any machine (20,000 nodes: about 4 s for the scaling benchmark's 30-vertex

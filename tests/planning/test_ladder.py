@@ -129,7 +129,7 @@ def test_the_fraction_retry_plans_again_on_a_fallback_and_keeps_the_lowest_j(mon
     rec = out.stages["fraction_retry"]
     assert [r["budget_fraction"] for r in rec["runs"]] == pytest.approx(calls)
     assert rec["runs"][rec["kept"]]["objective"] == 5.0
-    assert all(r["end_s"] >= r["start_s"] for r in rec["runs"])
+    assert all(r["end_s"] >= r["start_s"] and r["timings"] == {"graph_s": 0.01} for r in rec["runs"])
     assert out.stages["timings"]["fraction_retry_s"] >= 0.0 and out.stages["timings"]["graph_s"] == 0.01
     log = out.stages["anytime"]
     assert [e[0] for e in log] == sorted(e[0] for e in log)            # one clock over every run
