@@ -65,6 +65,7 @@ refinement:
   budget_ladder: 3.0       # B >= 3x the graph path's length: also plan for B/2, keep the lower J (null: off)
   graph_safeguard_node_limit: 20000   # its full-budget graph search's node limit (null: graph.node_limit)
   graph_safeguard_time_limit_s: 60.0  # ... and wall-clock safety net (null: graph.time_limit_s)
+  fallback_fraction_retries: 1   # on a fallback to the graph route, plan again with graph.budget_fraction halfway to 1 (0: off)
   extra_control_per_slack: 0.0
   max_control: 5
   near_lengthscales: 5.0
