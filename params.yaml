@@ -59,6 +59,8 @@ refinement:
   redistribute_backtrack: 0.0  # after a rejected round the next offers this fraction of it (0: stop; see docs/benchmarks.md)
   redistribute_min_fraction: 0.005
   redistribute_warm: true # re-solves start from the segment's last IPOPT primal-dual point
+  resolve_fine_first: true  # a re-solve of a segment whose last solve needed a retry starts at the finer obstacle check
+  redistribute_cold_retries: false  # a failed redistribution re-solve keeps its curve (true: also the cold shorter-bound retry)
   redistribute_min_share: 0.0  # re-solve only segments whose share >= this fraction of their length
   redistribute_straight: underway  # also to segments left straight (never | underway: when samples follow length | always)
   graph_safeguard: true

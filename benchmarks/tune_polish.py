@@ -14,7 +14,8 @@ kind. Used to choose the ``polish`` defaults (`docs/benchmarks.md`).
 split's seed range (more instances than the split's default, never another split's seeds);
 ``--budget-scale F`` multiplies every budget by F (budgets the benchmark never uses);
 ``--split validation`` is the one look at the validation split; ``--log FILE.md`` also writes
-the overall table as Markdown (win rates and the geometric-mean J ratio against every baseline).
+the overall table as Markdown (win rates and the geometric-mean J ratio against every baseline;
+with ``--reference NAME`` also each variant's paired J and runtime ratios against variant NAME).
 The polish's ``n_samples`` was chosen this way (``benchmarks/tune_polish.md``):
 
     python benchmarks/tune_polish.py --layouts 4 --instances 2 --baselines graph,direct_ipopt_warm,cmaes_warm \\
@@ -81,15 +82,37 @@ def _table(rows: list[dict]) -> None:
                   + "  ".join(f"wins vs {b} {w:.0%}" for b, w in wins.items()))
 
 
-def _log(rows: list[dict], baselines: list[str], path: Path, header: str) -> None:
+def _paired_cells(by, j, lab: str, ref: str, inst: list) -> list[str]:
+    """Against the variant ``ref`` on the same instances: the geometric mean of the per-instance
+    J ratio, the counts of lower / higher / equal J, the Wilcoxon signed-rank p of log J ratios
+    (ties dropped) and the geometric mean of the per-instance runtime ratio."""
+    from scipy.stats import wilcoxon
+
+    if lab == ref:
+        return ["--"] * 4
+    js, jr = np.array([j(lab, i) for i in inst]), np.array([j(ref, i) for i in inst])
+    ok = np.isfinite(js) & np.isfinite(jr)
+    d = np.log(js[ok] / jr[ok])
+    p = wilcoxon(d[np.abs(d) > 1e-12]).pvalue if np.sum(np.abs(d) > 1e-12) >= 6 else float("nan")
+    t = np.log([by[(lab, i)]["runtime_s"] / by[(ref, i)]["runtime_s"] for i in inst
+                if (lab, i) in by and (ref, i) in by])
+    return [f"{np.exp(d.mean()):.4f}", f"{np.sum(d < -1e-12)} / {np.sum(d > 1e-12)} / {np.sum(np.abs(d) <= 1e-12)}",
+            f"{p:.2g}", f"{np.exp(t.mean()):.3f}"]
+
+
+def _log(rows: list[dict], baselines: list[str], path: Path, header: str, reference: str | None = None) -> None:
     """The overall table as Markdown: per label median J and runtime, verified count, and per
-    baseline the win rate and the geometric mean of the per-instance J ratio."""
+    baseline the win rate and the geometric mean of the per-instance J ratio; with ``reference``
+    (a variant's label) also the paired comparison with it (:func:`_paired_cells`)."""
     by, j = _lookup(rows)
     inst = sorted({r["instance"] for r in rows})
     labels = [lab for lab in dict.fromkeys(r["label"] for r in rows) if lab not in baselines]
     head = ["variant", "median J", "median runtime (s)", "verified"]
     for b in baselines:
         head += [f"wins vs {b}", f"J / {b} (geometric mean)"]
+    if reference:
+        head += [f"J / {reference} (geometric mean)", "lower / higher / equal J", "Wilcoxon p",
+                 f"runtime / {reference} (geometric mean)"]
     lines = [header, "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for lab in [*baselines, *labels]:
         js = np.array([j(lab, i) for i in inst])
@@ -100,6 +123,8 @@ def _log(rows: list[dict], baselines: list[str], path: Path, header: str) -> Non
             ok = np.isfinite(js) & np.isfinite(jb)
             cells += ["--", "--"] if lab == b else [f"{np.mean(js < jb):.0%}",
                                                     f"{np.exp(np.mean(np.log(js[ok] / jb[ok]))):.3f}"]
+        if reference:
+            cells += ["--"] * 4 if lab in baselines else _paired_cells(by, j, lab, reference, inst)
         lines.append("| " + " | ".join(cells) + " |")
     path.write_text("\n".join(lines) + "\n")
 
@@ -114,6 +139,8 @@ def main() -> None:
     ap.add_argument("--layouts", type=int, default=None, help="layouts per kind (default: the split's)")
     ap.add_argument("--instances", type=int, default=None, help="instances per layout")
     ap.add_argument("--log", default=None, help="also write the overall table here (Markdown)")
+    ap.add_argument("--reference", default=None,
+                    help="with --log: a variant NAME every other variant is compared with, instance by instance")
     ap.add_argument("--budget-scale", type=float, default=1.0,
                     help="multiply every instance's budget by this (the benchmarks use 1: B = 14)")
     a = ap.parse_args()
@@ -145,7 +172,8 @@ def main() -> None:
              f"Written by `python benchmarks/{Path(__file__).name}` on the {a.split} split ({len(instances)} "
              f"instances, budgets x {a.budget_scale:g}; {platform.machine()}, {os.cpu_count()} cores, "
              f"2 plans at a time). Method "
-             f"`{a.method}`; variants: " + "; ".join(f"`{v}`" for v in (a.variant or ["default={}"])) + ".")
+             f"`{a.method}`; variants: " + "; ".join(f"`{v}`" for v in (a.variant or ["default={}"])) + ".",
+             reference=f"{a.reference}:{a.method}" if a.reference else None)
 
 
 if __name__ == "__main__":

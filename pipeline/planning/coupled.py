@@ -71,7 +71,8 @@ def coupled_sweeps(scenario: Scenario, params: PlannerParams, segs: list, u, v, 
             ratio = s.nlp_budget / s.length if s.refined and s.length > 0 and np.isfinite(s.nlp_budget) else 1.0
             r = refine_segment(e, u[e], v[e], budget, scenario, n_own, rcfg,
                                init_control_points=s.control_points if s.refined else None,
-                               nlp_budget=budget * ratio, bend_weights=weights, condition_points=others)
+                               nlp_budget=budget * ratio, bend_weights=weights, condition_points=others,
+                               fine_first=bool(rcfg.resolve_fine_first and s.refined and s.retries))
             rec = {"segment": e, "refined": bool(r.refined), "reason": r.reason}
             if r.refined:
                 cand = list(segs)

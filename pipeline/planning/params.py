@@ -160,6 +160,16 @@ class RefinementParams(StrictModel):
     redistribute_min_fraction: Float = Field(0.005, ge=0, lt=1)
     #: a redistribution re-solve starts from the segment's last IPOPT primal-dual point.
     redistribute_warm: bool = True
+    #: a re-solve (redistribution, coupled sweeps) of a segment whose last solve needed a retry
+    #: (so its first attempt, the coarse obstacle check, had failed) starts at the finer obstacle
+    #: check, warm-started there, instead of repeating the coarse attempt first (tuning split:
+    #: hierarchical runtime x0.89 at J x0.996; benchmarks/tune_resolve.md).
+    resolve_fine_first: bool = True
+    #: a redistribution re-solve of a curved segment that fails its warm attempt and the finer
+    #: obstacle check also tries the shorter bound from a straight start (cold); false: it keeps
+    #: its curve, which is feasible for its old budget (tuning split, with resolve_fine_first:
+    #: hierarchical runtime x0.77 at J x1.003, polish J x0.964; benchmarks/tune_resolve.md).
+    redistribute_cold_retries: bool = False
     #: a redistribution round re-solves only the segments whose share of the unused budget is
     #: at least this fraction of their length (the others keep their curves).
     redistribute_min_share: Float = Field(0.0, ge=0)

@@ -381,6 +381,7 @@ def refine_segment(
     bend_weights: np.ndarray | None = None,
     condition_points: np.ndarray | None = None,
     warm_start: tuple | None = None,
+    fine_first: bool = False,
 ) -> SegmentResult:
     """Refine edge ``u -> v`` (2,) into a spline of dense-polyline length ``<= budget``.
 
@@ -397,7 +398,9 @@ def refine_segment(
     samples, conditioned on through the posterior kernel (coupled refinement).
     ``warm_start``: the :attr:`SegmentResult.warm` of an earlier solve of this segment
     whose solution is ``init_control_points``; when the NLP is the same (same kept
-    obstacles and shape) the first attempt starts from its multipliers too.
+    obstacles and shape) the first attempt starts from its multipliers too. ``fine_first``
+    (a re-solve of a segment whose last solve needed a retry): the attempts begin at the
+    finer obstacle check.
     """
     u = np.asarray(u, float)
     v = np.asarray(v, float)
@@ -456,6 +459,8 @@ def refine_segment(
             attempts.append((clearance, fine, bent, nb, "bent_initial_guess"))
     if cfg.shorter_retry:
         attempts.append((clearance, fine, None, 0.97 * min(nb, budget), "shorter_bound"))
+    if fine_first and cfg.collision_retries:
+        attempts = attempts[1:]
     solve_time = build = 0.0
     iters, reason, retries, common = 0, None, [], {}
     for k, (clr, n_obs, init, nbud, label) in enumerate(attempts):
@@ -483,7 +488,7 @@ def refine_segment(
         iters += sol.iterations
         common = dict(status=sol.status, n_kept=len(kept), n_total=n_total, n_samples=int(n_samples),
                       iterations=iters, solve_time=solve_time, build_time=build)
-        if k:
+        if label != "first":
             retries.append(label)
         if not (sol.success or sol.status in USABLE_ITERATE_STATUSES):
             reason = f"solver:{sol.status}"
@@ -587,7 +592,8 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
     Only the segments the round changes are re-solved: a segment whose share is below
     ``redistribute_min_share`` of its length keeps its curve (``skipped`` in the round's
     record). A re-solve starts from the segment's last IPOPT primal-dual point
-    (``redistribute_warm``); with ``n_jobs > 1`` the re-solves run in parallel.
+    (``redistribute_warm``), at the finer obstacle check if its last solve needed a retry
+    (``resolve_fine_first``); with ``n_jobs > 1`` the re-solves run in parallel.
     A rejected round ends the redistribution unless ``redistribute_backtrack`` > 0: then the
     next round offers that fraction of what the rejected one offered (``offer``: the fraction
     of the unused budget the first round offers). Rounds are numbered from ``first_round`` (a
@@ -605,6 +611,8 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
         share = left * w / w.sum()
         new = list(segs)
         moves, tasks, skipped = [], [], []
+        warm_cfg = rcfg if rcfg.redistribute_cold_retries else rcfg.model_copy(
+            update={"bent_retries": 0, "shorter_retry": 0})
         for s, add in zip(recv, share):
             if add < rcfg.redistribute_min_share * s.length:
                 skipped.append(int(s.index))
@@ -614,9 +622,10 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
                 tasks.append((s.index, u[s.index], v[s.index], target, scenario, int(n_s[s.index]), rcfg))
                 continue
             ratio = (s.nlp_budget / s.length) if s.length > 0 and np.isfinite(s.nlp_budget) else 1.0
-            tasks.append((s.index, u[s.index], v[s.index], target, scenario, int(n_s[s.index]), rcfg,
+            tasks.append((s.index, u[s.index], v[s.index], target, scenario, int(n_s[s.index]), warm_cfg,
                           s.control_points, target * ratio, None, None,
-                          s.warm if rcfg.redistribute_warm else None))
+                          s.warm if rcfg.redistribute_warm else None,
+                          bool(rcfg.resolve_fine_first and s.retries)))
         if not tasks:
             break
         for t, r in zip(tasks, _run_segments(tasks, rcfg.n_jobs)):

@@ -416,3 +416,56 @@ def test_a_rejected_redistribution_round_is_retried_smaller_with_backtracking(mo
         assert (out is segs) == (not any(accepted))
         if any(accepted):
             assert 0 < grown(ref.assemble(out, s)) <= 0.6 * unused + 1e-9
+
+
+def test_a_resolve_after_a_retry_starts_at_the_finer_obstacle_check_warm(monkeypatch):
+    """A segment whose coarse attempt failed was solved at the finer obstacle check; its re-solve
+    (``fine_first``, as redistribution and the coupled sweeps pass it) starts there, warm-started
+    from that solve, and records the retry again for the next re-solve."""
+    import dataclasses
+
+    from pipeline.planning import spline_nlp
+
+    real, seen = spline_nlp.SplineNLP.solve, []
+
+    def coarse_fails(self, *args, **kwargs):
+        seen.append((self.shape.n_obs, kwargs.get("warm_start") is not None))
+        sol = real(self, *args, **kwargs)
+        return dataclasses.replace(sol, success=False, status="Restoration_Failed") if self.shape.n_obs == 40 else sol
+
+    monkeypatch.setattr(spline_nlp.SplineNLP, "solve", coarse_fails)
+    sc, cfg = small_scenario(), _params().refinement
+    u, v = sc.graph.vertices[0], sc.graph.vertices[1]
+    budget = 1.3 * float(np.linalg.norm(v - u))
+    first = refine_segment(0, u, v, budget, sc, 8, cfg)
+    assert first.refined and first.retries == ("finer_obstacle_check",) and seen == [(40, False), (80, False)]
+    seen.clear()
+    again = refine_segment(0, u, v, 1.05 * budget, sc, 8, cfg, init_control_points=first.control_points,
+                           warm_start=first.warm, fine_first=True)
+    assert again.refined and again.retries == ("finer_obstacle_check",) and seen == [(80, True)]
+    seen.clear()
+    refine_segment(0, u, v, 1.05 * budget, sc, 8, cfg, init_control_points=first.control_points,
+                   warm_start=first.warm)
+    assert seen[0] == (40, False)
+
+
+@pytest.mark.parametrize("cold", [False, True])
+def test_redistribution_resolves_skip_the_cold_retry_unless_asked(monkeypatch, cold):
+    """A redistribution re-solve of a curved segment gets the refinement's retries without the
+    cold shorter-bound one (``redistribute_cold_retries`` false: a failed re-solve keeps its
+    curve), and starts at the finer check when the segment's last solve needed a retry."""
+    import pipeline.planning.refinement as ref
+
+    real, warm_tasks = ref._run_segments, []
+
+    def capture(tasks, n_jobs, time_limit_s=None):
+        warm_tasks.extend(t for t in tasks if len(t) > 11)      # a curved segment's re-solve
+        return real(tasks, n_jobs, time_limit_s)
+
+    monkeypatch.setattr(ref, "_run_segments", capture)
+    params = _params(redistribute_cold_retries=cold, redistribute_rounds=1)
+    first = ref.refine_segments(small_scenario(), _params(redistribute_rounds=0), [0, 1, 2, 3])
+    ref.refine_segments(small_scenario(), params, [0, 1, 2, 3])
+    assert warm_tasks and all(t[6].shorter_retry == (1 if cold else 0) for t in warm_tasks)
+    retried = {s.index: bool(s.retries) for s in first.segments}
+    assert all(t[12] == retried[t[0]] for t in warm_tasks)
