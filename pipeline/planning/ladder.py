@@ -10,7 +10,7 @@ route planned for ``B / 2`` is feasible for ``B``, so when ``B`` is at least
 ``refinement.budget_ladder`` times the length of the graph path the method chose, the method
 also plans for ``B / 2`` (which may climb down again) and keeps the route with the lower J,
 evaluated for the scenario as given. ``stages["ladder"]`` records the rungs; the anytime log
-(``stages["anytime"]``) runs on over both plans.
+(``stages["anytime"]``, :func:`chain_anytime`) runs on over both plans.
 
 **The graph-fraction retry**: the graph stage plans within ``graph.budget_fraction * B`` and
 leaves the rest of ``B`` to the curves. Where curves buy little (many small obstacles, or underway
@@ -33,7 +33,7 @@ from ..core.scenario import Scenario
 from .graph_stage import PlanningError
 from .params import PlannerParams
 
-__all__ = ["with_budget_ladder", "with_fraction_retry"]
+__all__ = ["with_budget_ladder", "with_fraction_retry", "chain_anytime"]
 
 
 def with_budget_ladder(plan_once: Callable[[Scenario, PlannerParams], PlanResult], scenario: Scenario,
@@ -50,6 +50,7 @@ def with_budget_ladder(plan_once: Callable[[Scenario, PlannerParams], PlanResult
     """
     from .refinement import route_objective
 
+    t_start = time.perf_counter()
     result = plan_once(scenario, params)
     ratio = params.refinement.budget_ladder
     length = result.stages.get("graph", {}).get("length")
@@ -65,13 +66,10 @@ def with_budget_ladder(plan_once: Callable[[Scenario, PlannerParams], PlanResult
     j_low = route_objective(scenario, lower.path)
     chosen = result if j_full <= j_low else lower
     stages = dict(chosen.stages)
-    if "anytime" in result.stages:      # the routes held over both runs, on the first run's clock
-        first = result.stages["anytime"]
-        offset = first[-1][0] if first else 0.0
-        merged = [*first, *([t + offset, j, f"half_budget:{lab}"]
-                            for t, j, lab in lower.stages.get("anytime", []))]
-        t_end = max(offset + time.perf_counter() - t0, merged[-1][0] if merged else 0.0)
-        stages["anytime"] = [*merged, [t_end, float(min(j_full, j_low)), "ladder"]]
+    if "anytime" in result.stages:
+        stages["anytime"] = chain_anytime(
+            [(0.0, result.stages["anytime"], ""), (t0 - t_start, lower.stages.get("anytime", []), "half_budget:")],
+            time.perf_counter() - t_start, min(j_full, j_low), "ladder")
     stages["ladder"] = {"budget": float(scenario.budget), "objective": float(j_full),
                         "half_budget_objective": float(j_low), "ratio": float(ratio),
                         "graph_length": float(length), "kept": "full" if chosen is result else "half",
@@ -93,11 +91,8 @@ def with_fraction_retry(plan_once: Callable[[Scenario, PlannerParams], PlanResul
     ``start_s`` / ``end_s``: its wall-clock window in seconds from the first run's start, and its
     stage ``timings`` and ``polish_s``, so that a benchmark can time every run's stages),
     ``kept`` (the index of the run returned) and ``runtime_s`` of all runs. The anytime log runs
-    on over every run, and ``stages["timings"]["fraction_retry_s"]`` is the wall time of the runs
-    not kept.
+    on over every run (:func:`chain_anytime`).
     """
-    from .refinement import route_objective
-
     t0 = time.perf_counter()
     result = plan_once(scenario, params)
     n, frac = params.refinement.fallback_fraction_retries, params.graph.budget_fraction
@@ -119,21 +114,31 @@ def with_fraction_retry(plan_once: Callable[[Scenario, PlannerParams], PlanResul
     kept = min(range(len(runs)), key=lambda i: (runs[i]["objective"], i))
     chosen = results[kept]
     stages = dict(chosen.stages)
-    if "anytime" in result.stages:      # every run's log on the first run's clock
-        merged, best = [], float("inf")
-        for i, (run, res) in enumerate(zip(runs, results)):
-            tag = "" if i == 0 else f"fraction_{run['budget_fraction']:g}:"
-            offset = max(run["start_s"], merged[-1][0] if merged else 0.0)    # never back in time
-            for t, j, lab in res.stages.get("anytime", []):
-                best = min(best, float(j))
-                merged.append([offset + float(t), best, f"{tag}{lab}"])
-        t_end = max(runs[-1]["end_s"], merged[-1][0] if merged else 0.0)
-        stages["anytime"] = [*merged, [t_end, min(best, float(runs[kept]["objective"])), "fraction_retry"]]
-    timings = dict(stages.get("timings", {}))
-    timings["fraction_retry_s"] = float(sum(r["end_s"] - r["start_s"] for i, r in enumerate(runs) if i != kept))
-    stages["timings"] = timings
+    if "anytime" in result.stages:
+        stages["anytime"] = chain_anytime(
+            [(run["start_s"], res.stages.get("anytime", []), "" if i == 0 else f"fraction_{run['budget_fraction']:g}:")
+             for i, (run, res) in enumerate(zip(runs, results))],
+            runs[-1]["end_s"], runs[kept]["objective"], "fraction_retry")
     stages["fraction_retry"] = {"runs": runs, "kept": int(kept), "runtime_s": runs[-1]["end_s"]}
     return PlanResult(path=chosen.path, status=chosen.status, stages=stages)
+
+
+def chain_anytime(runs: list, t_end: float, j_final: float, label: str) -> list:
+    """The anytime log (``[t_s, J, label]`` entries) of consecutive plans on the first one's clock.
+
+    ``runs``: ``(start_s, entries, tag)`` per plan, ``start_s`` its start in seconds on that clock;
+    its entries are shifted by ``start_s`` (never before the previous entry) and their labels
+    prefixed with ``tag``. J is the best held so far (the method keeps the best route of all its
+    plans), and a last entry ``[t_end, J, label]`` holds the route returned, of J ``j_final``.
+    """
+    merged, best = [], float("inf")
+    for start, entries, tag in runs:
+        offset = max(float(start), merged[-1][0] if merged else 0.0)
+        for t, j, lab in entries:
+            best = min(best, float(j))
+            merged.append([offset + float(t), best, f"{tag}{lab}"])
+    t_end = max(float(t_end), merged[-1][0] if merged else 0.0)
+    return [*merged, [t_end, min(best, float(j_final)), label]]
 
 
 def _run_record(scenario: Scenario, result: PlanResult, fraction: float, start: float, end: float) -> dict:

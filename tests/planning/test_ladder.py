@@ -53,6 +53,7 @@ def test_the_ladder_climbs_down_while_the_ratio_holds_and_keeps_the_lowest_j(mon
         assert out.stages["anytime"][-1][1] == 3.0 and out.stages["anytime"][-1][2] == "ladder"
         times = [e[0] for e in out.stages["anytime"]]
         assert times == sorted(times)
+        assert all(b[1] <= a[1] for a, b in zip(out.stages["anytime"], out.stages["anytime"][1:]))
     else:
         assert "ladder" not in out.stages
 
@@ -130,7 +131,7 @@ def test_the_fraction_retry_plans_again_on_a_fallback_and_keeps_the_lowest_j(mon
     assert [r["budget_fraction"] for r in rec["runs"]] == pytest.approx(calls)
     assert rec["runs"][rec["kept"]]["objective"] == 5.0
     assert all(r["end_s"] >= r["start_s"] and r["timings"] == {"graph_s": 0.01} for r in rec["runs"])
-    assert out.stages["timings"]["fraction_retry_s"] >= 0.0 and out.stages["timings"]["graph_s"] == 0.01
+    assert out.stages["timings"] == {"graph_s": 0.01}
     log = out.stages["anytime"]
     assert [e[0] for e in log] == sorted(e[0] for e in log)            # one clock over every run
     assert log[-1][1:] == [5.0, "fraction_retry"]
@@ -151,3 +152,16 @@ def test_the_fraction_retry_lifts_a_fallback_among_many_small_obstacles():
     assert [r["budget_fraction"] for r in retries] == [0.9]
     assert got["feasible"] and got["status"] != "graph_fallback"
     assert got["objective"] == pytest.approx(retries[0]["objective"]) and got["objective"] < first["objective"]
+
+
+def test_chain_anytime_puts_every_plan_on_one_clock_and_holds_the_best_so_far():
+    """Each plan's entries are shifted by its start (never back in time), tagged, and carry
+    the lowest J held so far; the last entry is the route returned."""
+    from pipeline.planning.ladder import chain_anytime
+
+    log = chain_anytime([(0.0, [[0.1, 9.0, "graph"], [0.5, 7.0, "refinement"]], ""),
+                         (0.3, [[0.1, 8.0, "graph"], [0.4, 6.0, "refinement"]], "half_budget:")],
+                        2.0, 6.5, "ladder")
+    assert log == [[0.1, 9.0, "graph"], [0.5, 7.0, "refinement"], [0.6, 7.0, "half_budget:graph"],
+                   [0.9, 6.0, "half_budget:refinement"], [2.0, 6.0, "ladder"]]
+    assert chain_anytime([(0.0, [], "")], 1.0, 3.0, "x") == [[1.0, 3.0, "x"]]
