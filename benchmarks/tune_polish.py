@@ -13,7 +13,8 @@ kind. Used to choose the ``polish`` defaults (`docs/benchmarks.md`).
 ``--layouts K --instances N`` takes K layouts per kind and N instances per layout from the
 split's seed range (more instances than the split's default, never another split's seeds);
 ``--budget-scale F`` multiplies every budget by F (budgets the benchmark never uses);
-``--split validation`` is the one look at the validation split; ``--log FILE.md`` also writes
+``--split validation`` is the one look at the validation split (``--split test`` only measures, after
+a default was chosen, what it changed on the published split); ``--log FILE.md`` also writes
 the overall table as Markdown (win rates and the geometric-mean J ratio against every baseline;
 with ``--reference NAME`` also each variant's paired J and runtime ratios against variant NAME).
 The polish's ``n_samples`` was chosen this way (``benchmarks/tune_polish.md``):
@@ -135,7 +136,8 @@ def main() -> None:
     ap.add_argument("--method", default="hierarchical_polish")
     ap.add_argument("--baselines", default="graph,cmaes,hierarchical")
     ap.add_argument("--out", default="/tmp/tune_polish")
-    ap.add_argument("--split", default="tuning", choices=["tuning", "validation"])
+    ap.add_argument("--split", default="tuning", choices=["tuning", "validation", "test"],
+                    help="test: only to measure a default already chosen against the rule it replaced, never to choose")
     ap.add_argument("--layouts", type=int, default=None, help="layouts per kind (default: the split's)")
     ap.add_argument("--instances", type=int, default=None, help="instances per layout")
     ap.add_argument("--log", default=None, help="also write the overall table here (Markdown)")
@@ -149,6 +151,7 @@ def main() -> None:
     upd = {}
     if a.layouts:
         upd["kinds"] = {k: a.layouts for k in bench.kinds}
+        upd["test_kinds"] = {k: a.layouts for k in bench.test_kinds}
     if a.instances:
         upd["instances_per_layout"] = a.instances
     instances = random_instances(bench.model_copy(update=upd), a.split)
