@@ -600,6 +600,9 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
     caller continuing earlier rounds)."""
     best_j = route_objective(scenario, assemble(segs, scenario))
     straight = straight_receives(scenario, rcfg)
+    # a curved segment's re-solve: no cold shorter-bound retry unless asked (it passes no bend
+    # weights, so the bent-guess retry never runs here either)
+    warm_cfg = rcfg if rcfg.redistribute_cold_retries else rcfg.model_copy(update={"shorter_retry": 0})
     for rnd in range(first_round, first_round + rcfg.redistribute_rounds):
         used = float(sum(s.length for s in segs))
         unused = usable_budget(scenario) - used
@@ -611,8 +614,6 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
         share = left * w / w.sum()
         new = list(segs)
         moves, tasks, skipped = [], [], []
-        warm_cfg = rcfg if rcfg.redistribute_cold_retries else rcfg.model_copy(
-            update={"bent_retries": 0, "shorter_retry": 0})
         for s, add in zip(recv, share):
             if add < rcfg.redistribute_min_share * s.length:
                 skipped.append(int(s.index))
