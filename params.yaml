@@ -47,6 +47,7 @@ refinement:
   lbfgs_history: 4
   mu_strategy: adaptive   # IPOPT barrier strategy of a segment solve (monotone | adaptive)
   mu_init: 0.1            # IPOPT's initial barrier parameter
+  mu_oracle: loqo         # IPOPT's adaptive barrier oracle (quality-function | probing | loqo)
   tol: 1.0e-04
   max_iter: 200
   n_jobs: 1
@@ -97,6 +98,7 @@ polish:                   # hierarchical_polish joint NLP
   density_noise: true     # noise x n_samples / n_measurements
   redistribute_rounds: 1  # redistribution rounds before the polish (null: refinement's)
   warm_retry: true        # collision retries start from the colliding solution
+  backtrack: 4            # a round whose attempts all fail: halvings from their points toward the warm start (0: off)
 sgptools:                 # optional peer: pip install -e ".[peers]"
   num_waypoints: 15
   sampling_rate: 20

@@ -138,6 +138,10 @@ class RefinementParams(StrictModel):
     #: IPOPT's barrier-parameter strategy and initial barrier parameter of a segment solve.
     mu_strategy: Literal["monotone", "adaptive"] = "adaptive"
     mu_init: Float = Field(0.1, gt=0)
+    #: IPOPT's mu_oracle, how the adaptive strategy picks the next barrier parameter. loqo (IPOPT's
+    #: default is quality-function, which searches over several trial steps per iteration) chosen on
+    #: the tuning split (benchmarks/tune_mu_oracle.md).
+    mu_oracle: Literal["quality-function", "probing", "loqo"] = "loqo"
     tol: Float = Field(1e-4, gt=0)
     max_iter: Int = Field(200, ge=1)
     n_jobs: Int = Field(1, ge=1, le=64)
@@ -290,6 +294,12 @@ class PolishParams(StrictModel):
     redistribute_rounds: Optional[Int] = Field(1, ge=0, le=20)
     #: a collision retry starts from the colliding solution instead of the warm start.
     warm_retry: bool = True
+    #: an attempt rejected by the exact checks (collision between obstacle samples, a segment over
+    #: its margin, outside the domain): try the points halfway, a quarter, ... (this many
+    #: halvings) of the way from the warm start to it; the first that passes and lowers J is kept
+    #: for the round if every attempt fails (the best over the attempts; 0: off). 4 chosen on the
+    #: tuning split (benchmarks/tune_backtrack.md).
+    backtrack: Int = Field(4, ge=0, le=20)
 
 
     @model_validator(mode="after")

@@ -29,9 +29,12 @@ start's own extent, and only the obstacles that may meet it are kept (the curve
 lies in its control points' convex hull; ``stages['polish']['rounds'][k]
 ['corridors']`` gives each segment's ``r``, null where uncapped). A round is accepted only if every dense segment
 passes the exact collision, length and domain checks and the evaluator's J of
-the route drops; up to ``rounds`` rounds re-prune around the new route while J
-drops by ``rel_tol``. Otherwise the start route is kept and
-``stages['polish']`` says why.
+the route drops. When every attempt of a round fails those checks (in clutter, a chord between
+obstacle samples cuts a small obstacle), the points 1/2, 1/4, ... (``backtrack`` halvings) of
+the way from the warm start to each failed attempt's point are checked the same way, and the best
+that lowers J is kept (``stages['polish']['rounds'][k]['backtrack']``: its step). Up to
+``rounds`` rounds re-prune around the new route while J drops by ``rel_tol``. Otherwise the
+start route is kept and ``stages['polish']`` says why.
 """
 from __future__ import annotations
 
@@ -268,20 +271,12 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
             "objective_before": j_cur, "attempts": []}
     clearance = float(rc.clearance)
     n_junction_vars = 2 * len(jvars)
-    for attempt in range(pc.attempts):
-        lbg_a = np.where(obs_rows, clearance, lbg)
-        ubg_a = ubg.copy()
-        ubg_a[0] = bound                    # row 0: the sum of the energy bounds
-        sol = interrupts.guarded(solver, x0=x0v, lbx=lbxv, ubx=ubxv, lbg=lbg_a, ubg=ubg_a)
-        st = solver.stats()
-        status = str(st.get("return_status"))
-        rec = {"status": status, "iterations": int(st.get("iter_count", -1)), "energy_bound": bound,
-               "clearance": clearance, "n_obs": int(max(n_obs))}
-        info["attempts"].append(rec)
-        if not (st.get("success") or status in ("Maximum_Iterations_Exceeded", "Solved_To_Acceptable_Level")):
-            rec["reason"] = f"solver:{status}"
-            break
-        xv = np.clip(np.asarray(sol["x"]).reshape(-1), lbxv, ubxv)
+    x_start = x0v.copy()                # the warm start: the route being polished
+    best_back = None                    # (segments, J, step) of the best backtracked candidate
+
+    def candidate(xv, status: str, iterations: int, f: float):
+        """``(segments, reason or None, colliding free-segment positions)`` of the NLP point ``xv``:
+        every free segment's dense polyline with the exact margin, domain and collision checks."""
         jpos = xv[len(xv) - n_junction_vars:].reshape(-1, 2) if n_junction_vars else np.zeros((0, 2))
         junction = {e: jpos[i] for i, e in enumerate(sorted(jvars))}
         new, k, bad, hit = list(segs), 0, None, []
@@ -299,13 +294,50 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
                 bad = "outside_domain"
             elif np.any(segments_collide(obstacles, poly[:-1], poly[1:], CONTACT_TOL)):
                 hit.append(j)               # a chord cut an obstacle between samples
-            new[e] = SegmentResult(e, poly, ln, ln, True, None, status, rec["iterations"], 0.0, 0.0,
-                                   int(n_e[e]), 0, len(obstacles), float(sol["f"]), ctrl, ln, ())
+            new[e] = SegmentResult(e, poly, ln, ln, True, None, status, iterations, 0.0, 0.0,
+                                   int(n_e[e]), 0, len(obstacles), f, ctrl, ln, ())
             if bad:
                 break
+        return new, bad, hit
+
+    def backtrack(xv, status: str, rec: dict):
+        """A rejected point ``xv``: the points ``x_start + t (xv - x_start)``, ``t = 1/2, 1/4, ...``
+        (``polish.backtrack`` halvings) toward the warm start, which passes the checks. The
+        first that passes every check within the budget and lowers J: ``(segments, J, t)``,
+        else None. Lengths are convex in the control points, so a mix of two points within
+        their margins is within them too; the obstacles are checked exactly."""
+        for k in range(1, pc.backtrack + 1):
+            t = 0.5 ** k
+            new, bad, hit = candidate(x_start + t * (xv - x_start), status, rec["iterations"], float("nan"))
+            if bad or hit or sum(x.length for x in new) > usable_budget(scenario):
+                continue
+            j = route_objective(scenario, assemble(new, scenario))
+            rec.setdefault("backtracked", []).append({"step": t, "objective": j})
+            return (new, j, t) if j < j_cur else None
+        return None
+
+    for attempt in range(pc.attempts):
+        lbg_a = np.where(obs_rows, clearance, lbg)
+        ubg_a = ubg.copy()
+        ubg_a[0] = bound                    # row 0: the sum of the energy bounds
+        sol = interrupts.guarded(solver, x0=x0v, lbx=lbxv, ubx=ubxv, lbg=lbg_a, ubg=ubg_a)
+        st = solver.stats()
+        status = str(st.get("return_status"))
+        rec = {"status": status, "iterations": int(st.get("iter_count", -1)), "energy_bound": bound,
+               "clearance": clearance, "n_obs": int(max(n_obs))}
+        info["attempts"].append(rec)
+        if not (st.get("success") or status in ("Maximum_Iterations_Exceeded", "Solved_To_Acceptable_Level")):
+            rec["reason"] = f"solver:{status}"
+            break
+        xv = np.clip(np.asarray(sol["x"]).reshape(-1), lbxv, ubxv)
+        new, bad, hit = candidate(xv, status, rec["iterations"], float(sol["f"]))
         if not bad and hit:
             bad = "collision"
             rec["colliding_segments"] = [int(free[j]) for j in hit]
+        if bad and pc.backtrack:
+            found = backtrack(xv, status, rec)
+            if found is not None and (best_back is None or found[1] < best_back[1]):
+                best_back = found
         if bad:
             rec["reason"] = bad
             if bad == "collision":          # more clearance; the colliding segments: more samples
@@ -330,11 +362,16 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
             continue
         j = route_objective(scenario, assemble(new, scenario))
         rec["objective"] = j
-        if j < j_cur:
+        if j < j_cur and (best_back is None or j <= best_back[1]):
             info.update(accepted=True, objective=j, runtime_s=time.perf_counter() - t0)
             return new, info
-        rec["reason"] = "no_improvement"
+        if j >= j_cur:
+            rec["reason"] = "no_improvement"
         break
+    if best_back is not None:           # a rejected attempt's point, pulled back toward the start
+        info.update(accepted=True, objective=best_back[1], runtime_s=time.perf_counter() - t0,
+                    backtrack=best_back[2])
+        return best_back[0], info
     info.update(accepted=False, runtime_s=time.perf_counter() - t0)
     return None, info
 

@@ -438,6 +438,8 @@ def refine_segment(
     n_ctrl = (len(init_control_points) if init_control_points is not None
               else segment_control_count(cfg, u, v, budget))
     ipopt = {"mu_strategy": cfg.mu_strategy, "mu_init": cfg.mu_init}
+    if cfg.mu_strategy == "adaptive":
+        ipopt["mu_oracle"] = cfg.mu_oracle
     if cfg.hessian == "limited-memory":
         ipopt["limited_memory_max_history"] = cfg.lbfgs_history
     beta = cfg.lse_sharpness / scenario.kernel.lengthscale

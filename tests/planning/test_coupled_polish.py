@@ -147,3 +147,45 @@ def test_coupled_sweeps_start_from_a_refinement_that_keeps_unused_budget(monkeyp
     monkeypatch.setattr(coupled, "refine_segments", spy)
     coupled.coupled_route(scenario, PlannerParams(), sweeps=sweeps)
     assert seen == [expected]
+
+
+def test_a_rejected_polish_point_is_pulled_back_toward_its_start(monkeypatch, scenario):
+    """``polish.backtrack``: when the exact check rejects the NLP's point (here a fake obstacle:
+    everything farther than ``tube`` from the start route), the points 1/2, 1/4, ... of the way
+    from the start are tried; the first that passes and lowers J is kept, inside the tube."""
+    import pipeline.planning.polish as pol
+    from pipeline.core.geometry import segments_collide
+
+    start = {}
+    real_polish = pol.polish_segments
+
+    def capture(scenario_, params_, segs, *a, **k):
+        if "path" not in start:         # the start route, densely: points 0.005 apart at most
+            from pipeline.core.evaluation import arc_length_samples
+            poly = np.vstack([s.polyline for s in segs])
+            n = int(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)) / 0.005) + 2
+            start["path"] = np.vstack([poly, arc_length_samples(poly, n)])
+        return real_polish(scenario_, params_, segs, *a, **k)
+
+    tube = 0.05
+
+    def fake_collide(obstacles, a, b, tol):
+        hit = segments_collide(obstacles, a, b, tol)
+        pts = np.vstack([a, b[-1:]])
+        far = np.min(np.linalg.norm(pts[:, None, :] - start["path"][None, :, :], axis=2), axis=1) > tube
+        return hit | far[:-1] | far[1:]
+
+    monkeypatch.setattr(pol, "polish_segments", capture)
+    monkeypatch.setattr(pol, "segments_collide", fake_collide)
+    p = DEFAULTS.with_overrides({"polish": {"rounds": 1, "attempts": 2, "backtrack": 8}})
+    r = plan(scenario, "hierarchical_polish", p)
+    pol_info = r["stages"]["polish"]
+    rnd = pol_info["rounds"][0]
+    assert [a.get("reason") for a in rnd["attempts"]] == ["collision", "collision"]
+    assert rnd["accepted"] and 0 < rnd["backtrack"] < 1
+    assert r["feasible"] and pol_info["objective_after"] < pol_info["objective_before"]
+    path = np.asarray(r["path"], float)
+    assert np.max(np.min(np.linalg.norm(path[:, None, :] - start["path"][None, :, :], axis=2), axis=1)) <= tube + 1e-9
+    # off: the same rejections end the round without a route
+    r0 = plan(scenario, "hierarchical_polish", p.with_overrides({"polish": {"backtrack": 0}}))
+    assert not r0["stages"]["polish"]["rounds"][0]["accepted"]

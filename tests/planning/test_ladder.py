@@ -141,12 +141,14 @@ def test_the_fraction_retry_plans_again_on_a_fallback_and_keeps_the_lowest_j(mon
 def test_the_fraction_retry_lifts_a_fallback_among_many_small_obstacles():
     """Scaling instance with 2,000 obstacles (seed 0): at budget_fraction 0.8 the refined route
     lost to the full-budget graph route and hierarchical returned that graph route; the retry
-    at 0.9 refines a route below it."""
+    at 0.9 refines a route below it. With IPOPT's quality-function barrier oracle, the one this
+    instance was found with: under the default loqo oracle the retry at 0.9 falls back as well
+    (docs/scaling.md), and the test is of the retry, not of one instance's luck."""
     from pipeline.experiments.scaling import scaled_instance
     from pipeline.planning.registry import plan
 
     sc = scaled_instance(0, n_vertices=11, n_obstacles=2000, n_test_points=35, n_measurements=60)
-    got = plan(sc, "hierarchical", PlannerParams())
+    got = plan(sc, "hierarchical", PlannerParams().with_overrides({"refinement": {"mu_oracle": "quality-function"}}))
     first, *retries = got["stages"]["fraction_retry"]["runs"]     # first: the run without the retry
     assert first["budget_fraction"] == 0.8 and first["status"] == "graph_fallback"
     assert [r["budget_fraction"] for r in retries] == [0.9]
