@@ -302,10 +302,11 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
 
     def backtrack(xv, status: str, rec: dict):
         """A rejected point ``xv``: the points ``x_start + t (xv - x_start)``, ``t = 1/2, 1/4, ...``
-        (``polish.backtrack`` halvings) toward the warm start, which passes the checks. The
-        first that passes every check within the budget and lowers J: ``(segments, J, t)``,
-        else None. Lengths are convex in the control points, so a mix of two points within
-        their margins is within them too; the obstacles are checked exactly."""
+        (``polish.backtrack`` halvings) toward the warm start (the polished route, refitted where
+        a segment got more control points, so close to, not always exactly, a route that passed
+        the checks). The first that passes every check within the budget, if it lowers J:
+        ``(segments, J, t)``, else None. Lengths are convex in the control points, so a mix of two
+        points within their margins is within them too; every mix is checked exactly anyway."""
         for k in range(1, pc.backtrack + 1):
             t = 0.5 ** k
             new, bad, hit = candidate(x_start + t * (xv - x_start), status, rec["iterations"], float("nan"))
