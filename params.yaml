@@ -99,6 +99,7 @@ polish:                   # hierarchical_polish joint NLP
   redistribute_rounds: 1  # redistribution rounds before the polish (null: refinement's)
   warm_retry: true        # collision retries start from the colliding solution
   backtrack: 4            # a round whose attempts all fail: halvings from their points toward the warm start (0: off)
+  iterate_step: 0         # ... and every k-th IPOPT iterate of those attempts, checked the same way (0: off)
 sgptools:                 # optional peer: pip install -e ".[peers]"
   num_waypoints: 15
   sampling_rate: 20
@@ -395,7 +396,7 @@ arctic_plan:                # every method on each case and setting, each route 
   overrides:
     direct_ipopt_warm: {backend: composed, max_iter: 150, time_limit_s: 1800.0}
     cmaes_warm: {max_evals: 1500, time_limit_s: 1800.0}
-    polish: {start: coupled}
+    polish: {start: coupled, iterate_step: 10}
   departure: '2024-08-20T00:00:00Z'   # cruise-plan ETAs (ship speed: vessel.speed_knots)
 
 arctic_summary:             # one table and figure across the cases; the Arctic targets

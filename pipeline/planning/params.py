@@ -300,6 +300,11 @@ class PolishParams(StrictModel):
     #: for the round if every attempt fails (the best over the attempts; 0: off). 4 chosen on the
     #: tuning split (benchmarks/tune_backtrack.md).
     backtrack: Int = Field(4, ge=0, le=20)
+    #: an attempt rejected by those checks: also check every iterate_step-th of its IPOPT iterates
+    #: (from the last back) the same way; the one of lowest J that passes is kept like a
+    #: backtracked point (0: off). Off by default: on the tuning split 10 was neutral in J (5 lower,
+    #: 5 higher, 38 equal) at 1.2x the time; arctic_plan turns it on (benchmarks/tune_iterates.md).
+    iterate_step: Int = Field(0, ge=0, le=1000)
 
 
     @model_validator(mode="after")

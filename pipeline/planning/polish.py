@@ -32,7 +32,10 @@ passes the exact collision, length and domain checks and the evaluator's J of
 the route drops. When every attempt of a round fails those checks (in clutter, a chord between
 obstacle samples cuts a small obstacle), the points 1/2, 1/4, ... (``backtrack`` halvings) of
 the way from the warm start to each failed attempt's point are checked the same way, and the best
-that lowers J is kept (``stages['polish']['rounds'][k]['backtrack']``: its step). Up to
+that lowers J is kept (``stages['polish']['rounds'][k]['backtrack']``: its step); so is the best of
+every ``iterate_step``-th IPOPT iterate of the failed attempts that passes them (IPOPT's iterates
+need not be feasible, so at an iteration cap an earlier iterate may pass where the last does not;
+``['iterate']``: its iteration, each attempt's ``iterates`` record what was checked). Up to
 ``rounds`` rounds re-prune around the new route while J drops by ``rel_tol``. Otherwise the
 start route is kept and ``stages['polish']`` says why.
 """
@@ -56,8 +59,8 @@ from .refinement import (SegmentResult, assemble, best_of_graph, corridor_indice
 from .params import PlannerParams, PolishParams
 from .bspline import (basis_matrix, dense_polyline, midpoint_parameters, refit_control_points,
                       straight_control_points)
-from .spline_nlp import (corridor_rows, length_piece, objective_form, objective_piece, obstacle_piece,
-                         obstacle_row, padding_points, test_sqrt_weights)
+from .spline_nlp import (corridor_rows, iterate_recorder, length_piece, objective_form, objective_piece,
+                         obstacle_piece, obstacle_row, padding_points, test_sqrt_weights)
 
 __all__ = ["polish_segments", "plan_hierarchical_polish"]
 
@@ -233,6 +236,16 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
             "ipopt.constr_viol_tol": 1e-8, "ipopt.hessian_approximation": _HESSIAN,
             "ipopt.limited_memory_max_history": rc.lbfgs_history, "ipopt.linear_solver": "mumps"}
 
+    iterates: list = []                 # (x, f) of every iterate of the current attempt
+    callbacks: list = []                # the recorders, alive as long as their solvers
+
+    def recorder(n_x: int, n_g: int):
+        """An iteration callback that appends each IPOPT iterate ``(x, f)`` to ``iterates``."""
+        cb = iterate_recorder(n_x, n_g, 0)
+        cb.sink = lambda xv, fv: iterates.append((xv.copy(), fv))
+        callbacks.append(cb)
+        return cb
+
     def build(n_obs: list[int]):
         """The solver with ``n_obs[k]`` obstacle samples on free segment ``k``, its constraint
         bounds ``(lbg, ubg)`` and, per row, whether it is an obstacle row."""
@@ -252,7 +265,12 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
                 lbg.extend([0.0] * m_o)         # the clearance, set per attempt
                 ubg.extend([np.inf] * m_o)
                 obs_rows.extend([True] * m_o)
-        solver = ca.nlpsol("polish", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, opts)
+        g_all = ca.vertcat(*g)
+        o = dict(opts)
+        if pc.iterate_step:
+            # every IPOPT iterate of the attempt, for the check of its iterates after a rejection
+            o["iteration_callback"] = recorder(int(x.numel()), int(g_all.numel()))
+        solver = ca.nlpsol("polish", "ipopt", {"x": x, "f": f, "g": g_all}, o)
         return solver, np.asarray(lbg, float), np.asarray(ubg, float), np.asarray(obs_rows, bool)
 
     n_obs = [int(rc.n_obs)] * len(free)
@@ -272,7 +290,7 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
     clearance = float(rc.clearance)
     n_junction_vars = 2 * len(jvars)
     x_start = x0v.copy()                # the warm start: the route being polished
-    best_back = None                    # (segments, J, step) of the best backtracked candidate
+    best_back = None                    # (segments, J, step or iteration, kind) of the best fallback point
 
     def candidate(xv, status: str, iterations: int, f: float):
         """``(segments, reason or None, colliding free-segment positions)`` of the NLP point ``xv``:
@@ -317,7 +335,29 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
             return (new, j, t) if j < j_cur else None
         return None
 
+    def from_iterates(status: str, rec: dict):
+        """A rejected attempt: its IPOPT iterates, every ``polish.iterate_step``-th from the last
+        back to the first, each checked as the solver's point is. The one of lowest J that passes
+        every check within the budget and lowers J: ``(segments, J, iteration)``, else None.
+        IPOPT's iterates need not satisfy the constraints, so an earlier one can pass where the
+        last (an iteration cap reached in a tight spot) does not."""
+        best, checked, passed = None, 0, 0
+        for k in range(len(iterates) - 1, -1, -int(pc.iterate_step)):
+            xv_k, f_k = iterates[k]
+            new, bad, hit = candidate(np.clip(xv_k, lbxv, ubxv), status, k, f_k)
+            checked += 1
+            if bad or hit or sum(x.length for x in new) > usable_budget(scenario):
+                continue
+            passed += 1
+            j = route_objective(scenario, assemble(new, scenario))
+            if j < j_cur and (best is None or j < best[1]):
+                best = (new, j, k)
+        rec["iterates"] = {"recorded": len(iterates), "checked": checked, "passed": passed,
+                           **({"kept": best[2], "objective": best[1]} if best else {})}
+        return best
+
     for attempt in range(pc.attempts):
+        iterates.clear()
         lbg_a = np.where(obs_rows, clearance, lbg)
         ubg_a = ubg.copy()
         ubg_a[0] = bound                    # row 0: the sum of the energy bounds
@@ -338,7 +378,11 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
         if bad and pc.backtrack:
             found = backtrack(xv, status, rec)
             if found is not None and (best_back is None or found[1] < best_back[1]):
-                best_back = found
+                best_back = found + ("backtrack",)
+        if bad and pc.iterate_step:
+            found = from_iterates(status, rec)
+            if found is not None and (best_back is None or found[1] < best_back[1]):
+                best_back = found + ("iterate",)
         if bad:
             rec["reason"] = bad
             if bad == "collision":          # more clearance; the colliding segments: more samples
@@ -369,9 +413,9 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
         if j >= j_cur:
             rec["reason"] = "no_improvement"
         break
-    if best_back is not None:           # a rejected attempt's point, pulled back toward the start
+    if best_back is not None:           # a rejected attempt's point pulled back, or one of its iterates
         info.update(accepted=True, objective=best_back[1], runtime_s=time.perf_counter() - t0,
-                    backtrack=best_back[2])
+                    **{best_back[3]: best_back[2]})
         return best_back[0], info
     info.update(accepted=False, runtime_s=time.perf_counter() - t0)
     return None, info

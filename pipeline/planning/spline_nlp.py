@@ -77,6 +77,7 @@ __all__ = [
     "SplineSolveResult",
     "SplineNLP",
     "get_spline_nlp",
+    "iterate_recorder",
     "padded_count",
     "obstacle_shape",
     "face_bucket",
@@ -257,7 +258,7 @@ def corridor_rows(ca, z, u, v, n_free: int):
     return ca.vertcat(t.T, nrm.T)
 
 
-def _iterate_recorder(n_x: int, n_g: int, n_p: int):
+def iterate_recorder(n_x: int, n_g: int, n_p: int):
     """A ``casadi.Callback`` for nlpsol's ``iteration_callback``: each IPOPT iteration calls
     its ``sink(x (n_x,), f)`` (when set) with the current iterate; never stops the solver."""
     import casadi as ca
@@ -718,7 +719,7 @@ class SplineNLP:
         self.recorder = None
         if record_iterates:
             n_p = int(nlp["p"].numel())
-            self.recorder = _iterate_recorder(2 * n_free, int(nlp["g"].numel()), n_p)
+            self.recorder = iterate_recorder(2 * n_free, int(nlp["g"].numel()), n_p)
             opts["iteration_callback"] = self.recorder
         self._nlp, self._opts = nlp, opts
         self._solver = ca.nlpsol("spline_ipp", "ipopt", nlp, opts)

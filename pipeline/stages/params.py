@@ -128,10 +128,11 @@ class ArcticPlanParams(ParallelStageParams, PlannerStageParams):
     report_dir: str = "reports/arctic"
     metrics_dir: str = "metrics/arctic/plans"
     #: planner params for this stage only: the composed NLP (cached SX pieces) keeps direct
-    #: IPOPT over all 341 Arctic pieces small; the polish starts from the coupled route.
+    #: IPOPT over all 341 Arctic pieces small; the polish starts from the coupled route and checks
+    #: every 10th iterate of a rejected attempt (its 150-iteration cap ends between land pieces).
     overrides: dict[str, Any] = {"direct_ipopt_warm": {"backend": "composed", "max_iter": 150, "time_limit_s": 1800.0},
                                  "cmaes_warm": {"max_evals": 1500, "time_limit_s": 1800.0},
-                                 "polish": {"start": "coupled"}}
+                                 "polish": {"start": "coupled", "iterate_step": 10}}
     #: departure of the cruise (ISO 8601, UTC) for the cruise-plan ETAs.
     departure: str = "2024-08-20T00:00:00Z"
 

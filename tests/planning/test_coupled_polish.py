@@ -149,25 +149,23 @@ def test_coupled_sweeps_start_from_a_refinement_that_keeps_unused_budget(monkeyp
     assert seen == [expected]
 
 
-def test_a_rejected_polish_point_is_pulled_back_toward_its_start(monkeypatch, scenario):
-    """``polish.backtrack``: when the exact check rejects the NLP's point (here a fake obstacle:
-    everything farther than ``tube`` from the start route), the points 1/2, 1/4, ... of the way
-    from the start are tried; the first that passes and lowers J is kept, inside the tube."""
+def _tube_obstacle(monkeypatch, tube: float) -> dict:
+    """A fake obstacle for the polish's exact check: every chord with an end farther than ``tube``
+    from the polish's start route collides. Returns ``{"path": start route, densely}`` (filled on
+    the first polish call: points 0.005 apart at most)."""
     import pipeline.planning.polish as pol
+    from pipeline.core.evaluation import arc_length_samples
     from pipeline.core.geometry import segments_collide
 
     start = {}
     real_polish = pol.polish_segments
 
     def capture(scenario_, params_, segs, *a, **k):
-        if "path" not in start:         # the start route, densely: points 0.005 apart at most
-            from pipeline.core.evaluation import arc_length_samples
+        if "path" not in start:
             poly = np.vstack([s.polyline for s in segs])
             n = int(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)) / 0.005) + 2
             start["path"] = np.vstack([poly, arc_length_samples(poly, n)])
         return real_polish(scenario_, params_, segs, *a, **k)
-
-    tube = 0.05
 
     def fake_collide(obstacles, a, b, tol):
         hit = segments_collide(obstacles, a, b, tol)
@@ -177,15 +175,50 @@ def test_a_rejected_polish_point_is_pulled_back_toward_its_start(monkeypatch, sc
 
     monkeypatch.setattr(pol, "polish_segments", capture)
     monkeypatch.setattr(pol, "segments_collide", fake_collide)
-    p = DEFAULTS.with_overrides({"polish": {"rounds": 1, "attempts": 2, "backtrack": 8}})
+    return start
+
+
+def _max_distance(path, reference) -> float:
+    """Largest distance from a point of ``path`` (k, 2) to the points of ``reference`` (m, 2)."""
+    path = np.asarray(path, float)
+    return float(np.max(np.min(np.linalg.norm(path[:, None, :] - reference[None, :, :], axis=2), axis=1)))
+
+
+def test_a_rejected_polish_point_is_pulled_back_toward_its_start(monkeypatch, scenario):
+    """``polish.backtrack``: when the exact check rejects the NLP's point (here a fake obstacle:
+    everything farther than ``tube`` from the start route), the points 1/2, 1/4, ... of the way
+    from the start are tried; the first that passes and lowers J is kept, inside the tube."""
+    tube = 0.05
+    start = _tube_obstacle(monkeypatch, tube)
+    p = DEFAULTS.with_overrides({"polish": {"rounds": 1, "attempts": 2, "backtrack": 8, "iterate_step": 0}})
     r = plan(scenario, "hierarchical_polish", p)
     pol_info = r["stages"]["polish"]
     rnd = pol_info["rounds"][0]
     assert [a.get("reason") for a in rnd["attempts"]] == ["collision", "collision"]
     assert rnd["accepted"] and 0 < rnd["backtrack"] < 1
     assert r["feasible"] and pol_info["objective_after"] < pol_info["objective_before"]
-    path = np.asarray(r["path"], float)
-    assert np.max(np.min(np.linalg.norm(path[:, None, :] - start["path"][None, :, :], axis=2), axis=1)) <= tube + 1e-9
+    assert _max_distance(r["path"], start["path"]) <= tube + 1e-9
     # off: the same rejections end the round without a route
     r0 = plan(scenario, "hierarchical_polish", p.with_overrides({"polish": {"backtrack": 0}}))
+    assert not r0["stages"]["polish"]["rounds"][0]["accepted"]
+
+
+def test_a_rejected_polish_attempt_keeps_its_best_iterate_that_passes(monkeypatch, scenario):
+    """``polish.iterate_step``: when the exact check rejects the NLP's last point (the fake tube
+    obstacle), the attempt's IPOPT iterates are checked the same way and the one of lowest J that
+    passes is kept, inside the tube; without it the round is rejected."""
+    tube = 0.05
+    start = _tube_obstacle(monkeypatch, tube)
+    p = DEFAULTS.with_overrides({"polish": {"rounds": 1, "attempts": 2, "backtrack": 0, "iterate_step": 1}})
+    r = plan(scenario, "hierarchical_polish", p)
+    pol_info = r["stages"]["polish"]
+    rnd = pol_info["rounds"][0]
+    assert [a.get("reason") for a in rnd["attempts"]] == ["collision", "collision"]
+    assert rnd["accepted"] and rnd["iterate"] >= 0 and "backtrack" not in rnd
+    checks = [a["iterates"] for a in rnd["attempts"]]
+    assert all(c["checked"] == c["recorded"] > 0 for c in checks) and any(c["passed"] for c in checks)
+    assert r["feasible"] and pol_info["objective_after"] < pol_info["objective_before"]
+    assert np.isclose(pol_info["objective_after"], min(c.get("objective", np.inf) for c in checks))
+    assert _max_distance(r["path"], start["path"]) <= tube + 1e-9
+    r0 = plan(scenario, "hierarchical_polish", p.with_overrides({"polish": {"iterate_step": 0}}))
     assert not r0["stages"]["polish"]["rounds"][0]["accepted"]
