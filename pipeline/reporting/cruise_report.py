@@ -140,6 +140,24 @@ def _prior_sentence(bp: dict) -> str:
             f"tying the stations to one route, not the field, holds the map back.")
 
 
+def _high_low_detail(hl: dict) -> str:
+    """The high-against-low-budget target's numbers per setting (the best variant's paired change with
+    its interval), and why where the high budget's map is worse although the planner's J fell."""
+    parts, why = [], []
+    for r in hl.get("settings", []):
+        if r.get("relative") is None:
+            continue
+        ci = r.get("ci") or [None, None]
+        parts.append(f"{r['setting']}: {fmt_percent(r['relative'], ci[0], ci[1])}")
+        j_hi, j_lo = r.get("objective_high"), r.get("objective_low")
+        if not r.get("below") and r["relative"] > 0 and j_hi is not None and j_lo is not None and j_hi < j_lo:
+            why.append(f"in the {r['setting']} setting the planner's own J fell from {j_lo:.4g} to {j_hi:.4g} while "
+                       f"the map's weighted RMSE rose: that objective is not the map's error")
+    if not parts:
+        return "no setting has a best variant at both budgets"
+    return "paired change of the best variant, " + "; ".join(parts) + ("; " + "; ".join(why) if why else "")
+
+
 def _arctic_targets(summary: dict) -> list[str]:
     """Sentences for the Arctic targets, with the numbers, met or missed."""
     t = summary.get("targets", {})
@@ -153,9 +171,8 @@ def _arctic_targets(summary: dict) -> list[str]:
                    f"{fmt_percent(best) if best is not None else '--'})." + _headroom_sentence(bg))
     hl = t.get("high_below_low")
     if hl:
-        meas = ", ".join(fmt_percent(v) for v in hl.get("measured", []) if v is not None) or "--"
         out.append(f"{case}: high budget below the low budget, interval excluding zero: {_yes(hl['met'])} "
-                   f"(paired change per setting: {meas}).")
+                   f"({_high_low_detail(hl)}).")
     bp = t.get("below_prior_at_high")
     if bp:
         best = bp.get("best_measured")

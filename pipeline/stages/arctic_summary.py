@@ -57,11 +57,13 @@ def evaluate_targets(case_results: dict, target_case: str, min_below_graph: floa
                 vs = plans[best]["vs_graph"]
                 hl = sres.get("high_vs_low", {}).get(best) if b == high else None
                 rows.append({"setting": st, "budget": b, "budget_km": float(b) * res["budget_unit_km"], "best": best,
+                             "objective": plans[best]["objective"],
                              "relative_vs_graph": vs["relative"],
                              "ci": [vs["relative_ci_low"], vs["relative_ci_high"]],
                              "below_graph": bool(vs["ci_high"] < 0),
                              "reduction_vs_prior": plans[best]["vs_prior"]["reduction"],
                              "high_vs_low_relative": None if hl is None else hl["relative"],
+                             "high_vs_low_ci": None if hl is None else [hl["relative_ci_low"], hl["relative_ci_high"]],
                              "high_below_low": None if hl is None else bool(hl["ci_high"] < 0),
                              **_headroom(plans[best], plans.get("graph", {}), sres.get("bound", {}).get(b, {}))})
         out["every_case_below_graph"][case] = {"met": any(r["below_graph"] and r["budget"] == high for r in rows),
@@ -77,8 +79,15 @@ def evaluate_targets(case_results: dict, target_case: str, min_below_graph: floa
                                                      for r in rows),
                 "best_measured": None if best_vs_graph is None else best_vs_graph["relative_vs_graph"],
                 "best_row": best_vs_graph}
+            # per setting: the best variant's paired change from the low to the high budget, and its J at
+            # both (the planner's own objective, to tell a planner that got worse from a map that did)
+            j_low = {r["setting"]: r["objective"] for r in rows if r["budget"] == low}
             out["high_below_low"] = {"met": any(r["high_below_low"] for r in at_high),
-                                             "measured": [r["high_vs_low_relative"] for r in at_high]}
+                                     "measured": [r["high_vs_low_relative"] for r in at_high],
+                                     "settings": [{"setting": r["setting"], "best": r["best"],
+                                                   "relative": r["high_vs_low_relative"], "ci": r["high_vs_low_ci"],
+                                                   "below": r["high_below_low"], "objective_high": r["objective"],
+                                                   "objective_low": j_low.get(r["setting"])} for r in at_high]}
             out["below_prior_at_high"] = {
                 "goal": min_below_prior, "met": any(r["reduction_vs_prior"] >= min_below_prior for r in at_high),
                 "best_measured": None if best_vs_prior is None else best_vs_prior["reduction_vs_prior"],

@@ -77,6 +77,26 @@ def test_summary_and_targets(tiny_outputs):
     assert best["expected_vs_graph"] == pytest.approx(exp[best["best"]] / exp["graph"] - 1)
 
 
+def test_the_high_low_target_names_each_setting_and_a_planner_that_got_better_on_a_worse_map(tiny_outputs):
+    from pipeline.reporting.cruise_report import _high_low_detail
+
+    root, _, _ = tiny_outputs
+    hl = json.loads((root / "metrics" / "arctic" / "summary.json").read_text())["targets"]["high_below_low"]
+    assert {r["setting"] for r in hl["settings"]} == {"paper", "underway"}
+    assert [r["relative"] for r in hl["settings"]] == hl["measured"]
+    assert hl["met"] == any(r["below"] for r in hl["settings"])
+    rows = [{"setting": "paper", "relative": 0.048, "ci": [0.045, 0.052], "below": False,
+             "objective_high": 0.0382, "objective_low": 0.0405},
+            {"setting": "underway", "relative": -0.069, "ci": [-0.075, -0.063], "below": True,
+             "objective_high": 0.2327, "objective_low": 0.2403}]
+    text = _high_low_detail({"settings": rows})
+    assert "paper: +4.8% [+4.5, +5.2]" in text and "underway: -6.9% [-7.5, -6.3]" in text
+    assert "J fell from 0.0405 to 0.0382" in text and "underway setting" not in text
+    # a high budget that is worse for the planner's J too gets no such sentence
+    rows[0]["objective_high"] = 0.05
+    assert "J fell" not in _high_low_detail({"settings": rows})
+
+
 def test_a_missed_arctic_target_says_why_with_its_numbers():
     from pipeline.reporting.cruise_report import _headroom_sentence
 
