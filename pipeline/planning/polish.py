@@ -318,6 +318,14 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
                 break
         return new, bad, hit
 
+    def passing(xv, status: str, iterations: int, f: float):
+        """``(segments, J)`` of the NLP point ``xv`` when it passes every check of :func:`candidate`
+        and its route is within the budget, else None (a fallback point, never rescaled)."""
+        new, bad, hit = candidate(xv, status, iterations, f)
+        if bad or hit or sum(x.length for x in new) > usable_budget(scenario):
+            return None
+        return new, route_objective(scenario, assemble(new, scenario))
+
     def backtrack(xv, status: str, rec: dict):
         """A rejected point ``xv``: the points ``x_start + t (xv - x_start)``, ``t = 1/2, 1/4, ...``
         (``polish.backtrack`` halvings) toward the warm start (the polished route, refitted where
@@ -327,10 +335,10 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
         points within their margins is within them too; every mix is checked exactly anyway."""
         for k in range(1, pc.backtrack + 1):
             t = 0.5 ** k
-            new, bad, hit = candidate(x_start + t * (xv - x_start), status, rec["iterations"], float("nan"))
-            if bad or hit or sum(x.length for x in new) > usable_budget(scenario):
+            ok = passing(x_start + t * (xv - x_start), status, rec["iterations"], float("nan"))
+            if ok is None:
                 continue
-            j = route_objective(scenario, assemble(new, scenario))
+            new, j = ok
             rec.setdefault("backtracked", []).append({"step": t, "objective": j})
             return (new, j, t) if j < j_cur else None
         return None
@@ -344,12 +352,12 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
         best, checked, passed = None, 0, 0
         for k in range(len(iterates) - 1, -1, -int(pc.iterate_step)):
             xv_k, f_k = iterates[k]
-            new, bad, hit = candidate(np.clip(xv_k, lbxv, ubxv), status, k, f_k)
+            ok = passing(np.clip(xv_k, lbxv, ubxv), status, k, f_k)
             checked += 1
-            if bad or hit or sum(x.length for x in new) > usable_budget(scenario):
+            if ok is None:
                 continue
             passed += 1
-            j = route_objective(scenario, assemble(new, scenario))
+            new, j = ok
             if j < j_cur and (best is None or j < best[1]):
                 best = (new, j, k)
         rec["iterates"] = {"recorded": len(iterates), "checked": checked, "passed": passed,

@@ -184,41 +184,41 @@ def _max_distance(path, reference) -> float:
     return float(np.max(np.min(np.linalg.norm(path[:, None, :] - reference[None, :, :], axis=2), axis=1)))
 
 
-def test_a_rejected_polish_point_is_pulled_back_toward_its_start(monkeypatch, scenario):
-    """``polish.backtrack``: when the exact check rejects the NLP's point (here a fake obstacle:
-    everything farther than ``tube`` from the start route), the points 1/2, 1/4, ... of the way
-    from the start are tried; the first that passes and lowers J is kept, inside the tube."""
+def _rejected_in_tube(monkeypatch, scenario, on: dict, off: dict) -> dict:
+    """Plan ``hierarchical_polish`` (one round, two attempts, polish overrides ``on``) with the fake
+    tube obstacle of :func:`_tube_obstacle`: both attempts are rejected for collisions, the round is
+    still accepted with a lower J, inside the tube; with ``off`` on top the round is rejected.
+    Returns the accepted round's record."""
     tube = 0.05
     start = _tube_obstacle(monkeypatch, tube)
-    p = DEFAULTS.with_overrides({"polish": {"rounds": 1, "attempts": 2, "backtrack": 8, "iterate_step": 0}})
+    p = DEFAULTS.with_overrides({"polish": {"rounds": 1, "attempts": 2, **on}})
     r = plan(scenario, "hierarchical_polish", p)
     pol_info = r["stages"]["polish"]
     rnd = pol_info["rounds"][0]
     assert [a.get("reason") for a in rnd["attempts"]] == ["collision", "collision"]
-    assert rnd["accepted"] and 0 < rnd["backtrack"] < 1
+    assert rnd["accepted"]
     assert r["feasible"] and pol_info["objective_after"] < pol_info["objective_before"]
     assert _max_distance(r["path"], start["path"]) <= tube + 1e-9
-    # off: the same rejections end the round without a route
-    r0 = plan(scenario, "hierarchical_polish", p.with_overrides({"polish": {"backtrack": 0}}))
+    r0 = plan(scenario, "hierarchical_polish", p.with_overrides({"polish": off}))
     assert not r0["stages"]["polish"]["rounds"][0]["accepted"]
+    return {**rnd, "objective_after": pol_info["objective_after"]}
+
+
+def test_a_rejected_polish_point_is_pulled_back_toward_its_start(monkeypatch, scenario):
+    """``polish.backtrack``: when the exact check rejects the NLP's point (here a fake obstacle:
+    everything farther than ``tube`` from the start route), the points 1/2, 1/4, ... of the way
+    from the start are tried; the first that passes and lowers J is kept, inside the tube; off,
+    the same rejections end the round without a route."""
+    rnd = _rejected_in_tube(monkeypatch, scenario, {"backtrack": 8, "iterate_step": 0}, {"backtrack": 0})
+    assert 0 < rnd["backtrack"] < 1
 
 
 def test_a_rejected_polish_attempt_keeps_its_best_iterate_that_passes(monkeypatch, scenario):
     """``polish.iterate_step``: when the exact check rejects the NLP's last point (the fake tube
     obstacle), the attempt's IPOPT iterates are checked the same way and the one of lowest J that
     passes is kept, inside the tube; without it the round is rejected."""
-    tube = 0.05
-    start = _tube_obstacle(monkeypatch, tube)
-    p = DEFAULTS.with_overrides({"polish": {"rounds": 1, "attempts": 2, "backtrack": 0, "iterate_step": 1}})
-    r = plan(scenario, "hierarchical_polish", p)
-    pol_info = r["stages"]["polish"]
-    rnd = pol_info["rounds"][0]
-    assert [a.get("reason") for a in rnd["attempts"]] == ["collision", "collision"]
-    assert rnd["accepted"] and rnd["iterate"] >= 0 and "backtrack" not in rnd
+    rnd = _rejected_in_tube(monkeypatch, scenario, {"backtrack": 0, "iterate_step": 1}, {"iterate_step": 0})
+    assert rnd["iterate"] >= 0 and "backtrack" not in rnd
     checks = [a["iterates"] for a in rnd["attempts"]]
     assert all(c["checked"] == c["recorded"] > 0 for c in checks) and any(c["passed"] for c in checks)
-    assert r["feasible"] and pol_info["objective_after"] < pol_info["objective_before"]
-    assert np.isclose(pol_info["objective_after"], min(c.get("objective", np.inf) for c in checks))
-    assert _max_distance(r["path"], start["path"]) <= tube + 1e-9
-    r0 = plan(scenario, "hierarchical_polish", p.with_overrides({"polish": {"iterate_step": 0}}))
-    assert not r0["stages"]["polish"]["rounds"][0]["accepted"]
+    assert np.isclose(rnd["objective_after"], min(c.get("objective", np.inf) for c in checks))
