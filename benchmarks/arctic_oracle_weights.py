@@ -6,8 +6,9 @@ setting and budget once with those weights as they are (``--weights plain``), an
 node's weight multiplied by the *truth's* squared error of the prior mean, smoothed over one
 kernel length scale (``--weights oracle``: it reads the truth, so no planner may use it). Each
 route is sailed ``arctic_plan.n_cruises`` times as ``arctic_plan`` does and compared with
-graph-only on the same seeds. If even the oracle weights leave the route far from a goal, the
-objective's weights are not what holds the map back.
+graph-only on the same seeds (:func:`pipeline.experiments.cruises.paired_difference`, as in the
+stage). If even the oracle weights leave the route far from a goal, the objective's weights are not
+what holds the map back.
 
     python benchmarks/arctic_oracle_weights.py --case april --setting underway --budget 65 \\
         --methods graph,hierarchical_coupled --weights plain,oracle
@@ -27,7 +28,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from pipeline.core.reconstruction import repeated_cruises  # noqa: E402
-from pipeline.experiments.cruises import cruise_seeds  # noqa: E402
+from pipeline.experiments.cruises import cruise_seeds, paired_difference  # noqa: E402
 from pipeline.planning.registry import plan  # noqa: E402
 from pipeline.stages.arctic_paths import scenario_path, shared_path  # noqa: E402
 from pipeline.stages.arctic_plan import load_budget_scenarios, load_map_setup  # noqa: E402
@@ -84,15 +85,13 @@ def main() -> None:
                   f"(GP-expected {e.expected_weighted_rmse:.5f})", flush=True)
     if reference is None:
         return
-    rng = np.random.default_rng(params.arctic_plan.noise_seed)
     for (kind, m), x in errors.items():
         if m == "graph":
             continue
-        rel = (x - reference) / reference.mean()
-        boot = rel[rng.integers(0, len(rel), size=(params.arctic_plan.n_boot, len(rel)))].mean(axis=1)
-        print(f"{kind:6s} {m:22s} vs graph-only {100 * rel.mean():+.1f}% "
-              f"[{100 * np.percentile(boot, 2.5):+.1f}, {100 * np.percentile(boot, 97.5):+.1f}] "
-              f"({len(rel)} paired cruises)")
+        d = paired_difference(x, reference, seed=params.arctic_plan.noise_seed, n_boot=params.arctic_plan.n_boot)
+        print(f"{kind:6s} {m:22s} vs graph-only {100 * d['relative']:+.1f}% "
+              f"[{100 * d['relative_ci_low']:+.1f}, {100 * d['relative_ci_high']:+.1f}] "
+              f"({d['n_cruises']} paired cruises, Wilcoxon p = {d['wilcoxon_p']:.2g})")
 
 
 if __name__ == "__main__":
