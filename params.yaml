@@ -56,13 +56,16 @@ refinement:
   retry_obs_factor: 2
   bent_retries: 1
   shorter_retry: 1
+  rescale_retries: 1       # an over-length attempt retried from its own solution, bound x (budget/length)^2 (0: off)
   redistribute_rounds: 3
   redistribute_backtrack: 0.0  # after a rejected round the next offers this fraction of it (0: stop; see docs/benchmarks.md)
   redistribute_min_fraction: 0.005
   redistribute_warm: true # re-solves start from the segment's last IPOPT primal-dual point
   resolve_fine_first: true  # a re-solve of a segment whose last solve needed a retry starts at the finer obstacle check
   redistribute_cold_retries: false  # a failed redistribution re-solve keeps its curve (true: also the cold shorter-bound retry)
-  redistribute_min_share: 0.0  # re-solve only segments whose share >= this fraction of their length
+  redistribute_min_share: 0.05  # re-solve only segments whose share >= this fraction of their length
+  redistribute_inactive_tol: 0.1  # a segment whose length multiplier <= this x the largest gets no share (null: all receive)
+  redistribute_weights: multiplier  # shares in proportion to allocations (or "multiplier": x length multipliers)
   redistribute_straight: underway  # also to segments left straight (never | underway: when samples follow length | always)
   graph_safeguard: true
   budget_ladder: 3.0       # B >= 3x the graph path's length: also plan for B/2, keep the lower J (null: off)

@@ -36,6 +36,7 @@ def main() -> None:
     ap.add_argument("--method", default="hierarchical")
     ap.add_argument("--a", default="{}", help="planner overrides of variant A (JSON)")
     ap.add_argument("--b", default="{}", help="planner overrides of variant B (JSON)")
+    ap.add_argument("--json", default=None, help="also write every instance's CPU time and J here")
     ap.add_argument("--layouts", type=int, default=8, help="layouts per kind")
     ap.add_argument("--instances", type=int, default=2, help="instances per layout")
     ap.add_argument("--split", default="tuning", choices=["tuning", "validation", "test"],
@@ -64,8 +65,16 @@ def main() -> None:
     print(f"CPU time B / A: geometric mean {np.exp(lr.mean()):.3f} (Wilcoxon p {wilcoxon(lr).pvalue:.3g}); "
           f"median A {np.median(ta):.3f} s, B {np.median(tb):.3f} s; total A {ta.sum():.1f} s, B {tb.sum():.1f} s")
     jr = jb / ja
-    print(f"J B / A: geometric mean {np.exp(np.mean(np.log(jr))):.4f}; lower / higher / equal "
-          f"{int(np.sum(jr < 1 - 1e-9))} / {int(np.sum(jr > 1 + 1e-9))} / {int(np.sum(abs(jr - 1) <= 1e-9))}")
+    ljr = np.log(jr)
+    p_j = wilcoxon(ljr).pvalue if np.any(np.abs(ljr) > 1e-12) else 1.0
+    print(f"J B / A: geometric mean {np.exp(np.mean(ljr)):.4f} (Wilcoxon p {p_j:.3g}); lower / higher / equal "
+          f"{int(np.sum(jr < 1 - 1e-9))} / {int(np.sum(jr > 1 + 1e-9))} / {int(np.sum(abs(jr - 1) <= 1e-9))}; "
+          f"median J A {np.median(ja):.3f}, B {np.median(jb):.3f}")
+    if a.json:
+        with open(a.json, "w") as fh:
+            json.dump({"method": a.method, "split": a.split, "a": json.loads(a.a), "b": json.loads(a.b),
+                       "cpu_s": {"a": ta.tolist(), "b": tb.tolist()}, "objective": {"a": ja.tolist(), "b": jb.tolist()}},
+                      fh, indent=1)
 
 
 if __name__ == "__main__":

@@ -72,7 +72,7 @@ def coupled_sweeps(scenario: Scenario, params: PlannerParams, segs: list, u, v, 
             r = refine_segment(e, u[e], v[e], budget, scenario, n_own, rcfg,
                                init_control_points=s.control_points if s.refined else None,
                                nlp_budget=budget * ratio, bend_weights=weights, condition_points=others,
-                               fine_first=bool(rcfg.resolve_fine_first and s.refined and s.retries))
+                               fine_first=bool(rcfg.resolve_fine_first and s.refined and s.needed_finer_check))
             rec = {"segment": e, "refined": bool(r.refined), "reason": r.reason}
             if r.refined:
                 cand = list(segs)

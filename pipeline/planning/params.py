@@ -153,6 +153,11 @@ class RefinementParams(StrictModel):
     bent_retries: Int = Field(1, ge=0, le=10)
     #: a last retry with a 3% shorter NLP length bound.
     shorter_retry: Int = Field(1, ge=0, le=10)
+    #: an attempt whose dense polyline came out longer than the segment's budget (a raised NLP
+    #: bound, e.g. a redistribution re-solve's, that the energy form over-used) is retried at once
+    #: from its own solution with the bound scaled by (budget / length)^2 (up to this many times;
+    #: 0: the next attempt of the usual order, the finer obstacle check, which keeps the bound).
+    rescale_retries: Int = Field(1, ge=0, le=5)
     #: rounds of handing unused budget to segments that can use it (tuned on the tuning split: 1/2/3).
     redistribute_rounds: Int = Field(3, ge=0, le=20)
     #: after a rejected round the next one offers this fraction of what the rejected round
@@ -175,8 +180,20 @@ class RefinementParams(StrictModel):
     #: hierarchical runtime x0.77 at J x1.003, polish J x0.964; benchmarks/tune_resolve.md).
     redistribute_cold_retries: bool = False
     #: a redistribution round re-solves only the segments whose share of the unused budget is
-    #: at least this fraction of their length (the others keep their curves).
-    redistribute_min_share: Float = Field(0.0, ge=0)
+    #: at least this fraction of their length (the others keep their curves, and the rest share
+    #: their part). The four rules rescale_retries, redistribute_min_share,
+    #: redistribute_inactive_tol and redistribute_weights were chosen together on the tuning split
+    #: (benchmarks/tune_redistribution.md): hierarchical CPU x0.61 at J x0.996, coupled x0.66 at
+    #: J x0.971, polish x0.88 at J x1.009 (min_share 0.1: x0.50 at J x1.050).
+    redistribute_min_share: Float = Field(0.05, ge=0)
+    #: a curved segment whose length bound's multiplier (IPOPT's, from its last solve: the
+    #: marginal value of budget to its NLP) is at most this fraction of the largest among the
+    #: receiving segments gets no share of a round: its bound is slack, so more budget would not
+    #: move its curve, and its share goes to the others; null: every segment receives.
+    redistribute_inactive_tol: Optional[Float] = Field(0.1, ge=0, lt=1)
+    #: a round's shares in proportion to the segments' allocations, or to those times their
+    #: length multipliers ("multiplier": more to the segments whose NLP gains most per unit).
+    redistribute_weights: Literal["allocation", "multiplier"] = "multiplier"
     #: whether redistribution also hands unused budget to the segments the allocation left
     #: straight (no slack), all in proportion to their lengths: "underway" (only when the
     #: count of measurements follows the route's length, so more length is more samples;

@@ -150,6 +150,12 @@ class SegmentResult:
     #: (:func:`corridor_indices`); None when the ellipse alone pruned the obstacles
     corridor: float | None = None
 
+    @property
+    def needed_finer_check(self) -> bool:
+        """Whether the solve that produced this segment moved past its first attempt for a
+        reason other than a rescaled length bound (so a re-solve may start at the finer check)."""
+        return any(r != "rescaled_bound" for r in self.retries)
+
     def summary(self) -> dict:
         d = {k: v for k, v in asdict(self).items() if k not in ("polyline", "control_points", "warm")}
         d["retries"] = list(self.retries)
@@ -465,7 +471,11 @@ def refine_segment(
         attempts = attempts[1:]
     solve_time = build = 0.0
     iters, reason, retries, common = 0, None, [], {}
-    for k, (clr, n_obs, init, nbud, label) in enumerate(attempts):
+    rescales = cfg.rescale_retries
+    k = -1
+    while k + 1 < len(attempts):
+        k += 1
+        clr, n_obs, init, nbud, label = attempts[k]
         shape = _segment_shape(cfg, kept, n_samples, n_test, n_obs=n_obs, n_cond=n_cond, n_control=n_ctrl,
                                corridor=corridor is not None)
         t0 = time.perf_counter()
@@ -499,6 +509,13 @@ def refine_segment(
         length = float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)))
         if length > budget:
             reason = "over_length"
+            if rescales > 0 and length > 0:
+                # the bound was over-used: the same attempt again from its own solution, the bound
+                # scaled by (budget / length)^2 (the length-to-bound ratio of the energy form rises
+                # as the curve shortens, so one factor budget / length would still overshoot)
+                rescales -= 1
+                attempts.insert(k + 1, (clr, n_obs, sol.control_points, nbud * (budget / length) ** 2,
+                                        "rescaled_bound"))
             continue
         if not inside_domain(scenario, poly):
             reason = "outside_domain"
@@ -579,6 +596,63 @@ def straight_receives(scenario: Scenario, rcfg: RefinementParams) -> bool:
     return mode == "always" or (mode == "underway" and scenario.measurement_spacing is not None)
 
 
+def length_multiplier(seg: SegmentResult) -> float | None:
+    """IPOPT's multiplier of ``seg``'s length bound at its last solve (objective units per
+    planning unit of NLP bound; > 0 where the bound is active), or None without a solve."""
+    if seg.warm is None or seg.warm[3] is None or len(seg.warm[3]) == 0:
+        return None
+    return float(np.asarray(seg.warm[3]).ravel()[0])
+
+
+def slack_bound_segments(segs: list, tol: float | None) -> set:
+    """Indices of the curved segments of ``segs`` whose length multiplier is at most ``tol``
+    times the largest one (their bound is slack: more budget would not move their curves);
+    an empty set when ``tol`` is None or no segment has a positive multiplier."""
+    if tol is None:
+        return set()
+    lam = {int(s.index): length_multiplier(s) for s in segs if s.refined}
+    known = [x for x in lam.values() if x is not None]
+    top = max(known, default=0.0)
+    if top <= 0:
+        return set()
+    return {i for i, x in lam.items() if x is not None and x <= tol * top}
+
+
+def share_weights(recv: list, rule: str) -> np.ndarray:
+    """Weights (len(recv),) of a redistribution round's shares: the segments' allocations
+    (``rule`` ``"allocation"``), or those times their length multipliers (``"multiplier"``: more
+    to the segments whose NLP gains most per unit of length; a segment without a multiplier,
+    e.g. a straight one, gets the median of the others, and a negative multiplier counts 0)."""
+    w = np.array([s.budget for s in recv], float)
+    if rule == "allocation":
+        return w
+    lam = [length_multiplier(s) if s.refined else None for s in recv]
+    known = [max(x, 0.0) for x in lam if x is not None]
+    fill = float(np.median(known)) if known else 1.0
+    lam = np.array([fill if x is None else max(x, 0.0) for x in lam])
+    if not np.any(lam > 0):
+        return w
+    return w * lam
+
+
+def round_shares(recv: list, left: float, min_share: float, w: np.ndarray | None = None) -> tuple[np.ndarray, list]:
+    """Shares (len(recv),) of ``left`` planning units for the segments ``recv``, in proportion
+    to ``w`` (default: their allocations), and the indices of the segments skipped: one whose
+    share would be below ``min_share`` times its length gets none, and the others share its
+    part (repeated until every share left is at least that; skipped segments' entries are 0)."""
+    w = np.array([s.budget for s in recv], float) if w is None else np.asarray(w, float)
+    lengths = np.array([s.length for s in recv], float)
+    keep = np.ones(len(recv), bool)
+    while keep.any():
+        share = np.where(keep, left * w / w[keep].sum(), 0.0)
+        small = keep & (share < min_share * lengths)
+        if not small.any():
+            break
+        keep &= ~small
+    share = np.where(keep, left * w / max(w[keep].sum(), 1e-300), 0.0) if keep.any() else np.zeros(len(recv))
+    return share, [int(s.index) for s, k in zip(recv, keep) if not k]
+
+
 def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n_s, log: list,
                  anytime: AnytimeLog | None = None, first_round: int = 0, offer: float = 1.0) -> list:
     """Hand the budget the segments did not use (``B - sum of achieved lengths``: the
@@ -591,9 +665,10 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
     slack, so their allocation is their length) receive too, and are refined cold
     with their new budget.
 
-    Only the segments the round changes are re-solved: a segment whose share is below
-    ``redistribute_min_share`` of its length keeps its curve (``skipped`` in the round's
-    record). A re-solve starts from the segment's last IPOPT primal-dual point
+    Only the segments the round changes are re-solved: a segment whose share would be below
+    ``redistribute_min_share`` of its length keeps its curve and the others share its part
+    (:func:`round_shares`; ``skipped`` in the round's record), and with ``redistribute_inactive_tol`` a segment whose length bound was slack at
+    its last solve (:func:`slack_bound_segments`; ``inactive``) gets no share. A re-solve starts from the segment's last IPOPT primal-dual point
     (``redistribute_warm``), at the finer obstacle check if its last solve needed a retry
     (``resolve_fine_first``); with ``n_jobs > 1`` the re-solves run in parallel.
     A rejected round ends the redistribution unless ``redistribute_backtrack`` > 0: then the
@@ -610,15 +685,16 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
         unused = usable_budget(scenario) - used
         left = unused * offer
         recv = [s for s in segs if s.refined or (straight and s.reason == "no_slack")]
+        inactive = slack_bound_segments(recv, rcfg.redistribute_inactive_tol)
+        recv = [s for s in recv if s.index not in inactive]
         if left <= rcfg.redistribute_min_fraction * scenario.budget or not recv:
             break
-        w = np.array([s.budget for s in recv])
-        share = left * w / w.sum()
+        share, skipped = round_shares(recv, left, rcfg.redistribute_min_share,
+                                      share_weights(recv, rcfg.redistribute_weights))
         new = list(segs)
-        moves, tasks, skipped = [], [], []
+        moves, tasks = [], []
         for s, add in zip(recv, share):
-            if add < rcfg.redistribute_min_share * s.length:
-                skipped.append(int(s.index))
+            if int(s.index) in skipped:
                 continue
             target = s.length + float(add)
             if not s.refined:      # a straight segment: refined cold with its new budget
@@ -628,7 +704,7 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
             tasks.append((s.index, u[s.index], v[s.index], target, scenario, int(n_s[s.index]), warm_cfg,
                           s.control_points, target * ratio, None, None,
                           s.warm if rcfg.redistribute_warm else None,
-                          bool(rcfg.resolve_fine_first and s.retries)))
+                          bool(rcfg.resolve_fine_first and s.needed_finer_check)))
         if not tasks:
             break
         for t, r in zip(tasks, _run_segments(tasks, rcfg.n_jobs)):
@@ -640,7 +716,7 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
         j = route_objective(scenario, path)
         accepted = j < best_j
         log.append({"round": rnd, "unused_before": unused, "offered": left, "to_straight": bool(straight),
-                    "moves": moves, "skipped": skipped,
+                    "moves": moves, "skipped": skipped, "inactive": sorted(inactive),
                     "objective_before": best_j, "objective_after": j, "accepted": bool(accepted)})
         if anytime is not None:
             if accepted:

@@ -56,11 +56,14 @@ def test_a_failed_polish_falls_back_to_the_hierarchical_route(monkeypatch, scena
     start, nor the graph route when that start is worse than it)."""
     import pipeline.planning.polish as pol
 
-    hier = plan(scenario, "hierarchical", DEFAULTS)
+    # every segment re-solved each round (no minimum share), so hierarchical runs more rounds
+    # on this map than the polish starts from
+    params = DEFAULTS.with_overrides({"refinement": {"redistribute_min_share": 0.0}})
+    hier = plan(scenario, "hierarchical", params)
     kept = [r["accepted"] for r in hier["stages"]["redistribution"]]
-    assert DEFAULTS.polish.redistribute_rounds < len(kept) and all(kept[:DEFAULTS.polish.redistribute_rounds])
+    assert params.polish.redistribute_rounds < len(kept) and all(kept[:params.polish.redistribute_rounds])
     monkeypatch.setattr(pol, "polish_segments", lambda *a, **k: (None, {"accepted": False}))
-    failed = plan(scenario, "hierarchical_polish", DEFAULTS)
+    failed = plan(scenario, "hierarchical_polish", params)
     assert failed["feasible"] and failed["status"] == "unpolished"
     assert failed["objective"] == pytest.approx(hier["objective"], rel=1e-9)
     assert [r["round"] for r in failed["stages"]["redistribution"]] == list(range(len(kept)))

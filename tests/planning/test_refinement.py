@@ -469,3 +469,96 @@ def test_redistribution_resolves_skip_the_cold_retry_unless_asked(monkeypatch, c
     assert warm_tasks and all(t[6].shorter_retry == (1 if cold else 0) for t in warm_tasks)
     retried = {s.index: bool(s.retries) for s in first.segments}
     assert all(t[12] == retried[t[0]] for t in warm_tasks)
+
+
+@pytest.mark.parametrize("rescales", [0, 1])
+def test_an_over_length_attempt_is_retried_from_its_own_solution_with_a_rescaled_bound(monkeypatch, rescales):
+    """A raised NLP bound (a redistribution re-solve's) that the curve over-uses: with
+    ``rescale_retries`` the next attempt starts from that solution with the bound times
+    (budget / length)^2 and its route fits the budget; the retry does not count as a finer-check
+    retry for the next re-solve. Without it the finer obstacle check, at the same bound, comes next."""
+    from pipeline.planning import spline_nlp
+
+    real, bounds = spline_nlp.SplineNLP.solve, []
+
+    def spy(self, u, v, budget, *args, **kwargs):
+        sol = real(self, u, v, budget, *args, **kwargs)
+        poly = self.dense_polyline(sol.control_points)
+        bounds.append((budget, polyline_length(poly), kwargs.get("init_control_points")))
+        return sol
+
+    monkeypatch.setattr(spline_nlp.SplineNLP, "solve", spy)
+    sc = small_scenario()
+    u, v = sc.graph.vertices[0], sc.graph.vertices[1]
+    budget = 1.3 * float(np.linalg.norm(v - u))
+    out = refine_segment(0, u, v, budget, sc, 8, _params(rescale_retries=rescales).refinement,
+                         nlp_budget=1.25 * budget)
+    first_bound, first_length, _ = bounds[0]
+    assert first_bound == pytest.approx(1.25 * budget) and first_length > budget
+    assert out.refined and out.length <= budget
+    if rescales:
+        assert out.retries == ("rescaled_bound",) and not out.needed_finer_check and len(bounds) == 2
+        assert bounds[1][0] == pytest.approx(first_bound * (budget / first_length) ** 2)
+        assert bounds[1][2] is not None            # from the over-long solution
+    else:
+        assert out.retries[0] == "finer_obstacle_check" and out.needed_finer_check
+        assert bounds[1][0] == pytest.approx(first_bound)
+
+
+def test_round_shares_hand_a_too_small_share_to_the_others():
+    """Shares follow the weights; a segment whose share would be below min_share of its length
+    gets none and the rest share its part, so the round hands out all it offers."""
+    from types import SimpleNamespace
+
+    from pipeline.planning.refinement import round_shares
+
+    recv = [SimpleNamespace(index=i, budget=b, length=1.0) for i, b in enumerate([1.0, 1.0, 2.0, 4.0])]
+    share, skipped = round_shares(recv, 0.16, 0.0)
+    np.testing.assert_allclose(share, [0.02, 0.02, 0.04, 0.08])
+    assert skipped == []
+    share, skipped = round_shares(recv, 0.16, 0.025)
+    assert skipped == [0, 1]
+    np.testing.assert_allclose(share, [0.0, 0.0, 0.16 / 3, 0.32 / 3])
+    share, skipped = round_shares(recv, 0.16, 0.03, w=np.array([0.0, 1.0, 1.0, 2.0]))
+    assert skipped == [0] and share.sum() == pytest.approx(0.16)
+    share, skipped = round_shares(recv, 0.01, 0.5)
+    assert skipped == [0, 1, 2, 3] and not share.any()
+
+
+def test_slack_length_bounds_get_no_share_and_multipliers_weight_the_rest():
+    """A curved segment whose length multiplier is at most tol of the largest has a slack bound
+    (no share); "multiplier" weights are allocation x multiplier, a straight segment taking the
+    median multiplier and a negative one counting 0."""
+    import dataclasses
+
+    from pipeline.planning.refinement import _straight, share_weights, slack_bound_segments
+
+    def seg(i, budget, lam):
+        s = _straight(i, np.zeros(2), np.array([1.0, 0.0]), budget, None)
+        if lam is None:
+            return dataclasses.replace(s, reason="no_slack")
+        return dataclasses.replace(s, refined=True, warm=((), None, None, np.array([lam, 0.0, 0.0])))
+
+    segs = [seg(0, 1.0, 10.0), seg(1, 2.0, 4.0), seg(2, 1.0, 1e-6), seg(3, 1.0, None), seg(4, 1.0, -1e-7)]
+    assert slack_bound_segments(segs, None) == set()
+    assert slack_bound_segments(segs, 0.1) == {2, 4}
+    assert slack_bound_segments(segs, 0.5) == {1, 2, 4}
+    np.testing.assert_allclose(share_weights(segs, "allocation"), [1.0, 2.0, 1.0, 1.0, 1.0])
+    np.testing.assert_allclose(share_weights(segs, "multiplier"),
+                               [10.0, 8.0, 1e-6, np.median([10.0, 4.0, 1e-6, 0.0]), 0.0])
+
+
+def test_redistribution_skips_slack_and_small_shares_and_records_them():
+    """With the slack-bound and min-share rules a round re-solves only the segments it gives a
+    share to, records the others (``inactive``, ``skipped``), and the route stays within B."""
+    from pipeline.planning.refinement import refine_segments
+
+    sc = small_scenario(extra_budget=1.2)
+    params = _params(redistribute_inactive_tol=0.1, redistribute_min_share=0.01, redistribute_weights="multiplier",
+                     rescale_retries=1)
+    out = refine_segments(sc, params, [0, 1, 2, 3])
+    assert out.redistribution
+    for rnd in out.redistribution:
+        moved = {m["segment"] for m in rnd["moves"]}
+        assert not moved & set(rnd["inactive"]) and not moved & set(rnd["skipped"])
+    assert sum(s.length for s in out.segments) <= sc.budget * (1 + 1e-7)
