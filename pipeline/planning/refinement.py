@@ -639,17 +639,20 @@ def round_shares(recv: list, left: float, min_share: float, w: np.ndarray | None
     """Shares (len(recv),) of ``left`` planning units for the segments ``recv``, in proportion
     to ``w`` (default: their allocations), and the indices of the segments skipped: one whose
     share would be below ``min_share`` times its length gets none, and the others share its
-    part (repeated until every share left is at least that; skipped segments' entries are 0)."""
+    part (repeated until every share left is at least that; a segment of weight 0 is skipped
+    too, and skipped segments' entries are 0)."""
     w = np.array([s.budget for s in recv], float) if w is None else np.asarray(w, float)
     lengths = np.array([s.length for s in recv], float)
-    keep = np.ones(len(recv), bool)
+    keep = w > 0
+    share = np.zeros(len(recv))
     while keep.any():
         share = np.where(keep, left * w / w[keep].sum(), 0.0)
         small = keep & (share < min_share * lengths)
         if not small.any():
             break
         keep &= ~small
-    share = np.where(keep, left * w / max(w[keep].sum(), 1e-300), 0.0) if keep.any() else np.zeros(len(recv))
+    if not keep.any():
+        share = np.zeros(len(recv))
     return share, [int(s.index) for s, k in zip(recv, keep) if not k]
 
 
@@ -665,11 +668,13 @@ def redistribute(scenario: Scenario, rcfg: RefinementParams, segs: list, u, v, n
     slack, so their allocation is their length) receive too, and are refined cold
     with their new budget.
 
-    Only the segments the round changes are re-solved: a segment whose share would be below
-    ``redistribute_min_share`` of its length keeps its curve and the others share its part
-    (:func:`round_shares`; ``skipped`` in the round's record), and with ``redistribute_inactive_tol`` a segment whose length bound was slack at
-    its last solve (:func:`slack_bound_segments`; ``inactive``) gets no share. A re-solve starts from the segment's last IPOPT primal-dual point
-    (``redistribute_warm``), at the finer obstacle check if its last solve needed a retry
+    Shares follow the allocations, times the length multipliers with ``redistribute_weights``
+    ``"multiplier"`` (:func:`share_weights`). A segment whose length bound was slack at its last
+    solve (``redistribute_inactive_tol``, :func:`slack_bound_segments`; ``inactive`` in the
+    round's record) gets no share, and only the segments the round changes are re-solved: one
+    whose share would be below ``redistribute_min_share`` of its length keeps its curve and the
+    others share its part (:func:`round_shares`; ``skipped``). A re-solve starts from the
+    segment's last IPOPT primal-dual point (``redistribute_warm``), at the finer obstacle check if its last solve needed a retry
     (``resolve_fine_first``); with ``n_jobs > 1`` the re-solves run in parallel.
     A rejected round ends the redistribution unless ``redistribute_backtrack`` > 0: then the
     next round offers that fraction of what the rejected one offered (``offer``: the fraction

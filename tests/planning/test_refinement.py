@@ -523,6 +523,10 @@ def test_round_shares_hand_a_too_small_share_to_the_others():
     assert skipped == [0] and share.sum() == pytest.approx(0.16)
     share, skipped = round_shares(recv, 0.01, 0.5)
     assert skipped == [0, 1, 2, 3] and not share.any()
+    share, skipped = round_shares(recv, 0.16, 0.0, w=np.array([0.0, 0.0, 1.0, 1.0]))
+    assert skipped == [0, 1] and np.all(np.isfinite(share)) and share.sum() == pytest.approx(0.16)
+    share, skipped = round_shares(recv, 0.16, 0.0, w=np.zeros(4))
+    assert skipped == [0, 1, 2, 3] and not share.any()
 
 
 def test_slack_length_bounds_get_no_share_and_multipliers_weight_the_rest():
