@@ -637,17 +637,20 @@ def share_weights(recv: list, rule: str) -> np.ndarray:
 
 def round_shares(recv: list, left: float, min_share: float, w: np.ndarray | None = None) -> tuple[np.ndarray, list]:
     """Shares (len(recv),) of ``left`` planning units for the segments ``recv``, in proportion
-    to ``w`` (default: their allocations), and the indices of the segments skipped: one whose
-    share would be below ``min_share`` times its length gets none, and the others share its
-    part (repeated until every share left is at least that; a segment of weight 0 is skipped
-    too, and skipped segments' entries are 0)."""
+    to ``w`` (default: their allocations), and the indices of the segments skipped: a curved
+    segment whose share would be below ``min_share`` times its length gets none, and the others
+    share its part (repeated until every share left is at least that; a segment of weight 0 is
+    skipped too, and skipped segments' entries are 0). A straight segment (``refined`` false:
+    with underway sampling its share buys measurements, however small) is never skipped for a
+    small share."""
     w = np.array([s.budget for s in recv], float) if w is None else np.asarray(w, float)
     lengths = np.array([s.length for s in recv], float)
+    curved = np.array([bool(s.refined) for s in recv])
     keep = w > 0
     share = np.zeros(len(recv))
     while keep.any():
         share = np.where(keep, left * w / w[keep].sum(), 0.0)
-        small = keep & (share < min_share * lengths)
+        small = keep & curved & (share < min_share * lengths)
         if not small.any():
             break
         keep &= ~small

@@ -512,7 +512,7 @@ def test_round_shares_hand_a_too_small_share_to_the_others():
 
     from pipeline.planning.refinement import round_shares
 
-    recv = [SimpleNamespace(index=i, budget=b, length=1.0) for i, b in enumerate([1.0, 1.0, 2.0, 4.0])]
+    recv = [SimpleNamespace(index=i, budget=b, length=1.0, refined=True) for i, b in enumerate([1.0, 1.0, 2.0, 4.0])]
     share, skipped = round_shares(recv, 0.16, 0.0)
     np.testing.assert_allclose(share, [0.02, 0.02, 0.04, 0.08])
     assert skipped == []
@@ -527,6 +527,10 @@ def test_round_shares_hand_a_too_small_share_to_the_others():
     assert skipped == [0, 1] and np.all(np.isfinite(share)) and share.sum() == pytest.approx(0.16)
     share, skipped = round_shares(recv, 0.16, 0.0, w=np.zeros(4))
     assert skipped == [0, 1, 2, 3] and not share.any()
+    # a straight segment (underway: its share buys measurements) keeps even a small share
+    mixed = recv[:2] + [SimpleNamespace(index=9, budget=1.0, length=1.0, refined=False)]
+    share, skipped = round_shares(mixed, 0.03, 0.5)
+    assert skipped == [0, 1] and share == pytest.approx([0.0, 0.0, 0.03])
 
 
 def test_slack_length_bounds_get_no_share_and_multipliers_weight_the_rest():
