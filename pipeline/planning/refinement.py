@@ -50,6 +50,7 @@ edges (reason ``time_limit``).
 """
 from __future__ import annotations
 
+from collections import deque
 from functools import partial
 
 import time
@@ -476,18 +477,19 @@ def refine_segment(
     solve_time = build = 0.0
     iters, reason, retries, common = 0, None, [], {}
     rescales = cfg.rescale_retries
-    k = -1
-    while k + 1 < len(attempts):
-        k += 1
-        clr, n_obs, init, nbud, label = attempts[k]
+    pending = deque(attempts)
+    first = True
+    while pending:
+        clr, n_obs, init, nbud, label = pending.popleft()
         shape = _segment_shape(cfg, kept, n_samples, n_test, n_obs=n_obs, n_cond=n_cond, n_control=n_ctrl,
                                corridor=corridor is not None)
         t0 = time.perf_counter()
         nlp = get_spline_nlp(shape, cfg.max_iter, cfg.tol, ipopt)
         build += time.perf_counter() - t0
         warm = None
-        if k == 0 and warm_start is not None and warm_start[0] == kept_idx and warm_start[1] == shape:
+        if first and warm_start is not None and warm_start[0] == kept_idx and warm_start[1] == shape:
             warm = warm_start[2:]
+        first = False
         try:
             sol = nlp.solve(u, v, nbud, scenario.kernel, scenario.test_points, kept, scenario.domain,
                             clearance=clr, beta=beta, gamma=gamma, length_rtol=cfg.length_rtol,
@@ -518,8 +520,8 @@ def refine_segment(
                 # scaled by (budget / length)^2 (the length-to-bound ratio of the energy form rises
                 # as the curve shortens, so one factor budget / length would still overshoot)
                 rescales -= 1
-                attempts.insert(k + 1, (clr, n_obs, sol.control_points, nbud * (budget / length) ** 2,
-                                        "rescaled_bound"))
+                pending.appendleft((clr, n_obs, sol.control_points, nbud * (budget / length) ** 2,
+                                    "rescaled_bound"))
             continue
         if not inside_domain(scenario, poly):
             reason = "outside_domain"
@@ -608,18 +610,23 @@ def length_multiplier(seg: SegmentResult) -> float | None:
     return float(np.asarray(seg.warm[3]).ravel()[0])
 
 
+def _curved_multipliers(segs: list) -> list:
+    """Per segment of ``segs``: its :func:`length_multiplier` if it is curved (``refined``),
+    else None."""
+    return [length_multiplier(s) if s.refined else None for s in segs]
+
+
 def slack_bound_segments(segs: list, tol: float | None) -> set:
     """Indices of the curved segments of ``segs`` whose length multiplier is at most ``tol``
     times the largest one (their bound is slack: more budget would not move their curves);
     an empty set when ``tol`` is None or no segment has a positive multiplier."""
     if tol is None:
         return set()
-    lam = {int(s.index): length_multiplier(s) for s in segs if s.refined}
-    known = [x for x in lam.values() if x is not None]
-    top = max(known, default=0.0)
+    lam = _curved_multipliers(segs)
+    top = max((x for x in lam if x is not None), default=0.0)
     if top <= 0:
         return set()
-    return {i for i, x in lam.items() if x is not None and x <= tol * top}
+    return {int(s.index) for s, x in zip(segs, lam) if x is not None and x <= tol * top}
 
 
 def share_weights(recv: list, rule: str) -> np.ndarray:
@@ -630,10 +637,10 @@ def share_weights(recv: list, rule: str) -> np.ndarray:
     w = np.array([s.budget for s in recv], float)
     if rule == "allocation":
         return w
-    lam = [length_multiplier(s) if s.refined else None for s in recv]
-    known = [max(x, 0.0) for x in lam if x is not None]
+    lam = [None if x is None else max(x, 0.0) for x in _curved_multipliers(recv)]
+    known = [x for x in lam if x is not None]
     fill = float(np.median(known)) if known else 1.0
-    lam = np.array([fill if x is None else max(x, 0.0) for x in lam])
+    lam = np.array([fill if x is None else x for x in lam])
     if not np.any(lam > 0):
         return w
     return w * lam
@@ -651,7 +658,6 @@ def round_shares(recv: list, left: float, min_share: float, w: np.ndarray | None
     lengths = np.array([s.length for s in recv], float)
     curved = np.array([bool(s.refined) for s in recv])
     keep = w > 0
-    share = np.zeros(len(recv))
     while keep.any():
         share = np.where(keep, left * w / w[keep].sum(), 0.0)
         small = keep & curved & (share < min_share * lengths)
