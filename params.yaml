@@ -87,7 +87,7 @@ polish:                   # hierarchical_polish joint NLP
   n_samples: 60           # objective samples, at most n_measurements (then J is the evaluator's own)
   margin: 0.3
   unused_share: 2.0       # a segment may also take 2x its share of the unused budget
-  max_iter: 40            # chosen on the tuning split (benchmarks/tune_polish_iters.md; 150 before)
+  max_iter: 150           # 40: as good on the tuning split, worse on large maps (benchmarks/tune_polish_iters.md)
   tol: 1.0e-04
   attempts: 3             # collision: clearance x refinement.retry_clearance_factor; colliding segments: samples x retry_obs_factor
   start: hierarchical     # polish the hierarchical route (coupled: the hierarchical_coupled one)

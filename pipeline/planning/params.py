@@ -279,9 +279,9 @@ class PolishParams(StrictModel):
     margin: Float = Field(0.3, ge=0)
     #: ... plus unused_share times its length's share of the budget the route leaves unused.
     unused_share: Float = Field(2.0, ge=0)
-    #: 40 chosen on the tuning split (benchmarks/tune_polish_iters.md): J within the noise of 150's
-    #: at 0.61x the CPU time.
-    max_iter: Int = Field(40, ge=1)
+    #: 40 was as good on the tuning split at 0.61x the time, but lost on the large maps of the
+    #: full-sizes scaling run (benchmarks/tune_polish_iters.md), so 150 stays.
+    max_iter: Int = Field(150, ge=1)
     tol: Float = Field(1e-4, gt=0)
     #: on a collision, retry with clearance x refinement.retry_clearance_factor, and the colliding
     #: segments with refinement.retry_obs_factor x their obstacle samples.
