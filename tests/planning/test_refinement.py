@@ -453,7 +453,8 @@ def test_a_resolve_after_a_retry_starts_at_the_finer_obstacle_check_warm(monkeyp
 def test_redistribution_resolves_skip_the_cold_retry_unless_asked(monkeypatch, cold):
     """A redistribution re-solve of a curved segment gets the refinement's retries without the
     cold shorter-bound one (``redistribute_cold_retries`` false: a failed re-solve keeps its
-    curve), and starts at the finer check when the segment's last solve needed a retry."""
+    curve), and starts at the finer check when the segment's last solve needed a retry other than a
+    rescaled bound."""
     import pipeline.planning.refinement as ref
 
     real, warm_tasks = ref._run_segments, []
@@ -467,7 +468,7 @@ def test_redistribution_resolves_skip_the_cold_retry_unless_asked(monkeypatch, c
     first = ref.refine_segments(small_scenario(), _params(redistribute_rounds=0), [0, 1, 2, 3])
     ref.refine_segments(small_scenario(), params, [0, 1, 2, 3])
     assert warm_tasks and all(t[6].shorter_retry == (1 if cold else 0) for t in warm_tasks)
-    retried = {s.index: bool(s.retries) for s in first.segments}
+    retried = {s.index: s.needed_finer_check for s in first.segments}
     assert all(t[12] == retried[t[0]] for t in warm_tasks)
 
 
