@@ -515,7 +515,7 @@ def refine_segment(
         length = float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)))
         if length > budget:
             reason = "over_length"
-            if rescales > 0 and length > 0:
+            if rescales > 0:            # length > budget > 0 (a segment without slack returned above)
                 # the bound was over-used: the same attempt again from its own solution, the bound
                 # scaled by (budget / length)^2 (the length-to-bound ratio of the energy form rises
                 # as the curve shortens, so one factor budget / length would still overshoot)
