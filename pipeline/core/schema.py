@@ -87,15 +87,10 @@ class _StrictMappings:
 
 
 class NumberSafeLoader(_StrictMappings, yaml.SafeLoader):
-    """``yaml.SafeLoader`` that also reads ``1e9``, ``-2E-3``, ``1.e5`` as floats (YAML 1.2 style),
-    rejects duplicate keys and rejects aliases (``*a``: a few lines can expand to gigabytes)."""
-
-    def compose_node(self, parent, index):
-        if self.check_event(yaml.events.AliasEvent):
-            event = self.peek_event()
-            raise yaml.composer.ComposerError(None, None, f"aliases (*{event.anchor}) are not allowed",
-                                              event.start_mark)
-        return super().compose_node(parent, index)
+    """``yaml.SafeLoader`` that also reads ``1e9``, ``-2E-3``, ``1.e5`` as floats (YAML 1.2 style)
+    and rejects duplicate keys. Aliases (``*a``, which PyYAML's own ``safe_dump`` writes for an
+    object that appears twice) are read, within :data:`MAX_YAML_ALIAS_NODES`
+    (:func:`_check_aliases`, run by :func:`_parse` before anything is constructed)."""
 
 
 _CLoader = getattr(yaml, "CSafeLoader", None)
@@ -103,26 +98,53 @@ if _CLoader is not None:
     class _CNumberSafeLoader(_StrictMappings, _CLoader):
         """:class:`NumberSafeLoader` on libyaml's parser (about 3x faster on large files).
 
-        libyaml composes aliases into shared nodes, so they are refused by
-        :func:`_refuse_shared_nodes` before anything is constructed."""
+        libyaml composes aliases into shared nodes, which :func:`_check_aliases` bounds before
+        anything is constructed."""
 else:           # pragma: no cover - PyYAML built without libyaml
     _CNumberSafeLoader = None
 
 
-def _refuse_shared_nodes(node) -> None:
-    """ComposerError at the first node reached twice (an alias), walking each node once."""
-    seen: set[int] = set()
-    stack = [node]
+#: Most nodes that a document's aliases may add once expanded (an alias stands for its whole
+#: anchored collection: "billion laughs", a few lines of nested aliases, would stand for
+#: billions of nodes, and any walk over the data, validation or hashing, would not end).
+MAX_YAML_ALIAS_NODES = 1_000_000
+
+
+def _check_aliases(node) -> None:
+    """ComposerError when ``node``'s aliases expand the document by more than
+    :data:`MAX_YAML_ALIAS_NODES` nodes, or when an alias refers to a collection it is inside
+    of (a recursive document). Each composed node is visited once (aliases are shared nodes)."""
+    size: dict[int, int] = {}               # id -> nodes the subtree stands for, expanded
+    on_path: set[int] = set()
+    distinct = 0
+    stack: list = [(node, False)]
     while stack:
-        n = stack.pop()
-        if id(n) in seen:
-            raise yaml.composer.ComposerError(None, None, "aliases (*anchor) are not allowed", n.start_mark)
-        seen.add(id(n))
-        if isinstance(n, yaml.SequenceNode):
-            stack.extend(n.value)
-        elif isinstance(n, yaml.MappingNode):
-            for k, v in n.value:
-                stack.extend((k, v))
+        n, done = stack.pop()
+        key = id(n)
+        kids = ([x for kv in n.value for x in kv] if isinstance(n, yaml.MappingNode)
+                else list(n.value) if isinstance(n, yaml.SequenceNode) else [])
+        if done:
+            on_path.discard(key)
+            size[key] = 1 + sum(size[id(k)] for k in kids)
+            continue
+        if key in size:
+            continue
+        if key in on_path:
+            raise yaml.composer.ComposerError(None, None, "an alias refers to a collection it is part of "
+                                              "(a recursive document is not allowed)", n.start_mark)
+        on_path.add(key)
+        distinct += 1
+        stack.append((n, True))
+        for k in kids:
+            if id(k) in on_path:
+                raise yaml.composer.ComposerError(None, None, "an alias refers to a collection it is part "
+                                                  "of (a recursive document is not allowed)", k.start_mark)
+            if id(k) not in size:
+                stack.append((k, False))
+    if size[id(node)] > distinct + MAX_YAML_ALIAS_NODES:
+        raise yaml.composer.ComposerError(
+            None, None, f"aliases expand the document to {size[id(node)]:,} nodes from {distinct:,}; "
+                        f"the rule is at most {MAX_YAML_ALIAS_NODES:,} more", node.start_mark)
 
 
 #: Integers YAML 1.1 and 1.2 read differently: ``074`` (1.1: octal 60; 1.2: 74), ``1_4`` (1.1: 14;
@@ -201,14 +223,12 @@ def _check_depth(text: str) -> None:
 def _parse(text: str):
     """One YAML document with the strict number-reading loader (libyaml's when available)."""
     _check_depth(text)
-    if _CNumberSafeLoader is None:          # pragma: no cover
-        return yaml.load(text, Loader=NumberSafeLoader)  # noqa: S506 - a SafeLoader subclass
-    loader = _CNumberSafeLoader(text)
+    loader = (_CNumberSafeLoader or NumberSafeLoader)(text)
     try:
         node = loader.get_single_node()
         if node is None:
             return None
-        _refuse_shared_nodes(node)
+        _check_aliases(node)
         return loader.construct_document(node)
     finally:
         loader.dispose()

@@ -1,6 +1,7 @@
 """Strict scenario schema at the boundary: unknown keys with suggestions, bounds, numbers, encodings."""
 import copy
 
+import numpy as np
 import pytest
 import yaml
 
@@ -118,14 +119,52 @@ def test_scenario_hash_tracks_content(scenario_dict):
     assert scenario_hash(a) != scenario_hash(scenario_from_dict(scenario_dict))
 
 
-def test_yaml_duplicate_keys_and_aliases_rejected(tmp_path, scenario_dict):
+def test_yaml_duplicate_keys_rejected(tmp_path, scenario_dict):
     p = tmp_path / "s.yaml"
     p.write_text(yaml.safe_dump(scenario_dict) + "obstacles: []\n")        # a second obstacles list
     with pytest.raises(ScenarioError, match="duplicate key 'obstacles'"):
         load_scenario(p)
-    p.write_text("a: &a [x, x]\nb: [*a, *a]\n")
-    with pytest.raises(ScenarioError, match="aliases"):
+
+
+def test_yaml_aliases_that_pyyaml_writes_are_read(tmp_path, scenario_dict):
+    # PyYAML's safe_dump writes an anchor and an alias for a list that appears twice (here the
+    # start is the first roadmap vertex's own list): the file must read as the same scenario
+    shared = list(scenario_dict["graph"]["vertices"][0])
+    scenario_dict["graph"]["vertices"][0] = shared
+    scenario_dict["start"] = shared
+    text = yaml.safe_dump(scenario_dict)
+    assert "&id001" in text and "*id001" in text
+    p = tmp_path / "s.yaml"
+    p.write_text(text)
+    s = load_scenario(p)
+    np.testing.assert_array_equal(s.start, shared)
+    np.testing.assert_array_equal(s.graph.vertices[0], shared)
+
+
+@pytest.mark.parametrize("pure_python", [False, True])
+def test_yaml_alias_bombs_and_recursion_rejected(tmp_path, monkeypatch, pure_python):
+    from pipeline.core import schema
+
+    if pure_python:
+        monkeypatch.setattr(schema, "_CNumberSafeLoader", None)
+    p = tmp_path / "s.yaml"
+    # nine levels of ten aliases each: about 10**9 nodes from 29 lines' worth
+    levels = "a: &a [x, x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"{chr(98 + i)}: &{chr(98 + i)} [{', '.join(['*' + chr(97 + i)] * 10)}]\n" for i in range(8))
+    p.write_text(levels)
+    with pytest.raises(ScenarioError, match="aliases expand the document to 1,234,567,909 nodes"):
         load_scenario(p)
+    p.write_text("a: &a [1, *a]\n")
+    with pytest.raises(ScenarioError, match="recursive document"):
+        load_scenario(p)
+    # a small expansion is fine for the reader (the scenario's own rules then apply)
+    assert schema.load_yaml(_write(tmp_path, "a: &a [1, 2]\nb: [*a, *a]\n")) == {"a": [1, 2], "b": [[1, 2], [1, 2]]}
+
+
+def _write(tmp_path, text: str):
+    p = tmp_path / "t.yaml"
+    p.write_text(text)
+    return p
 
 
 def test_save_scenario_never_writes_aliases(tmp_path, scenario_dict):
