@@ -33,8 +33,8 @@ refinement:
   n_obs: 40
   n_length: 200
   clearance: 0.001
-  collision_retries: 1
-  retry_clearance_factor: 10.0
+  collision_retries: 2     # collision retries of a segment solve, each with the clearance x retry_clearance_factor
+  retry_clearance_factor: 3.0   # collision retry: clearance x this (10 before; benchmarks/tune_clearance.md)
   lse_sharpness: 30.0
   polygon_form: lse
   obstacle_form: softmin
