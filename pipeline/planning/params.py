@@ -119,9 +119,9 @@ class RefinementParams(StrictModel):
     clearance: Float = Field(1e-3, ge=0)
     collision_retries: Int = Field(2, ge=0, le=10)
     #: a collision retry (and each of the polish's attempts after a collision) multiplies the
-    #: clearance by this. 3 chosen on the tuning split and two dense-clutter instances not
-    #: reported (benchmarks/tune_clearance.md); 10 before, whose 0.1 at the polish's third
-    #: attempt is as wide as the gaps between the obstacles of dense clutter.
+    #: clearance by this. 3 with two retries chosen on the tuning split and two dense-clutter
+    #: instances not reported (benchmarks/tune_clearance.md); 10 with one before, whose 0.1 at
+    #: the polish's third attempt is wider than the gaps between the obstacles of dense clutter.
     retry_clearance_factor: Float = Field(3.0, ge=1)
     lse_sharpness: Float = Field(30.0, gt=0)
     polygon_form: Literal["lse", "max"] = "lse"
