@@ -19,7 +19,7 @@ from typing import Any, Iterable
 import yaml
 
 __all__ = ["did_you_mean", "unknown_key_message", "check_keys", "fmt_error", "load_yaml",
-           "read_text", "NumberSafeLoader", "MAX_YAML_BYTES"]
+           "read_text", "NumberSafeLoader", "MAX_YAML_BYTES", "MAX_YAML_ALIAS_NODES"]
 
 #: Largest YAML file (scenario, params) read, in bytes: a scenario at every bound of
 #: ``pipeline.core.scenario.LIMITS`` is about 2.5 MB; parsing 4 MiB takes about a minute on a loaded machine
