@@ -69,11 +69,14 @@ def fmt_error(file: str | Path | None, key: str | None, rule: str, value: Any = 
 
 class _StrictMappings:
     """Duplicate keys are an error (PyYAML keeps the last one silently: two ``obstacles:``
-    lists would lose the first)."""
+    lists would lose the first). Merge keys (``<<: *a``) are read as YAML 1.1 defines them: the
+    mapping's own keys override the merged ones."""
 
     def construct_mapping(self, node, deep=False):
         seen = set()
         for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue        # ``<<: *a``: the base class merges it; explicit keys win
             key = self.construct_object(key_node, deep=deep)
             try:
                 dup = key in seen
@@ -115,32 +118,27 @@ def _check_aliases(node) -> None:
     :data:`MAX_YAML_ALIAS_NODES` nodes, or when an alias refers to a collection it is inside
     of (a recursive document). Each composed node is visited once (aliases are shared nodes)."""
     size: dict[int, int] = {}               # id -> nodes the subtree stands for, expanded
-    on_path: set[int] = set()
-    distinct = 0
-    stack: list = [(node, False)]
+    on_path: set[int] = set()               # ids of the collections being walked
+    stack: list = [(node, None)]            # (node, None): enter; (node, children): leave
     while stack:
-        n, done = stack.pop()
-        key = id(n)
+        n, kids = stack.pop()
+        if kids is not None:
+            on_path.discard(id(n))
+            size[id(n)] = 1 + sum(size[id(k)] for k in kids)
+            continue
+        if id(n) in size:
+            continue
         kids = ([x for kv in n.value for x in kv] if isinstance(n, yaml.MappingNode)
                 else list(n.value) if isinstance(n, yaml.SequenceNode) else [])
-        if done:
-            on_path.discard(key)
-            size[key] = 1 + sum(size[id(k)] for k in kids)
-            continue
-        if key in size:
-            continue
-        if key in on_path:
-            raise yaml.composer.ComposerError(None, None, "an alias refers to a collection it is part of "
-                                              "(a recursive document is not allowed)", n.start_mark)
-        on_path.add(key)
-        distinct += 1
-        stack.append((n, True))
+        on_path.add(id(n))
+        stack.append((n, kids))
         for k in kids:
             if id(k) in on_path:
                 raise yaml.composer.ComposerError(None, None, "an alias refers to a collection it is part "
                                                   "of (a recursive document is not allowed)", k.start_mark)
             if id(k) not in size:
-                stack.append((k, False))
+                stack.append((k, None))
+    distinct = len(size)
     if size[id(node)] > distinct + MAX_YAML_ALIAS_NODES:
         raise yaml.composer.ComposerError(
             None, None, f"aliases expand the document to {size[id(node)]:,} nodes from {distinct:,}; "

@@ -161,6 +161,20 @@ def test_yaml_alias_bombs_and_recursion_rejected(tmp_path, monkeypatch, pure_pyt
     assert schema.load_yaml(_write(tmp_path, "a: &a [1, 2]\nb: [*a, *a]\n")) == {"a": [1, 2], "b": [[1, 2], [1, 2]]}
 
 
+@pytest.mark.parametrize("pure_python", [False, True])
+def test_yaml_merge_keys_read_and_own_keys_win(tmp_path, monkeypatch, pure_python):
+    # ``<<: *a`` (YAML 1.1 merge) is read; the mapping's own keys override merged ones, and a key
+    # written twice by hand is still a duplicate
+    from pipeline.core import schema
+
+    if pure_python:
+        monkeypatch.setattr(schema, "_CNumberSafeLoader", None)
+    text = "a: &a {p: 1, q: 2}\nb:\n  <<: *a\n  q: 3\n"
+    assert schema.load_yaml(_write(tmp_path, text)) == {"a": {"p": 1, "q": 2}, "b": {"p": 1, "q": 3}}
+    with pytest.raises(ValueError, match="duplicate key 'q'"):
+        schema.load_yaml(_write(tmp_path, text + "  q: 4\n"))
+
+
 def _write(tmp_path, text: str):
     p = tmp_path / "t.yaml"
     p.write_text(text)
