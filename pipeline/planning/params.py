@@ -317,6 +317,10 @@ class PolishParams(StrictModel):
     redistribute_rounds: Optional[Int] = Field(1, ge=0, le=20)
     #: a collision retry starts from the colliding solution instead of the warm start.
     warm_retry: bool = True
+    #: an attempt that stops at max_iter with a segment over its margin (IPOPT's last iterate
+    #: need not be feasible) is continued from that iterate while attempts remain (off: the
+    #: round ends there).
+    cap_retry: bool = True
     #: an attempt rejected by the exact checks (collision between obstacle samples, a segment over
     #: its margin, outside the domain): try the points halfway, a quarter, ... (this many
     #: halvings) of the way from the warm start to it; the first that passes and lowers J is kept

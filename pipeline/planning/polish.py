@@ -36,7 +36,8 @@ that lowers J is kept (``stages['polish']['rounds'][k]['backtrack']``: its step)
 every ``iterate_step``-th IPOPT iterate of the failed attempts that passes them (IPOPT's iterates
 need not be feasible, so at an iteration cap an earlier iterate may pass where the last does not;
 ``['iterate']``: its iteration, each attempt's ``iterates`` record what was checked). Up to
-``rounds`` rounds re-prune around the new route while J drops by ``rel_tol``. Otherwise the
+``rounds`` rounds re-prune around the new route while J drops by ``rel_tol``. An attempt that stops at
+the iteration cap with a segment over its margin is continued from its last iterate (``cap_retry``). Otherwise the
 start route is kept and ``stages['polish']`` says why.
 """
 from __future__ import annotations
@@ -132,7 +133,9 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
     Up to ``polish.attempts`` attempts: after one whose dense polyline cuts an obstacle, the
     clearance is raised ``refinement.retry_clearance_factor`` times and, as in the refinement's
     finer obstacle check, each colliding segment gets ``refinement.retry_obs_factor`` times its
-    obstacle samples (the NLP is rebuilt); the other segments keep theirs."""
+    obstacle samples (the NLP is rebuilt); the other segments keep theirs. After one that stopped
+    at ``polish.max_iter`` with a segment over its margin (``polish.cap_retry``), the next
+    continues from its last iterate with the same clearance."""
     import casadi as ca
 
     pc = params.polish
@@ -403,6 +406,9 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
                     info["build_s"] += time.perf_counter() - t1
                 if pc.warm_retry:           # from the colliding solution, which is close
                     x0v = xv
+                continue
+            if bad == "segment_over_margin" and pc.cap_retry and status == "Maximum_Iterations_Exceeded":
+                x0v = xv                    # stopped short of feasibility: continue from there
                 continue
             break
         ln_total = float(sum(x.length for x in new))

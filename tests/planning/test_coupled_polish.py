@@ -225,3 +225,43 @@ def test_a_rejected_polish_attempt_keeps_its_best_iterate_that_passes(monkeypatc
     checks = [a["iterates"] for a in rnd["attempts"]]
     assert all(c["checked"] == c["recorded"] > 0 for c in checks) and any(c["passed"] for c in checks)
     assert np.isclose(rnd["objective_after"], min(c.get("objective", np.inf) for c in checks))
+
+
+@pytest.mark.parametrize("cap_retry", [True, False])
+def test_an_attempt_capped_over_its_margin_is_continued(monkeypatch, scenario, cap_retry):
+    """``polish.cap_retry``: an attempt that stops at ``polish.max_iter`` with a segment over its
+    margin (here made so: the first attempt's polylines get a long detour) is continued by the
+    next attempt at the same clearance, which is accepted; off, that attempt ends the round."""
+    import types
+
+    import pipeline.planning.polish as pol
+
+    calls = {"n": 0}
+    real_guarded = pol.interrupts.guarded
+
+    def guarded(solver, **kw):
+        calls["n"] += 1
+        return real_guarded(solver, **kw)
+
+    real_dense = pol.dense_polyline
+
+    def dense(ctrl, degree, n):
+        poly = real_dense(ctrl, degree, n)
+        if calls["n"] == 1:                 # the first attempt: a detour of 10 units
+            poly = np.vstack([poly[:1], poly[:1] + [5.0, 0.0], poly])
+        return poly
+
+    monkeypatch.setattr(pol, "interrupts", types.SimpleNamespace(guarded=guarded))
+    monkeypatch.setattr(pol, "dense_polyline", dense)
+    p = DEFAULTS.with_overrides({"polish": {"rounds": 1, "attempts": 3, "max_iter": 3, "backtrack": 0,
+                                            "cap_retry": cap_retry}})
+    r = plan(scenario, "hierarchical_polish", p)
+    rnd = r["stages"]["polish"]["rounds"][0]
+    first = rnd["attempts"][0]
+    assert (first["status"], first["reason"]) == ("Maximum_Iterations_Exceeded", "segment_over_margin")
+    assert r["feasible"]
+    if cap_retry:
+        assert len(rnd["attempts"]) == 2 and rnd["accepted"]
+        assert rnd["attempts"][1]["clearance"] == first["clearance"] and "reason" not in rnd["attempts"][1]
+    else:
+        assert len(rnd["attempts"]) == 1 and not rnd["accepted"]
