@@ -49,6 +49,10 @@ class Circle:
         closest = a + t[:, None] * d
         return np.hypot(*(closest - self.center).T) < self.radius - tol
 
+    def width(self) -> float:
+        """Smallest extent over all directions (planning units): the diameter."""
+        return 2.0 * float(self.radius)
+
     def bounds(self) -> tuple[float, float, float, float]:
         c, r = self.center, self.radius
         return (c[0] - r, c[1] - r, c[0] + r, c[1] + r)
@@ -128,6 +132,11 @@ class Polygon:
         hi = np.where(slope > 0, t, np.inf).min(axis=1)   # leaving faces: t < hi
         parallel_out = ((slope == 0) & (fa >= 0)).any(axis=1)
         return (np.maximum(lo, 0.0) < np.minimum(hi, 1.0)) & ~parallel_out
+
+    def width(self) -> float:
+        """Smallest extent over all directions (planning units): for a convex polygon the
+        least, over its faces, of the farthest vertex's distance behind the face's line."""
+        return float(np.min(np.max(self.offsets[None, :] - self.vertices @ self.normals.T, axis=0)))
 
     def bounds(self) -> tuple[float, float, float, float]:
         v = self.vertices

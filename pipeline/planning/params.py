@@ -315,6 +315,11 @@ class PolishParams(StrictModel):
     #: start ``hierarchical``: rounds of the refinement's budget redistribution before the
     #: polish (null: refinement.redistribute_rounds).
     redistribute_rounds: Optional[Int] = Field(1, ge=0, le=20)
+    #: obstacle samples of a segment: at least refinement.n_obs, doubled until consecutive samples
+    #: of its longest allowed curve are at most obs_spacing times the median width of its kept
+    #: obstacles apart (at most 16 x n_obs; 0: n_obs). In dense clutter a chord between samples
+    #: farther apart than an obstacle is wide can pass through it, and every attempt is rejected.
+    obs_spacing: Float = Field(0.5, ge=0)
     #: a collision retry starts from the colliding solution instead of the warm start.
     warm_retry: bool = True
     #: an attempt that stops at max_iter with a segment over its margin (IPOPT's last iterate

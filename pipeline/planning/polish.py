@@ -27,7 +27,10 @@ interior ones and its free junctions) are held in a rectangle around the old
 edge, ``[-r, |uv| + r] x [-r, r]`` in the edge's frame, no narrower than the warm
 start's own extent, and only the obstacles that may meet it are kept (the curve
 lies in its control points' convex hull; ``stages['polish']['rounds'][k]
-['corridors']`` gives each segment's ``r``, null where uncapped). A round is accepted only if every dense segment
+['corridors']`` gives each segment's ``r``, null where uncapped). Each segment checks its kept obstacles at
+``refinement.n_obs`` points, doubled until they lie at most ``obs_spacing`` times the kept obstacles' median
+width apart (``['obs_samples']``): in dense clutter a chord between samples farther apart than an obstacle is
+wide passes through it. A round is accepted only if every dense segment
 passes the exact collision, length and domain checks and the evaluator's J of
 the route drops. When every attempt of a round fails those checks (in clutter, a chord between
 obstacle samples cuts a small obstacle), the points 1/2, 1/4, ... (``backtrack`` halvings) of
@@ -68,6 +71,21 @@ __all__ = ["polish_segments", "plan_hierarchical_polish"]
 #: IPOPT's Hessian in the joint NLP (first derivatives only: the NumPy objective serves it).
 _HESSIAN = "limited-memory"
 
+
+
+def spacing_samples(obstacles, idx, length: float, n_min: int, spacing: float) -> int:
+    """Obstacle samples of one segment (``polish.obs_spacing``): ``n_min`` doubled until a curve of
+    ``length`` planning units sampled evenly has consecutive samples at most ``spacing`` times the
+    median :meth:`~pipeline.core.geometry.Polygon.width` of the obstacles ``obstacles[idx]`` apart;
+    at most ``16 n_min`` (doubling keeps the NLP shapes few). ``n_min`` when ``spacing`` is 0 or
+    no obstacle is kept."""
+    if spacing <= 0 or len(idx) == 0:
+        return n_min
+    gap = spacing * float(np.median([obstacles[i].width() for i in idx]))
+    n = n_min
+    while n < 16 * n_min and length / max(n - 1, 1) > gap:
+        n *= 2
+    return n
 
 
 def _warm_controls(seg, u, v, n_target: int, n_default: int, degree: int) -> np.ndarray:
@@ -276,7 +294,8 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
         solver = ca.nlpsol("polish", "ipopt", {"x": x, "f": f, "g": g_all}, o)
         return solver, np.asarray(lbg, float), np.asarray(ubg, float), np.asarray(obs_rows, bool)
 
-    n_obs = [int(rc.n_obs)] * len(free)
+    n_obs = [spacing_samples(obstacles, idx, float(segs[e].length + margins[e]), int(rc.n_obs), pc.obs_spacing)
+             for e, idx in zip(free, kept_idx)]
     solver, lbg, ubg, obs_rows = build(n_obs)
     t_build = time.perf_counter() - t0
     x0v = np.concatenate(x0 + jx0)
@@ -288,7 +307,7 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
     # energy bounds and rescales on an overrun instead
     bound = avail if pc.bound == "budget" else min(e_start, avail * e_start / max(total - fixed_len, 1e-12))
     info = {"n_free_segments": len(free), "n_samples": n_real, "obstacles_kept": [len(i) for i in kept_idx],
-            "n_control": shapes, "free_junctions": len(jvars), "corridors": corridors, "build_s": t_build,
+            "n_control": shapes, "free_junctions": len(jvars), "corridors": corridors, "obs_samples": list(n_obs), "build_s": t_build,
             "objective_before": j_cur, "attempts": []}
     clearance = float(rc.clearance)
     n_junction_vars = 2 * len(jvars)
