@@ -204,9 +204,10 @@ def test_polish_holds_a_capped_segment_in_its_corridor_and_stays_safe():
 def test_a_polish_collision_refines_the_colliding_segments_samples():
     obs = _clutter(300, 2)
     sc = _scene(obs)
-    # so few obstacle samples that the first solve's curve passes between them
+    # so few obstacle samples that the first solve's curve passes between them (polish.obs_spacing
+    # off: it would raise them, see test_polish_obstacle_samples_follow_the_clutter)
     params = PlannerParams().with_overrides({"refinement": {"max_kept_obstacles": 24, "n_obs": 3},
-                                             "polish": {"attempts": 2}})
+                                             "polish": {"attempts": 2, "obs_spacing": 0.0}})
     seg = refine_segment(0, sc.start, sc.goal, 3.1, sc, 8,
                          params.refinement.model_copy(update={"n_obs": 40}))
     _, info = polish_segments(sc, params, [seg], np.array([sc.start]), np.array([sc.goal]))
@@ -214,3 +215,20 @@ def test_a_polish_collision_refines_the_colliding_segments_samples():
     assert first["reason"] == "collision" and first["colliding_segments"] == [0]
     assert first["n_obs"] == 3 and second["n_obs"] == 3 * params.refinement.retry_obs_factor
     assert second["clearance"] == pytest.approx(first["clearance"] * params.refinement.retry_clearance_factor)
+
+
+def test_polish_obstacle_samples_follow_the_clutter():
+    """``polish.obs_spacing``: in this clutter 3 samples per segment would lie farther apart than
+    the obstacles are wide, so the polish starts with more, a doubling of 3, spaced at most half
+    the kept obstacles' median width apart (and records them)."""
+    obs = _clutter(300, 2)
+    sc = _scene(obs)
+    params = PlannerParams().with_overrides({"refinement": {"max_kept_obstacles": 24, "n_obs": 3},
+                                             "polish": {"attempts": 1, "rounds": 1}})
+    seg = refine_segment(0, sc.start, sc.goal, 3.1, sc, 8, params.refinement.model_copy(update={"n_obs": 40}))
+    _, info = polish_segments(sc, params, [seg], np.array([sc.start]), np.array([sc.goal]))
+    rnd = info["rounds"][0]
+    (n,) = rnd["obs_samples"]
+    assert n > 3 and n % 3 == 0 and ((n // 3) & (n // 3 - 1)) == 0          # 3 x a power of two
+    assert rnd["attempts"][0]["n_obs"] == n
+
