@@ -231,4 +231,3 @@ def test_polish_obstacle_samples_follow_the_clutter():
     (n,) = rnd["obs_samples"]
     assert n > 3 and n % 3 == 0 and ((n // 3) & (n // 3 - 1)) == 0          # 3 x a power of two
     assert rnd["attempts"][0]["n_obs"] == n
-
