@@ -188,7 +188,9 @@ def measure_plan(scenario_dict: dict, params, route_path: str | None = None,
     and the objectives ``J_graph`` (graph-only route, full budget: :func:`_graph_reference`, under
     ``reference_node_limit`` explored nodes and ``reference_time_limit_s``; None: no node limit and
     ``params.graph.time_limit_s``), ``J_hierarchical``
-    (before the polish) and ``J`` (the route planned), ``feasible`` (the verifier's).
+    (the refined route before the polish), ``polish_start`` (the route the polish started from:
+    ``refined`` or a graph route, ``polish.graph_start``) and ``J`` (the route planned),
+    ``feasible`` (the verifier's).
     """
     from ..core.routes import write_route
     from ..core.scenario import scenario_from_dict
@@ -243,7 +245,8 @@ def measure_plan(scenario_dict: dict, params, route_path: str | None = None,
         n_failed=sum(1 for v in ref.get("fallbacks", {}).values() if v != "no_slack"),
         fallbacks=";".join(f"{k}:{v}" for k, v in sorted(ref.get("fallbacks", {}).items())),
         J=float(route["objective"]), **_graph_reference(sc, params, sel, reference_time_limit_s, reference_node_limit),
-        J_hierarchical=float(polish.get("objective_before", float("nan"))),
+        J_hierarchical=float(polish.get("objective_refined", polish.get("objective_before", float("nan")))),
+        polish_start=str(polish.get("start", "")),
         J_refined=float(sel.get("objective_refined", float("nan"))),
         polish_accepted=bool(polish.get("accepted", False)), polish_failure=_polish_failure(polish),
         feasible=bool(route["feasible"]), status=route["status"], selected=sel.get("route", ""),

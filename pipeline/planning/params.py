@@ -326,6 +326,12 @@ class PolishParams(StrictModel):
     #: need not be feasible) is continued from that iterate while attempts remain (off: the
     #: round ends there).
     cap_retry: bool = True
+    #: start ``hierarchical``: when a graph route of the safeguard (the graph-only route or the
+    #: graph stage's own) scores a lower J than the refined start route, polish that graph route
+    #: (straight segments, junctions at its vertices) instead; if that polish fails, the refined
+    #: route goes on as without this. In dense clutter the refinement can lose to the graph
+    #: route, and a polish from the worse start rarely passes it (docs/scaling.md).
+    graph_start: bool = True
     #: an attempt rejected by the exact checks (collision between obstacle samples, a segment over
     #: its margin, outside the domain): try the points halfway, a quarter, ... (this many
     #: halvings) of the way from the warm start to it; the first that passes and lowers J is kept

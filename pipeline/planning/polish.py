@@ -2,7 +2,11 @@
 
 Start (``polish.start``): the plain ``hierarchical`` segments (default: graph
 stage, allocation, refinement with its retries and redistribution) or the
-``hierarchical_coupled`` ones. Decision variables: every segment's interior
+``hierarchical_coupled`` ones. With ``polish.graph_start``, a graph route of the
+safeguard (:func:`~pipeline.planning.refinement.graph_candidates`) that scores a
+lower J than the plain ``hierarchical`` start is polished instead, as straight
+segments between its vertices (in dense clutter the refinement can lose to it;
+``stages['polish']['start']`` names the start). Decision variables: every segment's interior
 control points (a fallen-back straight segment becomes a straight spline, a
 segment longer than ``control_spacing`` lengthscales per interval is refitted
 to more control points, up to ``max_control``) and, with ``free_junctions``,
@@ -59,7 +63,8 @@ from ..core.scenario import Scenario, inside_domain
 from .anytime import AnytimeLog
 from .coupled import coupled_route
 from .refinement import (SegmentResult, assemble, best_of_graph, corridor_indices, edge_frame_extent,
-                         prune_indices, redistribute, route_objective, segment_sample_counts, usable_budget)
+                         graph_candidates, prune_indices, redistribute, route_objective, segment_sample_counts,
+                         straight_segment, usable_budget)
 from .params import PlannerParams, PolishParams
 from .bspline import (basis_matrix, dense_polyline, midpoint_parameters, refit_control_points,
                       straight_control_points)
@@ -491,7 +496,8 @@ def plan_hierarchical_polish(scenario: Scenario, params: PlannerParams) -> PlanR
 
 def _plan_polish_once(scenario: Scenario, params: PlannerParams) -> PlanResult:
     """The ``hierarchical_polish`` method at one budget: the ``polish.start`` route
-    (``hierarchical_coupled`` or plain ``hierarchical`` segments), then the joint polish."""
+    (``hierarchical_coupled`` or plain ``hierarchical`` segments), or the better graph route
+    of the safeguard (``polish.graph_start``, :func:`_graph_start`), then the joint polish."""
     from_coupled = params.polish.start == "coupled"
     rounds = params.polish.redistribute_rounds
     hierarchical_refinement = params.refinement     # with hierarchical's redistribution rounds
@@ -502,10 +508,40 @@ def _plan_polish_once(scenario: Scenario, params: PlannerParams) -> PlanResult:
     segs, u, v, stages = coupled_route(scenario, params, sweeps=from_coupled, anytime=anytime)
     if segs is None:
         return PlanResult(path=np.vstack([scenario.start, scenario.goal]), status="trivial", stages=stages)
-    new, info = polish_segments(scenario, params, segs, u, v, anytime)
+    cands, start = None, None
+    if params.polish.graph_start and not from_coupled and params.refinement.graph_safeguard:
+        cands = graph_candidates(scenario, params, stages)
+        start = _graph_start(scenario, segs, cands[0])
+    if start is None:
+        new, info = polish_segments(scenario, params, segs, u, v, anytime)
+        info["start"] = "refined"
+    else:
+        anytime.record("graph_start", assemble(start[1], scenario))
+        new, info = polish_segments(scenario, params, start[1], start[2], start[3], anytime)
+        info.update(start=start[0], objective_refined=route_objective(scenario, assemble(segs, scenario)))
     stages["polish"] = info
     if new is None and not from_coupled:
         segs = _finish_redistribution(scenario, hierarchical_refinement, segs, u, v, stages, anytime)
     status = "polished" if new is not None else "unpolished"
     return best_of_graph(scenario, params, PlanResult(path=assemble(new or segs, scenario), status=status,
-                                                      stages=stages), anytime)
+                                                      stages=stages), anytime, candidates=cands)
+
+
+def _graph_start(scenario: Scenario, segs: list, routes: dict) -> tuple | None:
+    """``(name, segments, u, v)``: the graph route of ``routes`` (name -> polyline (k, 2), from
+    :func:`~pipeline.planning.refinement.graph_candidates`) of lowest J as straight segments
+    between its vertices (``u[e], v[e]`` the ends of segment ``e``), when that J is below the
+    refined route ``segs``'s; else None."""
+    j_ref = route_objective(scenario, assemble(segs, scenario))
+    j = {k: route_objective(scenario, p) for k, p in routes.items()}
+    name = min(j, key=j.get)
+    if not j[name] < j_ref:
+        return None
+    path = np.asarray(routes[name], float)
+    u, v = path[:-1].copy(), path[1:].copy()
+    keep = np.linalg.norm(v - u, axis=1) > 0.0          # a repeated vertex is no segment
+    u, v = u[keep], v[keep]
+    n_obs = len(scenario.obstacles)
+    straight = [straight_segment(e, u[e], v[e], float(np.linalg.norm(v[e] - u[e])), "graph_start", n_total=n_obs)
+                for e in range(len(u))]
+    return name, straight, u, v

@@ -97,6 +97,8 @@ __all__ = [
     "round_shares",
     "straight_receives",
     "best_of_graph",
+    "graph_candidates",
+    "straight_segment",
     "plan_hierarchical",
     "plan_hierarchical_once",
 ]
@@ -331,8 +333,10 @@ def segment_sample_counts(budgets: np.ndarray, n_measurements: int, cfg: Refinem
     return np.minimum(n, cfg.n_max_samples)
 
 
-def _straight(index, u, v, budget, reason, status="", n_kept=0, n_total=0, n_samples=0,
-              iterations=0, solve_time=0.0, build_time=0.0) -> SegmentResult:
+def straight_segment(index, u, v, budget, reason, status="", n_kept=0, n_total=0, n_samples=0,
+                     iterations=0, solve_time=0.0, build_time=0.0) -> SegmentResult:
+    """The straight edge from ``u`` to ``v`` (planning units) as segment ``index`` that was not
+    refined, for ``reason``; ``budget`` its allocated length."""
     poly = np.vstack([u, v])
     return SegmentResult(index, poly, float(budget), float(np.linalg.norm(v - u)), False, reason,
                          status, iterations, solve_time, build_time, n_samples, n_kept, n_total,
@@ -419,7 +423,7 @@ def refine_segment(
     n_total = len(obstacles)
     duv = float(np.linalg.norm(v - u))
     if budget - duv <= cfg.min_slack * max(1.0, duv):
-        return _straight(index, u, v, budget, "no_slack", n_total=n_total)
+        return straight_segment(index, u, v, budget, "no_slack", n_total=n_total)
     kept_idx = tuple(prune_indices(obstacles, u, v, budget) if cfg.prune else range(n_total))
     corridor = None
     if cfg.max_kept_obstacles is not None:
@@ -497,9 +501,9 @@ def refine_segment(
                             test_weights=scenario.test_weights, warm_start=warm, corridor=corridor)
         except (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             # a solver that raised (CasADi/IPOPT error, NaN in the data): the straight edge
-            out = _straight(index, u, v, budget, f"solver_error:{type(exc).__name__}: {str(exc)[:120]}",
-                            n_kept=len(kept), n_total=n_total, n_samples=int(n_samples),
-                            iterations=iters, solve_time=solve_time, build_time=build)
+            out = straight_segment(index, u, v, budget, f"solver_error:{type(exc).__name__}: {str(exc)[:120]}",
+                                   n_kept=len(kept), n_total=n_total, n_samples=int(n_samples),
+                                   iterations=iters, solve_time=solve_time, build_time=build)
             out.retries = tuple(retries)
             return out
         solve_time += sol.solve_time_s
@@ -532,7 +536,7 @@ def refine_segment(
                                  sol.control_points, nbud, tuple(retries),
                                  (kept_idx, shape, sol.lam_x, sol.lam_g), corridor)
         reason = "collision"
-    out = _straight(index, u, v, budget, reason, **common)
+    out = straight_segment(index, u, v, budget, reason, **common)
     out.retries = tuple(retries)
     return out
 
@@ -542,8 +546,8 @@ def _refine_before(task, deadline: float | None) -> SegmentResult:
     (``time.time()``, so it holds across worker processes) has passed."""
     if deadline is not None and time.time() >= deadline:
         i, u, v, budget, scen, n_s = task[:6]
-        return _straight(i, np.asarray(u, float), np.asarray(v, float), budget, "time_limit",
-                         n_total=len(scen.obstacles), n_samples=int(n_s))
+        return straight_segment(i, np.asarray(u, float), np.asarray(v, float), budget, "time_limit",
+                                n_total=len(scen.obstacles), n_samples=int(n_s))
     return refine_segment(*task)
 
 
@@ -874,30 +878,27 @@ def graph_route(scenario: Scenario, vertex_path) -> np.ndarray:
     return path
 
 
-def best_of_graph(scenario: Scenario, params: PlannerParams, result: PlanResult,
-                  anytime: AnytimeLog | None = None) -> PlanResult:
-    """Keep ``result`` unless a graph route (always feasible) scores a lower J: the graph-only
-    route (the optimal path within the full budget) or the graph stage's own route
-    (``result.stages["graph"]``, within ``graph.budget_fraction * B``). The choice is
-    recorded in ``stages['selected']``, the route held then in ``anytime``.
+def graph_candidates(scenario: Scenario, params: PlannerParams, stages: dict) -> tuple[dict, dict]:
+    """The graph routes (always feasible) that :func:`best_of_graph` weighs against a plan:
+    ``(routes, search)``. ``routes``: ``"graph_stage"`` (the graph stage's own path in
+    ``stages["graph"]``, within ``graph.budget_fraction * B``), if any, and
+    ``"graph_full_budget"`` (the graph-only route: the optimal path within the full budget),
+    each a polyline (k, 2); ``search``: the full-budget search's status, gap, explored nodes
+    and runtime, and ``runtime_s`` of this call.
 
     With ``graph.budget_fraction == 1`` the graph stage's search was the graph-only one and
     its route is reused; otherwise the full-budget search runs with its own node limit
     (``refinement.graph_safeguard_node_limit``; null: ``graph.node_limit``), so its route
     does not depend on the machine, and a wall-clock safety net
     (``refinement.graph_safeguard_time_limit_s``; null: ``graph.time_limit_s``).
-    ``stages["selected"]["search"]`` records its status, gap, explored nodes and runtime.
     """
     from .graph_stage import graph_stage
 
-    if not params.refinement.graph_safeguard:
-        return result
-    j_res = route_objective(scenario, result.path)
-    first = result.stages.get("graph", {}).get("path_vertices")
+    t0 = time.perf_counter()
+    first = stages.get("graph", {}).get("path_vertices")
     cands = {}
     if first is not None:
         cands["graph_stage"] = graph_route(scenario, first)
-    t0 = time.perf_counter()
     if first is None or params.graph.budget_fraction < 1.0:
         rp = params.refinement
         limits = {"time_limit_s": params.graph.time_limit_s if rp.graph_safeguard_time_limit_s is None
@@ -911,10 +912,29 @@ def best_of_graph(scenario: Scenario, params: PlannerParams, result: PlanResult,
     else:
         cands["graph_full_budget"] = cands["graph_stage"]
         search = {"status": "reused_graph_stage"}
+    return cands, {**search, "call_s": time.perf_counter() - t0}
+
+
+def best_of_graph(scenario: Scenario, params: PlannerParams, result: PlanResult,
+                  anytime: AnytimeLog | None = None, candidates: tuple[dict, dict] | None = None) -> PlanResult:
+    """Keep ``result`` unless a graph route (:func:`graph_candidates`, always feasible) scores
+    a lower J: the graph-only route (the optimal path within the full budget) or the graph
+    stage's own route. The choice is recorded in ``stages['selected']``, the route held then
+    in ``anytime``; ``stages["selected"]["search"]`` records the full-budget search.
+    ``candidates``: the output of :func:`graph_candidates` for ``result.stages`` when the
+    caller already has it (the search is not run twice); its time counts here too.
+    """
+    if not params.refinement.graph_safeguard:
+        return result
+    j_res = route_objective(scenario, result.path)
+    t0 = time.perf_counter()
+    earlier = 0.0 if candidates is None else candidates[1]["call_s"]
+    cands, search = candidates if candidates is not None else graph_candidates(scenario, params, result.stages)
+    search = {k: val for k, val in search.items() if k != "call_s"}
     j = {k: route_objective(scenario, p) for k, p in cands.items()}
     best = min(j, key=j.get)
     timings = result.stages.setdefault("timings", {})
-    timings["safeguard_s"] = time.perf_counter() - t0
+    timings["safeguard_s"] = earlier + time.perf_counter() - t0
     sel = {"objective_refined": j_res, "objective_graph": j["graph_full_budget"],
            "objective_graph_stage": j.get("graph_stage", float("nan")), "search": search}
     if j[best] < j_res:

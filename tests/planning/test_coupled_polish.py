@@ -279,3 +279,69 @@ def test_polish_obstacle_samples_follow_the_obstacles_width():
     assert spacing_samples(narrow, [0, 1, 2], 2.0, 40, 0.0) == 40     # off
     assert spacing_samples(narrow, [], 2.0, 40, 0.5) == 40            # nothing kept
     assert spacing_samples(narrow, [0], 1e6, 40, 0.5) == 640          # at most 16 x n_obs
+
+
+def _retraced_start(monkeypatch):
+    """Make the polish's refined start worse than the graph routes: every segment straight, and
+    the first one retraces its edge four times (collision-free, but most measurements bunch there)."""
+    import dataclasses
+
+    import pipeline.planning.polish as pol
+
+    real = pol.coupled_route
+
+    def coupled(scenario, params, **kw):
+        segs, u, v, stages = real(scenario, params, **kw)
+        out = []
+        for e, s in enumerate(segs):
+            a, b = np.asarray(u[e], float), np.asarray(v[e], float)
+            poly = np.vstack([a, b, a, b, a, b]) if e == 0 else np.vstack([a, b])
+            out.append(dataclasses.replace(s, polyline=poly, length=float(np.sum(np.linalg.norm(
+                np.diff(poly, axis=0), axis=1))), refined=False, control_points=None))
+        return out, u, v, stages
+
+    monkeypatch.setattr(pol, "coupled_route", coupled)
+
+
+@pytest.mark.parametrize("graph_start", [True, False])
+def test_polish_starts_from_a_graph_route_that_beats_the_refined_one(monkeypatch, scenario, graph_start):
+    """``polish.graph_start``: a refined start worse than a graph route of the safeguard is
+    replaced by that graph route (straight segments at its vertices), which the polish then
+    improves; the full-budget graph search runs once; off, the polish starts from the refined
+    route."""
+    import pipeline.planning.refinement as ref
+
+    _retraced_start(monkeypatch)
+    searches = {"n": 0}
+    real_candidates = ref.graph_candidates
+
+    def counted(*a, **k):
+        searches["n"] += 1
+        return real_candidates(*a, **k)
+
+    monkeypatch.setattr(ref, "graph_candidates", counted)
+    monkeypatch.setattr("pipeline.planning.polish.graph_candidates", counted)
+    p = DEFAULTS.with_overrides({"polish": {"graph_start": graph_start}})
+    r = plan(scenario, "hierarchical_polish", p)
+    pol, sel = r["stages"]["polish"], r["stages"]["selected"]
+    assert r["feasible"], r["verification"]
+    assert searches["n"] == 1
+    if graph_start:
+        assert pol["start"] in ("graph_full_budget", "graph_stage")
+        j_start = sel["objective_graph"] if pol["start"] == "graph_full_budget" else sel["objective_graph_stage"]
+        assert pol["objective_before"] == pytest.approx(j_start, rel=1e-12)
+        assert j_start < pol["objective_refined"]
+        assert pol["accepted"] and r["status"] == "polished"
+        assert r["objective"] < min(sel["objective_graph"], sel["objective_graph_stage"])
+        assert "graph_start" in [e[2] for e in r["stages"]["anytime"]]
+    else:
+        assert pol["start"] == "refined" and "objective_refined" not in pol
+
+
+def test_graph_start_keeps_a_refined_route_that_is_not_worse(scenario):
+    """Without the retraced segment the refined start on this map beats both graph routes, so
+    the polish starts from it (and the polished route beats them too)."""
+    r = plan(scenario, "hierarchical_polish", DEFAULTS)
+    sel = r["stages"]["selected"]
+    assert r["stages"]["polish"]["start"] == "refined"
+    assert r["objective"] <= min(sel["objective_graph"], sel["objective_graph_stage"])

@@ -310,7 +310,7 @@ def _corridor_segments(measurement_spacing):
     allocation's degenerate answer when every test point is already within reach),
     with a third of the budget unused; ``(scenario, segs, u, v, n_s)``."""
     from pipeline.core.scenario import scenario_from_dict
-    from pipeline.planning.refinement import _straight
+    from pipeline.planning.refinement import straight_segment
 
     d = {"name": "corridor", "domain": {"xmin": 0.0, "xmax": 4.0, "ymin": 0.0, "ymax": 2.0}, "obstacles": [],
          "graph": {"vertices": [[0.5, 1.0], [1.5, 1.0], [2.5, 1.0], [3.5, 1.0]], "edges": [[0, 1], [1, 2], [2, 3]]},
@@ -321,7 +321,7 @@ def _corridor_segments(measurement_spacing):
     s = scenario_from_dict(d)
     u = s.graph.vertices[:3].copy()
     v = s.graph.vertices[1:].copy()
-    segs = [_straight(i, u[i], v[i], 1.0, "no_slack") for i in range(3)]
+    segs = [straight_segment(i, u[i], v[i], 1.0, "no_slack") for i in range(3)]
     return s, segs, u, v, np.full(3, 6)
 
 
@@ -540,10 +540,10 @@ def test_slack_length_bounds_get_no_share_and_multipliers_weight_the_rest():
     median multiplier and a negative one counting 0."""
     import dataclasses
 
-    from pipeline.planning.refinement import _straight, share_weights, slack_bound_segments
+    from pipeline.planning.refinement import straight_segment, share_weights, slack_bound_segments
 
     def seg(i, budget, lam):
-        s = _straight(i, np.zeros(2), np.array([1.0, 0.0]), budget, None)
+        s = straight_segment(i, np.zeros(2), np.array([1.0, 0.0]), budget, None)
         if lam is None:
             return dataclasses.replace(s, reason="no_slack")
         return dataclasses.replace(s, refined=True, warm=((), None, None, np.array([lam, 0.0, 0.0])))
