@@ -103,7 +103,7 @@ polish:                   # hierarchical_polish joint NLP
   warm_retry: true        # collision retries start from the colliding solution
   obs_spacing: 0.5        # obstacle samples: doubled until <= 0.5 x the kept obstacles' median width apart
   cap_retry: true         # an attempt stopped at max_iter over a segment's margin is continued
-  graph_start: true       # polish the graph route instead when it beats the refined start
+  graph_start: true       # also polish the graph route when it beats the refined start; keep the better
   backtrack: 4            # a round whose attempts all fail: halvings from their points toward the warm start (0: off)
   iterate_step: 0         # ... and every k-th IPOPT iterate of those attempts, checked the same way (0: off)
 sgptools:                 # optional peer: pip install -e ".[peers]"

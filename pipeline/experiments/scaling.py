@@ -214,15 +214,17 @@ def measure_plan(scenario_dict: dict, params, route_path: str | None = None,
     acc = {name: [0.0, 0.0, 0.0] for name in ("graph", "allocation", "refinement", "polish")}
     for run in runs:
         t = run.get("timings", {})
-        # a run's stages run in this order; each window starts where the previous ended
+        # a run's stages run in this order; each window starts where the previous ended (the
+        # safeguard's graph search before the polish, polish.graph_start, belongs to no stage here)
         spans = [("graph", t.get("graph_s", 0.0)), ("allocation", t.get("allocation_s", 0.0)),
                  ("refinement", t.get("refinement_s", 0.0) + t.get("redistribution_s", 0.0)),
-                 ("polish", run.get("polish_s", 0.0))]
+                 (None, t.get("graph_start_s", 0.0)), ("polish", run.get("polish_s", 0.0))]
         cur = t0 + run["start_s"]
         for name, dur in spans:
-            rss, cpu = mem.window(cur, cur + dur)
-            a = acc[name]
-            acc[name] = [a[0] + float(dur), a[1] + float(cpu), max(a[2], float(rss))]
+            if name is not None:
+                rss, cpu = mem.window(cur, cur + dur)
+                a = acc[name]
+                acc[name] = [a[0] + float(dur), a[1] + float(cpu), max(a[2], float(rss))]
             cur += dur
     for name, (wall, cpu, rss) in acc.items():
         row.update({f"{name}_wall_s": wall, f"{name}_cpu_s": cpu, f"{name}_rss_mb": rss})

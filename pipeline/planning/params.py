@@ -328,9 +328,10 @@ class PolishParams(StrictModel):
     cap_retry: bool = True
     #: start ``hierarchical``: when a graph route of the safeguard (the graph-only route or the
     #: graph stage's own) scores a lower J than the refined start route, polish that graph route
-    #: (straight segments, junctions at its vertices) instead; if that polish fails, the refined
-    #: route goes on as without this. In dense clutter the refinement can lose to the graph
-    #: route, and a polish from the worse start rarely passes it (docs/scaling.md).
+    #: too (straight segments, junctions at its vertices) and keep the polished route of lower J;
+    #: if neither polish is accepted, the refined route goes on as without this. In dense clutter
+    #: the refinement can lose to the graph route and its polish stays above it; on open maps the
+    #: refined start can still polish better (benchmarks/tune_graph_start.md).
     graph_start: bool = True
     #: an attempt rejected by the exact checks (collision between obstacle samples, a segment over
     #: its margin, outside the domain): try the points halfway, a quarter, ... (this many

@@ -4,9 +4,11 @@ Start (``polish.start``): the plain ``hierarchical`` segments (default: graph
 stage, allocation, refinement with its retries and redistribution) or the
 ``hierarchical_coupled`` ones. With ``polish.graph_start``, a graph route of the
 safeguard (:func:`~pipeline.planning.refinement.graph_candidates`) that scores a
-lower J than the plain ``hierarchical`` start is polished instead, as straight
-segments between its vertices (in dense clutter the refinement can lose to it;
-``stages['polish']['start']`` names the start). Decision variables: every segment's interior
+lower J than the plain ``hierarchical`` start is polished too, as straight
+segments between its vertices, and the polished route of lower J is kept (in dense
+clutter the refinement can lose to the graph route, and its polish stays above it;
+on open maps the refined start's bends can still lead to the better polish;
+``stages['polish']['start']`` names the start kept, ``['starts']`` both). Decision variables: every segment's interior
 control points (a fallen-back straight segment becomes a straight spline, a
 segment longer than ``control_spacing`` lengthscales per interval is refitted
 to more control points, up to ``max_control``) and, with ``free_junctions``,
@@ -496,8 +498,9 @@ def plan_hierarchical_polish(scenario: Scenario, params: PlannerParams) -> PlanR
 
 def _plan_polish_once(scenario: Scenario, params: PlannerParams) -> PlanResult:
     """The ``hierarchical_polish`` method at one budget: the ``polish.start`` route
-    (``hierarchical_coupled`` or plain ``hierarchical`` segments), or the better graph route
-    of the safeguard (``polish.graph_start``, :func:`_graph_start`), then the joint polish."""
+    (``hierarchical_coupled`` or plain ``hierarchical`` segments), then the joint polish; with
+    ``polish.graph_start`` also from the safeguard's graph route when that scores a lower J than
+    the start (:func:`_graph_start`), keeping the polished route of lower J."""
     from_coupled = params.polish.start == "coupled"
     rounds = params.polish.redistribute_rounds
     hierarchical_refinement = params.refinement     # with hierarchical's redistribution rounds
@@ -511,14 +514,22 @@ def _plan_polish_once(scenario: Scenario, params: PlannerParams) -> PlanResult:
     cands, start = None, None
     if params.polish.graph_start and not from_coupled and params.refinement.graph_safeguard:
         cands = graph_candidates(scenario, params, stages)
+        stages.setdefault("timings", {})["graph_start_s"] = cands[1]["call_s"]
         start = _graph_start(scenario, segs, cands[0])
-    if start is None:
-        new, info = polish_segments(scenario, params, segs, u, v, anytime)
-        info["start"] = "refined"
-    else:
+    new, info = polish_segments(scenario, params, segs, u, v, anytime)
+    info["start"] = "refined"
+    if start is not None:
         anytime.record("graph_start", assemble(start[1], scenario))
-        new, info = polish_segments(scenario, params, start[1], start[2], start[3], anytime)
-        info.update(start=start[0], objective_refined=route_objective(scenario, assemble(segs, scenario)))
+        new_g, info_g = polish_segments(scenario, params, start[1], start[2], start[3], anytime)
+        info_g["start"] = start[0]
+        runs = [info, info_g]
+        j = [r["objective_after"] if ok is not None else np.inf for r, ok in ((info, new), (info_g, new_g))]
+        if j[1] < j[0]:
+            new, info = new_g, dict(info_g)
+        info.update(objective_refined=route_objective(scenario, assemble(segs, scenario)),
+                    runtime_s=sum(r["runtime_s"] for r in runs),
+                    starts=[{"start": r["start"], "accepted": r["accepted"], "objective_before": r["objective_before"],
+                             "objective_after": r["objective_after"], "runtime_s": r["runtime_s"]} for r in runs])
     stages["polish"] = info
     if new is None and not from_coupled:
         segs = _finish_redistribution(scenario, hierarchical_refinement, segs, u, v, stages, anytime)

@@ -304,11 +304,10 @@ def _retraced_start(monkeypatch):
 
 
 @pytest.mark.parametrize("graph_start", [True, False])
-def test_polish_starts_from_a_graph_route_that_beats_the_refined_one(monkeypatch, scenario, graph_start):
-    """``polish.graph_start``: a refined start worse than a graph route of the safeguard is
-    replaced by that graph route (straight segments at its vertices), which the polish then
-    improves; the full-budget graph search runs once; off, the polish starts from the refined
-    route."""
+def test_polish_also_starts_from_a_graph_route_that_beats_the_refined_one(monkeypatch, scenario, graph_start):
+    """``polish.graph_start``: with a refined start worse than a graph route of the safeguard,
+    that graph route (straight segments at its vertices) is polished too and the polished route
+    of lower J is kept; the full-budget graph search runs once; off, only the refined start."""
     import pipeline.planning.refinement as ref
 
     _retraced_start(monkeypatch)
@@ -326,16 +325,20 @@ def test_polish_starts_from_a_graph_route_that_beats_the_refined_one(monkeypatch
     pol, sel = r["stages"]["polish"], r["stages"]["selected"]
     assert r["feasible"], r["verification"]
     assert searches["n"] == 1
-    if graph_start:
-        assert pol["start"] in ("graph_full_budget", "graph_stage")
-        j_start = sel["objective_graph"] if pol["start"] == "graph_full_budget" else sel["objective_graph_stage"]
-        assert pol["objective_before"] == pytest.approx(j_start, rel=1e-12)
-        assert j_start < pol["objective_refined"]
-        assert pol["accepted"] and r["status"] == "polished"
-        assert r["objective"] < min(sel["objective_graph"], sel["objective_graph_stage"])
-        assert "graph_start" in [e[2] for e in r["stages"]["anytime"]]
-    else:
-        assert pol["start"] == "refined" and "objective_refined" not in pol
+    if not graph_start:
+        assert pol["start"] == "refined" and "starts" not in pol
+        return
+    refined, graph = pol["starts"]
+    assert refined["start"] == "refined" and graph["start"] in ("graph_full_budget", "graph_stage")
+    j_graph = sel["objective_graph"] if graph["start"] == "graph_full_budget" else sel["objective_graph_stage"]
+    assert graph["objective_before"] == pytest.approx(j_graph, rel=1e-12)
+    assert j_graph < pol["objective_refined"] == pytest.approx(refined["objective_before"], rel=1e-12)
+    assert graph["accepted"] and graph["objective_after"] < j_graph
+    kept = min((x for x in (refined, graph) if x["accepted"]), key=lambda x: x["objective_after"])
+    assert pol["start"] == kept["start"] and r["objective"] == pytest.approx(kept["objective_after"], rel=1e-12)
+    assert pol["runtime_s"] == pytest.approx(refined["runtime_s"] + graph["runtime_s"])
+    assert r["status"] == "polished" and "graph_start" in [e[2] for e in r["stages"]["anytime"]]
+    assert r["stages"]["timings"]["graph_start_s"] > 0
 
 
 def test_graph_start_keeps_a_refined_route_that_is_not_worse(scenario):
