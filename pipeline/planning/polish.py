@@ -314,8 +314,8 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
     # energy bounds and rescales on an overrun instead
     bound = avail if pc.bound == "budget" else min(e_start, avail * e_start / max(total - fixed_len, 1e-12))
     info = {"n_free_segments": len(free), "n_samples": n_real, "obstacles_kept": [len(i) for i in kept_idx],
-            "n_control": shapes, "free_junctions": len(jvars), "corridors": corridors, "obs_samples": list(n_obs), "build_s": t_build,
-            "objective_before": j_cur, "attempts": []}
+            "n_control": shapes, "free_junctions": len(jvars), "corridors": corridors, "obs_samples": list(n_obs),
+            "build_s": t_build, "objective_before": j_cur, "attempts": []}
     clearance = float(rc.clearance)
     n_junction_vars = 2 * len(jvars)
     x_start = x0v.copy()                # the warm start: the route being polished
@@ -526,7 +526,7 @@ def _plan_polish_once(scenario: Scenario, params: PlannerParams) -> PlanResult:
         j = [r["objective_after"] if ok is not None else np.inf for r, ok in ((info, new), (info_g, new_g))]
         if j[1] < j[0]:
             new, info = new_g, dict(info_g)
-        info.update(objective_refined=route_objective(scenario, assemble(segs, scenario)),
+        info.update(objective_refined=runs[0]["objective_before"],     # J of segs, the refined start
                     runtime_s=sum(r["runtime_s"] for r in runs),
                     starts=[{"start": r["start"], "accepted": r["accepted"], "objective_before": r["objective_before"],
                              "objective_after": r["objective_after"], "runtime_s": r["runtime_s"]} for r in runs])

@@ -884,7 +884,7 @@ def graph_candidates(scenario: Scenario, params: PlannerParams, stages: dict) ->
     ``stages["graph"]``, within ``graph.budget_fraction * B``), if any, and
     ``"graph_full_budget"`` (the graph-only route: the optimal path within the full budget),
     each a polyline (k, 2); ``search``: the full-budget search's status, gap, explored nodes
-    and runtime, and ``runtime_s`` of this call.
+    and runtime, and ``call_s``, the seconds of this call.
 
     With ``graph.budget_fraction == 1`` the graph stage's search was the graph-only one and
     its route is reused; otherwise the full-budget search runs with its own node limit
@@ -927,14 +927,16 @@ def best_of_graph(scenario: Scenario, params: PlannerParams, result: PlanResult,
     if not params.refinement.graph_safeguard:
         return result
     j_res = route_objective(scenario, result.path)
+    if candidates is None:
+        candidates = graph_candidates(scenario, params, result.stages)
+    cands, search = candidates
+    search = dict(search)
+    search_s = search.pop("call_s")
     t0 = time.perf_counter()
-    earlier = 0.0 if candidates is None else candidates[1]["call_s"]
-    cands, search = candidates if candidates is not None else graph_candidates(scenario, params, result.stages)
-    search = {k: val for k, val in search.items() if k != "call_s"}
     j = {k: route_objective(scenario, p) for k, p in cands.items()}
     best = min(j, key=j.get)
     timings = result.stages.setdefault("timings", {})
-    timings["safeguard_s"] = earlier + time.perf_counter() - t0
+    timings["safeguard_s"] = search_s + time.perf_counter() - t0
     sel = {"objective_refined": j_res, "objective_graph": j["graph_full_budget"],
            "objective_graph_stage": j.get("graph_stage", float("nan")), "search": search}
     if j[best] < j_res:
