@@ -28,9 +28,9 @@ import time
 
 import numpy as np
 
-from ..core.geometry import Domain
+from ..core.geometry import Circle, Domain, Polygon
 from ..core.gp import SEKernel
-from ..core.scenario import Scenario
+from ..core.scenario import LIMITS, Scenario
 from ..planning.registry import plan
 from .layouts import random_obstacles, roadmap_over_free_space
 from .synthetic import synthetic_instance
@@ -59,18 +59,22 @@ def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.n
 
 
 def obstacles_between_edges(rng: np.random.Generator, n: int, domain: Domain, a: np.ndarray, b: np.ndarray, *,
-                            scale: float, clearance: float, max_tries: int = 200) -> list:
+                            scale: float, clearance: float, max_tries: int = 200,
+                            max_polygon_vertices: int | None = None) -> list:
     """``n`` disjoint convex obstacles (the recipe's shapes scaled by ``scale``) that keep
     ``clearance`` from every roadmap edge ``a -> b`` (e, 2) and the recipe's scaled gap
     from each other. Candidates are drawn in vectorised batches and spaced on a grid hash,
     so thousands cost seconds. Fewer than ``n`` only if ``max_tries`` batches run out.
+    A polygon that would take the polygons' vertices past ``max_polygon_vertices`` (the
+    scenario schema's bound) becomes the recipe's circle of the same centre and radius, with
+    the same draws, so the instances within the bound are unchanged.
     """
     from .layouts import random_shape
 
     r_min, r_max, gap = 0.15 * scale, 0.32 * scale, 0.15 * scale
     cell = 2 * r_max + gap
     grid: dict[tuple[int, int], list[tuple[np.ndarray, float]]] = {}
-    obs = []
+    obs, n_vertices = [], 0
     lo = np.array([domain.xmin, domain.ymin]) + r_max
     hi = np.array([domain.xmax, domain.ymax]) - r_max
     for _ in range(max_tries):
@@ -90,6 +94,11 @@ def obstacles_between_edges(rng: np.random.Generator, n: int, domain: Domain, a:
             shape = random_shape(rng, ci, ri, 0.33)
             if shape is None:
                 continue
+            if isinstance(shape, Polygon) and max_polygon_vertices is not None:
+                if n_vertices + len(shape.vertices) > max_polygon_vertices:
+                    shape = Circle(center=ci, radius=float(0.75 * ri))
+                else:
+                    n_vertices += len(shape.vertices)
             obs.append(shape)
             grid.setdefault(key, []).append((ci, ri))
     return obs
@@ -120,7 +129,8 @@ def scaled_instance(seed: int, *, n_vertices: int, n_obstacles: int, n_test_poin
     if n_obstacles > 12:
         v, e = graph.vertices, graph.edges
         obstacles = obstacles_between_edges(rng, n_obstacles, domain, v[e[:, 0]], v[e[:, 1]],
-                                            scale=math.sqrt(12.0 / n_obstacles), clearance=0.02)
+                                            scale=math.sqrt(12.0 / n_obstacles), clearance=0.02,
+                                            max_polygon_vertices=LIMITS["total_polygon_vertices"])
     v = graph.vertices
     base = Scenario(name=f"scaling_{int(seed):03d}", domain=domain, obstacles=tuple(obstacles), kernel=_KERNEL,
                     test_points=v.copy(), start=v[0].copy(), goal=v[1].copy(), budget=_BUDGET,

@@ -46,6 +46,41 @@ def test_obstacles_between_edges_are_disjoint_and_clear_of_the_edges():
     assert all((o.signed_distance(pts) > 0).all() for o in obs)   # points on the edges stay free
 
 
+def test_obstacles_between_edges_keep_the_polygon_vertices_within_the_bound():
+    """Past the bound a polygon becomes a circle; below it the same draws give the same shapes."""
+    from pipeline.core.geometry import Circle, Domain, Polygon
+
+    a, b = np.array([[0.2, 0.2], [0.2, 3.0]]), np.array([[3.3, 3.3], [3.0, 0.5]])
+    kw = dict(scale=math.sqrt(12 / 300), clearance=0.02)
+    free = obstacles_between_edges(np.random.default_rng(4), 300, Domain(0, 3.5, 0, 3.5), a, b, **kw)
+    n_free = sum(len(o.vertices) for o in free if isinstance(o, Polygon))
+    cap = n_free // 2
+    capped = obstacles_between_edges(np.random.default_rng(4), 300, Domain(0, 3.5, 0, 3.5), a, b,
+                                     max_polygon_vertices=cap, **kw)
+    assert len(capped) == 300
+    assert sum(len(o.vertices) for o in capped if isinstance(o, Polygon)) <= cap
+    assert sum(isinstance(o, Circle) for o in capped) > sum(isinstance(o, Circle) for o in free)
+    for o, q in zip(free, capped):            # same centres and sizes, a circle where capped
+        if type(o) is type(q) is Polygon:
+            np.testing.assert_array_equal(o.vertices, q.vertices)
+        elif isinstance(o, Circle):
+            assert isinstance(q, Circle) and q.radius == o.radius
+    same = obstacles_between_edges(np.random.default_rng(4), 300, Domain(0, 3.5, 0, 3.5), a, b,
+                                   max_polygon_vertices=n_free, **kw)
+    assert [type(o) for o in same] == [type(o) for o in free]
+
+
+def test_scaled_instance_stays_within_the_schema_bound_at_5000_obstacles():
+    """Seed 1 drew 20,409 polygon vertices before the bound, and the scenario was refused."""
+    from pipeline.core.geometry import Polygon
+    from pipeline.core.scenario import LIMITS, scenario_from_dict, scenario_to_dict
+
+    sc = scaled_instance(1, **{**BASE, "n_obstacles": 5000})
+    assert len(sc.obstacles) == 5000
+    assert sum(len(o.vertices) for o in sc.obstacles if isinstance(o, Polygon)) <= LIMITS["total_polygon_vertices"]
+    assert len(scenario_from_dict(scenario_to_dict(sc)).obstacles) == 5000
+
+
 def test_fit_exponent_recovers_a_power_law_with_its_interval():
     rng = np.random.default_rng(1)
     n = np.repeat([10, 30, 100, 300, 1000], 3)
