@@ -245,7 +245,7 @@ benchmark_scaling:        # cost of each hierarchical stage against one size var
     obstacles: [12, 100, 300, 1000, 2000, 5000]
     test_points: [35, 100, 300, 1000, 2000]
     measurements: [60, 120, 250, 500, 1000]
-  n_seeds: 1
+  n_seeds: 3              # seeds per size: each row a median of 3 maps, each exponent fitted to all
   seed: 0
   n_jobs: 2
   backend: processes      # processes | dask (scheduler: a dask.distributed address; null: a local cluster)

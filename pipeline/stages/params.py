@@ -346,8 +346,9 @@ class BenchmarkScalingParams(ClusterStageParams, PlannerStageParams):
     full_sizes: dict[ScalingAxis, list[Annotated[Int, Field(ge=2, le=10_000)]]] = {
         "vertices": [11, 25, 50, 100, 150, 200], "obstacles": [12, 100, 300, 1000, 2000, 5000],
         "test_points": [35, 100, 300, 1000, 2000], "measurements": [60, 120, 250, 500, 1000]}
-    #: seeds per size (instances scaling_..._s<seed>, seeds seed, seed + 1, ...).
-    n_seeds: Int = Field(1, ge=1, le=100)
+    #: seeds per size (instances scaling_..._s<seed>, seeds seed, seed + 1, ...): a few per point,
+    #: so that each size's median and each fitted exponent rest on more than one map.
+    n_seeds: Int = Field(3, ge=1, le=100)
     seed: Int = Field(0, ge=0)
     out_dir: str = "data/processed/scaling"
     report_dir: str = "reports/scaling"
