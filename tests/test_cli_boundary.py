@@ -190,6 +190,32 @@ def test_device_output_refused(tmp_path, scen_file, capsys):
     assert "not a regular file" in _one_error(capsys)
 
 
+def test_plan_and_export_write_through_a_symlink_out(tmp_path, scenario_dict, capsys):
+    # before: exit 0, the link became a regular file and its target was left as it was
+    # (`plan --out /dev/stdout` replaced the system link)
+    scen = _geo_scenario(tmp_path, scenario_dict)
+    (tmp_path / "real").mkdir()
+    for name in ("r.json", "r.gpx"):
+        (tmp_path / "real" / name).write_text("old")
+        (tmp_path / name).symlink_to(tmp_path / "real" / name)
+    assert _plan(scen, tmp_path / "r.json") == 0
+    assert main(["export", "--scenario", str(scen), "--route", str(tmp_path / "r.json"),
+                 "--out", str(tmp_path / "r.gpx")]) == 0
+    for name in ("r.json", "r.gpx"):
+        assert (tmp_path / name).is_symlink() and (tmp_path / "real" / name).read_text() != "old"
+    assert json.loads((tmp_path / "real" / "r.json").read_text())["feasible"] is True
+    assert sorted(p.name for p in (tmp_path / "real").iterdir()) == ["r.gpx", "r.json"]
+    fifo = tmp_path / "pipe"
+    import os
+
+    os.mkfifo(fifo)
+    (tmp_path / "p.json").symlink_to(fifo)
+    capsys.readouterr()
+    assert _plan(scen, tmp_path / "p.json") == 1
+    err = _one_error(capsys)
+    assert "--out exists and is a FIFO" in err and "p.json" in err and (tmp_path / "p.json").is_symlink()
+
+
 def test_sigterm_is_an_interrupt_exit_130_and_no_output(tmp_path, scen_file):
     import signal
     import time

@@ -102,8 +102,13 @@ def umask_mode() -> int:
     return 0o666 & ~old
 
 
-def _refuse_special(path: Path) -> None:
-    """A device, FIFO or socket is never replaced by a regular file (``--out /dev/full``)."""
+def _refuse_special(path: Path, what: str = "output path") -> None:
+    """A device, FIFO or socket is never replaced by a regular file (``--out /dev/full``).
+
+    ``os.stat`` follows symlinks, so a link to one (``/dev/stdout`` when stdout
+    is a pipe or a terminal) is refused the same way; ``what`` names the path
+    in the message (the option, at the command line).
+    """
     import stat as _stat
 
     try:
@@ -111,7 +116,28 @@ def _refuse_special(path: Path) -> None:
     except OSError:
         return
     if not _stat.S_ISREG(mode) and not _stat.S_ISDIR(mode):
-        raise FileExistsError(errno.EEXIST, "output path exists and is not a regular file", str(path))
+        raise FileExistsError(errno.EEXIST, f"{what} exists and is {_kind(mode)}, not a regular file "
+                                            f"(it is never replaced)", str(path))
+
+
+def _write_target(path: Path, what: str = "output path") -> Path:
+    """The file an output at ``path`` is written to: ``path`` itself, or the target of the symlink ``path``.
+
+    A symlink is written through (the temporary file goes beside its target and
+    is renamed onto it), so the link stays a link. Its target must be a regular
+    file or a new name in an existing directory; a dangling link whose
+    directory is missing and a symlink loop are refused (:class:`OSError`
+    naming ``path``).
+    """
+    if not path.is_symlink():
+        return path
+    target = Path(os.path.realpath(path))
+    if target.is_symlink():                  # realpath stops at a loop
+        raise OSError(errno.ELOOP, f"{what} is a symlink loop", str(path))
+    if not target.exists() and not target.parent.is_dir():
+        raise FileNotFoundError(errno.ENOENT, f"{what} is a symlink to {target}, whose directory does not exist "
+                                              f"(a symlink is written through to its target)", str(path))
+    return target
 
 
 @contextmanager
@@ -120,14 +146,18 @@ def atomic_path(path: str | Path):
 
     On an exception the temporary file is removed, so no half-written output
     is ever left where a reader expects a finished one; after SIGINT / SIGTERM
-    (:mod:`pipeline.core.interrupts`) nothing is renamed into place.
+    (:mod:`pipeline.core.interrupts`) nothing is renamed into place. A symlink
+    ``path`` is written through to its target (:func:`_write_target`): the
+    rename replaces the target, never the link.
     """
     path = Path(path)
     if path.is_dir():
         raise IsADirectoryError(errno.EISDIR, "output path is a directory", str(path))
     _refuse_special(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix or ".tmp", dir=path.parent)
+    target = _write_target(path)
+    if target == path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix or ".tmp", dir=target.parent)
     os.close(fd)
     interrupts.track_temp(tmp)          # removed by the interrupt relay if the process must exit at once
     try:
@@ -135,7 +165,7 @@ def atomic_path(path: str | Path):
         interrupts.check()              # nothing is renamed into place after SIGINT / SIGTERM
         if os.path.exists(tmp):
             os.chmod(tmp, umask_mode())
-        os.replace(tmp, path)
+        os.replace(tmp, target)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
@@ -216,7 +246,8 @@ def check_output_path(out: str | Path, inputs=(), flag: str = "--out") -> None:
 
     Raises :class:`IsADirectoryError`, :class:`PermissionError` or
     :class:`FileExistsError` (OS errors: exit code 1 at the command line)
-    naming the path. ``inputs`` may hold glob patterns.
+    naming the path. ``inputs`` may hold glob patterns. A symlink ``out`` is
+    checked as the file it will be written through to (:func:`_write_target`).
     """
     import glob as _glob
 
@@ -225,7 +256,7 @@ def check_output_path(out: str | Path, inputs=(), flag: str = "--out") -> None:
     out = Path(out)
     if out.is_dir():
         raise IsADirectoryError(errno.EISDIR, f"{flag} is a directory", str(out))
-    _refuse_special(out)
+    _refuse_special(out, flag)
     for i in inputs:
         cands = [Path(h) for h in _glob.glob(str(i))] if _glob.has_magic(str(i)) else [Path(i)]
         for c in cands:
@@ -237,6 +268,7 @@ def check_output_path(out: str | Path, inputs=(), flag: str = "--out") -> None:
         parent = out.resolve().parent
     except RuntimeError:                     # a symlink loop (Python < 3.13)
         raise OSError(errno.ELOOP, f"{flag} is a symlink loop", str(out)) from None
+    _write_target(out, flag)
     while not parent.exists():
         parent = parent.parent
     if not parent.is_dir():

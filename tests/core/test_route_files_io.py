@@ -114,3 +114,39 @@ def test_special_files_never_replaced(tmp_path):
     assert stat.S_ISFIFO(os.stat(fifo).st_mode)
     with pytest.raises(FileNotFoundError, match="is empty"):
         check_output_path("", [])
+
+
+def test_a_symlink_output_is_written_through_and_stays_a_link(tmp_path):
+    # before: the rename replaced the link itself with a regular file and left its target as it was
+    target, link = tmp_path / "target.json", tmp_path / "link.json"
+    target.write_text("old")
+    link.symlink_to(target.name)                       # a relative link, as `ln -s target.json link.json`
+    check_output_path(link, [])
+    write_json(link, {"a": 1})
+    assert link.is_symlink() and os.readlink(link) == "target.json"
+    assert json.loads(target.read_text()) == {"a": 1}
+    (tmp_path / "sub").mkdir()
+    dangling = tmp_path / "new.txt"
+    dangling.symlink_to(tmp_path / "sub" / "t.txt")    # a link to a new name in an existing directory
+    atomic_write_text(dangling, "x")
+    assert dangling.is_symlink() and (tmp_path / "sub" / "t.txt").read_text() == "x"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.json", "new.txt", "sub", "target.json"]
+    assert [p.name for p in (tmp_path / "sub").iterdir()] == ["t.txt"]
+
+
+def test_a_symlink_to_a_fifo_or_into_a_missing_directory_is_refused(tmp_path):
+    fifo, link = tmp_path / "pipe", tmp_path / "l.json"
+    os.mkfifo(fifo)
+    link.symlink_to(fifo)                              # as /dev/stdout -> /proc/self/fd/1 -> a pipe
+    with pytest.raises(FileExistsError, match="--out exists and is a FIFO .*, not a regular file"):
+        check_output_path(link, [])
+    with pytest.raises(FileExistsError, match="not a regular file"):
+        write_json(link, {})
+    assert link.is_symlink() and stat.S_ISFIFO(os.stat(fifo).st_mode)
+    far = tmp_path / "far.json"
+    far.symlink_to(tmp_path / "missing" / "t.json")
+    with pytest.raises(FileNotFoundError, match="--out is a symlink to .*missing/t.json, whose directory does not exist"):
+        check_output_path(far, [])
+    with pytest.raises(FileNotFoundError, match="whose directory does not exist"):
+        write_json(far, {})
+    assert far.is_symlink() and not (tmp_path / "missing").exists()
