@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from contextlib import contextmanager
 
 __all__ = ["main", "EPILOG"]
 
@@ -38,6 +39,17 @@ def _check_output(out: str, inputs: list, flag: str = "--out") -> None:
     from .core.io import check_output_path
 
     check_output_path(out, [i for i in inputs if i], flag)
+
+
+@contextmanager
+def _writing(flag: str = "--out"):
+    """An output that cannot be written is named with its option: ``cannot write --out (reason): PATH``."""
+    from .core.io import OutputWriteError
+
+    try:
+        yield
+    except OutputWriteError as exc:
+        raise OutputWriteError(exc.errno, exc.reason, exc.filename, flag) from None
 
 
 def _emit(text: str) -> None:
@@ -73,7 +85,8 @@ def _cmd_plan(args) -> int:
         route = plan(scenario, args.method, params)
     except PlanningError as exc:        # an unanswerable problem: name the file it came from
         raise PlanningError(f"scenario file {args.scenario}, method {args.method!r}: {exc}") from None
-    write_route(args.out, route)
+    with _writing():
+        write_route(args.out, route)
     summary = {k: route[k] for k in ("method", "objective", "length", "budget", "runtime_s", "feasible", "status")}
     _emit(json.dumps(summary))
     if not route["feasible"]:
@@ -111,7 +124,8 @@ def _cmd_export(args) -> int:
               f"({', '.join(verified.violations)}); not exported (--allow-infeasible exports it "
               f"with the verdict in its properties)", file=sys.stderr)
         return EXIT_INFEASIBLE
-    write_export(verified, settings, fmt, args.out)
+    with _writing():
+        write_export(verified, settings, fmt, args.out)
     if not verified.ok:
         print(f"exported an infeasible route: {', '.join(verified.violations)}", file=sys.stderr)
         return EXIT_INFEASIBLE
@@ -122,7 +136,8 @@ def _cmd_ingest(args) -> int:
     from .arctic.ingest import ingest_command
 
     _check_output(args.out, [args.input])
-    ingest_command(args.input, variable=args.variable, date=args.date, out=args.out)
+    with _writing():
+        ingest_command(args.input, variable=args.variable, date=args.date, out=args.out)
     return EXIT_OK
 
 

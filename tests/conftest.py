@@ -43,6 +43,34 @@ def rng():
     return np.random.default_rng(12345)
 
 
+@pytest.fixture
+def uncreatable_dir(tmp_path, monkeypatch):
+    """A directory in which no file can be created while ``os.access`` says one can (as ``/proc`` for root).
+
+    Immutable (``chattr +i``, which stops root too) when run as root, else mode 0500;
+    ``os.access`` is patched to say yes, so only an actual create finds out.
+    """
+    import os
+    import shutil
+    import subprocess
+
+    d = tmp_path / "locked"
+    d.mkdir()
+    root = os.geteuid() == 0
+    if root:
+        if not shutil.which("chattr") or subprocess.run(["chattr", "+i", str(d)], capture_output=True).returncode:
+            pytest.skip("running as root without chattr +i: no directory refuses a new file")
+    else:
+        d.chmod(0o500)
+    monkeypatch.setattr(os, "access", lambda *a, **k: True)
+    try:
+        yield d
+    finally:
+        if root:
+            subprocess.run(["chattr", "-i", str(d)], check=True)
+        else:
+            d.chmod(0o700)
+
 # --------------------------------------------------------------------------- a tiny Arctic-like project
 
 EPSG3413 = "+proj=stere +lat_0=90 +lat_ts=70 +lon_0=-45 +x_0=0 +y_0=0 +datum=WGS84 +units=m +no_defs +type=crs"

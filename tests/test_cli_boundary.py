@@ -216,6 +216,31 @@ def test_plan_and_export_write_through_a_symlink_out(tmp_path, scenario_dict, ca
     assert "--out exists and is a FIFO" in err and "p.json" in err and (tmp_path / "p.json").is_symlink()
 
 
+def test_an_uncreatable_out_directory_is_refused_before_planning(scen_file, capsys, monkeypatch, uncreatable_dir):
+    # before: the check passed, the route was planned and the write failed naming the temporary file
+    import pipeline.planning.registry as reg
+
+    monkeypatch.setattr(reg, "plan", lambda *a: pytest.fail("planned before probing --out"))
+    out = uncreatable_dir / "r.json"
+    assert _plan(scen_file, out) == 1
+    err = _one_error(capsys)
+    assert err.startswith("error: --out: no file can be created in") and err.endswith(f": {out}")
+
+
+def test_a_write_that_fails_names_out_and_the_users_path(tmp_path, scen_file):
+    # a file-size limit (root cannot write past it either) makes the route's write fail after planning;
+    # before: "error: File too large", naming neither the option nor the file
+    import resource
+
+    out = tmp_path / "r.json"
+    proc = subprocess.run([sys.executable, "-m", "pipeline", "plan", "--scenario", str(scen_file), "--method",
+                           "graph", "--out", str(out)], capture_output=True, text=True,
+                          preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (200, resource.RLIM_INFINITY)))
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert proc.stderr.strip() == f"error: cannot write --out (File too large): {out}"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
+
+
 def test_sigterm_is_an_interrupt_exit_130_and_no_output(tmp_path, scen_file):
     import signal
     import time

@@ -21,7 +21,7 @@ from .errors import PipelineError
 
 __all__ = ["atomic_write_text", "atomic_path", "write_json", "read_json", "write_netcdf", "umask_mode",
            "check_output_path", "InputFileError", "check_input_file", "read_input_bytes", "strict_json",
-           "MAX_TEXT_BYTES", "check_output_dir"]
+           "MAX_TEXT_BYTES", "check_output_dir", "OutputWriteError"]
 
 #: Largest text input (scenario / params YAML, route / land JSON) read, in bytes: parsing
 #: a file of this size takes seconds (docs/validation.md, "Bounds").
@@ -30,6 +30,18 @@ MAX_TEXT_BYTES = 64 * 2**20
 
 class InputFileError(PipelineError, ValueError):
     """An input path that is missing, not a regular file, unreadable or too large."""
+
+
+class OutputWriteError(OSError):
+    """An output that could not be written, named by the caller's path (never the temporary file's).
+
+    ``reason`` is the operating system's (``No space left on device``); the
+    command line restates the error with its option (``cannot write --out (...)``).
+    """
+
+    def __init__(self, errno_: int | None, reason: str, path: str | Path, what: str = "the output"):
+        super().__init__(errno_, f"cannot write {what} ({reason})", str(path))
+        self.reason = reason
 
 
 def _kind(mode: int) -> str:
@@ -140,6 +152,23 @@ def _write_target(path: Path, what: str = "output path") -> Path:
     return target
 
 
+def _temp_affixes(target: Path) -> tuple[str, str]:
+    """Prefix and suffix of the temporary file beside ``target``.
+
+    The suffix is the target's (a writer may pick its format from it); the
+    prefix keeps at most 64 characters of the name, so the temporary name stays
+    within the 255 bytes a file name may have even when the target's is long.
+    """
+    suffix = target.suffix if 0 < len(target.suffix) <= 32 else ".tmp"
+    return f".{target.name[:64]}.", suffix
+
+
+def _about_temp(exc: OSError, tmp: str) -> bool:
+    """``exc`` names the temporary file ``tmp`` (or no file at all: a failed ``write``)."""
+    names = [os.fsdecode(n) for n in (exc.filename, exc.filename2) if n is not None]
+    return not names or tmp in names
+
+
 @contextmanager
 def atomic_path(path: str | Path):
     """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
@@ -148,16 +177,22 @@ def atomic_path(path: str | Path):
     is ever left where a reader expects a finished one; after SIGINT / SIGTERM
     (:mod:`pipeline.core.interrupts`) nothing is renamed into place. A symlink
     ``path`` is written through to its target (:func:`_write_target`): the
-    rename replaces the target, never the link.
+    rename replaces the target, never the link. An OS error on the temporary
+    file (it cannot be created, a full disk, the rename) becomes an
+    :class:`OutputWriteError` naming ``path``.
     """
     path = Path(path)
     if path.is_dir():
         raise IsADirectoryError(errno.EISDIR, "output path is a directory", str(path))
     _refuse_special(path)
     target = _write_target(path)
-    if target == path:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix or ".tmp", dir=target.parent)
+    prefix, suffix = _temp_affixes(target)
+    try:
+        if target == path:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=suffix, dir=target.parent)
+    except OSError as exc:
+        raise OutputWriteError(exc.errno, exc.strerror or str(exc), path) from None
     os.close(fd)
     interrupts.track_temp(tmp)          # removed by the interrupt relay if the process must exit at once
     try:
@@ -166,9 +201,11 @@ def atomic_path(path: str | Path):
         if os.path.exists(tmp):
             os.chmod(tmp, umask_mode())
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError) and not isinstance(exc, OutputWriteError) and _about_temp(exc, tmp):
+            raise OutputWriteError(exc.errno, exc.strerror or str(exc), path) from None
         raise
     finally:
         interrupts.untrack_temp(tmp)
@@ -268,13 +305,30 @@ def check_output_path(out: str | Path, inputs=(), flag: str = "--out") -> None:
         parent = out.resolve().parent
     except RuntimeError:                     # a symlink loop (Python < 3.13)
         raise OSError(errno.ELOOP, f"{flag} is a symlink loop", str(out)) from None
-    _write_target(out, flag)
+    target = _write_target(out, flag)
     while not parent.exists():
         parent = parent.parent
     if not parent.is_dir():
         raise NotADirectoryError(errno.ENOTDIR, f"{flag} lies below a file, not a directory", str(parent))
     if not os.access(parent, os.W_OK | os.X_OK):
         raise PermissionError(errno.EACCES, f"cannot create {flag} in this directory", str(parent))
+    _probe_create(parent, target, out, flag)
+
+
+def _probe_create(d: Path, target: Path, out: Path, flag: str) -> None:
+    """Create and remove, in the existing directory ``d``, a file named as the write's temporary file will be.
+
+    ``os.access`` can say yes where no file can be created (``/proc``, a
+    read-only or immutable directory for root), so the write itself is tried.
+    """
+    prefix, suffix = _temp_affixes(target)
+    try:
+        fd, probe = tempfile.mkstemp(prefix=prefix, suffix=suffix, dir=d)
+    except OSError as exc:
+        raise OSError(exc.errno, f"{flag}: no file can be created in {d} ({exc.strerror or exc}); "
+                                 f"the output's directory must be creatable and writable", str(out)) from None
+    os.close(fd)
+    os.unlink(probe)
 
 
 def check_output_dir(d: str | Path, flag: str = "--out-dir") -> None:

@@ -150,3 +150,29 @@ def test_a_symlink_to_a_fifo_or_into_a_missing_directory_is_refused(tmp_path):
     with pytest.raises(FileNotFoundError, match="whose directory does not exist"):
         write_json(far, {})
     assert far.is_symlink() and not (tmp_path / "missing").exists()
+
+
+def test_out_directory_probed_by_creating_a_file(uncreatable_dir):
+    # before: os.access said yes, the check passed and the write failed after the work
+    out = uncreatable_dir / "r.json"
+    with pytest.raises(OSError, match=r"--out: no file can be created in .*locked .*must be creatable and writable") as exc:
+        check_output_path(out, [])
+    assert exc.value.filename == str(out)
+    assert list(uncreatable_dir.iterdir()) == []
+
+
+def test_a_failed_write_names_the_output_not_its_temporary_file(uncreatable_dir):
+    # before: "Permission denied: .../locked/.r.json.k2j3h4.json" (the temporary file's name)
+    out = uncreatable_dir / "r.json"
+    with pytest.raises(OSError) as exc:
+        write_json(out, {"a": 1})
+    assert exc.value.filename == str(out) and "cannot write the output" in str(exc.value)
+
+
+def test_a_long_output_name_is_written(tmp_path):
+    # before: the temporary name (".<name>.<random><suffix>") passed the 255-byte limit of a file
+    # name, so a valid 255-byte --out failed after the work: "File name too long: .../.aaaa...json"
+    out = tmp_path / ("a" * 250 + ".json")
+    check_output_path(out, [])
+    write_json(out, {"a": 1})
+    assert json.loads(out.read_text()) == {"a": 1} and list(tmp_path.iterdir()) == [out]
