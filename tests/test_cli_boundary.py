@@ -185,6 +185,20 @@ def test_export_allow_infeasible_odd_routes(tmp_path, scenario_dict, capsys, cha
         assert code == 3 and json.loads(g.read_text())["features"][0]["properties"]["feasible"] is False
 
 
+def test_export_with_a_tiny_speed_names_the_params_key(tmp_path, scenario_dict, capsys):
+    # before: "error: numerical error: OverflowError: date value out of range (check kernel and
+    # coordinate magnitudes)" after the verification
+    scen = _geo_scenario(tmp_path, scenario_dict)
+    r, params = tmp_path / "r.json", tmp_path / "p.yaml"
+    assert _plan(scen, r) == 0
+    params.write_text("vessel: {speed_knots: 1.0e-9}\n")
+    capsys.readouterr()
+    assert main(["export", "--scenario", str(scen), "--route", str(r), "--params", str(params),
+                 "--out", str(tmp_path / "r.rtz")]) == 1
+    assert _one_error(capsys) == f"error: {params}: vessel.speed_knots must be >= 0.5; got 1e-09"
+    assert not (tmp_path / "r.rtz").exists()
+
+
 def test_device_output_refused(tmp_path, scen_file, capsys):
     assert _plan(scen_file, "/dev/null") == 1
     assert "not a regular file" in _one_error(capsys)

@@ -463,6 +463,16 @@ def test_a_departure_beyond_representable_etas_is_a_params_error():
     assert params_from_dict({"arctic_plan": {"departure": "2027-07-01T06:00:00Z"}})
 
 
+def test_a_speed_below_a_ship_under_way_is_a_params_error():
+    # before: 1e-9 kn passed (> 0) and export failed with "numerical error: OverflowError: date value
+    # out of range (check kernel and coordinate magnitudes)"
+    from pipeline.stages.params import ParamsError, params_from_dict
+
+    with pytest.raises(ParamsError, match=r"p.yaml: vessel.speed_knots must be >= 0.5; got 1e-09"):
+        params_from_dict({"vessel": {"speed_knots": 1.0e-9}}, "p.yaml")
+    assert params_from_dict({"vessel": {"speed_knots": 0.5}}).vessel.speed_knots == 0.5
+
+
 def test_a_route_json_nested_too_deeply_names_the_file(tmp_path):
     p = tmp_path / "deep.json"
     p.write_text("[" * 100000 + "]" * 100000)

@@ -366,8 +366,10 @@ class VesselParams(StrictModel):
     ice_class: Optional[IceClass] = None
     #: safety buffer around no-go ice (km).
     buffer_km: Float = Field(10.0, ge=0, le=500)
-    #: cruising speed (knots) for the cruise plan's ETAs.
-    speed_knots: Float = Field(12.0, gt=0, le=40)
+    #: cruising speed (knots) for the cruise plan's ETAs; at least 0.5 kn, a research ship under way
+    #: (slower, she is on station or drifting, not steaming a route; a speed near 0 would put the
+    #: ETAs past any calendar date).
+    speed_knots: Float = Field(12.0, ge=0.5, le=40)
     #: the ship's name, written into the route files (RTZ ``vesselName``, GPX and KML names).
     name: str = "Research vessel"
     #: cross-track limits of every route leg (nautical miles; RTZ ``portsideXTD``/``starboardXTD``,

@@ -57,6 +57,15 @@ def test_cruise_plan_stations_eta_and_distance(plan, route_and_scenario):
         cruise_plan(route, settings())
 
 
+@pytest.mark.parametrize("speed,departure", [(1e-9, "2024-08-20T06:00:00Z"), (10.0, "9999-12-31T23:00:00Z")])
+def test_a_schedule_past_the_calendar_names_departure_and_speed(route_and_scenario, speed, departure):
+    # before: "OverflowError: date value out of range", which the command line blamed on the kernel
+    s = CruiseSettings.make(speed, departure, "x", 0.5, 0.5)
+    with pytest.raises(RouteError, match=r"schedule ends after the year 9999: .* kn \(vessel.speed_knots\) "
+                                         r".* from arctic_plan.departure"):
+        cruise_plan(verify_for_export(*route_and_scenario), s)
+
+
 def test_gpx_schema_valid_opencpn_extensions_gpxpy_and_gdal(plan, tmp_path):
     gpxpy = pytest.importorskip("gpxpy")
     text = render(plan, "gpx")

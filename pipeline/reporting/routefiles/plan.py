@@ -154,6 +154,22 @@ def _posterior_sd(scenario, pts: np.ndarray) -> np.ndarray:
     return np.sqrt(var)
 
 
+def _etas(nm: np.ndarray, settings: CruiseSettings) -> list[datetime]:
+    """The ETA (whole seconds, UTC) at each cumulative distance ``nm`` at the ship's constant speed.
+
+    :class:`~pipeline.core.routes.RouteError` naming the departure and speed when the
+    schedule runs past the last date a :class:`~datetime.datetime` holds (the year 9999).
+    """
+    hours = nm / settings.speed_knots
+    t0 = settings.departure
+    try:
+        return [t0 + timedelta(seconds=round(3600.0 * h)) for h in hours]
+    except OverflowError:
+        raise RouteError(f"the schedule ends after the year 9999: {float(nm[-1]):.1f} NM at "
+                         f"{settings.speed_knots:g} kn (vessel.speed_knots) take {float(hours[-1]):.4g} h from "
+                         f"arctic_plan.departure {iso_utc(t0)}; choose an earlier departure or a higher speed") from None
+
+
 def cruise_plan(verified: VerifiedRoute, settings: CruiseSettings) -> CruisePlan:
     """The cruise plan of a verified route (see the module docstring)."""
     if not isinstance(verified, VerifiedRoute):
@@ -167,9 +183,7 @@ def cruise_plan(verified: VerifiedRoute, settings: CruiseSettings) -> CruisePlan
     pts, st_idx = dense_track(verified.path, verified.n_stations, 0.25 * tol / sc.scale)
     track = lonlat(pts)
     nm = geodesic_nm(track)
-    hours = nm / settings.speed_knots
-    t0 = settings.departure
-    eta = [t0 + timedelta(seconds=round(3600.0 * h)) for h in hours]
+    eta = _etas(nm, settings)
     sd = _posterior_sd(sc, pts[st_idx])
     width = max(3, len(str(len(st_idx))))
     stations = tuple(Station(id=f"S{i + 1:0{width}d}", index=i, lat=float(track[j, 1]), lon=float(track[j, 0]),
