@@ -117,6 +117,25 @@ def test_kml_reads_back(plan, tmp_path):
     assert info["features"] == len(plan.stations) and "posterior_sd" in list(info["fields"])
 
 
+def test_kml_names_the_vessel_like_the_gpx(route_and_scenario):
+    # before: vessel.name was in every GPX station description and nowhere in the KML
+    name = "RV <Polar> & 'Co'"
+    plan = cruise_plan(verify_for_export(*route_and_scenario), settings(name=name))
+    text = render(plan, "kml")
+    assert "RV &lt;Polar&gt; &amp; 'Co'" in text and name not in text        # XML-escaped, as in the GPX
+    root = ET.fromstring(text.encode("utf-8"))
+    ns = {"k": "http://www.opengis.net/kml/2.2"}
+    assert root.find("k:Document/k:description", ns).text.startswith(f"{name}: verified against scenario")
+    marks = [m for m in root.iter("{http://www.opengis.net/kml/2.2}Placemark") if m.find("k:Point", ns) is not None]
+    assert len(marks) == len(plan.stations)
+    for m, st in zip(marks, plan.stations):
+        assert m.find("k:description", ns).text.startswith(f"station {st.id} ({name}), ETA ")
+    gpx = ET.fromstring(render(plan, "gpx").encode("utf-8"))
+    wpt = gpx.findall("{http://www.topografix.com/GPX/1/1}wpt")
+    assert len(wpt) == len(marks) and all(f"({name})" in w.find("{http://www.topografix.com/GPX/1/1}desc").text
+                                          for w in wpt)
+
+
 def _strict(text):
     def refuse(c):
         raise ValueError(f"non-standard JSON constant {c}")

@@ -3,9 +3,11 @@
 A document named after the route holds a folder ``route`` with the track as
 one ``LineString`` (sampled densely, so Google Earth's great-circle segments
 follow the ship's track), its description the verifier's verdict and the
-certified numbers; and a folder ``stations`` with one point placemark per
-station: name ``S001``..., a ``TimeStamp`` at its ETA (Google Earth's time
-slider), a description and ``ExtendedData`` fields ``station``, ``eta_utc``,
+certified numbers (the document's description too, after the vessel's name);
+and a folder ``stations`` with one point placemark per station: name
+``S001``..., a ``TimeStamp`` at its ETA (Google Earth's time slider), a
+description naming the station and the vessel (as the GPX waypoints do) and
+``ExtendedData`` fields ``station``, ``eta_utc``,
 ``nm_from_start`` and ``posterior_sd`` (the GP posterior standard deviation
 of the field at the station given all the route's measurements, in the
 field's units).
@@ -21,8 +23,9 @@ def cruise_kml(plan: CruisePlan) -> str:
     """KML text of ``plan`` (module docstring)."""
     import simplekml
 
+    vessel = plan.settings.vessel_name
     kml = simplekml.Kml(name=plan.name)
-    kml.document.description = summary(plan)
+    kml.document.description = f"{vessel}: {summary(plan)}"
     line = kml.newfolder(name="route").newlinestring(name=plan.name, description=summary(plan),
                                                      coords=[(float(lo), float(la)) for lo, la in plan.track_lonlat])
     line.tessellate = 1
@@ -32,8 +35,8 @@ def cruise_kml(plan: CruisePlan) -> str:
     for st in plan.stations:
         pt = folder.newpoint(name=st.id, coords=[(st.lon, st.lat)])
         pt.timestamp.when = iso_utc(st.eta)
-        pt.description = (f"ETA {iso_utc(st.eta)}; {st.nm:.2f} NM from the start; posterior sd "
-                          f"{st.posterior_sd:.4g} (prior {plan.prior_sd:.4g})")
+        pt.description = (f"station {st.id} ({vessel}), ETA {iso_utc(st.eta)}; {st.nm:.2f} NM from the start; "
+                          f"posterior sd {st.posterior_sd:.4g} (prior {plan.prior_sd:.4g})")
         for key, value, label in (("station", st.id, "Station"), ("eta_utc", iso_utc(st.eta), "ETA (UTC)"),
                                   ("nm_from_start", f"{st.nm:.3f}", "Distance from start (NM)"),
                                   ("posterior_sd", f"{st.posterior_sd:.6g}", "Posterior standard deviation")):
