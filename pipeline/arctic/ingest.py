@@ -106,6 +106,10 @@ class IngestError(PipelineError, ValueError):
     """Bad sea-ice input: missing file, unknown variable or layout, absent date, all masked."""
 
 
+class DateSpecError(IngestError):
+    """A bad date selection: malformed, a day that does not exist, or a date not in the file."""
+
+
 def resolve_inputs(spec: str | os.PathLike | Sequence, data_dir: str | os.PathLike | None = None) -> list[Path]:
     """Expand an input spec (path, glob or list of them) to existing files, sorted.
 
@@ -520,23 +524,57 @@ def check_region(lat: np.ndarray, lon: np.ndarray, valid: np.ndarray, region, so
 
 _DAY = re.compile(r"^(\d{4})-(\d{2})-(\d{2})$")
 _MONTH = re.compile(r"^(\d{4})-(\d{2})$")
+_MONTH_DAYS = (31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31)
 
 
-def _day_key(text: str) -> int:
+def _days_in_month(year: int, month: int, calendar: str = "standard") -> int:
+    """Number of days of ``month`` in ``year`` under a CF ``calendar``.
+
+    ``360_day`` has 30 every month, ``noleap`` / ``365_day`` and ``all_leap`` /
+    ``366_day`` never / always have a 29 February, ``julian`` (and ``standard`` /
+    ``gregorian`` before 1583) a leap year every fourth year, the others the
+    Gregorian rule.
+    """
+    cal = str(calendar).lower()
+    if cal == "360_day":
+        return 30
+    if month != 2:
+        return _MONTH_DAYS[month - 1]
+    if cal in ("noleap", "365_day"):
+        return 28
+    if cal in ("all_leap", "366_day"):
+        return 29
+    julian = cal == "julian" or (cal in ("standard", "gregorian") and year < 1583)
+    leap = year % 4 == 0 if julian else (year % 4 == 0 and (year % 100 != 0 or year % 400 == 0))
+    return 29 if leap else 28
+
+
+def _day_key(text: str, calendar: str | None = None, source: str = "the input") -> int:
+    """YYYYMMDD key of the day ``text`` (``YYYY-MM-DD``); the day must exist in ``calendar``,
+    the one of ``source`` (None: any day 1-31, since model calendars differ)."""
     m = _DAY.match(text.strip())
     if not m:
-        raise IngestError(f"date {text!r} is not YYYY-MM-DD")
+        raise DateSpecError(f"date {text!r} is not YYYY-MM-DD")
     y, mo, d = map(int, m.groups())
-    if not (1 <= mo <= 12 and 1 <= d <= 31):   # model calendars (360/365-day) differ; no stricter check
-        raise IngestError(f"date {text!r} is not a valid date")
+    if not 1 <= mo <= 12:
+        raise DateSpecError(f"date {text!r} is not a valid date: the month must lie in 1..12")
+    if calendar is None and not 1 <= d <= 31:
+        raise DateSpecError(f"date {text!r} is not a valid date: the day must lie in 1..31")
+    if calendar is not None and not 1 <= d <= _days_in_month(y, mo, calendar):
+        raise DateSpecError(f"date {text!r} does not exist in the {calendar!r} calendar of {source} "
+                            f"({y:04d}-{mo:02d} has days 1..{_days_in_month(y, mo, calendar)})")
     return y * 10000 + mo * 100 + d
 
 
-def parse_date_spec(spec: Any) -> tuple[int, int, str] | None:
+def parse_date_spec(spec: Any, calendar: str | None = None,
+                    source: str = "the input") -> tuple[int, int, str] | None:
     """Parse a date selection into an inclusive ``(lo, hi, label)`` of YYYYMMDD keys.
 
     Accepts ``None`` (no selection), ``"YYYY-MM-DD"``, ``"YYYY-MM"`` (that
     month), ``"START/END"`` or ``"START:END"`` (days), or a two-element list ``[START, END]`` of days.
+    With a CF ``calendar`` (the one of the input file ``source``), every day given
+    must exist in it (``2020-02-30`` only in ``360_day``, ``2020-02-29`` not in
+    ``noleap``); without, any day 1-31 passes.
     """
     if spec is None:
         return None
@@ -544,26 +582,38 @@ def parse_date_spec(spec: Any) -> tuple[int, int, str] | None:
         spec = spec.strftime("%Y-%m-%d")
     if isinstance(spec, (list, tuple)):
         if len(spec) != 2:
-            raise IngestError(f"a date range must be [START, END], got {spec!r}")
+            raise DateSpecError(f"a date range must be [START, END], got {spec!r}")
         a, b = (s.strftime("%Y-%m-%d") if isinstance(s, _dt.date) else str(s) for s in spec)
         spec = f"{a}/{b}"
     if not isinstance(spec, str):
-        raise IngestError(f"date must be YYYY-MM-DD, YYYY-MM or START/END, got {spec!r}")
+        raise DateSpecError(f"date must be YYYY-MM-DD, YYYY-MM or START/END, got {spec!r}")
     s = spec.strip()
     if "/" in s or ":" in s:
         a, b = s.split("/" if "/" in s else ":", 1)
-        lo, hi = _day_key(a), _day_key(b)
+        lo, hi = _day_key(a, calendar, source), _day_key(b, calendar, source)
         if lo > hi:
-            raise IngestError(f"date range {spec!r} ends before it starts")
+            raise DateSpecError(f"date range {spec!r} ends before it starts")
         return lo, hi, s
     m = _MONTH.match(s)
     if m:
         y, mo = map(int, m.groups())
         if not 1 <= mo <= 12:
-            raise IngestError(f"date {spec!r} has an invalid month")
+            raise DateSpecError(f"date {spec!r} has an invalid month")
         return y * 10000 + mo * 100 + 1, y * 10000 + mo * 100 + 31, s
-    k = _day_key(s)
+    k = _day_key(s, calendar, source)
     return k, k, s
+
+
+def _calendar(time: xr.DataArray) -> str:
+    """CF calendar of a decoded time coordinate: its encoding's, else a cftime value's own,
+    else ``standard`` (numpy datetime64)."""
+    cal = time.encoding.get("calendar")
+    if cal:
+        return str(cal)
+    values = np.asarray(time.values).ravel()
+    if values.dtype.kind == "O" and values.size:
+        return str(getattr(values[0], "calendar", "standard") or "standard")
+    return "standard"
 
 
 def _time_keys(values: np.ndarray) -> np.ndarray:
@@ -586,13 +636,13 @@ def _select_times(ds: xr.Dataset, tdim: str | None, spec, source: str) -> tuple[
     """Indices along ``tdim`` selected by ``spec`` and a label; None means no time axis."""
     if tdim is None:
         if spec is not None:
-            raise IngestError(f"date {spec!r} requested but {source} has no time coordinate")
+            raise DateSpecError(f"date {spec!r} requested but {source} has no time coordinate")
         return None, ""
     tname = next((n for n in ("valid_time", "time") if n in ds.variables and ds[n].dims == (tdim,)), tdim)
     keys = _time_keys(ds[tname].values)
     if len(keys) == 0:
         raise IngestError(f"{source}: time coordinate {tname!r} has length 0 (no time step to read)")
-    parsed = parse_date_spec(spec)
+    parsed = parse_date_spec(spec, _calendar(ds[tname]), source)
     if parsed is None:
         return np.arange(len(keys)), f"{_fmt_key(keys.min())}..{_fmt_key(keys.max())}" if len(keys) > 1 else _fmt_key(keys[0])
     lo, hi, label = parsed
@@ -605,7 +655,7 @@ def _select_times(ds: xr.Dataset, tdim: str | None, spec, source: str) -> tuple[
             idx = np.flatnonzero((blo <= lo) & (lo < bhi))
     if idx.size == 0:
         avail = f"{_fmt_key(keys.min())} .. {_fmt_key(keys.max())}, {len(keys)} time(s)"
-        raise IngestError(f"date {label} is not in {source} (available: {avail})")
+        raise DateSpecError(f"date {label} is not in {source} (available: {avail})")
     return idx, label
 
 
@@ -874,7 +924,10 @@ def ingest_command(input, variable=None, date=None, out=None) -> None:
     """
     if out is None:
         raise IngestError("--out is required")
-    ds = ingest_file(input, variable, date, out)
+    try:
+        ds = ingest_file(input, variable, date, out)
+    except DateSpecError as exc:                  # name the option the value came from
+        raise DateSpecError(f"--date {date!r}: {exc}") from None
     valid = int((ds["mask"].values == 0).sum())
     print(
         f"ingest: {ds.attrs['source']} [{ds.attrs['layout']}:{ds.attrs['variable']}] date {ds.attrs['date']} "
