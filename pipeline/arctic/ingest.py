@@ -64,6 +64,7 @@ __all__ = [
     "check_plausible",
     "check_region",
     "parse_date_spec",
+    "check_unique_times",
     "read_sea_ice",
     "write_field",
     "open_field",
@@ -632,13 +633,53 @@ def _fmt_key(k: int) -> str:
     return f"{k // 10000:04d}-{k // 100 % 100:02d}-{k % 100:02d}"
 
 
+def _time_name(ds: xr.Dataset, tdim: str) -> str:
+    """The time coordinate on the dimension ``tdim``: ``valid_time`` or ``time``, else ``tdim`` itself."""
+    return next((n for n in ("valid_time", "time") if n in ds.variables and ds[n].dims == (tdim,)), tdim)
+
+
+def _fmt_time(value) -> str:
+    """A numpy datetime64 or cftime value as ``YYYY-MM-DD HH:MM:SS``."""
+    if isinstance(value, np.datetime64):
+        return np.datetime_as_string(value, unit="s").replace("T", " ")
+    return value.strftime("%Y-%m-%d %H:%M:%S") if hasattr(value, "strftime") else str(value)
+
+
+def _steps_of_files(paths: Sequence[Path], tdim: str) -> list[str]:
+    """``"<file> step <k>"`` for each step of the time dimension ``tdim`` that ``paths`` are
+    concatenated along (read only to name the files in an error)."""
+    steps: list[str] = []
+    for p in paths:
+        with xr.open_dataset(p, decode_times=False) as d:
+            steps += [f"{p.name} step {k}" for k in range(d.sizes.get(tdim, 0))]
+    return steps
+
+
+def check_unique_times(ds: xr.Dataset, tdim: str, idx: np.ndarray, paths: Sequence[Path], source: str) -> None:
+    """:class:`IngestError` when a time is selected more than once (``idx`` along ``tdim``): a file
+    that repeats a step, or a glob of files holding the same day, would count it twice in the
+    mean. The message names the repeated times and the file and step of each copy."""
+    values = np.asarray(ds[_time_name(ds, tdim)].values)
+    where: dict = {}
+    for i in idx:
+        where.setdefault(values[i], []).append(int(i))
+    repeated = [(t, steps) for t, steps in where.items() if len(steps) > 1]
+    if not repeated:
+        return
+    names = _steps_of_files(paths, tdim)
+    said = "; ".join(f"{_fmt_time(t)} at {', '.join(names[k] for k in steps)}" for t, steps in repeated[:3])
+    more = f"; and {len(repeated) - 3} more" if len(repeated) > 3 else ""
+    raise IngestError(f"{source}: repeated time among the selected times: {said}{more}; each time must appear "
+                      "once (a repeated step would count twice in the mean): remove the duplicate steps or files")
+
+
 def _select_times(ds: xr.Dataset, tdim: str | None, spec, source: str) -> tuple[np.ndarray | None, str]:
     """Indices along ``tdim`` selected by ``spec`` and a label; None means no time axis."""
     if tdim is None:
         if spec is not None:
             raise DateSpecError(f"date {spec!r} requested but {source} has no time coordinate")
         return None, ""
-    tname = next((n for n in ("valid_time", "time") if n in ds.variables and ds[n].dims == (tdim,)), tdim)
+    tname = _time_name(ds, tdim)
     keys = _time_keys(ds[tname].values)
     if len(keys) == 0:
         raise IngestError(f"{source}: time coordinate {tname!r} has length 0 (no time step to read)")
@@ -775,7 +816,8 @@ def read_sea_ice(
     (recorded in ``time_reduction``). ``region`` (lat_min, lat_max, lon_min, lon_max),
     when given, must hold at least one valid cell. Implausible files (units against
     the value range, latitude outside [-90, 90] or swapped with longitude, a zero
-    scale factor, an empty time axis) raise :class:`IngestError` too, as do a
+    scale factor, an empty time axis, a time step selected twice, :func:`check_unique_times`)
+    raise :class:`IngestError` too, as do a
     ``layout`` the file does not fit (:func:`check_layout`), a projected grid whose
     grid mapping defines no CRS, and files of a multi-file input that lack the
     variable or lie on other coordinates (:func:`check_files_agree`).
@@ -793,6 +835,7 @@ def read_sea_ice(
         tdim = _time_dim(ds) if _time_dim(ds) in raw.dims else None
         idx, label = _select_times(ds, tdim, date, source)
         if idx is not None:
+            check_unique_times(ds, tdim, idx, paths, source)
             raw = raw.isel({tdim: idx})
         land_code = MASK_MEANINGS.index("land")
         fill_code = land_code if lay in ("era5", "cmip6") else MASK_MEANINGS.index("missing")

@@ -1,5 +1,6 @@
 """ingest of sea-ice files not seen before: the CRS from CF grid-mapping attributes, globs whose
-files disagree (a missing variable, other coordinates) and an explicit layout that does not fit.
+files disagree (a missing variable, other coordinates) or repeat a time, and an explicit layout that
+does not fit.
 Each used to exit 0 with a misplaced or silently thinned field, or end in an internal error."""
 from __future__ import annotations
 
@@ -119,6 +120,30 @@ def test_glob_files_on_one_grid_are_combined(tmp_path):
         _era5(tmp_path / f"e_{d}.nc", d)
     ds = read_sea_ice(str(tmp_path / "e_*.nc"))
     assert ds.attrs["n_times"] == 2 and np.isfinite(ds["sic"].values).all()
+
+
+def test_glob_files_holding_the_same_day_are_named(tmp_path, capsys):
+    _era5(tmp_path / "e_a.nc", "2024-08-20")
+    _era5(tmp_path / "e_b.nc", "2024-08-20")           # a copy of the same day under another name
+    _era5(tmp_path / "e_c.nc", "2024-08-21")
+    glob = str(tmp_path / "e_*.nc")
+    with pytest.raises(IngestError, match=r"repeated time among the selected times: 2024-08-20 00:00:00 at "
+                                          r"e_a\.nc step 0, e_b\.nc step 0; each time must appear once"):
+        read_sea_ice(glob)                             # was: "mean over 3 times", 2024-08-20 counted twice
+    assert read_sea_ice(glob, date="2024-08-21").attrs["n_times"] == 1     # only the selected times count
+    assert main(["ingest", "--input", glob, "--out", str(tmp_path / "o.nc")]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("error: 3 files (e_a.nc ..): repeated time") and err.count("\n") == 1
+    assert not (tmp_path / "o.nc").exists()
+
+
+def test_file_that_repeats_a_time_step_is_named(tmp_path):
+    f = _era5(tmp_path / "e.nc", "2024-08-20")
+    with xr.open_dataset(f) as ds:
+        rep = ds.load().isel(valid_time=[0, 0])        # like the CMIP6 file with time steps [3, 3, 1]
+    rep.to_netcdf(tmp_path / "r.nc")
+    with pytest.raises(IngestError, match=r"r\.nc: repeated time .*2024-08-20 00:00:00 at r\.nc step 0, r\.nc step 1"):
+        read_sea_ice(tmp_path / "r.nc", date="2024-08-20")
 
 
 # --------------------------------------------------------------------------- explicit layout
