@@ -55,6 +55,7 @@ __all__ = [
     "PRESETS",
     "resolve_data_dir",
     "resolve_inputs",
+    "check_netcdf_signature",
     "open_inputs",
     "check_files_agree",
     "detect_layout",
@@ -140,8 +141,42 @@ def resolve_inputs(spec: str | os.PathLike | Sequence, data_dir: str | os.PathLi
                 check_input_file(h, "input file", MAX_INPUT_BYTES)
             except InputFileError as exc:
                 raise IngestError(str(exc)) from None
+            check_netcdf_signature(h)
         found.extend(Path(h) for h in hits)
     return found
+
+
+#: First bytes of a netCDF-3 file (classic, 64-bit offset, 64-bit data).
+NETCDF3_MAGIC = (b"CDF\x01", b"CDF\x02", b"CDF\x05")
+#: The HDF5 signature (netCDF-4): at offset 0, or after a user block of 512, 1024, 2048, ... bytes.
+HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
+
+
+def _has_hdf5_signature(f, size: int) -> bool:
+    """Whether the open binary file ``f`` of ``size`` bytes has :data:`HDF5_MAGIC` where HDF5 looks for it."""
+    offset = 0
+    while offset + len(HDF5_MAGIC) <= size:
+        f.seek(offset)
+        if f.read(len(HDF5_MAGIC)) == HDF5_MAGIC:
+            return True
+        offset = 512 if offset == 0 else 2 * offset
+    return False
+
+
+def check_netcdf_signature(path: str | os.PathLike) -> None:
+    """:class:`IngestError` naming ``path`` when the (regular) file is empty or has neither the
+    netCDF-3 (:data:`NETCDF3_MAGIC`) nor the HDF5 / netCDF-4 (:data:`HDF5_MAGIC`) signature,
+    before xarray would answer with a list of IO backends to install."""
+    size = os.path.getsize(path)
+    if size == 0:
+        raise IngestError(f"input file {path} is an empty file (0 bytes), not a netCDF file")
+    with open(path, "rb") as f:
+        head = f.read(8)
+        if head[:4] in NETCDF3_MAGIC or _has_hdf5_signature(f, size):
+            return
+    raise IngestError(f"input file {path} is not a netCDF (netCDF-3 or HDF5/netCDF-4) file: it starts with "
+                      f"{head!r}, but netCDF-3 starts with b'CDF\\x01', b'CDF\\x02' or b'CDF\\x05' and "
+                      "HDF5 with b'\\x89HDF\\r\\n\\x1a\\n'")
 
 
 # --------------------------------------------------------------------------- opening

@@ -1,6 +1,8 @@
 """ingest refuses implausible files with one clear error each (they used to exit 0 with a broken field)."""
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -98,3 +100,28 @@ def test_fifo_and_directory_inputs_refused_without_blocking(tmp_path, capsys):
     (tmp_path / "d.nc").mkdir()
     with pytest.raises(IngestError, match="is a directory"):
         read_sea_ice(str(tmp_path / "d.nc"))
+
+
+@pytest.mark.parametrize("content, match", [
+    (b"", r"is an empty file \(0 bytes\), not a netCDF file"),
+    (b"hello, this is text\n", r"is not a netCDF \(netCDF-3 or HDF5/netCDF-4\) file: it starts with b'hello, t'"),
+    (b'{"sic": [0.5]}', r"is not a netCDF \(netCDF-3 or HDF5/netCDF-4\) file: it starts with b'\{\"sic\": '"),
+    (b"CD", r"is not a netCDF"),
+])
+def test_empty_or_non_netcdf_file_is_named_without_an_install_hint(tmp_path, capsys, content, match):
+    f = tmp_path / "f.nc"
+    f.write_bytes(content)
+    with pytest.raises(IngestError, match=f"input file {re.escape(str(f))} {match}"):
+        read_sea_ice(f)
+    assert main(["ingest", "--input", str(f), "--out", str(tmp_path / "o.nc")]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "install" not in err and "backend" not in err   # was: xarray's IO backends
+    assert not (tmp_path / "o.nc").exists()
+
+
+@pytest.mark.parametrize("fmt", ["NETCDF3_CLASSIC", "NETCDF3_64BIT", "NETCDF4_CLASSIC", "NETCDF4"])
+def test_netcdf3_and_netcdf4_files_pass_the_signature_check(tmp_path, fmt):
+    f = _era5(tmp_path / "e.nc")
+    with xr.open_dataset(f) as ds:
+        ds.load().to_netcdf(tmp_path / "g.nc", format=fmt)
+    assert read_sea_ice(tmp_path / "g.nc").attrs["n_times"] == 1
