@@ -218,7 +218,27 @@ def open_inputs(paths: Sequence[Path], chunks: dict | None = None) -> xr.Dataset
     except IngestError:
         raise
     except (OSError, ValueError) as exc:
+        empty = _empty_time_axis(paths)      # xarray cannot decode an empty cftime axis (365_day)
+        if empty:
+            raise IngestError(empty) from None
         raise IngestError(f"cannot read {paths[0]}{' and others' if len(paths) > 1 else ''}: {exc}") from None
+
+
+def _empty_time_axis(paths: Sequence[Path]) -> str | None:
+    """The documented error for the first file of ``paths`` whose time axis has length 0, else None.
+
+    Read with ``decode_times=False``: decoding a time axis of length 0 on a non-standard
+    calendar fails in xarray with a hint to install cftime.
+    """
+    for p in paths:
+        try:
+            with xr.open_dataset(p, mask_and_scale=False, decode_times=False) as ds:
+                tdim = _time_dim(ds)
+                if tdim is not None and ds.sizes.get(tdim) == 0:
+                    return f"{p.name}: time coordinate {_time_name(ds, tdim)!r} has length 0 (no time step to read)"
+        except (OSError, ValueError):
+            continue
+    return None
 
 
 def _grid_coordinates(ds: xr.Dataset, var: str) -> dict[str, np.ndarray]:

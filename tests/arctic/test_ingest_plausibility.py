@@ -90,6 +90,29 @@ def test_zero_length_time_axis_is_exit_1(tmp_path, capsys):
     assert err.startswith("error: ") and "length 0" in err and not (tmp_path / "o.nc").exists()
 
 
+def _cmip6(path, n_times):
+    """CMIP6-layout file (2-D latitude / longitude, percent) of ``n_times`` months, '365_day' calendar."""
+    t = 62050.0 + 30.0 * np.arange(n_times)               # days since 1850-01-01: from 2020-01-01
+    lat, lon = np.meshgrid(np.arange(67.0, 80.1, 1.0), np.arange(-130.0, -59.9, 2.0), indexing="ij")
+    xr.Dataset({"siconc": (("time", "j", "i"), np.full((n_times,) + lat.shape, 50.0, np.float32), {"units": "%"})},
+               coords={"time": ("time", t, {"units": "days since 1850-01-01", "calendar": "365_day"}),
+                       "latitude": (("j", "i"), lat), "longitude": (("j", "i"), lon)}).to_netcdf(path)
+    return path
+
+
+def test_zero_length_cftime_axis_gets_the_documented_message(tmp_path, capsys):
+    f = _cmip6(tmp_path / "c.nc", 0)
+    with pytest.raises(IngestError, match=r"^c\.nc: time coordinate 'time' has length 0"):
+        read_sea_ice(f)                  # was: xarray's "unable to decode time units ... installing cftime"
+    assert main(["ingest", "--input", str(f), "--out", str(tmp_path / "o.nc")]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("error: c.nc: time coordinate 'time' has length 0") and "cftime" not in err
+    assert not (tmp_path / "o.nc").exists()
+    _cmip6(tmp_path / "b.nc", 2)         # in a glob, the empty file is named
+    with pytest.raises(IngestError, match=r"^c\.nc: time coordinate 'time' has length 0"):
+        read_sea_ice(str(tmp_path / "[bc].nc"))
+
+
 def test_fifo_and_directory_inputs_refused_without_blocking(tmp_path, capsys):
     import os
 
