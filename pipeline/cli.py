@@ -223,7 +223,8 @@ def build_parser() -> argparse.ArgumentParser:
     q = sub.add_parser("ingest", parents=[common], help="normalise a sea-ice concentration file")
     q.add_argument("--input", required=True, help="file or glob of files")
     q.add_argument("--variable", default=None)
-    q.add_argument("--date", default=None, help="YYYY-MM-DD, YYYY-MM, or a range START:END or START/END (mean)")
+    q.add_argument("--date", default=None,
+                   help="YYYY-MM-DD, YYYY-MM, or a range START:END or START/END of days or months (mean)")
     q.add_argument("--out", required=True)
     q.set_defaults(func=_cmd_ingest)
 

@@ -622,12 +622,35 @@ def _day_key(text: str, calendar: str | None = None, source: str = "the input") 
     return y * 10000 + mo * 100 + d
 
 
+def _month_keys(text: str) -> tuple[int, int] | None:
+    """Keys of the first and (at most) last day of the month ``text`` (``YYYY-MM``); None if it is no month."""
+    m = _MONTH.match(text.strip())
+    if not m:
+        return None
+    y, mo = map(int, m.groups())
+    if not 1 <= mo <= 12:
+        raise DateSpecError(f"date {text!r} has an invalid month")
+    return y * 10000 + mo * 100 + 1, y * 10000 + mo * 100 + 31
+
+
+def _range_end_key(text: str, last: bool, calendar: str | None, source: str) -> int:
+    """Key of one end of a range: a day, or a month ``YYYY-MM`` (its first day as the start, its last as the end)."""
+    month = _month_keys(text)
+    if month is not None:
+        return month[1] if last else month[0]
+    if not _DAY.match(text.strip()):
+        raise DateSpecError(f"date {text!r} is not YYYY-MM-DD or YYYY-MM")
+    return _day_key(text, calendar, source)
+
+
 def parse_date_spec(spec: Any, calendar: str | None = None,
                     source: str = "the input") -> tuple[int, int, str] | None:
     """Parse a date selection into an inclusive ``(lo, hi, label)`` of YYYYMMDD keys.
 
     Accepts ``None`` (no selection), ``"YYYY-MM-DD"``, ``"YYYY-MM"`` (that
-    month), ``"START/END"`` or ``"START:END"`` (days), or a two-element list ``[START, END]`` of days.
+    month), ``"START/END"`` or ``"START:END"``, or a two-element list ``[START, END]``;
+    each end of a range is a day or a month (``2020-04:2020-06`` runs from 1 April to
+    the end of June).
     With a CF ``calendar`` (the one of the input file ``source``), every day given
     must exist in it (``2020-02-30`` only in ``360_day``, ``2020-02-29`` not in
     ``noleap``); without, any day 1-31 passes.
@@ -646,16 +669,13 @@ def parse_date_spec(spec: Any, calendar: str | None = None,
     s = spec.strip()
     if "/" in s or ":" in s:
         a, b = s.split("/" if "/" in s else ":", 1)
-        lo, hi = _day_key(a, calendar, source), _day_key(b, calendar, source)
+        lo, hi = _range_end_key(a, False, calendar, source), _range_end_key(b, True, calendar, source)
         if lo > hi:
             raise DateSpecError(f"date range {spec!r} ends before it starts")
         return lo, hi, s
-    m = _MONTH.match(s)
-    if m:
-        y, mo = map(int, m.groups())
-        if not 1 <= mo <= 12:
-            raise DateSpecError(f"date {spec!r} has an invalid month")
-        return y * 10000 + mo * 100 + 1, y * 10000 + mo * 100 + 31, s
+    month = _month_keys(s)
+    if month is not None:
+        return month[0], month[1], s
     k = _day_key(s, calendar, source)
     return k, k, s
 

@@ -17,6 +17,20 @@ def test_colon_range_as_documented():
         parse_date_spec("2024-08-31:2024-08-01")
 
 
+def test_range_of_months_as_documented(tmp_path, capsys):
+    assert parse_date_spec("2020-04:2020-06")[:2] == (20200401, 20200631)   # 1 April to the end of June
+    assert parse_date_spec("2020-04/2020-06-15")[:2] == (20200401, 20200615)
+    assert parse_date_spec(["2020-04-20", "2020-05"])[:2] == (20200420, 20200531)
+    with pytest.raises(IngestError, match=r"date '2020-4' is not YYYY-MM-DD or YYYY-MM"):
+        parse_date_spec("2020-4:2020-06")
+    with pytest.raises(IngestError, match="ends before"):
+        parse_date_spec("2020-06:2020-04")
+    f = write_era5(tmp_path / "e.nc", ["2020-03-31", "2020-04-01", "2020-05-15", "2020-06-30", "2020-07-01"])
+    out = tmp_path / "o.nc"
+    assert main(["ingest", "--input", str(f), "--date", "2020-04:2020-06", "--out", str(out)]) == 0  # was: exit 1
+    assert "mean over 3 times" in capsys.readouterr().out and out.exists()
+
+
 def test_coordinate_and_low_dimensional_variables(tmp_path):
     f = write_era5(tmp_path / "e.nc", ["2024-08-20", "2024-08-21"])
     with xr.open_dataset(f) as ds:
