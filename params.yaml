@@ -69,6 +69,7 @@ refinement:
   redistribute_straight: underway  # also to segments left straight (never | underway: when samples follow length | always)
   graph_safeguard: true
   budget_ladder: 3.0       # B >= 3x the graph path's length: also plan for B/2, keep the lower J (null: off)
+  budget_ladder_rungs: 4   # at most 4 rungs below B; beyond, skip to the 4 nearest the graph path's length
   graph_safeguard_node_limit: 20000   # its full-budget graph search's node limit (null: graph.node_limit)
   graph_safeguard_time_limit_s: 60.0  # ... and wall-clock safety net (null: graph.time_limit_s)
   fallback_fraction_retries: 1   # on a fallback to the graph route, plan again with graph.budget_fraction halfway to 1 (0: off)
@@ -87,6 +88,7 @@ polish:                   # hierarchical_polish joint NLP
   n_samples: 60           # objective samples, at most n_measurements (then J is the evaluator's own)
   margin: 0.3
   unused_share: 2.0       # a segment may also take 2x its share of the unused budget
+  max_growth: 1.0         # ... of at most 1x the route's length per round (null: all)
   max_iter: 150           # 40: as good on the tuning split, worse on large maps (benchmarks/tune_polish_iters.md)
   tol: 1.0e-04
   attempts: 3             # collision: clearance x refinement.retry_clearance_factor; colliding segments: samples x retry_obs_factor

@@ -116,12 +116,13 @@ def segment_counts(route: dict) -> dict | None:
 
 
 def planned_budget(route: dict) -> float:
-    """The budget (planning units) ``route`` was planned for: its ``budget``, halved once per
-    rung of the budget ladder it climbed down (``stages["ladder"]``, ``kept == "half"``)."""
+    """The budget (planning units) ``route`` was planned for: its ``budget``, or the budget of the
+    lowest rung of the budget ladder it climbed down to (``stages["ladder"]``, ``kept == "half"``:
+    the rung's ``lower_budget``; half the budget in route files written before that key)."""
     lad = (route.get("stages") or {}).get("ladder")
     b = float(lad["budget"]) if lad else float(route.get("budget", np.nan))
     while lad and lad.get("kept") == "half":
-        b *= 0.5
+        b = float(lad.get("lower_budget", 0.5 * b))
         lad = lad.get("below")
     return b
 

@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import dataclasses
 import time
+
+import numpy as np
 from typing import Callable
 
 from ..core.routes import PlanResult
@@ -43,7 +45,9 @@ def with_budget_ladder(plan_once: Callable[[Scenario, PlannerParams], PlanResult
     ``refinement.budget_ladder`` (null: off) is the ratio ``B / L_graph`` at or above which
     the half budget is tried; ``L_graph`` is the length (planning units) of the graph path in
     ``stages["graph"]["length"]``. The half-budget run applies the same rule, so the rungs
-    are ``B, B/2, B/4, ...`` while the ratio holds. ``stages["ladder"]`` of the returned
+    are ``B, B/2, B/4, ...`` while the ratio holds; when that would be more than
+    ``refinement.budget_ladder_rungs`` rungs below B, the rung below B is the one from which
+    that many reach the bottom (:func:`_next_rung`; ``lower_budget`` in the record). ``stages["ladder"]`` of the returned
     result: ``objective`` and ``half_budget_objective`` (J of the two routes, both evaluated
     with ``scenario``), ``kept`` (``"full"`` or ``"half"``), ``runtime_s`` of the half-budget
     run, and ``below``: the half-budget run's own ladder record, if it climbed down again.
@@ -57,7 +61,8 @@ def with_budget_ladder(plan_once: Callable[[Scenario, PlannerParams], PlanResult
     if ratio is None or not length or scenario.budget < ratio * float(length):
         return result
     t0 = time.perf_counter()
-    half = dataclasses.replace(scenario, budget=0.5 * scenario.budget)
+    half = dataclasses.replace(scenario, budget=_next_rung(float(scenario.budget), float(length), ratio,
+                                                           params.refinement.budget_ladder_rungs))
     try:
         lower = with_budget_ladder(plan_once, half, params)
     except PlanningError:       # no graph path within the smaller budget: keep the one rung
@@ -71,11 +76,21 @@ def with_budget_ladder(plan_once: Callable[[Scenario, PlannerParams], PlanResult
             [(0.0, result.stages["anytime"], ""), (t0 - t_start, lower.stages.get("anytime", []), "half_budget:")],
             time.perf_counter() - t_start, min(j_full, j_low), "ladder")
     stages["ladder"] = {"budget": float(scenario.budget), "objective": float(j_full),
-                        "half_budget_objective": float(j_low), "ratio": float(ratio),
+                        "half_budget_objective": float(j_low), "lower_budget": float(half.budget),
+                        "ratio": float(ratio),
                         "graph_length": float(length), "kept": "full" if chosen is result else "half",
                         "runtime_s": time.perf_counter() - t0,
                         **({"below": lower.stages["ladder"]} if "ladder" in lower.stages else {})}
     return PlanResult(path=chosen.path, status=chosen.status, stages=stages)
+
+
+def _next_rung(budget: float, length: float, ratio: float, max_rungs: int) -> float:
+    """The budget of the rung below ``budget``: ``budget / 2``, or, when the halvings that keep
+    ``budget / 2^i >= ratio x length`` (then one more) would be more than ``max_rungs``, the
+    budget from which ``max_rungs`` rungs reach the bottom (the rungs near the graph path's
+    length are the ones whose routes can differ; a budget of 1e9 took 25 plans)."""
+    n_rungs = int(np.floor(np.log2(budget / (ratio * length)))) + 1
+    return budget / 2.0 ** max(1, n_rungs - max_rungs + 1)
 
 
 def with_fraction_retry(plan_once: Callable[[Scenario, PlannerParams], PlanResult], scenario: Scenario,

@@ -210,6 +210,9 @@ class RefinementParams(StrictModel):
     #: (recursively) and keep the route with the lower J (:mod:`pipeline.planning.ladder`;
     #: hierarchical, coupled and polish methods); null: off.
     budget_ladder: Optional[Float] = Field(3.0, ge=2)
+    #: at most this many rungs below B: beyond, the ladder skips to the rungs nearest the graph
+    #: path's length (B / L >= 3 x 2^4 = 48; none of the benchmarks' budgets comes near that).
+    budget_ladder_rungs: Int = Field(4, ge=1, le=64)
     #: when the route falls back to a graph route (status graph_fallback) and graph.budget_fraction
     #: < 1, plan again with the fraction halfway to 1 (0.9, then 0.95, ...), at most this many times
     #: while the route still falls back, and keep the lowest J (:mod:`pipeline.planning.ladder`;
@@ -281,8 +284,12 @@ class PolishParams(StrictModel):
     n_samples: Int = Field(60, ge=2, le=10_000)
     #: each segment keeps the obstacles of the ellipse of its current length plus this margin.
     margin: Float = Field(0.3, ge=0)
-    #: ... plus unused_share times its length's share of the budget the route leaves unused.
+    #: ... plus unused_share times its length's share of the budget the route leaves unused,
     unused_share: Float = Field(2.0, ge=0)
+    #: ... of which at most max_growth times the route's length counts (null: all of it). With a
+    #: budget far above the route's length (1e9) every curve could otherwise take any length:
+    #: each segment kept every obstacle at 16 x its samples and the polish ran for minutes.
+    max_growth: Optional[Float] = Field(1.0, gt=0)
     #: 40 was as good on the tuning split at 0.61x the time, but lost on the large maps of the
     #: full-sizes scaling run (benchmarks/tune_polish_iters.md), so 150 stays.
     max_iter: Int = Field(150, ge=1)

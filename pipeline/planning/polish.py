@@ -205,8 +205,11 @@ def _polish_round(scenario: Scenario, params: PlannerParams, segs: list, u, v,
             jub.append(np.minimum(p + h, [dom.xmax, dom.ymax]))
     grow = 2.0 * np.sqrt(2.0) * h
     obstacles = list(scenario.obstacles)
-    # segment e may grow by margin plus unused_share times its share of the unused budget
+    # segment e may grow by margin plus unused_share times its share of the unused budget,
+    # of at most max_growth times the route's length per round (rounds offer the rest)
     unused = max(0.0, float(scenario.budget) - total)
+    if pc.max_growth is not None:
+        unused = min(unused, pc.max_growth * total)
     margins = pc.margin + pc.unused_share * unused * lengths / max(total, 1e-12)
     # per free segment, in order: its control points (MX), count, kept obstacles, corridor
     zs, x_parts, lens, ctrls, shapes, kept_idx, corridors = [], [], [], [], [], [], []

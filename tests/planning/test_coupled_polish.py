@@ -348,3 +348,23 @@ def test_graph_start_keeps_a_refined_route_that_is_not_worse(scenario):
     sel = r["stages"]["selected"]
     assert r["stages"]["polish"]["start"] == "refined"
     assert r["objective"] <= min(sel["objective_graph"], sel["objective_graph_stage"])
+
+
+@pytest.mark.parametrize("max_growth", [None, 1.0])
+def test_a_budget_far_above_the_route_offers_the_polish_at_most_max_growth(scenario, max_growth):
+    """At budget 1e6 every curve could take any length: with ``max_growth`` null each segment gets
+    16 x its obstacle samples (the cap, sized for a curve of length 1e6); with 1 it keeps the
+    samples of a curve at most about twice its length, and the route still verifies."""
+    import dataclasses
+
+    big = dataclasses.replace(scenario, budget=1e6)
+    p = PlannerParams().with_overrides({"refinement": {"budget_ladder": None},
+                                        "polish": {"max_growth": max_growth, "rounds": 1}})
+    r = plan(big, "hierarchical_polish", p)
+    assert r["feasible"]
+    n_obs = p.refinement.n_obs
+    samples = r["stages"]["polish"]["rounds"][0]["obs_samples"]
+    if max_growth is None:
+        assert samples and all(n == 16 * n_obs for n in samples)
+    else:
+        assert samples and all(n < 16 * n_obs for n in samples)

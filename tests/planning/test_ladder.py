@@ -58,6 +58,27 @@ def test_the_ladder_climbs_down_while_the_ratio_holds_and_keeps_the_lowest_j(mon
         assert "ladder" not in out.stages
 
 
+@pytest.mark.parametrize("budget,rungs", [(1e9, 4), (1e9, 1), (40.0, 1), (480.0, 4)])
+def test_a_huge_budget_plans_at_most_the_rungs_nearest_the_graph_path(budget, rungs):
+    """B = 1e9 took 25 plans (B, B/2, ... down to 3x the graph path's length 10); with
+    ``budget_ladder_rungs`` the ladder skips to the last rungs, and below the cap it halves."""
+    from pipeline.planning.ladder import with_budget_ladder
+
+    seen = []
+
+    def plan_once(sc, params):
+        seen.append(sc.budget)
+        return PlanResult(path=np.array([[0.0, 0.0], [1.0, 0.0]]), status="x", stages={"graph": {"length": 10.0}})
+
+    params = PlannerParams().with_overrides({"refinement": {"budget_ladder": 3.0, "budget_ladder_rungs": rungs}})
+    out = with_budget_ladder(plan_once, _corridor(budget), params)
+    assert out.stages["ladder"]["lower_budget"] == seen[1]
+    halvings = [budget / 2.0**i for i in range(64) if i == 0 or budget / 2.0 ** (i - 1) >= 30.0]
+    assert seen[0] == budget and seen[1:] == halvings[-min(rungs, len(halvings) - 1):]
+    assert len(seen) == 1 + min(rungs, len(halvings) - 1)
+    assert 15.0 <= seen[-1] < 30.0
+
+
 def test_on_the_synthetic_map_budget_60_is_no_worse_than_budget_30():
     """Without the ladder ``hierarchical`` scored J 53.2 at budget 60 and 51.0 at 30 (the
     allocation handed out the whole budget and the longer route thinned its measurements)."""
@@ -85,6 +106,8 @@ def test_the_report_says_when_the_ladder_kept_a_route_planned_for_less():
     assert planned_budget({"budget": 60.0, "stages": {}}) == 60.0
     assert planned_budget({"budget": 60.0, "stages": {"ladder": {**lad, "below": {**lad["below"], "kept": "half"}}}}) \
         == 15.0
+    skipped = {"budget": 1e9, "kept": "half", "lower_budget": 238.4, "below": {"budget": 238.4, "kept": "full"}}
+    assert planned_budget({"budget": 1e9, "stages": {"ladder": skipped}}) == 238.4    # a rung skipped to
     seg = {"n": 3, "curved": 3, "no_slack": 0, "allocated": 28.0, "planned_budget": 30.0}
     res = {"budget_unit_km": 100.0, "high_budget": 60,
            "settings": {"paper": {"plans": {60: {"hierarchical_polish": {
