@@ -240,7 +240,7 @@ statistics:                # paired comparisons in the benchmark tables (pipelin
   seed: 0                   # seed of the bootstrap draws
 
 benchmark_scaling:        # cost of each hierarchical stage against one size varied at a time
-  preset: default         # default: sizes (about 3 min); full: full_sizes (10-20 min on 2 cores)
+  preset: default         # default: sizes (a few min); full: full_sizes (45-65 min on 2 cores with 3 seeds)
   sizes: {vertices: [11, 20, 30], obstacles: [12, 30, 80], test_points: [35, 150, 600], measurements: [60, 150, 400]}
   full_sizes:
     vertices: [11, 25, 50, 100, 150, 200]

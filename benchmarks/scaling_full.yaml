@@ -1,5 +1,5 @@
 # The full sizes of the scaling benchmark (issue 22: up to 200 roadmap vertices, 5,000 obstacles,
-# 2,000 test points, 1,000 measurements), run once by hand; about 10-20 minutes on 2 cores (measured times: docs/scaling.md), so not part
+# 2,000 test points, 1,000 measurements; 3 seeds per size, benchmark_scaling.n_seeds), run once by hand; about 45-65 minutes on 2 cores (10-20 with one seed; measured times: docs/scaling.md), so not part
 # of the default `dvc repro`:
 #   python -m pipeline stage benchmark_scaling --params benchmarks/scaling_full.yaml
 # Keys left out take the defaults of params.yaml. The report stage adds its section when
