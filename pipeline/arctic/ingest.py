@@ -153,7 +153,7 @@ HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
 
 
 def _has_hdf5_signature(f, size: int) -> bool:
-    """Whether the open binary file ``f`` of ``size`` bytes has :data:`HDF5_MAGIC` where HDF5 looks for it."""
+    """Whether the open binary file ``f`` of ``size`` bytes has ``HDF5_MAGIC`` where HDF5 looks for it."""
     offset = 0
     while offset + len(HDF5_MAGIC) <= size:
         f.seek(offset)
@@ -165,7 +165,7 @@ def _has_hdf5_signature(f, size: int) -> bool:
 
 def check_netcdf_signature(path: str | os.PathLike) -> None:
     """:class:`IngestError` naming ``path`` when the (regular) file is empty or has neither the
-    netCDF-3 (:data:`NETCDF3_MAGIC`) nor the HDF5 / netCDF-4 (:data:`HDF5_MAGIC`) signature,
+    netCDF-3 (``NETCDF3_MAGIC``) nor the HDF5 / netCDF-4 (``HDF5_MAGIC``) signature,
     before xarray would answer with a list of IO backends to install."""
     size = os.path.getsize(path)
     if size == 0:
