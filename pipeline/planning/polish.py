@@ -517,8 +517,8 @@ def _plan_polish_once(scenario: Scenario, params: PlannerParams) -> PlanResult:
     cands, start = None, None
     if params.polish.graph_start and not from_coupled and params.refinement.graph_safeguard:
         cands = graph_candidates(scenario, params, stages)
-        stages.setdefault("timings", {})["graph_start_s"] = cands[1]["call_s"]
-        start = _graph_start(scenario, segs, cands[0])
+        stages.setdefault("timings", {})["graph_start_s"] = cands[2]["call_s"]
+        start = _graph_start(scenario, segs, cands[0], cands[1])
     new, info = polish_segments(scenario, params, segs, u, v, anytime)
     info["start"] = "refined"
     if start is not None:
@@ -541,13 +541,12 @@ def _plan_polish_once(scenario: Scenario, params: PlannerParams) -> PlanResult:
                                                       stages=stages), anytime, candidates=cands)
 
 
-def _graph_start(scenario: Scenario, segs: list, routes: dict) -> tuple | None:
-    """``(name, segments, u, v)``: the graph route of ``routes`` (name -> polyline (k, 2), from
-    :func:`~pipeline.planning.refinement.graph_candidates`) of lowest J as straight segments
-    between its vertices (``u[e], v[e]`` the ends of segment ``e``), when that J is below the
-    refined route ``segs``'s; else None."""
+def _graph_start(scenario: Scenario, segs: list, routes: dict, j: dict) -> tuple | None:
+    """``(name, segments, u, v)``: the graph route of ``routes`` (name -> polyline (k, 2), with
+    its J in ``j``; from :func:`~pipeline.planning.refinement.graph_candidates`) of lowest J as
+    straight segments between its vertices (``u[e], v[e]`` the ends of segment ``e``), when that
+    J is below the refined route ``segs``'s; else None."""
     j_ref = route_objective(scenario, assemble(segs, scenario))
-    j = {k: route_objective(scenario, p) for k, p in routes.items()}
     name = min(j, key=j.get)
     if not j[name] < j_ref:
         return None

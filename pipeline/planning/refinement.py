@@ -878,13 +878,14 @@ def graph_route(scenario: Scenario, vertex_path) -> np.ndarray:
     return path
 
 
-def graph_candidates(scenario: Scenario, params: PlannerParams, stages: dict) -> tuple[dict, dict]:
+def graph_candidates(scenario: Scenario, params: PlannerParams, stages: dict) -> tuple[dict, dict, dict]:
     """The graph routes (always feasible) that :func:`best_of_graph` weighs against a plan:
-    ``(routes, search)``. ``routes``: ``"graph_stage"`` (the graph stage's own path in
-    ``stages["graph"]``, within ``graph.budget_fraction * B``), if any, and
+    ``(routes, objectives, search)``. ``routes``: ``"graph_stage"`` (the graph stage's own path
+    in ``stages["graph"]``, within ``graph.budget_fraction * B``), if any, and
     ``"graph_full_budget"`` (the graph-only route: the optimal path within the full budget),
-    each a polyline (k, 2); ``search``: the full-budget search's status, gap, explored nodes
-    and runtime, and ``call_s``, the seconds of this call.
+    each a polyline (k, 2); ``objectives``: the J of each (:func:`route_objective`);
+    ``search``: the full-budget search's status, gap, explored nodes and runtime, and
+    ``call_s``, the seconds of this call.
 
     With ``graph.budget_fraction == 1`` the graph stage's search was the graph-only one and
     its route is reused; otherwise the full-budget search runs with its own node limit
@@ -912,11 +913,12 @@ def graph_candidates(scenario: Scenario, params: PlannerParams, stages: dict) ->
     else:
         cands["graph_full_budget"] = cands["graph_stage"]
         search = {"status": "reused_graph_stage"}
-    return cands, {**search, "call_s": time.perf_counter() - t0}
+    j = {k: route_objective(scenario, p) for k, p in cands.items()}
+    return cands, j, {**search, "call_s": time.perf_counter() - t0}
 
 
 def best_of_graph(scenario: Scenario, params: PlannerParams, result: PlanResult,
-                  anytime: AnytimeLog | None = None, candidates: tuple[dict, dict] | None = None) -> PlanResult:
+                  anytime: AnytimeLog | None = None, candidates: tuple[dict, dict, dict] | None = None) -> PlanResult:
     """Keep ``result`` unless a graph route (:func:`graph_candidates`, always feasible) scores
     a lower J: the graph-only route (the optimal path within the full budget) or the graph
     stage's own route. The choice is recorded in ``stages['selected']``, the route held then
@@ -929,14 +931,11 @@ def best_of_graph(scenario: Scenario, params: PlannerParams, result: PlanResult,
     j_res = route_objective(scenario, result.path)
     if candidates is None:
         candidates = graph_candidates(scenario, params, result.stages)
-    cands, search = candidates
+    cands, j, search = candidates
     search = dict(search)
-    search_s = search.pop("call_s")
-    t0 = time.perf_counter()
-    j = {k: route_objective(scenario, p) for k, p in cands.items()}
     best = min(j, key=j.get)
     timings = result.stages.setdefault("timings", {})
-    timings["safeguard_s"] = search_s + time.perf_counter() - t0
+    timings["safeguard_s"] = search.pop("call_s")
     sel = {"objective_refined": j_res, "objective_graph": j["graph_full_budget"],
            "objective_graph_stage": j.get("graph_stage", float("nan")), "search": search}
     if j[best] < j_res:
