@@ -21,7 +21,7 @@ from ..core.graph import Graph, components, delaunay_graph
 from ..core.gp import SEKernel
 from ..core.scenario import Scenario
 
-__all__ = ["LAYOUT_KINDS", "random_layout", "random_obstacles", "random_shape", "roadmap_over_free_space"]
+__all__ = ["LAYOUT_KINDS", "random_layout", "random_obstacles", "random_shape", "recipe_circle", "roadmap_over_free_space"]
 
 #: Obstacle count per layout kind.
 LAYOUT_KINDS = {"cluttered": 12, "sparse": 4, "open": 0}
@@ -35,6 +35,11 @@ def _clearance(obstacles, p: np.ndarray) -> np.ndarray:
     return d
 
 
+def recipe_circle(centre: np.ndarray, radius: float) -> Circle:
+    """The recipes' circle obstacle of bounding radius ``radius`` around ``centre`` (2,): radius ``0.75 radius``."""
+    return Circle(center=centre, radius=float(0.75 * radius))
+
+
 def random_shape(rng: np.random.Generator, centre: np.ndarray, radius: float,
                  circle_fraction: float = 0.33) -> Circle | Polygon | None:
     """One convex obstacle of bounding radius ``radius`` around ``centre`` (2,): a circle of
@@ -45,7 +50,7 @@ def random_shape(rng: np.random.Generator, centre: np.ndarray, radius: float,
     from scipy.spatial import ConvexHull
 
     if rng.random() < circle_fraction:
-        return Circle(center=centre, radius=float(0.75 * radius))
+        return recipe_circle(centre, radius)
     k = int(rng.integers(3, 7))
     ang = np.sort(rng.uniform(0, 2 * np.pi, k + 3))
     rad = radius * rng.uniform(0.6, 1.0, k + 3)

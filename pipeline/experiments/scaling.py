@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from ..core.geometry import Circle, Domain, Polygon
+from ..core.geometry import Domain, Polygon
 from ..core.gp import SEKernel
 from ..core.scenario import LIMITS, Scenario
 from ..planning.registry import plan
@@ -69,7 +69,7 @@ def obstacles_between_edges(rng: np.random.Generator, n: int, domain: Domain, a:
     scenario schema's bound) becomes the recipe's circle of the same centre and radius, with
     the same draws, so the instances within the bound are unchanged.
     """
-    from .layouts import random_shape
+    from .layouts import random_shape, recipe_circle
 
     r_min, r_max, gap = 0.15 * scale, 0.32 * scale, 0.15 * scale
     cell = 2 * r_max + gap
@@ -96,7 +96,7 @@ def obstacles_between_edges(rng: np.random.Generator, n: int, domain: Domain, a:
                 continue
             if isinstance(shape, Polygon) and max_polygon_vertices is not None:
                 if n_vertices + len(shape.vertices) > max_polygon_vertices:
-                    shape = Circle(center=ci, radius=float(0.75 * ri))
+                    shape = recipe_circle(ci, ri)
                 else:
                     n_vertices += len(shape.vertices)
             obs.append(shape)

@@ -25,9 +25,8 @@ large Arctic case: 6.480 -> 6.400). ``stages["fraction_retry"]`` records each ru
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
-
-import numpy as np
 from typing import Callable
 
 from ..core.routes import PlanResult
@@ -47,10 +46,11 @@ def with_budget_ladder(plan_once: Callable[[Scenario, PlannerParams], PlanResult
     ``stages["graph"]["length"]``. The half-budget run applies the same rule, so the rungs
     are ``B, B/2, B/4, ...`` while the ratio holds; when that would be more than
     ``refinement.budget_ladder_rungs`` rungs below B, the rung below B is the one from which
-    that many reach the bottom (:func:`_next_rung`; ``lower_budget`` in the record). ``stages["ladder"]`` of the returned
-    result: ``objective`` and ``half_budget_objective`` (J of the two routes, both evaluated
-    with ``scenario``), ``kept`` (``"full"`` or ``"half"``), ``runtime_s`` of the half-budget
-    run, and ``below``: the half-budget run's own ladder record, if it climbed down again.
+    that many reach the bottom (:func:`_next_rung`; ``lower_budget`` in the record).
+    ``stages["ladder"]`` of the returned result: ``objective`` and ``half_budget_objective``
+    (J of the two routes, both evaluated with ``scenario``), ``kept`` (``"full"`` or ``"half"``),
+    ``runtime_s`` of the half-budget run, and ``below``: the half-budget run's own ladder record,
+    if it climbed down again.
     """
     from .refinement import route_objective
 
@@ -89,7 +89,7 @@ def _next_rung(budget: float, length: float, ratio: float, max_rungs: int) -> fl
     ``budget / 2^i >= ratio x length`` (then one more) would be more than ``max_rungs``, the
     budget from which ``max_rungs`` rungs reach the bottom (the rungs near the graph path's
     length are the ones whose routes can differ; a budget of 1e9 took 25 plans)."""
-    n_rungs = int(np.floor(np.log2(budget / (ratio * length)))) + 1
+    n_rungs = math.floor(math.log2(budget / (ratio * length))) + 1
     return budget / 2.0 ** max(1, n_rungs - max_rungs + 1)
 
 

@@ -25,8 +25,9 @@ def cruise_kml(plan: CruisePlan) -> str:
 
     vessel = plan.settings.vessel_name
     kml = simplekml.Kml(name=plan.name)
-    kml.document.description = f"{vessel}: {summary(plan)}"
-    line = kml.newfolder(name="route").newlinestring(name=plan.name, description=summary(plan),
+    text = summary(plan)
+    kml.document.description = f"{vessel}: {text}"
+    line = kml.newfolder(name="route").newlinestring(name=plan.name, description=text,
                                                      coords=[(float(lo), float(la)) for lo, la in plan.track_lonlat])
     line.tessellate = 1
     line.style.linestyle.width = 3
